@@ -1,0 +1,50 @@
+"""The paper's data (assets/paper.toml), installed as the package ``beancal_assets``."""
+from __future__ import annotations
+
+import functools
+import tomllib
+from importlib import resources
+
+from beans import BeanSpec, ContactPair, ContactParams
+
+
+@functools.lru_cache(maxsize=1)
+def paper_data() -> dict:
+    """The parsed TOML (read once; treat as read-only)."""
+    text = resources.files("beancal_assets").joinpath("paper.toml").read_text(encoding="utf-8")
+    return tomllib.loads(text)
+
+
+def paper_bean_spec() -> BeanSpec:
+    d = paper_data()["bean"]
+    return BeanSpec(length_mm=d["size"]["length_mm"], width_mm=d["size"]["width_mm"],
+                    thickness_mm=d["size"]["thickness_mm"], density_kg_m3=d["mass"]["density_kg_m3"],
+                    thousand_seed_weight_g=d["mass"]["thousand_seed_weight_g"])
+
+
+def paper_params() -> ContactParams:
+    """The paper's calibrated values: the default parameters of a single run (never a fit's starting data)."""
+    ref = paper_data()["reference"]
+    bs = ref["bean_steel"]
+    bb = ref["bean_bean"]
+    return ContactParams(
+        bean_bean=ContactPair(bb["restitution"], bb["static_friction"], bb["rolling_friction"]),
+        bean_steel=ContactPair(bs["restitution"]["value"], bs["static_friction"]["value"],
+                               bs["rolling_friction"]["value"]),
+    )
+
+
+def paper_rig_setup(rig_name: str) -> dict:
+    """Setup keys of a rig taken from the paper's bench description."""
+    bench = paper_data()["bench"]
+    if rig_name == "drop":
+        return {"drop_height_mm": bench["drop"]["drop_height_mm"]}
+    return {}
+
+
+def paper_measurement(rig_name: str) -> dict[str, float]:
+    """The paper's measured bench means, keyed by the rig's observable names."""
+    bench = paper_data()["bench"]
+    if rig_name == "drop":
+        return {"rebound_mm": bench["drop"]["rebound_mm"]}
+    return {}

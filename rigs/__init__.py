@@ -1,0 +1,10 @@
+"""Bench tests recreated in headless PyBullet. A rig knows nothing of calibration."""
+from rigs.contract import Observation, Rig, SimulationFailure, check_rig
+from rigs.world import World, WorldSettings
+from rigs.parts import create_static_part
+from rigs.drop import DropRig
+
+RIGS = {cls.name: cls for cls in (DropRig,)}
+
+__all__ = ["Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
+           "create_static_part", "DropRig", "RIGS"]

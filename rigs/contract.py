@@ -1,0 +1,113 @@
+"""The rig contract every bench test follows, and a check that any rig can be run through.
+
+A rig is a frozen dataclass whose fields are the bench setup (heights, angles, sizes, counts); the unknowns
+go to ``run(params, seed=...)``, which is pure: the same setup, params and seed give identical numbers, so
+runs can be cached and run anywhere.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from beans.materials import ContactParams
+
+
+def package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("beancal")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "0+unknown"
+
+
+class SimulationFailure(Exception):
+    """A run that did not produce a trustworthy number (NaN, bean left the world, energy rising, ...)."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What one run of a rig measured, with everything needed to reproduce it."""
+
+    rig: str
+    values: dict
+    params: dict
+    seed: int
+    setup: dict
+    version: str
+    status: str = "ok"
+    reason: str = ""
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _plain(value):
+    if dataclasses.is_dataclass(value):
+        return {k: _plain(v) for k, v in dataclasses.asdict(value).items()}
+    return value
+
+
+class Rig(ABC):
+    """Base of every rig. Subclasses are frozen dataclasses of setup fields and implement ``_simulate``."""
+
+    name: ClassVar[str]
+    observables: ClassVar[tuple[str, ...]]
+
+    def setup(self) -> dict:
+        """The bench setup as plain data (nested dataclasses become dicts)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @abstractmethod
+    def _simulate(self, params: ContactParams, seed: int) -> tuple[dict, dict]:
+        """Return (values, metadata) or raise SimulationFailure with the reason."""
+
+    def run(self, params: ContactParams, *, seed: int) -> Observation:
+        if not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
+        start = time.perf_counter()
+        common = dict(rig=self.name, params=params.as_dict(), seed=seed, setup=self.setup(),
+                      version=package_version())
+        try:
+            values, metadata = self._simulate(params, seed)
+        except SimulationFailure as failure:
+            return Observation(values={}, status="failed", reason=str(failure),
+                               metadata={"wall_s": time.perf_counter() - start}, **common)
+        bad = [k for k, v in values.items() if not math.isfinite(v)]
+        if bad:
+            return Observation(values={}, status="failed", reason=f"non-finite observables: {', '.join(bad)}",
+                               metadata={"wall_s": time.perf_counter() - start}, **common)
+        metadata = dict(metadata, wall_s=time.perf_counter() - start)
+        return Observation(values=values, metadata=metadata, **common)
+
+
+def check_rig(rig: Rig, params: ContactParams, seeds=(0, 1)) -> list[Observation]:
+    """Run a rig through the contract; raise AssertionError naming what broke.
+
+    Checks: name and observables declared; each run succeeds with every declared observable present and
+    finite; the same seed twice gives identical values; the observation records params, seed, setup and
+    version.
+    """
+    assert isinstance(getattr(rig, "name", None), str) and rig.name, "rig must declare a name"
+    assert rig.observables, f"{rig.name}: rig must declare its observables"
+    out = []
+    for seed in seeds:
+        first = rig.run(params, seed=seed)
+        assert first.ok, f"{rig.name}: seed {seed} failed: {first.reason}"
+        missing = set(rig.observables) - set(first.values)
+        assert not missing, f"{rig.name}: observables missing: {sorted(missing)}"
+        assert all(math.isfinite(v) for v in first.values.values()), f"{rig.name}: non-finite values"
+        again = rig.run(params, seed=seed)
+        assert again.values == first.values, f"{rig.name}: seed {seed} is not deterministic: {first.values} != {again.values}"
+        assert first.seed == seed and first.params == params.as_dict() and first.setup == rig.setup()
+        assert first.version, f"{rig.name}: observation lacks the package version"
+        out.append(first)
+    return out

@@ -1,0 +1,131 @@
+"""A headless PyBullet world with settings suited to millimetre-sized bodies in SI units."""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import sys
+from dataclasses import dataclass
+
+from beans._validate import in_range, non_negative, positive
+
+
+@contextlib.contextmanager
+def quiet_c_stdout():
+    """Silence what PyBullet's C code prints ("pybullet build time", "argv[0]=") so that a command's output
+    stays clean and its JSON parseable. Only for the import and the connection, never around a run."""
+    streams = (sys.stdout, sys.stderr)
+    for stream in streams:
+        stream.flush()
+    try:
+        fds = [stream.fileno() for stream in streams]
+    except (AttributeError, ValueError, OSError):  # pytest capture or a StringIO: nothing to redirect
+        yield
+        return
+    saved = [os.dup(fd) for fd in fds]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd in fds:
+            os.dup2(devnull, fd)
+        yield
+    finally:
+        _flush_c_stdio()  # C stdio buffers when stdout is a pipe: flush into /dev/null, not after restoring
+        for fd, keep in zip(fds, saved):
+            os.dup2(keep, fd)
+            os.close(keep)
+        os.close(devnull)
+
+
+def _flush_c_stdio() -> None:
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
+with quiet_c_stdout():
+    import pybullet
+    from pybullet_utils import bullet_client
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    """Engine settings of one world.
+
+    time_step_s : fixed step, s.
+    contact_erp : Baumgarte error reduction of contacts. 0 makes restitution exact (a sphere dropped with
+        e = 0.3 rebounds with 0.300 of its speed, against 0.35-0.37 at PyBullet's default 0.2, which feeds
+        penetration back as velocity) at the cost of slow sinking in stacks; rigs with piles need > 0.
+    restitution_velocity_threshold_m_s : below this impact speed Bullet drops restitution; 0 keeps it always
+        (bullet3 issue 3094).
+    contact_breaking_threshold_m : how far apart contact points are kept. Bullet's default 0.02 m is two
+        bean lengths; it must exceed the distance a bean travels in one step (2.7 m/s x 0.25 ms = 0.7 mm at
+        the drop test's impact) so speculative contacts stop it at the surface.
+    """
+
+    time_step_s: float = 2.5e-4
+    gravity_m_s2: float = 9.81
+    solver_iterations: int = 50
+    contact_erp: float = 0.0
+    restitution_velocity_threshold_m_s: float = 0.0
+    contact_breaking_threshold_m: float = 0.002
+
+    def __post_init__(self):
+        in_range("world", "time_step_s", self.time_step_s, 1e-6, 0.01)
+        positive("world", "gravity_m_s2", self.gravity_m_s2)
+        if not isinstance(self.solver_iterations, int) or self.solver_iterations < 1:
+            raise ValueError(f"world.solver_iterations = {self.solver_iterations!r}: must be an integer >= 1")
+        in_range("world", "contact_erp", self.contact_erp, 0.0, 1.0)
+        non_negative("world", "restitution_velocity_threshold_m_s", self.restitution_velocity_threshold_m_s)
+        positive("world", "contact_breaking_threshold_m", self.contact_breaking_threshold_m)
+
+
+class World:
+    """A DIRECT-mode PyBullet client as a context manager.
+
+    Each World owns its own physics server, so two worlds in one process do not interfere, and leaving the
+    ``with`` block disconnects and frees it. Nothing is stored at module level.
+    """
+
+    def __init__(self, settings: WorldSettings = WorldSettings()):
+        self.settings = settings
+        self._client = None
+
+    def __enter__(self) -> "World":
+        with quiet_c_stdout():
+            c = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        s = self.settings
+        c.resetSimulation()
+        c.setGravity(0.0, 0.0, -s.gravity_m_s2)
+        c.setPhysicsEngineParameter(
+            fixedTimeStep=s.time_step_s,
+            numSubSteps=0,
+            numSolverIterations=s.solver_iterations,
+            contactERP=s.contact_erp,
+            restitutionVelocityThreshold=s.restitution_velocity_threshold_m_s,
+            contactBreakingThreshold=s.contact_breaking_threshold_m,
+            contactSlop=0.0,
+            deterministicOverlappingPairs=1,
+        )
+        self._client = c
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._client is not None:
+            try:
+                self._client.disconnect()
+            finally:
+                self._client = None
+
+    @property
+    def client(self):
+        if self._client is None:
+            raise RuntimeError("World is not open: use it inside a `with World(...) as world:` block")
+        return self._client
+
+    @property
+    def time_step_s(self) -> float:
+        return self.settings.time_step_s

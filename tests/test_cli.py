@@ -1,0 +1,77 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from calibration.cli import main
+from calibration.paper import paper_data
+from rigs import DropRig
+from beans import BeanSpec
+
+
+def test_run_drop_json(capsys):
+    assert main(["run", "drop", "--set", "bean_steel.restitution=0.445", "--repeats", "2", "--seed", "5",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"rig", "setup", "params", "seeds", "observables", "version"}
+    assert out["rig"] == "drop" and out["seeds"] == [5, 6]
+    assert out["params"]["bean_steel.restitution"] == 0.445
+    reb = out["observables"]["rebound_mm"]
+    assert len(reb["values"]) == 2 and reb["mean"] == pytest.approx(sum(reb["values"]) / 2)
+    assert reb["std"] > 0
+
+
+def test_run_table(capsys):
+    assert main(["run", "drop", "--repeats", "1", "--set", "drop_height_mm=200"]) == 0
+    out = capsys.readouterr().out
+    assert "rebound_mm" in out and "drop_height_mm=200.0" in out and "mean" in out
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--set", "bean_steel.stickiness=1"], "unknown key 'bean_steel.stickiness'"),
+    (["--set", "bean_steel.restitution=1.5"], "bean_steel.restitution = 1.5"),
+    (["--set", "drop_height_mm=tall"], "drop_height_mm = 'tall': must be a number"),
+    (["--set", "drop_height_mm"], "expected KEY=VALUE"),
+    (["--set", "bean.mass_source=guess"], "bean.mass_source"),
+    (["--repeats", "0"], "--repeats"),
+])
+def test_bad_input_exits_2_with_message(args, needle, capsys):
+    assert main(["run", "drop", *args]) == 2
+    err = capsys.readouterr().err
+    assert needle in err
+
+
+def test_help_lists_every_key_with_units(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    for key in ("bean_steel.restitution", "bean_bean.rolling_friction", "drop_height_mm", "bean.n_spheres"):
+        assert key in out
+    assert "mm" in out and "dimensionless" in out
+
+
+def test_console_script_prints_pure_json():
+    # PyBullet's C code prints on stdout when imported and connected; the JSON must still parse.
+    proc = subprocess.run([sys.executable, "-m", "calibration.cli", "run", "drop", "--repeats", "1", "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["rig"] == "drop"
+
+
+def test_code_defaults_equal_embedded_paper_data():
+    d = paper_data()
+    assert DropRig().drop_height_mm == d["bench"]["drop"]["drop_height_mm"]
+    spec = BeanSpec()
+    assert (spec.length_mm, spec.width_mm, spec.thickness_mm) == (
+        d["bean"]["size"]["length_mm"], d["bean"]["size"]["width_mm"], d["bean"]["size"]["thickness_mm"])
+    assert spec.density_kg_m3 == d["bean"]["mass"]["density_kg_m3"]
+
+
+def test_bean_command_reports_fit_and_figure(tmp_path, capsys):
+    fig = tmp_path / "clump.png"
+    assert main(["bean", "--json", "--figure", str(fig)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["clump_fit"]["n_spheres"] == 12 and abs(out["clump_fit"]["volume_error_pct"]) < 3
+    assert fig.stat().st_size > 10_000
+    assert main(["bean", "--set", "drop_height_mm=3"]) == 2
