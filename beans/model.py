@@ -11,6 +11,7 @@ from beans.clump import ClumpFit, SphereClump, fit_clump, union_mass_properties
 from beans.geometry import BeanDimensions, ellipsoid_mesh
 
 MASS_SOURCES = ("density", "thousand_seed_weight")
+MAX_SPHERES = 16  # PyBullet's createCollisionShapeArray silently drops children beyond 16
 
 
 @dataclass(frozen=True)
@@ -24,7 +25,7 @@ class BeanSpec:
     length_mm: float = field(default=9.76, metadata={"help": "bean length L, mm"})
     width_mm: float = field(default=6.07, metadata={"help": "bean width W, mm"})
     thickness_mm: float = field(default=5.39, metadata={"help": "bean thickness T, mm"})
-    n_spheres: int = field(default=12, metadata={"help": "spheres in the clump, integer 1-64"})
+    n_spheres: int = field(default=12, metadata={"help": "spheres in the clump, integer 1-16"})
     density_kg_m3: float = field(default=1363.6, metadata={"help": "bean density, kg/m^3"})
     thousand_seed_weight_g: float = field(default=249.2, metadata={"help": "mass of 1000 seeds, g"})
     mass_source: str = field(default="density", metadata={
@@ -32,8 +33,9 @@ class BeanSpec:
 
     def __post_init__(self):
         BeanDimensions(self.length_mm, self.width_mm, self.thickness_mm)
-        if not isinstance(self.n_spheres, int) or not 1 <= self.n_spheres <= 64:
-            raise ValueError(f"bean.n_spheres = {self.n_spheres!r}: must be an integer in [1, 64]")
+        if not isinstance(self.n_spheres, int) or not 1 <= self.n_spheres <= MAX_SPHERES:
+            raise ValueError(f"bean.n_spheres = {self.n_spheres!r}: must be an integer in [1, {MAX_SPHERES}] "
+                             "(PyBullet's compound shapes keep at most 16 children)")
         positive("bean", "density_kg_m3", self.density_kg_m3)
         positive("bean", "thousand_seed_weight_g", self.thousand_seed_weight_g)
         if self.mass_source not in MASS_SOURCES:

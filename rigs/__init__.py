@@ -3,8 +3,10 @@ from rigs.contract import Observation, Rig, SimulationFailure, check_rig
 from rigs.world import World, WorldSettings
 from rigs.parts import create_static_part
 from rigs.drop import DropRig
+from rigs.slide import SlideRig
+from rigs.roll import RollRig
 
-RIGS = {cls.name: cls for cls in (DropRig,)}
+RIGS = {cls.name: cls for cls in (DropRig, SlideRig, RollRig)}
 
 __all__ = ["Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
-           "create_static_part", "DropRig", "RIGS"]
+           "create_static_part", "DropRig", "SlideRig", "RollRig", "RIGS"]

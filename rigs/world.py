@@ -56,8 +56,11 @@ class WorldSettings:
     contact_erp : Baumgarte error reduction of contacts. 0 makes restitution exact (a sphere dropped with
         e = 0.3 rebounds with 0.300 of its speed, against 0.35-0.37 at PyBullet's default 0.2, which feeds
         penetration back as velocity) at the cost of slow sinking in stacks; rigs with piles need > 0.
-    restitution_velocity_threshold_m_s : below this impact speed Bullet drops restitution; 0 keeps it always
-        (bullet3 issue 3094).
+    restitution_velocity_threshold_m_s : below this approach speed Bullet applies no restitution. It must
+        exceed the speed a resting body gains in one step (g dt = 1 cm/s at 1 ms): at 0 every resting contact
+        "bounces" each step, which inflates the normal impulse and with it the friction limit (a block with
+        mu = 0.3 held on to 22 deg instead of 16.7). 5 cm/s (a 0.13 mm hop) is far below every impact the
+        bench tests measure (the drop test's is 2.7 m/s).
     contact_breaking_threshold_m : how far apart contact points are kept. Bullet's default 0.02 m is two
         bean lengths; it must exceed the distance a bean travels in one step (2.7 m/s x 0.25 ms = 0.7 mm at
         the drop test's impact) so speculative contacts stop it at the surface.
@@ -67,7 +70,7 @@ class WorldSettings:
     gravity_m_s2: float = 9.81
     solver_iterations: int = 50
     contact_erp: float = 0.0
-    restitution_velocity_threshold_m_s: float = 0.0
+    restitution_velocity_threshold_m_s: float = 0.05
     contact_breaking_threshold_m: float = 0.002
 
     def __post_init__(self):

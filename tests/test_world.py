@@ -52,3 +52,17 @@ def test_bean_body_keeps_mass_and_clump_inertia():
     # PyBullet zeroes the mass when the inertia is set alone (beans/body.py); the factory must not.
     assert info[0] == pytest.approx(model.mass_kg)
     assert info[2] == pytest.approx(tuple(model.inertia_kg_m2), rel=1e-6)
+
+
+def test_pybullet_compound_keeps_only_16_children():
+    """The reason bean clumps are capped at 16 spheres and the slide rig's beans share one 16-child shape:
+    createCollisionShapeArray silently drops children beyond 16 (the AABB stops at the 16th sphere)."""
+    with World() as w:
+        c = w.client
+        for n, expect_hi_mm in ((16, 5 * 15 + 2), (20, 5 * 15 + 2)):
+            shape = c.createCollisionShapeArray(shapeTypes=[c.GEOM_SPHERE] * n, radii=[0.002] * n,
+                                                collisionFramePositions=[[0.005 * i, 0, 0] for i in range(n)])
+            body = c.createMultiBody(1e-3, shape, useMaximalCoordinates=True)
+            assert c.getAABB(body)[1][0] * 1e3 == pytest.approx(expect_hi_mm, abs=0.01)
+    with pytest.raises(ValueError, match="16"):
+        BeanSpec(n_spheres=20)

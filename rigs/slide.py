@@ -1,0 +1,203 @@
+"""The inclined-plate (tilting) test for bean-steel static friction (paper Fig. 3).
+
+Bench: a plate with beans glued to it rests, beans down, on a Q235 measuring plate; one end of the measuring
+plate is pulled up slowly until the bean plate starts to slide; f = tan(alpha).
+
+Here the measuring plate is a link of a multibody hinged at its lower edge and driven by a velocity motor, so
+it has a real angular velocity (a body moved by resetBasePositionAndOrientation has none, and friction against
+it would be wrong). The glued beans and their carrier are one rigid compound body.
+
+Onset (``slide_angle_deg``): the tilt at which the slider's speed along the slope, relative to the measuring
+plate and averaged over 10 ms, first exceeds ``onset_speed_mm_s`` (1 mm/s), counted only if it then slides
+``confirm_mm`` (1 mm, what an observer sees) without stopping. Why a speed and not a distance: a multi-contact
+slider in Bullet creeps slowly before it breaks away (about 0.03 mm per degree of tilt, measured), so a small
+distance threshold fires degrees early, while the angle at 1 mm lags the onset by about 0.34 deg at 1 deg/s
+(past the onset the slider accelerates in proportion to the excess tilt). The speed threshold lags by about
+0.1 deg and ignores creep: a flat block and glued beans both start within 0.05 deg of atan(mu).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from beans import BeanSpec, build_bean_model, solve_body_coefficients
+from beans._validate import in_range
+from beans.materials import ContactParams
+from rigs.contract import Rig, SimulationFailure
+from rigs.world import World, WorldSettings
+
+SLIDERS = ("beans", "block")
+MAX_COMPOUND_CHILDREN = 16   # PyBullet's createCollisionShapeArray silently drops children beyond this
+CONTACT_BAND_M = 5e-5        # spheres whose lowest point is this close to the contact plane may touch
+
+
+@dataclass(frozen=True)
+class SlideRig(Rig):
+    name: ClassVar[str] = "slide"
+    observables: ClassVar[tuple[str, ...]] = ("slide_angle_deg", "static_friction_tan")
+
+    n_beans: int = field(default=6, metadata={"help": "beans glued to the sliding plate, integer 1-25"})
+    tilt_rate_deg_s: float = field(default=1.0, metadata={"help": "tilting speed of the Q235 plate, deg/s"})
+    start_angle_deg: float = field(default=0.0, metadata={
+        "help": "tilt at which the slider is placed and the tilting starts, deg (below the onset; a speed-up "
+                "for bean sliders, which break away at the same angle from any start; a box-box block does not)"})
+    max_angle_deg: float = field(default=60.0, metadata={
+        "help": "tilt at which a slider that has not slid is a failed run, deg"})
+    onset_speed_mm_s: float = field(default=1.0, metadata={
+        "help": "sliding speed along the slope (over 10 ms) that marks the onset, mm/s"})
+    confirm_mm: float = field(default=1.0, metadata={"help": "displacement that confirms sliding, mm"})
+    slider: str = field(default="beans", metadata={
+        "help": "what slides: beans (glued beans, the bench) or block (a flat steel-faced block, for checks)"})
+    time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s (quasi-static test)"})
+    bean: BeanSpec = field(default_factory=BeanSpec)
+
+    def __post_init__(self):
+        if not isinstance(self.n_beans, int) or not 1 <= self.n_beans <= 25:
+            raise ValueError(f"slide.n_beans = {self.n_beans!r}: must be an integer in [1, 25]")
+        in_range("slide", "tilt_rate_deg_s", self.tilt_rate_deg_s, 0.01, 20.0)
+        in_range("slide", "start_angle_deg", self.start_angle_deg, 0.0, 80.0)
+        in_range("slide", "max_angle_deg", self.max_angle_deg, self.start_angle_deg + 0.1, 85.0)
+        in_range("slide", "onset_speed_mm_s", self.onset_speed_mm_s, 0.01, 100.0)
+        in_range("slide", "confirm_mm", self.confirm_mm, 0.01, 50.0)
+        if self.slider not in SLIDERS:
+            raise ValueError(f"slide.slider = {self.slider!r}: must be one of {', '.join(SLIDERS)}")
+        WorldSettings(time_step_s=self.time_step_s)
+
+    def _create_slider(self, c, model, coeffs, position, orientation):
+        """The slider: beans glued under a carrier plate, one rigid maximal-coordinates body.
+
+        PyBullet's createCollisionShapeArray keeps at most 16 children and silently drops the rest
+        (tests/test_world.py), so the beans' full clumps cannot all be children. On a flat plate only each
+        bean's lowest spheres can ever touch: the collision shape keeps the spheres whose lowest point lies
+        within ``CONTACT_BAND_M`` of the contact plane (2 a bean for the paper's clump), while the mass is that
+        of the whole beans and the carrier. The body origin is on the contact plane, under the beans' centre.
+        """
+        dyn = dict(lateralFriction=coeffs.bean_friction, restitution=coeffs.bean_restitution,
+                   rollingFriction=coeffs.bean_rolling_friction_m, spinningFriction=0.0,
+                   linearDamping=0.0, angularDamping=0.0, activationState=c.ACTIVATION_STATE_DISABLE_SLEEPING)
+        if self.slider == "block":
+            half = [0.02, 0.02, 0.003]
+            body = c.createMultiBody(baseMass=0.01, baseCollisionShapeIndex=c.createCollisionShape(
+                c.GEOM_BOX, halfExtents=half), basePosition=position, baseOrientation=orientation,
+                useMaximalCoordinates=True)
+            c.changeDynamics(body, -1, **dyn)
+            return body
+        contact_spheres = self.contact_spheres(model)
+        n = self.n_beans
+        cols = math.ceil(math.sqrt(n))
+        rows = math.ceil(n / cols)
+        length = model.spec.length_mm * 1e-3
+        width = model.spec.width_mm * 1e-3
+        # Beans lie flat with the long axis across the slope (world y): body x -> world y.
+        across = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        lowest = float((model.centres_m[:, 2] - model.radii_m).min())
+        highest = float((model.centres_m[:, 2] + model.radii_m).max())
+        types, radii, frames, halves = [], [], [], []
+        for k in range(n):
+            i, j = divmod(k, cols)
+            offset = np.array([(i - (rows - 1) / 2) * (width + 0.003), (j - (cols - 1) / 2) * (length + 0.003), -lowest])
+            for s in contact_spheres:
+                types.append(c.GEOM_SPHERE)
+                radii.append(float(model.radii_m[s]))
+                frames.append((across @ model.centres_m[s] + offset).tolist())
+                halves.append([0.0, 0.0, 0.0])
+        carrier_half = [rows * (width + 0.003) / 2, cols * (length + 0.003) / 2, 0.001]
+        types.append(c.GEOM_BOX)
+        radii.append(0.0)
+        frames.append([0.0, 0.0, highest - lowest + carrier_half[2]])
+        halves.append(carrier_half)
+        shape = c.createCollisionShapeArray(shapeTypes=types, radii=radii, halfExtents=halves,
+                                            collisionFramePositions=frames)
+        carrier_mass = 2700.0 * 8 * carrier_half[0] * carrier_half[1] * carrier_half[2]  # 2 mm aluminium
+        body = c.createMultiBody(baseMass=n * model.mass_kg + carrier_mass, baseCollisionShapeIndex=shape,
+                                 basePosition=position, baseOrientation=orientation, useMaximalCoordinates=True)
+        c.changeDynamics(body, -1, **dyn)
+        return body
+
+    def contact_spheres(self, model) -> list[int]:
+        """Indices of the clump spheres that can touch a flat plate when the bean lies flat."""
+        lows = model.centres_m[:, 2] - model.radii_m
+        chosen = [int(i) for i in np.flatnonzero(lows <= lows.min() + CONTACT_BAND_M)]
+        if self.n_beans * len(chosen) + 1 > MAX_COMPOUND_CHILDREN:
+            raise ValueError(
+                f"slide.n_beans = {self.n_beans}: with {len(chosen)} contact spheres a bean, at most "
+                f"{(MAX_COMPOUND_CHILDREN - 1) // len(chosen)} beans fit PyBullet's {MAX_COMPOUND_CHILDREN}-child "
+                "compound limit")
+        return chosen
+
+    def _simulate(self, params: ContactParams, seed: int):
+        model = build_bean_model(self.bean)
+        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=False)
+        settings = WorldSettings(time_step_s=self.time_step_s)
+        dt = settings.time_step_s
+        rate = math.radians(self.tilt_rate_deg_s)
+        start = math.radians(self.start_angle_deg)
+        plate_len, plate_half_w, plate_t = 0.30, 0.10, 0.01
+        with World(settings) as world:
+            c = world.client
+            plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
+                                                 collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
+            # Hinge at the plate's lower edge (x = 0, top surface z = 0); axis -y so a positive angle raises
+            # the far end.
+            plate = c.createMultiBody(
+                baseMass=0.0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
+                linkMasses=[50.0], linkCollisionShapeIndices=[plate_shape], linkVisualShapeIndices=[-1],
+                linkPositions=[[0, 0, 0]], linkOrientations=[[0, 0, 0, 1]],
+                linkInertialFramePositions=[[plate_len / 2, 0, -plate_t / 2]],
+                linkInertialFrameOrientations=[[0, 0, 0, 1]], linkParentIndices=[0],
+                linkJointTypes=[c.JOINT_REVOLUTE], linkJointAxis=[[0, -1, 0]])
+            c.changeDynamics(plate, 0, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
+                             rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
+                             jointDamping=0.0, linearDamping=0.0, angularDamping=0.0)
+            c.resetJointState(plate, 0, start, 0.0)
+            # Slider placed 2/3 up the plate, its contact plane on the plate surface.
+            tilt = c.getQuaternionFromEuler([0, -start, 0])
+            tilt_rot = np.array(c.getMatrixFromQuaternion(tilt)).reshape(3, 3)
+            lift = 0.003 if self.slider == "block" else 0.0  # the block's origin is its centre
+            slider = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(), tilt)
+            motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
+
+            def relative_along_slope():
+                p = np.asarray(c.getBasePositionAndOrientation(slider)[0])
+                _, _, _, _, link_pos, link_orn = c.getLinkState(plate, 0, computeForwardKinematics=True)
+                r = np.array(c.getMatrixFromQuaternion(link_orn)).reshape(3, 3)
+                return r.T @ (p - np.asarray(link_pos))
+
+            # Settle with the plate held still, then tilt.
+            c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
+            for _ in range(int(0.2 / dt)):
+                c.stepSimulation()
+            rel0 = relative_along_slope()
+            c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
+            onset_angle = None
+            window = max(1, int(round(0.01 / dt)))
+            history = [0.0] * window  # displacement over the last 10 ms, for the sliding speed
+            steps = 0
+            max_steps = int((math.radians(self.max_angle_deg) - start) / rate / dt) + 1
+            while steps < max_steps:
+                c.stepSimulation()
+                steps += 1
+                rel = relative_along_slope()
+                if not np.all(np.isfinite(rel)):
+                    raise SimulationFailure(f"non-finite slider position at t = {steps * dt:.3f} s")
+                moved = rel0[0] - rel[0]  # positive down the slope, towards the hinge
+                if abs(rel[2] - rel0[2]) > 0.002:
+                    raise SimulationFailure(f"the slider left the plate surface (tipped or jumped) at tilt "
+                                            f"{math.degrees(c.getJointState(plate, 0)[0]):.2f} deg")
+                angle = c.getJointState(plate, 0)[0]
+                speed = (moved - history[steps % window]) / (window * dt)
+                history[steps % window] = moved
+                if onset_angle is None and speed > self.onset_speed_mm_s * 1e-3 and steps > window:
+                    onset_angle = angle
+                elif onset_angle is not None and speed < 0.5 * self.onset_speed_mm_s * 1e-3:
+                    onset_angle = None  # a burst of creep that stopped: not the slide yet
+                if onset_angle is not None and moved > self.confirm_mm * 1e-3:
+                    break
+            else:
+                raise SimulationFailure(f"no slide up to the maximum tilt of {self.max_angle_deg} deg")
+        alpha = math.degrees(onset_angle)
+        return ({"slide_angle_deg": alpha, "static_friction_tan": math.tan(onset_angle)},
+                {"simulated_s": 0.2 + steps * dt, "confirm_angle_deg": math.degrees(angle)})

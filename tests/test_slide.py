@@ -1,0 +1,51 @@
+"""The tilting-plate rig."""
+import math
+
+import pytest
+
+from beans import ContactPair, ContactParams
+from rigs import SlideRig, check_rig
+
+
+def _params(mu):
+    return ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.445, mu, 0.0))
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.6])
+def test_flat_block_slides_at_atan_mu(mu):
+    # Coulomb: a block on a slowly tilting plate breaks away at tan(alpha) = mu. 0.5 deg is the issue's
+    # tolerance; measured 0.03 deg (the onset detector lags by ~0.1 deg at 1 deg/s; the rest is the solver).
+    # The tilt starts from horizontal as on the bench: a box placed on an already tilted plate broke away
+    # up to 1.2 deg late (Bullet's box-box manifold); the sphere-contact bean slider does not (next test).
+    obs = SlideRig(slider="block").run(_params(mu), seed=0)
+    assert obs.ok, obs.reason
+    assert obs.values["slide_angle_deg"] == pytest.approx(math.degrees(math.atan(mu)), abs=0.5)
+
+
+def test_glued_beans_slide_at_atan_mu():
+    # Six glued beans touch with 12 spheres; a rigid multi-contact body still breaks away at atan(mu)
+    # (measured within 0.05 deg), even though it creeps ~0.03 mm per degree before (why the onset is a speed).
+    # Started at 0, 10, 15, 20 and 22 deg it broke away at 24.29-24.33 deg (atan 0.452 = 24.32).
+    for start in (0.0, 20.0):
+        obs = SlideRig(start_angle_deg=start).run(_params(0.452), seed=0)
+        assert obs.ok, obs.reason
+        assert obs.values["slide_angle_deg"] == pytest.approx(math.degrees(math.atan(0.452)), abs=0.5)
+
+
+def test_slide_rig_contract():
+    check_rig(SlideRig(start_angle_deg=20.0, n_beans=2), _params(0.452), seeds=(0,))
+
+
+def test_no_slide_is_a_failed_run():
+    obs = SlideRig(slider="block", start_angle_deg=20.0, max_angle_deg=25.0).run(_params(0.6), seed=0)
+    assert obs.status == "failed" and "no slide" in obs.reason
+
+
+def test_too_many_beans_for_the_compound_limit():
+    rig = SlideRig(n_beans=12)
+    obs = None
+    with pytest.raises(ValueError, match="16-child"):
+        obs = rig.run(_params(0.452), seed=0)
+    assert obs is None
+    with pytest.raises(ValueError, match="slider"):
+        SlideRig(slider="puck")
