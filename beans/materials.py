@@ -56,31 +56,85 @@ class ContactParams:
 
     bean_bean: ContactPair
     bean_steel: ContactPair
+    # Optional physics effects: ((name, ((key, value), ...)), ...), sorted, so params stay hashable and
+    # their dotted form (effects.NAME.KEY) is canonical. See beans/effects.py.
+    effects: tuple = ()
 
     @staticmethod
     def keys() -> tuple[str, ...]:
+        """The six base keys (effect keys come on top: ``effects.NAME.KEY``)."""
         return tuple(f"{p}.{f}" for p in PAIR_NAMES for f in PAIR_FIELDS)
 
     def get(self, key: str) -> float:
+        if key.startswith("effects."):
+            _, name, param = key.split(".", 2)
+            return self.effect_values()[name][param]
         pair, name = _split(key)
         return getattr(getattr(self, pair), name)
 
+    def effect_values(self) -> dict[str, dict[str, float]]:
+        return {name: dict(items) for name, items in self.effects}
+
     def with_values(self, values: dict[str, float]) -> "ContactParams":
-        """A copy with some dotted keys changed; unknown keys and out-of-range values raise ValueError."""
+        """A copy with some dotted keys changed; unknown keys and out-of-range values raise ValueError.
+
+        ``effects.NAME.KEY`` adds the effect NAME (its other parameters at their defaults) or changes it.
+        """
+        from beans.effects import REGISTRY
         pairs = {p: getattr(self, p) for p in PAIR_NAMES}
+        effects = self.effect_values()
         changes: dict[str, dict[str, float]] = {}
         for key, value in values.items():
+            if key.startswith("effects."):
+                parts = key.split(".")
+                if len(parts) != 3:
+                    raise ValueError(f"parameter {key!r}: effect keys look like effects.NAME.KEY")
+                cls = REGISTRY.get(parts[1])
+                current = effects.setdefault(parts[1], {k: p.default for k, p in cls.parameters.items()})
+                if parts[2] not in cls.parameters:
+                    raise ValueError(f"parameter {key!r}: effect {parts[1]} has no parameter {parts[2]!r}; "
+                                     f"allowed: {', '.join(cls.parameters)}")
+                current[parts[2]] = float(value)
+                continue
             pair, name = _split(key)
             changes.setdefault(pair, {})[name] = float(value)
+        for name, vals in effects.items():
+            REGISTRY.get(name)(**vals)  # validates bounds, naming the key
         for pair, ch in changes.items():
             try:
                 pairs[pair] = replace(pairs[pair], **ch)
             except ValueError as exc:
                 raise ValueError(str(exc).replace("ContactPair.", f"{pair}.")) from None
-        return ContactParams(**pairs)
+        packed = tuple(sorted((name, tuple(sorted(vals.items()))) for name, vals in effects.items()))
+        return ContactParams(**pairs, effects=packed)
+
+    def without_effects(self) -> "ContactParams":
+        return ContactParams(self.bean_bean, self.bean_steel)
 
     def as_dict(self) -> dict[str, float]:
-        return {k: self.get(k) for k in self.keys()}
+        out = {k: self.get(k) for k in self.keys()}
+        for name, items in self.effects:
+            for key, value in items:
+                out[f"effects.{name}.{key}"] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, float]) -> "ContactParams":
+        """Build from a complete set of dotted keys; a missing or unknown key raises ValueError."""
+        missing = set(cls.keys()) - set(values)
+        if missing:
+            raise ValueError(f"missing parameters: {', '.join(sorted(missing))}")
+        unknown = {k for k in values if k not in cls.keys() and not k.startswith("effects.")}
+        if unknown:
+            raise ValueError(f"unknown parameters: {', '.join(sorted(unknown))}; allowed: {', '.join(cls.keys())} "
+                             "and effects.NAME.KEY")
+        pairs = {}
+        for pair in PAIR_NAMES:
+            try:
+                pairs[pair] = ContactPair(**{f: float(values[f"{pair}.{f}"]) for f in PAIR_FIELDS})
+            except ValueError as exc:
+                raise ValueError(str(exc).replace("ContactPair.", f"{pair}.")) from None
+        return cls(**pairs).with_values({k: v for k, v in values.items() if k.startswith("effects.")})
 
 
 def _split(key: str) -> tuple[str, str]:

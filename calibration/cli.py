@@ -48,6 +48,57 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     run.set_defaults(handler=cmd_run)
 
+    sweep = sub.add_parser("sweep", help="run a rig over a parameter grid on all cores or a Dask cluster",
+                           description="Run a rig over a full grid of --vary keys x --repeats seeds. Finished runs "
+                                       "are cached by content, so an interrupted sweep restarted redoes nothing that "
+                                       "finished; the tidy CSV has one row a run.",
+                           epilog=_keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_argument("rig", choices=sorted(RIGS), help="which bench test")
+    sweep.add_argument("--vary", action="append", default=[], metavar="KEY=LO:HI:N",
+                       help="vary a key over N evenly spaced levels from LO to HI (repeatable: a full grid)")
+    sweep.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+                       help="fix a parameter or setup key (repeatable)")
+    sweep.add_argument("--repeats", type=int, default=10, help="seeds per point, seed..seed+N-1 (default 10)")
+    sweep.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    sweep.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    sweep.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
+    sweep.add_argument("--out", default=None, metavar="FILE.csv", help="results CSV (default beancal-sweep-RIG.csv)")
+    sweep.add_argument("--cache", default=None, metavar="DIR",
+                       help="run cache directory (default .beancal-cache beside the results file)")
+    sweep.add_argument("--json", action="store_true", help="print the per-point summary as JSON")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=cmd_sweep)
+
+    calibrate = sub.add_parser("calibrate", help="calibrate contact parameters against bench measurements")
+    cal_sub = calibrate.add_subparsers(dest="target", required=True, metavar="TARGET")
+    steel = cal_sub.add_parser(
+        "steel", help="bean-steel restitution, static and rolling friction (drop, slide, roll tests)",
+        description="The paper's single-factor bean-steel calibration: restitution (drop test), then static "
+                    "friction (slide test), then rolling friction (roll test); each a 7-level x 10-repeat sweep, a "
+                    "quadratic curve, its inverse at the measurement and a 10-repeat verification.")
+    steel.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
+                       help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
+    steel.add_argument("--out", default="beancal-steel", metavar="DIR",
+                       help="output folder for the JSON result, CSVs of every run and PNG curves (default beancal-steel)")
+    steel.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    steel.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
+    steel.add_argument("--json", action="store_true", help="print the result as JSON")
+    steel.add_argument("--no-progress", action="store_true", help="no progress bars")
+    steel.set_defaults(handler=cmd_calibrate_steel)
+
+    rsm = sub.add_parser("rsm", help="response-surface statistics on design tables")
+    rsm_sub = rsm.add_subparsers(dest="rsm_command", required=True, metavar="ACTION")
+    fit = rsm_sub.add_parser("fit", help="fit a full quadratic model with a Design-Expert-style ANOVA",
+                             description="Fit y = b0 + sum bi xi + sum bij xi xj + sum bii xi^2 to a CSV design "
+                                         "table; partial sums of squares in coded units, lack of fit against "
+                                         "pure error from replicated runs.")
+    fit.add_argument("table", metavar="TABLE.csv", help="CSV with a header; lines starting with # are comments")
+    fit.add_argument("--factors", required=True, metavar="COL,COL,...", help="factor columns, in order (A, B, C, ...)")
+    fit.add_argument("--response", required=True, metavar="COL", help="response column")
+    fit.add_argument("--json", action="store_true", help="print coefficients, coded coefficients and ANOVA as JSON")
+    fit.add_argument("--plots", metavar="DIR", help="write surface/contour and diagnostic PNGs here")
+    fit.set_defaults(handler=cmd_rsm_fit)
+
     bean = sub.add_parser("bean", help="fit the sphere clump to the bean and report its quality",
                           description="Fit N spheres to the bean (paper's mean size unless set) and report "
                                       "volume, inertia and surface errors and both masses.",
@@ -58,6 +109,151 @@ def build_parser() -> argparse.ArgumentParser:
     bean.add_argument("--json", action="store_true", help="print one JSON object")
     bean.set_defaults(handler=cmd_bean)
     return parser
+
+
+def cmd_sweep(args) -> int:
+    import itertools
+    from pathlib import Path
+    from calibration.settings import build, parse_assignment
+    from calibration.sweep import RunCache, RunSpec, parse_vary, run_sweep
+    if args.repeats < 1:
+        raise UsageError(f"--repeats = {args.repeats}: must be >= 1")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs = {args.jobs}: must be >= 1")
+    if args.seed < 0:
+        raise UsageError(f"--seed = {args.seed}: must be >= 0")
+    try:
+        base = dict(parse_assignment(a) for a in args.assignments)
+        varies = [parse_vary(v) for v in args.vary]
+        keys = [k for k, _ in varies]
+        if len(set(keys)) != len(keys):
+            raise ValueError(f"--vary: a key is varied twice: {keys}")
+        clash = set(keys) & set(base)
+        if clash:
+            raise ValueError(f"--vary and --set both give {sorted(clash)[0]!r}")
+        specs, points = [], []
+        for p_index, combo in enumerate(itertools.product(*[vals for _, vals in varies])):
+            point = dict(zip(keys, combo))
+            rig, params = build(args.rig, {**base, **{k: f"{v:.12g}" for k, v in point.items()}})
+            points.append(point)
+            for r in range(args.repeats):
+                specs.append(RunSpec(rig=rig.name, setup=rig.setup(), params=params.as_dict(),
+                                     seed=args.seed + r, point=p_index))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = Path(args.out or f"beancal-sweep-{args.rig}.csv")
+    cache = RunCache(args.cache or out.parent / ".beancal-cache")
+    result = run_sweep(specs, cache=cache, out_csv=out, jobs=args.jobs, scheduler=args.scheduler,
+                       progress=not args.no_progress)
+    summary = _sweep_summary(args.rig, points, result)
+    summary.update(out=str(out), runs=len(specs), computed=result.computed, cached=result.cached,
+                   failed=result.failed, failure_reasons=result.failure_reasons(), version=package_version())
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(_format_sweep(summary))
+    return 0 if result.failed < len(specs) else 1
+
+
+def _sweep_summary(rig_name, points, result) -> dict:
+    observables = RIGS[rig_name].observables
+    per_point = []
+    for p_index, point in enumerate(points):
+        obs = [o for s, o in zip(result.specs, result.observations) if s.point == p_index]
+        ok = [o for o in obs if o["status"] == "ok"]
+        entry = {"point": p_index, "values": point, "ok": len(ok), "failed": len(obs) - len(ok)}
+        for name in observables:
+            v = np.array([o["values"][name] for o in ok], float)
+            entry[name] = {"mean": float(v.mean()) if len(v) else None,
+                           "std": float(v.std(ddof=1)) if len(v) > 1 else None}
+        per_point.append(entry)
+    return {"rig": rig_name, "points": per_point}
+
+
+def _format_sweep(summary) -> str:
+    lines = [f"{summary['rig']} sweep: {summary['runs']} runs ({summary['computed']} computed, "
+             f"{summary['cached']} from cache, {summary['failed']} failed) -> {summary['out']}"]
+    observables = RIGS[summary["rig"]].observables
+    keys = list(summary["points"][0]["values"]) if summary["points"] else []
+    header = "  ".join([f"{k:>26}" for k in keys] + [f"{'ok/failed':>9}"] + [f"{n + ' mean ± sd':>30}" for n in observables])
+    lines += [header, "-" * len(header)]
+    for p in summary["points"]:
+        cells = [f"{p['values'][k]:>26.6g}" for k in keys] + [f"{p['ok']:>4}/{p['failed']:<4}"]
+        for n in observables:
+            m, s = p[n]["mean"], p[n]["std"]
+            cells.append(f"{m:>19.4f} ± {s:<8.4f}" if m is not None and s is not None
+                         else f"{(f'{m:.4f}' if m is not None else '-'):>30}")
+        lines.append("  ".join(cells))
+    for reason, count in summary["failure_reasons"].items():
+        lines.append(f"failed x{count}: {reason}")
+    return "\n".join(lines)
+
+
+def cmd_calibrate_steel(args) -> int:
+    from pathlib import Path
+    from calibration.experiment import load_experiment
+    from calibration.figures import calibration_curve_figure
+    from calibration.single_factor import calibrate_steel
+    from calibration.sweep import RunCache, write_atomically
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs = {args.jobs}: must be >= 1")
+    try:
+        data = load_experiment(args.experiment)
+        out = Path(args.out)
+        result = calibrate_steel(data, cache=RunCache(out / "cache"), out_dir=out, jobs=args.jobs,
+                                 scheduler=args.scheduler, progress=not args.no_progress)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    result["experiment"] = args.experiment or "embedded paper data (assets/paper.toml)"
+    result["version"] = package_version()
+    figures = []
+    for step in result["steps"]:
+        figures.append(str(calibration_curve_figure(step, out / f"curve-{step['param']}.png")))
+    result["figures"] = figures
+    write_atomically(out / "steel-calibration.json", json.dumps(result, indent=2))
+    if args.json:
+        print(json.dumps({"params": result["params"], "steps": [_public_step(s) for s in result["steps"]],
+                          "version": result["version"], "out": str(out)}, indent=2))
+    else:
+        print(_format_steel(result, out))
+    return 0 if all(s["status"] == "ok" for s in result["steps"]) else 1
+
+
+def _public_step(step: dict) -> dict:
+    keys = ("param", "value", "r2", "measured", "verification_mean", "verification_std", "relative_error",
+            "status", "message", "range", "curve")
+    return {k: step[k] for k in keys}
+
+
+def _format_steel(result: dict, out) -> str:
+    lines = [f"bean-steel single-factor calibration ({result['experiment']}, beancal {result['version']})", ""]
+    head = (f"{'parameter':28} {'range':>11} {'fitted curve (R²)':>44} {'value':>7} {'verification':>18} "
+            f"{'error':>6}   {'paper: value / error':>20}")
+    lines += [head, "-" * len(head)]
+    for s in result["steps"]:
+        a, b, c = s["curve"]
+        curve = f"{a:.4g}x² {b:+.4g}x {c:+.4g} ({s['r2']:.4f})"
+        value = f"{s['value']:.4f}" if s["value"] is not None else "  -   "
+        ver = f"{s['verification_mean']:.2f} ± {s['verification_std']:.2f}"
+        paper = f"{s['paper']['value']:g} / {100 * s['paper']['relative_error']:.1f} %"
+        lines.append(f"{s['param']:28} {s['range'][0]:>5g}-{s['range'][1]:<5g} {curve:>44} {value:>7} {ver:>18} "
+                     f"{100 * s['relative_error']:>5.1f}%   {paper:>20}")
+        lines.append(f"{'':28} measured {s['observable']} = {s['measured']:g}")
+        if s["status"] != "ok":
+            lines.append(f"{'':28} NOT CALIBRATED ({s['status']}): {s['message']}; used {s['value_used']:.4g}")
+    lines += ["", f"result: {out / 'steel-calibration.json'}; curves: {', '.join(result['figures'])}"]
+    return "\n".join(lines)
+
+
+def cmd_rsm_fit(args) -> int:
+    from calibration.rsm_cli import format_fit, rsm_fit, to_json
+    try:
+        result = rsm_fit(args.table, [f.strip() for f in args.factors.split(",") if f.strip()], args.response,
+                         args.plots)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    print(to_json(result) if args.json else format_fit(result))
+    return 0
 
 
 def cmd_bean(args) -> int:

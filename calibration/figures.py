@@ -51,3 +51,30 @@ def clump_figure(model, path):
                  + ", ".join(f"{e:+.1f}" for e in q["inertia_errors_pct"])
                  + f" %, max surface deviation {q['max_surface_deviation_mm']:.2f} mm", fontsize=9)
     return save_atomically(fig, path)
+
+
+def calibration_curve_figure(step: dict, path):
+    """Like the paper's Fig. 5: repeats as points, the fitted quadratic, the measurement and the solution."""
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    ax.plot(step["points"]["x"], step["points"]["y"], "o", ms=3, alpha=0.5, color="tab:blue", label="simulated runs")
+    ax.plot(step["level_values"], step["level_means"], "s", ms=5, color="tab:blue", label="level means")
+    lo, hi = step["range"]
+    grid = np.linspace(lo, hi, 200)
+    a, b, c = step["curve"]
+    ax.plot(grid, np.polyval(step["curve"], grid), "-", color="tab:orange",
+            label=f"fit {a:.4g}x² {b:+.4g}x {c:+.4g} (R² {step['r2']:.4f})")
+    ax.axhline(step["measured"], color="k", ls="--", lw=1, label=f"measured {step['measured']:g}")
+    used = step["value_used"]
+    marker = "*" if step["status"] == "ok" else "x"
+    ax.plot([used], [np.polyval(step["curve"], used)], marker, ms=12, color="tab:red",
+            label=(f"solution {used:.4g}" if step["status"] == "ok" else f"not calibrated ({step['status']})"))
+    ax.errorbar([used], [step["verification_mean"]], yerr=[step["verification_std"]], fmt="D", color="tab:green",
+                ms=5, capsize=3, label=f"verification {step['verification_mean']:.4g} ({100 * step['relative_error']:.1f} %)")
+    paper_value = step["paper"].get("value")
+    if paper_value is not None:
+        ax.axvline(paper_value, color="grey", ls=":", lw=1, label=f"paper's value {paper_value:g}")
+    ax.set_xlabel(step["param"])
+    ax.set_ylabel(step["observable"])
+    ax.set_title(f"{step['rig']} test: {step['param']}", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
+    return save_atomically(fig, path)

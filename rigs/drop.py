@@ -26,6 +26,7 @@ from beans import BeanSpec, build_bean_model, create_bean_body, random_orientati
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.parts import create_static_part
+from beans.effects import build_effects
 from rigs.world import World, WorldSettings
 
 
@@ -74,7 +75,7 @@ class DropRig(Rig):
         jitter = rng.random() * impact_speed * dt if self.phase_jitter else 0.0
         q = random_orientation(rng)
 
-        with World(settings) as world:
+        with World(settings, effects=build_effects(params.effect_values())) as world:
             c = world.client
             side = self.plate_size_mm * 1e-3
             plate_mesh = trimesh.creation.box([side, side, 0.01])
@@ -82,9 +83,11 @@ class DropRig(Rig):
             plate = create_static_part(c, plate_mesh, friction=coeffs.steel_friction,
                                        restitution=coeffs.steel_restitution,
                                        rolling_friction_m=coeffs.steel_rolling_friction_m, name="Q235 plate")
+            world.register_steel(plate, coeffs)
             rot0 = np.array(c.getMatrixFromQuaternion(q)).reshape(3, 3)
             z0 = h1 + jitter - model.lowest_point_offset(rot0)
             bean = create_bean_body(c, model, coeffs, position_m=(0.0, 0.0, z0), orientation_xyzw=q)
+            world.register_bean(bean, model, coeffs)
             inertia = model.inertia_kg_m2
             mass = model.mass_kg
 
@@ -98,19 +101,20 @@ class DropRig(Rig):
                 return pos, low, energy
 
             _, _, energy0 = lowest_and_energy()
+            check_energy = not any(e.adds_energy for e in world.effects)
             fall_time = math.sqrt(2 * (h1 + jitter) / g)
             max_steps = int((fall_time + 2 * math.sqrt(2 * h1 / g) + 0.1) / dt)
             first_contact_step = None
             end_step = max_steps
             best = -math.inf
             for step in range(1, max_steps + 1):
-                c.stepSimulation()
+                world.step()
                 pos, low, energy = lowest_and_energy()
                 if not all(map(math.isfinite, pos)) or not math.isfinite(energy):
                     raise SimulationFailure(f"non-finite state at t = {step * dt:.4f} s")
                 if abs(pos[0]) > side / 2 or abs(pos[1]) > side / 2 or pos[2] < -0.01:
                     raise SimulationFailure(f"the bean left the plate at t = {step * dt:.4f} s, position {pos}")
-                if energy > energy0 * 1.02 + 1e-9:
+                if check_energy and energy > energy0 * 1.02 + 1e-9:
                     raise SimulationFailure(
                         f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
                 if first_contact_step is None:

@@ -26,6 +26,7 @@ from beans._validate import in_range
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.parts import create_static_part
+from beans.effects import build_effects
 from rigs.world import World, WorldSettings
 
 ORIENTATIONS = ("across", "random")
@@ -68,17 +69,18 @@ class RollRig(Rig):
         s_release = self.release_mm * 1e-3
         steel = dict(friction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
                      rolling_friction_m=coeffs.steel_rolling_friction_m)
-        with World(settings) as world:
+        with World(settings, effects=build_effects(params.effect_values())) as world:
             c = world.client
             plane_len = self.plane_length_mm * 1e-3
             floor = trimesh.creation.box([plane_len + 0.2, 0.3, 0.01])
             floor.apply_translation([(plane_len + 0.2) / 2 - 0.2, 0, -0.005])  # top at z = 0, foot at x = 0
-            create_static_part(c, floor, name="Q235 plane", **steel)
+            world.register_steel(create_static_part(c, floor, name="Q235 plane", **steel), coeffs)
             slope_len = max(0.15, 2 * s_release)
             incline = trimesh.creation.box([slope_len, 0.3, 0.01])
             incline.apply_translation([-slope_len / 2, 0, -0.005])  # top face from x = -slope_len to the hinge
             incline_q = c.getQuaternionFromEuler([0, beta, 0])      # rotate about y: rises towards -x
-            create_static_part(c, incline, orientation_xyzw=incline_q, name="Q235 incline", **steel)
+            world.register_steel(create_static_part(c, incline, orientation_xyzw=incline_q, name="Q235 incline",
+                                                    **steel), coeffs)
 
             if self.orientation == "across":
                 q = c.getQuaternionFromEuler([rng.uniform(0, 2 * math.pi), 0, math.pi / 2])
@@ -90,12 +92,13 @@ class RollRig(Rig):
             support = float(np.max(-(model.centres_m @ rot.T) @ normal + model.radii_m))
             com = up_slope * s_release + normal * (support + 1e-6)
             bean = create_bean_body(c, model, coeffs, position_m=com, orientation_xyzw=q)
+            world.register_bean(bean, model, coeffs)
 
             steps_max = int(self.max_time_s / dt)
             hold_steps = int(STOP_HOLD_S / dt)
             still = 0
             for step in range(1, steps_max + 1):
-                c.stepSimulation()
+                world.step()
                 pos, _ = c.getBasePositionAndOrientation(bean)
                 lin, ang = c.getBaseVelocity(bean)
                 if not all(map(math.isfinite, pos)):

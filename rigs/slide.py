@@ -27,6 +27,7 @@ from beans import BeanSpec, build_bean_model, solve_body_coefficients
 from beans._validate import in_range
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
+from beans.effects import build_effects
 from rigs.world import World, WorldSettings
 
 SLIDERS = ("beans", "block")
@@ -136,7 +137,7 @@ class SlideRig(Rig):
         rate = math.radians(self.tilt_rate_deg_s)
         start = math.radians(self.start_angle_deg)
         plate_len, plate_half_w, plate_t = 0.30, 0.10, 0.01
-        with World(settings) as world:
+        with World(settings, effects=build_effects(params.effect_values())) as world:
             c = world.client
             plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
                                                  collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
@@ -158,6 +159,8 @@ class SlideRig(Rig):
             tilt_rot = np.array(c.getMatrixFromQuaternion(tilt)).reshape(3, 3)
             lift = 0.003 if self.slider == "block" else 0.0  # the block's origin is its centre
             slider = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(), tilt)
+            world.register_steel(plate, coeffs)
+            world.register_bean(slider, model, coeffs, mass_kg=c.getDynamicsInfo(slider, -1)[0])
             motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
 
             def relative_along_slope():
@@ -169,7 +172,7 @@ class SlideRig(Rig):
             # Settle with the plate held still, then tilt.
             c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
             for _ in range(int(0.2 / dt)):
-                c.stepSimulation()
+                world.step()
             rel0 = relative_along_slope()
             c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
             onset_angle = None
@@ -178,7 +181,7 @@ class SlideRig(Rig):
             steps = 0
             max_steps = int((math.radians(self.max_angle_deg) - start) / rate / dt) + 1
             while steps < max_steps:
-                c.stepSimulation()
+                world.step()
                 steps += 1
                 rel = relative_along_slope()
                 if not np.all(np.isfinite(rel)):

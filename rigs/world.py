@@ -83,16 +83,57 @@ class WorldSettings:
         positive("world", "contact_breaking_threshold_m", self.contact_breaking_threshold_m)
 
 
+@dataclass
+class BeanHandle:
+    """A bean body in a world, with what effects need to know of it."""
+
+    body: int
+    mass_kg: float
+    radius_m: float             # rolling radius (lever arm of rolling torques)
+    equivalent_radius_m: float  # radius of the equal-volume sphere (drag area)
+    restitution: float          # the body's base coefficients, which effects may modulate
+    friction: float
+
+
 class World:
     """A DIRECT-mode PyBullet client as a context manager.
 
     Each World owns its own physics server, so two worlds in one process do not interfere, and leaving the
     ``with`` block disconnects and frees it. Nothing is stored at module level.
+
+    Rigs register their bean bodies and steel parts and advance time with :meth:`step`, which first lets
+    every active effect (beans/effects.py) act on the registered beans.
     """
 
-    def __init__(self, settings: WorldSettings = WorldSettings()):
+    def __init__(self, settings: WorldSettings = WorldSettings(), effects=()):
         self.settings = settings
+        self.effects = list(effects)
+        self.beans: list[BeanHandle] = []
+        self.steel_bodies: list[int] = []
+        self.steel_restitution = 1.0
         self._client = None
+
+    @property
+    def gravity_m_s2(self) -> float:
+        return self.settings.gravity_m_s2
+
+    def register_bean(self, body: int, model, coefficients, *, mass_kg: float | None = None) -> BeanHandle:
+        handle = BeanHandle(body=body, mass_kg=float(mass_kg if mass_kg is not None else model.mass_kg),
+                            radius_m=float(model.rolling_radius_m),
+                            equivalent_radius_m=float(model.spec.dimensions.equivalent_diameter_mm * 5e-4),
+                            restitution=coefficients.bean_restitution, friction=coefficients.bean_friction)
+        self.beans.append(handle)
+        return handle
+
+    def register_steel(self, body: int, coefficients) -> None:
+        self.steel_bodies.append(body)
+        self.steel_restitution = coefficients.steel_restitution
+
+    def step(self) -> None:
+        """One engine step, effects first."""
+        for effect in self.effects:
+            effect.before_step(self)
+        self.client.stepSimulation()
 
     def __enter__(self) -> "World":
         with quiet_c_stdout():

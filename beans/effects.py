@@ -1,0 +1,279 @@
+"""Physics the base contact model lacks, applied inside the PyBullet step.
+
+An effect has named parameters (dotted ``effects.NAME.KEY`` everywhere: CLI, JSON, CSV), physical bounds, an
+explanation of the physics and of its signature in the bench tests, and a literature reference. Before every
+step the World calls ``before_step`` of each active effect, which may apply forces and torques or modulate a
+bean's coefficients from its state. An effect whose strength parameter is 0 is not instantiated at all, so the
+run is identical to the base model's.
+
+A user adds an effect by subclassing :class:`Effect` in a Python file of their own and loading it with
+``--effect-module FILE.py`` (:func:`load_effect_module`); see ``docs/my_effect.py``.
+"""
+from __future__ import annotations
+
+import importlib.util
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EffectParameter:
+    unit: str
+    low: float
+    high: float
+    default: float
+    help: str
+
+
+class Effect:
+    """Base class. Subclasses set the ClassVars and implement ``before_step(world)``."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    explanation: ClassVar[str] = ""
+    reference: ClassVar[str] = ""
+    parameters: ClassVar[dict[str, EffectParameter]] = {}
+    strength: ClassVar[str] = ""  # the parameter whose value 0 switches the effect off
+    adds_energy: ClassVar[bool] = False  # True if it can do positive work (rigs then skip the energy-rise check)
+
+    def __init__(self, **values):
+        unknown = set(values) - set(self.parameters)
+        if unknown:
+            raise ValueError(f"effects.{self.name}: unknown parameter {sorted(unknown)[0]!r}; "
+                             f"allowed: {', '.join(self.parameters)}")
+        self.values = {}
+        for key, spec in self.parameters.items():
+            v = float(values.get(key, spec.default))
+            if not (math.isfinite(v) and spec.low <= v <= spec.high):
+                raise ValueError(f"effects.{self.name}.{key} = {v!r}: must lie in [{spec.low}, {spec.high}] {spec.unit}")
+            self.values[key] = v
+
+    @property
+    def active(self) -> bool:
+        return self.values[self.strength] != 0.0
+
+    def before_step(self, world) -> None:  # pragma: no cover - every effect overrides it
+        raise NotImplementedError
+
+    @classmethod
+    def describe(cls) -> dict:
+        return {"name": cls.name, "summary": cls.summary, "explanation": cls.explanation,
+                "reference": cls.reference, "strength_parameter": cls.strength,
+                "parameters": {k: {"unit": p.unit, "low": p.low, "high": p.high, "default": p.default,
+                                   "help": p.help, "key": f"effects.{cls.name}.{k}"}
+                               for k, p in cls.parameters.items()}}
+
+
+def _contacts_with_steel(world, bean) -> list:
+    """Contact points of a bean with any steel part (PyBullet tuples)."""
+    c = world.client
+    points = []
+    for steel in world.steel_bodies:
+        points.extend(c.getContactPoints(bean.body, steel))
+    return points
+
+
+class VelocityDependentRestitution(Effect):
+    name = "velocity_dependent_restitution"
+    summary = "restitution falls with impact speed: e(v) = e0 (v / v_ref)^-k"
+    explanation = (
+        "Real seeds are not perfectly elastic: the harder they hit, the more of the impact goes into plastic "
+        "deformation of the seed coat and cotyledons, so the coefficient of restitution falls as the impact "
+        "speed rises (for elastic-plastic spheres e ~ v^-1/4). A constant-restitution model then overestimates "
+        "rebounds from large heights and underestimates them from small ones. Signature in the bench tests: in the "
+        "drop test the rebound ratio H2/H1 falls with drop height while the base model's stays flat; slide and "
+        "roll tests barely change. Here the bean's restitution is scaled before each step by (v / v_ref)^-k with v "
+        "its current speed, which is the impact speed at the step of impact.")
+    reference = ("C. Thornton, Z. Ning (1998) A theoretical model for the stick/bounce behaviour of adhesive, "
+                 "elastic-plastic spheres. Powder Technology 99, 154-162; Y. Kuwabara, K. Kono (1987) Jpn. J. Appl. "
+                 "Phys. 26, 1230.")
+    parameters = {
+        "k": EffectParameter("dimensionless", 0.0, 0.6, 0.25, "exponent of the speed law (0: off; 1/4 elastic-plastic)"),
+        "v_ref_m_s": EffectParameter("m/s", 0.1, 10.0, 1.0, "speed at which e equals the base restitution"),
+    }
+    strength = "k"
+
+    def before_step(self, world):
+        c = world.client
+        k, v_ref = self.values["k"], self.values["v_ref_m_s"]
+        for bean in world.beans:
+            lin = c.getBaseVelocity(bean.body)[0]
+            v = max(math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2), 1e-3)
+            scale = (v / v_ref) ** (-k)
+            e = min(bean.restitution * scale, 1.0 / max(world.steel_restitution, 1e-9))
+            c.changeDynamics(bean.body, -1, restitution=e)
+
+
+class ViscousRollingResistance(Effect):
+    name = "viscous_rolling_resistance"
+    summary = "a resisting torque growing with angular speed: tau = -beta m R^2 omega (on top of Bullet's constant torque)"
+    explanation = (
+        "Bullet's rolling friction, like EDEM's type-A model, resists rolling with a constant torque mu_r R F_n. "
+        "Real seeds also lose energy in proportion to how fast they roll: the soft seed coat deforms ahead of the "
+        "contact and recovers behind it (hysteresis), and that loss grows with the rolling speed. Signature: in the "
+        "roll test, the distance rolled grows less than in proportion to the release distance and the incline "
+        "angle (fast rolls lose more), while a constant torque alone makes L grow linearly with S; the drop and "
+        "slide tests are unaffected. Applied as an external torque while the bean touches steel.")
+    reference = ("J. Ai, J.-F. Chen, J. M. Rotter, J. Y. Ooi (2011) Assessment of rolling resistance models in "
+                 "discrete element simulations. Powder Technology 206, 269-282 (model C, viscous).")
+    parameters = {
+        "beta_1_s": EffectParameter("1/s", 0.0, 200.0, 20.0, "viscous rolling damping rate (0: off)"),
+    }
+    strength = "beta_1_s"
+
+    def before_step(self, world):
+        c = world.client
+        beta = self.values["beta_1_s"]
+        for bean in world.beans:
+            if not _contacts_with_steel(world, bean):
+                continue
+            ang = np.asarray(c.getBaseVelocity(bean.body)[1])
+            torque = -beta * bean.mass_kg * bean.radius_m ** 2 * ang
+            c.applyExternalTorque(bean.body, -1, torque.tolist(), c.WORLD_FRAME)
+
+
+class AirDrag(Effect):
+    name = "air_drag"
+    summary = "quadratic air drag F = -1/2 rho_air Cd A |v| v"
+    explanation = (
+        "A seed falling or rolling through still air feels a drag force growing with the square of its speed. For "
+        "a 7 mm bean (terminal speed about 15 m/s) it changes a 360 mm fall by about 1 % in speed: real, but "
+        "usually below what a bench test resolves. Signature: the drop test's rebound ratio falls slightly with "
+        "height (more time at speed), the roll distance shortens slightly; a large fitted Cd is a sign that some "
+        "other loss is being absorbed. A is the frontal area of the bean's equivalent sphere.")
+    reference = "R. Clift, J. R. Grace, M. E. Weber (1978) Bubbles, Drops, and Particles. Academic Press (sphere drag)."
+    parameters = {
+        "cd": EffectParameter("dimensionless", 0.0, 5.0, 0.47, "drag coefficient (0: off; 0.47 a sphere)"),
+        "air_density_kg_m3": EffectParameter("kg/m^3", 0.5, 1.5, 1.2, "air density"),
+    }
+    strength = "cd"
+
+    def before_step(self, world):
+        c = world.client
+        k = 0.5 * self.values["air_density_kg_m3"] * self.values["cd"]
+        for bean in world.beans:
+            lin = np.asarray(c.getBaseVelocity(bean.body)[0])
+            force = -k * math.pi * bean.equivalent_radius_m ** 2 * np.linalg.norm(lin) * lin
+            pos = c.getBasePositionAndOrientation(bean.body)[0]
+            c.applyExternalForce(bean.body, -1, force.tolist(), pos, c.WORLD_FRAME)
+
+
+class Cohesion(Effect):
+    name = "cohesion"
+    summary = "an attractive force F = s m g towards the steel while within a small range of it"
+    explanation = (
+        "Moist or waxy seed coats stick: a liquid bridge or surface energy pulls the seed towards a surface it "
+        "touches. Modelled as a constant attraction, a multiple s of the bean's weight, along the contact normal "
+        "whenever the bean is within range_mm of steel. Signature: low drops rebound proportionally less (the "
+        "attraction is a larger share of a small impact), the slide angle rises (extra normal load without extra "
+        "weight along the slope), and rolls are shorter; the effect does not grow with speed.")
+    reference = "K. L. Johnson, K. Kendall, A. D. Roberts (1971) Surface energy and the contact of elastic solids. Proc. R. Soc. A 324, 301-313."
+    parameters = {
+        "strength": EffectParameter("bean weights", 0.0, 5.0, 0.5, "attraction as a multiple of the bean's weight (0: off)"),
+        "range_mm": EffectParameter("mm", 0.01, 2.0, 0.2, "distance within which the attraction acts"),
+    }
+    strength = "strength"
+    adds_energy = True
+
+    def before_step(self, world):
+        c = world.client
+        force = self.values["strength"] * world.gravity_m_s2
+        reach = self.values["range_mm"] * 1e-3
+        for bean in world.beans:
+            for steel in world.steel_bodies:
+                points = c.getClosestPoints(bean.body, steel, reach)
+                if not points:
+                    continue
+                p = min(points, key=lambda q: q[8])
+                normal = np.asarray(p[7])  # from steel (B) to bean (A)
+                f = -force * bean.mass_kg * normal
+                c.applyExternalForce(bean.body, -1, f.tolist(), p[5], c.WORLD_FRAME)
+
+
+class LoadDependentFriction(Effect):
+    name = "load_dependent_friction"
+    summary = "friction falls with contact load: mu(N) = mu0 (N / N_ref)^-n"
+    explanation = (
+        "For elastic asperity contacts the real contact area grows as N^(2/3), so the friction coefficient of a "
+        "soft seed on steel falls with the normal load per contact (mu ~ N^(-1/3) for Hertzian contacts). A "
+        "constant-mu model then misses how a heavier sliding plate slips earlier. Signature: the slide angle "
+        "depends on the load per bean (the weight of the carrier over the number of glued beans); the drop and "
+        "roll tests, at a fixed bean weight, barely change. The bean's friction coefficient is rescaled before "
+        "each step from the normal force of its contacts in the previous step.")
+    reference = "J. F. Archard (1957) Elastic deformation and the laws of friction. Proc. R. Soc. A 243, 190-205."
+    parameters = {
+        "n": EffectParameter("dimensionless", 0.0, 0.5, 0.1, "exponent of the load law (0: off; 1/3 Hertzian)"),
+        "n_ref_mN": EffectParameter("mN", 0.01, 100.0, 2.0, "load per contact at which mu equals the base value"),
+    }
+    strength = "n"
+
+    def before_step(self, world):
+        c = world.client
+        n, n_ref = self.values["n"], self.values["n_ref_mN"] * 1e-3
+        for bean in world.beans:
+            points = [p for p in _contacts_with_steel(world, bean) if p[9] > 0]
+            if not points:
+                continue
+            load = sum(p[9] for p in points) / len(points)
+            c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
+
+
+BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction)
+
+
+class EffectRegistry:
+    """Effect classes by name: the built-ins plus those loaded from user modules."""
+
+    def __init__(self):
+        self._classes = {cls.name: cls for cls in BUILTIN_EFFECTS}
+        self.modules: list[str] = []
+
+    def names(self) -> list[str]:
+        return list(self._classes)
+
+    def get(self, name: str) -> type[Effect]:
+        if name not in self._classes:
+            raise ValueError(f"unknown effect {name!r}; known: {', '.join(self._classes)}")
+        return self._classes[name]
+
+    def load_module(self, path: str | Path) -> list[str]:
+        """Import a user's Python file and register every Effect subclass defined in it."""
+        path = Path(path).resolve()
+        if not path.is_file():
+            raise ValueError(f"--effect-module {str(path)!r}: no such file")
+        spec = importlib.util.spec_from_file_location(f"beancal_user_effects_{abs(hash(str(path)))}", path)
+        module = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:
+            raise ValueError(f"--effect-module {str(path)!r}: importing it failed: {exc}") from exc
+        found = []
+        for obj in vars(module).values():
+            if isinstance(obj, type) and issubclass(obj, Effect) and obj is not Effect and obj.name:
+                if not obj.parameters or obj.strength not in obj.parameters:
+                    raise ValueError(f"effect {obj.name!r} in {path.name}: needs parameters and a strength parameter")
+                self._classes[obj.name] = obj
+                found.append(obj.name)
+        if not found:
+            raise ValueError(f"--effect-module {str(path)!r}: defines no Effect subclass with a name")
+        if str(path) not in self.modules:
+            self.modules.append(str(path))
+        return found
+
+
+# One registry per process: effects loaded from user modules must be visible wherever runs are built.
+REGISTRY = EffectRegistry()
+
+
+def build_effects(effect_values: dict[str, dict[str, float]]) -> list[Effect]:
+    """Instantiate the active effects from {name: {key: value}}; inactive (zero-strength) ones are left out."""
+    out = []
+    for name, values in effect_values.items():
+        effect = REGISTRY.get(name)(**values)
+        if effect.active:
+            out.append(effect)
+    return out

@@ -1,0 +1,70 @@
+"""Response-surface figures (PNG): surfaces and contours per factor pair, predicted vs actual, residuals."""
+from __future__ import annotations
+
+import itertools
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return path
+
+
+def surface_plots(model, bounds, out_dir, *, names=None, response="response") -> list[Path]:
+    """One PNG per factor pair: 3-D surface and contour map, the other factors at their centre (paper Fig. 7)."""
+    b = np.asarray(bounds, float)
+    k = len(b)
+    names = names or [f"x{i}" for i in range(k)]
+    centre = b.mean(axis=1)
+    paths = []
+    for i, j in itertools.combinations(range(k), 2):
+        gi, gj = np.meshgrid(np.linspace(*b[i], 40), np.linspace(*b[j], 40))
+        X = np.tile(centre, (gi.size, 1))
+        X[:, i], X[:, j] = gi.ravel(), gj.ravel()
+        Z = model.predict(X).reshape(gi.shape)
+        fig = plt.figure(figsize=(10, 4))
+        ax = fig.add_subplot(1, 2, 1, projection="3d")
+        ax.plot_surface(gi, gj, Z, cmap="viridis", alpha=0.9)
+        ax.set_xlabel(names[i]); ax.set_ylabel(names[j]); ax.set_zlabel(response)
+        ax2 = fig.add_subplot(1, 2, 2)
+        cs = ax2.contourf(gi, gj, Z, levels=15, cmap="viridis")
+        ax2.contour(gi, gj, Z, levels=15, colors="k", linewidths=0.4)
+        fig.colorbar(cs, ax=ax2, label=response)
+        ax2.set_xlabel(names[i]); ax2.set_ylabel(names[j])
+        others = ", ".join(f"{names[m]} = {centre[m]:.4g}" for m in range(k) if m not in (i, j))
+        fig.suptitle(f"{response} over {names[i]} and {names[j]} ({others})", fontsize=10)
+        paths.append(_save(fig, Path(out_dir) / f"surface_{names[i]}_{names[j]}.png"))
+    return paths
+
+
+def diagnostic_plots(model, X, y, out_dir, *, response="response") -> list[Path]:
+    """Predicted vs actual, and residuals vs predicted."""
+    pred = model.predict(X)
+    resid = np.asarray(y) - pred
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    lo, hi = min(pred.min(), np.min(y)), max(pred.max(), np.max(y))
+    axes[0].plot(pred, y, "o")
+    axes[0].plot([lo, hi], [lo, hi], "k--", lw=1)
+    axes[0].set_xlabel(f"predicted {response}"); axes[0].set_ylabel(f"actual {response}")
+    axes[1].plot(pred, resid, "o")
+    axes[1].axhline(0, color="k", lw=1)
+    axes[1].set_xlabel(f"predicted {response}"); axes[1].set_ylabel("residual")
+    return [_save(fig, Path(out_dir) / "predicted_vs_actual.png")]

@@ -1,0 +1,95 @@
+"""Single-factor calibration: curve fitting and inversion, and recovery of a known synthetic truth."""
+import math
+
+import numpy as np
+import pytest
+
+from beans import BeanSpec, ContactPair, ContactParams
+from calibration.cli import main
+from calibration.single_factor import calibrate_steel, fit_quadratic, invert_quadratic
+from calibration.sweep import RunCache
+from rigs import DropRig, RollRig, SlideRig
+
+
+def test_fit_quadratic_recovers_paper_eq8():
+    x = np.linspace(0.3, 0.6, 7)
+    coeffs, r2 = fit_quadratic(x, 332.952 * x ** 2 + 14.9 * x - 1.827)
+    assert coeffs == pytest.approx([332.952, 14.9, -1.827], rel=1e-9) and r2 == pytest.approx(1.0)
+
+
+def test_invert_paper_eq8_and_eq11():
+    # The paper: 71 mm into eq. (8) gives 0.445 (exactly 0.4458: the paper truncates, hence 0.001);
+    # 237.2 mm into eq. (11) gives 0.091 (0.09102).
+    value, status, _ = invert_quadratic([332.952, 14.9, -1.827], 71.0, 0.3, 0.6)
+    assert status == "ok" and value == pytest.approx(0.445, abs=0.001)
+    value, status, _ = invert_quadratic([28350, -8441.86, 770.72], 237.2, 0.06, 0.12)
+    # eq. (11) turns at 0.149, outside [0.06, 0.12]: monotonic there, one root.
+    assert status == "ok" and value == pytest.approx(0.091, abs=0.0005)
+
+
+def test_invert_reports_outside_with_a_range():
+    value, status, message = invert_quadratic([332.952, 14.9, -1.827], 200.0, 0.3, 0.6)
+    assert value is None and status == "outside" and "try the range" in message
+
+
+def test_invert_reports_a_turning_curve():
+    value, status, message = invert_quadratic([-100.0, 90.0, 0.0], 19.0, 0.2, 0.8)  # turns at 0.45
+    assert value is None and status == "not_monotonic" and "0.45" in message
+
+
+def test_recovers_a_known_synthetic_truth():
+    """Measurements simulated with known parameters, then calibrated: the truth must come back.
+
+    A one-sphere bean keeps every rig deterministic, so the tolerances are those of the quadratic
+    curves alone (4 levels over each range): the drop's e^2 H is exactly quadratic, the slide's atan(mu)
+    and the roll's ~1/mu_r are not, hence 0.01 on restitution and friction and 3 % on rolling friction.
+    """
+    sphere = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
+    truth = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.4, 0.05))
+    measured = {
+        "rebound_mm": DropRig(bean=sphere, drop_height_mm=100.0).run(truth, seed=7).values["rebound_mm"],
+        "slide_angle_deg": SlideRig(bean=sphere, start_angle_deg=15.0).run(truth, seed=7).values["slide_angle_deg"],
+        "roll_distance_mm": RollRig(bean=sphere).run(truth, seed=7).values["roll_distance_mm"],
+    }
+    data = {"bean": {"size": {"length_mm": 6.0, "width_mm": 6.0, "thickness_mm": 6.0}, "n_spheres": 1},
+            "bench": {"drop": {"drop_height_mm": 100.0, "rebound_mm": measured["rebound_mm"]},
+                      "slide": {"slide_angle_deg": measured["slide_angle_deg"]},
+                      "roll": {"incline_deg": 30.0, "release_mm": 50.0,
+                               "roll_distance_mm": measured["roll_distance_mm"]}}}
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as tmp:
+        result = calibrate_steel(
+            data, cache=RunCache(Path(tmp)), jobs=1, progress=False,
+            rig_overrides={"slide": {"start_angle_deg": 15.0}},
+            steps_override={"bean_steel.restitution": {"levels": 4, "repeats": 1},
+                            "bean_steel.static_friction": {"levels": 4, "repeats": 1},
+                            "bean_steel.rolling_friction": {"levels": 4, "repeats": 1, "low": 0.04, "high": 0.06}})
+    p = result["params"]
+    assert all(s["status"] == "ok" for s in result["steps"])
+    assert p["bean_steel.restitution"] == pytest.approx(0.5, abs=0.01)
+    assert p["bean_steel.static_friction"] == pytest.approx(0.4, abs=0.01)
+    assert p["bean_steel.rolling_friction"] == pytest.approx(0.05, rel=0.03)
+    assert all(s["relative_error"] < 0.02 for s in result["steps"])
+
+
+def test_outside_range_is_flagged_not_extrapolated(tmp_path):
+    sphere = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
+    data = {"bean": {"size": {"length_mm": 6.0, "width_mm": 6.0, "thickness_mm": 6.0}, "n_spheres": 1},
+            "bench": {"drop": {"drop_height_mm": 100.0, "rebound_mm": 90.0},  # needs e ~ 0.95
+                      "slide": {"slide_angle_deg": 24.0}, "roll": {"incline_deg": 30, "release_mm": 50,
+                                                                   "roll_distance_mm": 200}}}
+    result = calibrate_steel(data, cache=RunCache(tmp_path), jobs=1, progress=False,
+                             only=("bean_steel.restitution",),
+                             steps_override={"bean_steel.restitution": {"levels": 3, "repeats": 1}})
+    step = result["steps"][0]
+    assert step["status"] == "outside" and step["value"] is None and "try the range" in step["message"]
+    assert step["value_used"] == pytest.approx(0.6)  # the closest level, flagged, not an extrapolation
+
+
+def test_calibrate_cli_rejects_bad_experiment(tmp_path, capsys):
+    bad = tmp_path / "exp.toml"
+    bad.write_text("[bench.drop]\ndrop_height_mm = 360\n")
+    assert main(["calibrate", "steel", str(bad), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "bench.drop.rebound_mm" in capsys.readouterr().err
+    assert main(["calibrate", "steel", str(tmp_path / "none.toml"), "--no-progress"]) == 2

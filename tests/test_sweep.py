@@ -1,0 +1,115 @@
+"""The sweep runner: cache, resume, parallel and Dask equality, CLI errors."""
+import csv
+import json
+
+import pytest
+
+from beans import BeanSpec, ContactPair, ContactParams
+from calibration.cli import main
+from calibration.sweep import RunCache, grid_specs, parse_vary, run_sweep
+from rigs import DropRig
+
+SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
+PARAMS = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.4, 0.0, 0.0))
+
+
+def _specs():
+    rig = DropRig(bean=SPHERE, drop_height_mm=50.0)
+    return grid_specs(rig, PARAMS, [{"bean_steel.restitution": e} for e in (0.3, 0.5, 0.7)], repeats=2)
+
+
+class _Interrupt(Exception):
+    pass
+
+
+def test_resume_after_interruption_recomputes_nothing(tmp_path):
+    specs = _specs()
+    cache = RunCache(tmp_path / "cache")
+    out = tmp_path / "runs.csv"
+
+    def stop_after_two(i, obs, seen=[]):
+        seen.append(i)
+        if len(seen) == 2:
+            raise _Interrupt()
+
+    with pytest.raises(_Interrupt):
+        run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False, on_result=stop_after_two)
+    # The two finished runs reached the results file as they finished.
+    with open(out) as fh:
+        assert len(list(csv.DictReader(fh))) == 2
+    resumed = run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False)
+    assert (resumed.computed, resumed.cached) == (4, 2)
+    again = run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False)
+    assert (again.computed, again.cached) == (0, 6)
+    assert again.observations == resumed.observations
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 6 and [int(r["point"]) for r in rows] == [0, 0, 1, 1, 2, 2]
+    assert all(r["status"] == "ok" and r["bean_steel.restitution"] for r in rows)
+
+
+def test_one_and_two_jobs_give_identical_results(tmp_path):
+    specs = _specs()
+    one = run_sweep(specs, cache=RunCache(tmp_path / "a"), jobs=1, progress=False)
+    two = run_sweep(specs, cache=RunCache(tmp_path / "b"), jobs=2, progress=False)
+    assert [o["values"] for o in one.observations] == [o["values"] for o in two.observations]
+
+
+def test_dask_cluster_equals_local(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    specs = _specs()[:4]
+    local = run_sweep(specs, cache=RunCache(tmp_path / "local"), jobs=1, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        remote = run_sweep(specs, cache=RunCache(tmp_path / "dask"), scheduler=cluster.scheduler_address,
+                           progress=False)
+    assert remote.computed == 4
+    assert [o["values"] for o in remote.observations] == [o["values"] for o in local.observations]
+
+
+def test_failed_runs_are_recorded_and_counted(tmp_path):
+    from rigs import RollRig
+    rig = RollRig(max_time_s=0.2)  # too short: every run is "still moving"
+    specs = grid_specs(rig, ContactParams(ContactPair(0.5, 0, 0), ContactPair(0.445, 0.45, 0.06)), [{}], repeats=1)
+    result = run_sweep(specs, cache=RunCache(tmp_path / "c"), out_csv=tmp_path / "f.csv", jobs=1, progress=False)
+    assert result.failed == 1 and "still moving" in next(iter(result.failure_reasons()))
+    row = next(csv.DictReader(open(tmp_path / "f.csv")))
+    assert row["status"] == "failed" and row["roll_distance_mm"] == ""
+
+
+@pytest.mark.parametrize("spec,needle", [
+    ("bean_steel.restitution=0.3:0.6", "expected KEY=LO:HI:N"),
+    ("bean_steel.restitution=0.3:0.6:x", "N must be an integer"),
+    ("bean_steel.restitution=a:0.6:3", "LO and HI must be numbers"),
+    ("bean_steel.restitution=0.6:0.3:3", "must not be below LO"),
+    ("bean_steel.restitution=0.3:0.6:0", "N must be an integer >= 1"),
+])
+def test_parse_vary_errors(spec, needle):
+    with pytest.raises(ValueError, match=needle):
+        parse_vary(spec)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--vary", "bean_steel.restitution=0.3:0.6"], "expected KEY=LO:HI:N"),
+    (["--vary", "bean_steel.stickiness=0.3:0.6:3"], "unknown key"),
+    (["--vary", "bean_steel.restitution=0.0:0.6:3"], "bean_steel.restitution = 0.0"),
+    (["--vary", "drop_height_mm=1:400:2"], "drop_height_mm"),
+])
+def test_sweep_cli_bad_vary_exits_2(args, needle, tmp_path, capsys):
+    assert main(["sweep", "drop", *args, "--out", str(tmp_path / "x.csv"), "--no-progress"]) == 2
+    assert needle in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_sweep_cli_grid_and_json(tmp_path, capsys):
+    out = tmp_path / "grid.csv"
+    args = ["sweep", "drop", "--vary", "bean_steel.restitution=0.3:0.5:2", "--vary", "drop_height_mm=50:100:2",
+            "--set", "bean.n_spheres=1", "--set", "bean.length_mm=6", "--set", "bean.width_mm=6",
+            "--set", "bean.thickness_mm=6", "--repeats", "1", "--jobs", "1", "--out", str(out), "--json",
+            "--no-progress"]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["runs"] == 4 and len(summary["points"]) == 4 and summary["failed"] == 0
+    # A sphere rebounds to e^2 H: the grid's corners prove both keys were applied.
+    corner = next(p for p in summary["points"] if p["values"] == {"bean_steel.restitution": 0.5, "drop_height_mm": 100.0})
+    assert corner["rebound_mm"]["mean"] == pytest.approx(25.0, rel=0.02)
