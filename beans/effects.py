@@ -79,15 +79,16 @@ def _contacts_with_steel(world, bean) -> list:
 
 class VelocityDependentRestitution(Effect):
     name = "velocity_dependent_restitution"
-    summary = "restitution falls with impact speed: e(v) = e0 (v / v_ref)^-k"
+    summary = "restitution falls with impact speed above v_ref: e(v) = e0 min(1, (v / v_ref)^-k)"
     explanation = (
         "Real seeds are not perfectly elastic: the harder they hit, the more of the impact goes into plastic "
         "deformation of the seed coat and cotyledons, so the coefficient of restitution falls as the impact "
         "speed rises (for elastic-plastic spheres e ~ v^-1/4). A constant-restitution model then overestimates "
         "rebounds from large heights and underestimates them from small ones. Signature in the bench tests: in the "
         "drop test the rebound ratio H2/H1 falls with drop height while the base model's stays flat; slide and "
-        "roll tests barely change. Here the bean's restitution is scaled before each step by (v / v_ref)^-k with v "
-        "its current speed, which is the impact speed at the step of impact.")
+        "roll tests barely change. Here the bean's restitution is scaled before each step by min(1, (v / v_ref)^-k) "
+        "with v its current speed, which is the impact speed at the step of impact: below v_ref (the yield speed "
+        "of the elastic-plastic picture) the base restitution applies unchanged.")
     reference = ("C. Thornton, Z. Ning (1998) A theoretical model for the stick/bounce behaviour of adhesive, "
                  "elastic-plastic spheres. Powder Technology 99, 154-162; Y. Kuwabara, K. Kono (1987) Jpn. J. Appl. "
                  "Phys. 26, 1230.")
@@ -103,8 +104,8 @@ class VelocityDependentRestitution(Effect):
         for bean in world.beans:
             lin = c.getBaseVelocity(bean.body)[0]
             v = max(math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2), 1e-3)
-            scale = (v / v_ref) ** (-k)
-            e = min(bean.restitution * scale, 1.0 / max(world.steel_restitution, 1e-9))
+            scale = min(1.0, (v / v_ref) ** (-k))
+            e = bean.restitution * scale
             c.changeDynamics(bean.body, -1, restitution=e)
 
 
@@ -121,7 +122,7 @@ class ViscousRollingResistance(Effect):
     reference = ("J. Ai, J.-F. Chen, J. M. Rotter, J. Y. Ooi (2011) Assessment of rolling resistance models in "
                  "discrete element simulations. Powder Technology 206, 269-282 (model C, viscous).")
     parameters = {
-        "beta_1_s": EffectParameter("1/s", 0.0, 200.0, 20.0, "viscous rolling damping rate (0: off)"),
+        "beta_1_s": EffectParameter("1/s", 0.0, 10.0, 1.0, "viscous rolling damping rate (0: off; 1/s shortens a 50 mm-release roll by about 40 %)"),
     }
     strength = "beta_1_s"
 
@@ -147,7 +148,8 @@ class AirDrag(Effect):
         "other loss is being absorbed. A is the frontal area of the bean's equivalent sphere.")
     reference = "R. Clift, J. R. Grace, M. E. Weber (1978) Bubbles, Drops, and Particles. Academic Press (sphere drag)."
     parameters = {
-        "cd": EffectParameter("dimensionless", 0.0, 5.0, 0.47, "drag coefficient (0: off; 0.47 a sphere)"),
+        "cd": EffectParameter("dimensionless", 0.0, 1.2, 0.47,
+                              "drag coefficient (0: off; 0.47 a sphere, 1.2 about a flat plate broadside: the physical limit)"),
         "air_density_kg_m3": EffectParameter("kg/m^3", 0.5, 1.5, 1.2, "air density"),
     }
     strength = "cd"

@@ -84,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
     steel.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
     steel.add_argument("--json", action="store_true", help="print the result as JSON")
     steel.add_argument("--no-progress", action="store_true", help="no progress bars")
+    steel.add_argument("--with-effect", default=None, metavar="NAME[:KEY=VALUE,...]",
+                       help="calibrate with this effect active (its parameters as given, defaults otherwise)")
+    steel.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
+                       help="load user-defined effects from a Python file")
     steel.set_defaults(handler=cmd_calibrate_steel)
 
     rsm = sub.add_parser("rsm", help="response-surface statistics on design tables")
@@ -98,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--json", action="store_true", help="print coefficients, coded coefficients and ANOVA as JSON")
     fit.add_argument("--plots", metavar="DIR", help="write surface/contour and diagnostic PNGs here")
     fit.set_defaults(handler=cmd_rsm_fit)
+
+    from calibration.commands_lab import add_parsers
+    add_parsers(sub, UsageError, _keys_epilog)
 
     bean = sub.add_parser("bean", help="fit the sphere clump to the bean and report its quality",
                           description="Fit N spheres to the bean (paper's mean size unless set) and report "
@@ -198,10 +205,19 @@ def cmd_calibrate_steel(args) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs = {args.jobs}: must be >= 1")
     try:
+        from calibration.workflow import load_effect_modules, parse_effect
+        load_effect_modules(args.effect_module)
+        effect_values = None
+        if args.with_effect:
+            from beans.effects import REGISTRY
+            name, values = parse_effect(args.with_effect)
+            cls = REGISTRY.get(name)
+            effect_values = {f"effects.{name}.{k}": values.get(k, p.default) for k, p in cls.parameters.items()}
         data = load_experiment(args.experiment)
         out = Path(args.out)
         result = calibrate_steel(data, cache=RunCache(out / "cache"), out_dir=out, jobs=args.jobs,
-                                 scheduler=args.scheduler, progress=not args.no_progress)
+                                 scheduler=args.scheduler, progress=not args.no_progress,
+                                 effect_values=effect_values)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     result["experiment"] = args.experiment or "embedded paper data (assets/paper.toml)"

@@ -116,12 +116,14 @@ RIG_CLASSES = {"drop": DropRig, "slide": SlideRig, "roll": RollRig}
 
 def calibrate_steel(data: dict, *, cache: RunCache, out_dir=None, jobs=None, scheduler=None, progress=True,
                     rig_overrides: dict | None = None, steps_override: dict | None = None,
-                    only: tuple[str, ...] | None = None) -> dict:
+                    only: tuple[str, ...] | None = None, effect_values: dict | None = None) -> dict:
     """Run the three steps in order and return the result (JSON-ready).
 
     rig_overrides : {"drop": {...setup...}, ...} extra setup per rig (tests use smaller settings).
     steps_override : {"bean_steel.restitution": {"levels": 4, "repeats": 3, "low": .., "high": ..}, ...}.
     only : run just these parameters' steps (the others keep their zero / default values).
+    effect_values : dotted effect keys (effects.NAME.KEY) active in every run, for calibrating the base
+        parameters with an effect added.
     """
     bean = experiment_bean(data)
     found: dict[str, float] = {}
@@ -139,7 +141,8 @@ def calibrate_steel(data: dict, *, cache: RunCache, out_dir=None, jobs=None, sch
         rig = RIG_CLASSES[definition["kind"]](bean=bean, **setup)
         # What is not yet calibrated and cannot matter is zero (the paper's practice); found values are fixed.
         base_values = {**zero, "bean_steel.restitution": 0.5, **found}
-        base = ContactParams(bean_bean=UNUSED_BEAN_BEAN, bean_steel=ContactPair(0.5, 0.0, 0.0)).with_values(base_values)
+        base = ContactParams(bean_bean=UNUSED_BEAN_BEAN, bean_steel=ContactPair(0.5, 0.0, 0.0)).with_values(
+            {**base_values, **(effect_values or {})})
         levels_x = np.linspace(low, high, levels)
         specs = grid_specs(rig, base, [{key: float(x)} for x in levels_x], repeats)
         sweep = run_sweep(specs, cache=cache, jobs=jobs, scheduler=scheduler, progress=progress,
@@ -185,4 +188,4 @@ def calibrate_steel(data: dict, *, cache: RunCache, out_dir=None, jobs=None, sch
             "fixed_params": {k: v for k, v in base.as_dict().items() if k != key},
             "setup": rig.setup(), "paper": definition["paper"],
         })
-    return {"params": dict(found), "steps": steps_out}
+    return {"params": {**found, **(effect_values or {})}, "steps": steps_out}

@@ -30,6 +30,18 @@ from beans.effects import build_effects
 from rigs.world import World, WorldSettings
 
 
+def _min_support_m(model) -> float:
+    """Smallest distance from the centre of mass to the clump's lowest point over 4000 directions, m."""
+    n = 4000
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    theta = np.pi * (1 + 5 ** 0.5) * i
+    dirs = np.column_stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)])
+    support = (dirs @ model.centres_m.T + model.radii_m[None, :]).max(axis=1)
+    # A sampled minimum can only overestimate the true one: subtract the sampling's worst case (about 1 %).
+    return float(support.min()) * 0.99
+
+
 @dataclass(frozen=True)
 class DropRig(Rig):
     """Free-fall rebound test.
@@ -102,6 +114,11 @@ class DropRig(Rig):
 
             _, _, energy0 = lowest_and_energy()
             check_energy = not any(e.adds_energy for e in world.effects)
+            # Early end: with energy not rising, the lowest point can never again rise above
+            # E / (m g) - r_min (all energy as height of the centre of mass, minus the smallest distance from the
+            # centre of mass to the lowest point over all orientations); once that is below the best rise so far,
+            # nothing later can beat it.
+            r_min = _min_support_m(model) - 1e-6
             fall_time = math.sqrt(2 * (h1 + jitter) / g)
             max_steps = int((fall_time + 2 * math.sqrt(2 * h1 / g) + 0.1) / dt)
             first_contact_step = None
@@ -126,6 +143,8 @@ class DropRig(Rig):
                     continue
                 best = max(best, low)
                 if step >= end_step:
+                    break
+                if check_energy and energy / (mass * g) - r_min < best:
                     break
             if first_contact_step is None:
                 raise SimulationFailure("the bean never touched the plate")

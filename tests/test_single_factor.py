@@ -93,3 +93,19 @@ def test_calibrate_cli_rejects_bad_experiment(tmp_path, capsys):
     assert main(["calibrate", "steel", str(bad), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert "bench.drop.rebound_mm" in capsys.readouterr().err
     assert main(["calibrate", "steel", str(tmp_path / "none.toml"), "--no-progress"]) == 2
+
+
+def test_calibrate_with_an_effect_active(tmp_path):
+    """With restitution falling with impact speed, the same rebound needs a higher base restitution."""
+    sphere = {"bean": {"size": {"length_mm": 6.0, "width_mm": 6.0, "thickness_mm": 6.0}, "n_spheres": 1},
+              "bench": {"drop": {"drop_height_mm": 360.0, "rebound_mm": 71.0}, "slide": {"slide_angle_deg": 24.0},
+                        "roll": {"incline_deg": 30, "release_mm": 50, "roll_distance_mm": 200}}}
+    kw = dict(cache=RunCache(tmp_path), jobs=1, progress=False, only=("bean_steel.restitution",),
+              steps_override={"bean_steel.restitution": {"levels": 4, "repeats": 1}})
+    plain = calibrate_steel(sphere, **kw)["params"]["bean_steel.restitution"]
+    effect = {"effects.velocity_dependent_restitution.k": 0.25, "effects.velocity_dependent_restitution.v_ref_m_s": 1.0}
+    result = calibrate_steel(sphere, effect_values=effect, **kw)
+    assert plain == pytest.approx(math.sqrt(71 / 360), abs=0.01)  # a sphere: e = sqrt(H2 / H1)
+    # e(v) = e0 (v / 1 m/s)^-0.25 at v = sqrt(2 g 0.36) = 2.66 m/s: e0 = 0.444 x 2.66^0.25 = 0.569.
+    assert result["params"]["bean_steel.restitution"] == pytest.approx(0.444 * 2.66 ** 0.25, abs=0.015)
+    assert result["params"]["effects.velocity_dependent_restitution.k"] == 0.25

@@ -1,0 +1,295 @@
+"""Diagnose which physical effect the base model lacks, by recalibration and held-out prediction.
+
+For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
+from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
+are recalibrated on the measurements. To keep that affordable each measured condition gets an emulator: a
+Gaussian process (scikit-learn) fitted to simulations on a small grid over the model's own parameters of that
+rig (1-D for the base model, 2-D with an effect). Calibration then minimises the chi-square of the emulated
+means against the measured means (measured standard error plus the emulator's variance plus a 1 % floor).
+
+Held-out error: leave-one-condition-out over every rig with at least three conditions: calibrate on the others,
+predict the one left out, RMS of the relative errors. Information criteria come from the fit to all conditions:
+BIC = chi2 + k ln n; an effect is nested in the base model at zero strength, a boundary of its range, so the
+likelihood-ratio statistic LR = chi2_base - chi2_effect is referred to the mixture 1/2 chi2_0 + 1/2 chi2_1
+(Self & Liang 1987): p = 1/2 P(chi2_1 > LR).
+
+Verdicts: ``none`` (the base model's chi-square is consistent with noise, p > 0.01, and no candidate is
+decisive); ``effect`` (one candidate cuts the held-out error by at least 30 % with p < 0.01 and clearly beats
+the next: its held-out error at most 2/3 of the runner-up's); ``ambiguous`` (several do, about equally: extra
+conditions that tell them apart are recommended); ``unexplained`` (the base model fails and no candidate removes
+the failure).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize, stats
+
+from beans import ContactParams
+from beans.effects import REGISTRY
+from calibration.measurements import Condition, MeasurementSet
+from calibration.simulate import simulate_conditions
+
+RIG_PARAMETER = {"drop": "bean_steel.restitution", "slide": "bean_steel.static_friction",
+                 "roll": "bean_steel.rolling_friction"}
+POSITIVE = {"rebound_mm", "roll_distance_mm"}  # emulated on a log scale
+FLOOR = 0.01  # relative floor on every condition's uncertainty (emulator and engine residue)
+MIN_HELDOUT_CONDITIONS = 3
+
+
+def parameter_bounds(key: str, value: float) -> tuple[float, float]:
+    """The window a recalibration may move a base parameter in."""
+    if key.endswith("restitution"):
+        return max(0.05, 0.5 * value), min(1.0, 1.5 * value)
+    if key.endswith("static_friction"):
+        return 0.6 * value, 1.6 * value
+    return 0.4 * value, 2.5 * value
+
+
+@dataclass
+class ModelSpec:
+    """The base model (effect None) or the base model plus one effect, with the parameters to calibrate."""
+
+    effect: str | None
+    effect_values: dict  # the effect's fixed parameters (its strength is calibrated)
+
+    @property
+    def strength_key(self) -> str | None:
+        return None if self.effect is None else f"effects.{self.effect}.{REGISTRY.get(self.effect).strength}"
+
+
+class ConditionEmulator:
+    """GP emulator of one condition's observable over the model's parameters for that rig (unit cube inputs)."""
+
+    def __init__(self, names, bounds, transform_log: bool, seed: int):
+        self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
+
+    def _unit(self, theta):
+        return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
+
+    def fit(self, thetas, values):
+        from sklearn.gaussian_process import GaussianProcessRegressor
+        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+        X = self._unit(thetas)
+        y = np.log(values) if self.log else np.asarray(values, float)
+        d = X.shape[1]
+        kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0)) + WhiteKernel(1e-4, (1e-9, 1e-1))
+        self.gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=2, random_state=self.seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self.gp.fit(X, y)
+        return self
+
+    def predict(self, theta):
+        """(mean, variance) in the transformed scale."""
+        m, s = self.gp.predict(self._unit(theta)[None, :], return_std=True)
+        return float(m[0]), float(s[0]) ** 2
+
+    def natural(self, value):
+        return math.exp(value) if self.log else value
+
+
+def _design(bounds, per_axis, strength_axis=None):
+    """A full grid; the effect-strength axis (if any) spaced quadratically from 0, where a nested effect's
+    interesting values are (a weak effect is the common case, and the response is most curved there)."""
+    axes = [np.linspace(lo, hi, per_axis) for lo, hi in bounds]
+    if strength_axis is not None:
+        lo, hi = bounds[strength_axis]
+        axes[strength_axis] = lo + (hi - lo) * np.linspace(0, 1, per_axis) ** 2
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(bounds), -1).T
+
+
+def _measured(values, log):
+    v = np.log(values) if log else np.asarray(values, float)
+    mean = float(v.mean())
+    se = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
+    return mean, se
+
+
+class Diagnosis:
+    """Runs the simulations for the emulators of every model and scores the models."""
+
+    def __init__(self, measurements: MeasurementSet, base: ContactParams, *, cache, repeats=2, per_axis=5,
+                 seed=0, jobs=None, scheduler=None, setup_overrides=None, progress=False):
+        self.meas, self.base, self.cache = measurements, base.without_effects(), cache
+        self.repeats, self.per_axis, self.seed, self.jobs, self.scheduler = repeats, per_axis, seed, jobs, scheduler
+        self.setup_overrides, self.progress = setup_overrides, progress
+        self.groups = list(measurements.groups.items())  # [((cond, obs), values)]
+        self.rigs = sorted({c.rig for (c, _), _ in self.groups})
+        unsupported = [r for r in self.rigs if r not in RIG_PARAMETER]
+        if unsupported:
+            raise ValueError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}")
+        self.base_keys = [RIG_PARAMETER[r] for r in self.rigs]
+        self.base_bounds = {k: parameter_bounds(k, self.base.get(k)) for k in self.base_keys}
+        counts = {r: sum(1 for (c, _), _ in self.groups if c.rig == r) for r in self.rigs}
+        self.heldout_rigs = [r for r, n in counts.items() if n >= MIN_HELDOUT_CONDITIONS]
+        if not self.heldout_rigs:
+            raise ValueError(f"diagnose needs at least {MIN_HELDOUT_CONDITIONS} conditions of one rig to hold some "
+                             f"out; got {counts}")
+
+    # -- emulators -------------------------------------------------------------------------------------
+    def _emulators(self, model: ModelSpec) -> dict:
+        """{(condition, observable): emulator}."""
+        emulators = {}
+        for rig in self.rigs:
+            names = [RIG_PARAMETER[rig]]
+            bounds = [self.base_bounds[RIG_PARAMETER[rig]]]
+            if model.effect is not None:
+                cls = REGISTRY.get(model.effect)
+                names.append(model.strength_key)
+                bounds.append((0.0, cls.parameters[cls.strength].high))
+            design = _design(bounds, self.per_axis if len(names) > 1 else 2 * self.per_axis - 1,
+                             strength_axis=1 if model.effect is not None else None)
+            conds = [c for (c, _), _ in self.groups if c.rig == rig]
+            runs_per_point = []
+            for theta in design:
+                values = dict(zip(names, theta))
+                if model.effect is not None:
+                    values.update({f"effects.{model.effect}.{k}": v for k, v in model.effect_values.items()})
+                params = self.base.with_values(values)
+                runs_per_point.append(simulate_conditions(
+                    conds, params, repeats=self.repeats, cache=self.cache, jobs=self.jobs, scheduler=self.scheduler,
+                    setup_overrides=self.setup_overrides, progress=self.progress))
+            for (cond, obs), _ in [g for g in self.groups if g[0][0].rig == rig]:
+                xs, ys = [], []
+                for theta, sims in zip(design, runs_per_point):
+                    for run in sims[cond]:
+                        if run["status"] == "ok" and (obs not in POSITIVE or run["values"][obs] > 0):
+                            xs.append(theta)
+                            ys.append(run["values"][obs])
+                if len(ys) < 3:
+                    raise RuntimeError(f"diagnose: too few successful runs to emulate {cond.label()}")
+                emulators[(cond, obs)] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(
+                    np.array(xs), np.array(ys))
+        return emulators
+
+    # -- calibration -----------------------------------------------------------------------------------
+    def _names_bounds(self, model):
+        names = list(self.base_keys)
+        bounds = [self.base_bounds[k] for k in names]
+        if model.effect is not None:
+            cls = REGISTRY.get(model.effect)
+            names.append(model.strength_key)
+            bounds.append((0.0, cls.parameters[cls.strength].high))
+        return names, np.asarray(bounds, float)
+
+    def _chi2(self, theta_all, names, emulators, use):
+        values = dict(zip(names, theta_all))
+        total = 0.0
+        for key, measured in self.groups:
+            if key not in use:
+                continue
+            emu = emulators[key]
+            m, var = emu.predict(np.array([values[n] for n in emu.names]))
+            y, se = _measured(measured, emu.log)
+            floor = FLOOR if emu.log else FLOOR * abs(y)
+            total += (m - y) ** 2 / (se ** 2 + var + floor ** 2)
+        return total
+
+    def _fit(self, model, emulators, use):
+        names, bounds = self._names_bounds(model)
+        rng = np.random.default_rng(self.seed)
+        starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
+                                          for _ in range(5)]
+        if model.effect is not None:  # also start from zero strength, where the base model lives
+            s = bounds.mean(axis=1).copy()
+            s[-1] = 0.0
+            starts.append(s)
+        best = None
+        for x0 in starts:
+            res = optimize.minimize(self._chi2, x0, args=(names, emulators, use), method="L-BFGS-B", bounds=bounds)
+            if best is None or res.fun < best.fun:
+                best = res
+        return dict(zip(names, map(float, best.x))), float(best.fun)
+
+    def _predict(self, emu, theta_values):
+        m, _ = emu.predict(np.array([theta_values[n] for n in emu.names]))
+        return emu.natural(m)
+
+    def influences(self, model: ModelSpec) -> bool:
+        """Whether the effect at full strength changes any measured condition at all (at the base values)."""
+        cls = REGISTRY.get(model.effect)
+        fixed = {f"effects.{model.effect}.{k}": v for k, v in model.effect_values.items()}
+        conds = [c for c in self.meas.conditions()]
+        off = simulate_conditions(conds, self.base, repeats=1, cache=self.cache, jobs=self.jobs,
+                                  scheduler=self.scheduler, setup_overrides=self.setup_overrides)
+        on = simulate_conditions(conds, self.base.with_values({**fixed, model.strength_key: cls.parameters[cls.strength].high}),
+                                 repeats=1, cache=self.cache, jobs=self.jobs, scheduler=self.scheduler,
+                                 setup_overrides=self.setup_overrides)
+        return any(a["values"] != b["values"] for c in conds for a, b in zip(off[c], on[c]))
+
+    def score(self, model: ModelSpec) -> dict:
+        emulators = self._emulators(model)
+        keys = [k for k, _ in self.groups]
+        theta, chi2 = self._fit(model, emulators, set(keys))
+        errors = []
+        per_condition = []
+        for key, measured in self.groups:
+            if key[0].rig not in self.heldout_rigs:
+                continue
+            emu = emulators[key]
+            theta_loo, _ = self._fit(model, emulators, set(keys) - {key})
+            pred = self._predict(emu, theta_loo)
+            mean = float(np.mean(measured))
+            errors.append((pred - mean) / mean)
+            per_condition.append({"condition": key[0].label(), "observable": key[1], "measured": mean,
+                                  "predicted_heldout": pred, "relative_error": (pred - mean) / mean})
+        n, k = len(keys), len(theta)
+        params = self.base.with_values(theta)
+        if model.effect is not None:
+            params = params.with_values({f"effects.{model.effect}.{kk}": v for kk, v in model.effect_values.items()})
+        return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2, "n": n, "k": k,
+                "bic": chi2 + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
+                "heldout": per_condition}
+
+
+def diagnose(measurements: MeasurementSet, base: ContactParams, candidates: list[str], *, cache, repeats=2,
+             per_axis=5, seed=0, jobs=None, scheduler=None, setup_overrides=None, progress=False) -> dict:
+    """Rank candidate effects by held-out error; see the module docstring for the method and the verdicts."""
+    for name in candidates:
+        REGISTRY.get(name)
+    d = Diagnosis(measurements, base, cache=cache, repeats=repeats, per_axis=per_axis, seed=seed, jobs=jobs,
+                  scheduler=scheduler, setup_overrides=setup_overrides, progress=progress)
+    base_score = d.score(ModelSpec(None, {}))
+    dof = max(base_score["n"] - base_score["k"], 1)
+    base_p = float(stats.chi2.sf(base_score["chi2"], dof))
+    ranking = []
+    for name in candidates:
+        cls = REGISTRY.get(name)
+        fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
+        spec = ModelSpec(name, fixed)
+        if not d.influences(spec):
+            # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
+            # and the extra parameter costs ln n in BIC. No emulator is needed.
+            ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
+                            "heldout_error": base_score["heldout_error"], "delta_bic": math.log(base_score["n"]),
+                            "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
+                            "reduction": 0.0, "note": "no influence on the measured conditions even at full strength"})
+            continue
+        s = d.score(spec)
+        lr = max(base_score["chi2"] - s["chi2"], 0.0)
+        p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
+        ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
+                        "heldout_error": s["heldout_error"], "delta_bic": s["bic"] - base_score["bic"],
+                        "p_value": p_value, "chi2": s["chi2"], "heldout": s["heldout"],
+                        "reduction": 1 - s["heldout_error"] / base_score["heldout_error"]
+                        if base_score["heldout_error"] > 0 else 0.0})
+    ranking.sort(key=lambda r: r["heldout_error"])
+    explaining = [r for r in ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01]
+    if base_p > 0.01 and not any(r["reduction"] >= 0.5 and r["p_value"] < 0.001 for r in ranking):
+        verdict, best = "none", None
+    elif not explaining:
+        verdict, best = "unexplained", None
+    elif len(explaining) == 1 or explaining[0]["heldout_error"] <= (2 / 3) * explaining[1]["heldout_error"]:
+        verdict, best = "effect", explaining[0]["effect"]
+    else:
+        verdict, best = "ambiguous", None
+    return {"verdict": verdict, "best": best, "ranking": ranking,
+            "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
+                     "heldout_error": base_score["heldout_error"], "heldout": base_score["heldout"]},
+            "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
+            "settings": {"repeats": repeats, "per_axis": per_axis, "seed": seed,
+                         "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

@@ -1,0 +1,64 @@
+"""The virtual lab: synthetic bench measurements simulated with a hidden effect (or none) and bench-like noise.
+
+Noise model (per replicate): heights and distances (rebound_mm, roll_distance_mm) are multiplied by a
+log-normal factor exp(N(0, s)) with s the log standard deviation, because their scatter grows with their size;
+angles (slide_angle_deg, repose_deg) get additive Gaussian noise of s degrees. Each replicate is a separate
+simulated run (its own seed, hence its own release orientation) plus that noise. The lab's seeds start at
+100000 + 1000 x seed, disjoint from the seeds that compare and diagnose simulate with.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from beans import ContactParams
+from calibration.measurements import MEASURED_OBSERVABLES, Condition
+from calibration.simulate import simulate_conditions
+
+DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5}
+MULTIPLICATIVE = {"rebound_mm", "roll_distance_mm"}
+
+
+def parse_noise(text: str | None) -> dict[str, float]:
+    """``OBS=S,OBS=S`` over the defaults; errors name the entry."""
+    noise = dict(DEFAULT_NOISE)
+    if not text:
+        return noise
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in DEFAULT_NOISE:
+            raise ValueError(f"--noise {item!r}: expected OBS=S with OBS one of {', '.join(DEFAULT_NOISE)}")
+        try:
+            s = float(value)
+        except ValueError:
+            raise ValueError(f"--noise {item!r}: S must be a number") from None
+        if not 0 <= s <= 2:
+            raise ValueError(f"--noise {item!r}: S must lie in [0, 2]")
+        noise[key] = s
+    return noise
+
+
+def fake_lab(params: ContactParams, conditions: list[Condition], *, repeats: int, noise: dict, seed: int, cache,
+             jobs=None, setup_overrides=None, progress=False) -> tuple[list[dict], int]:
+    """Measurement rows (tidy format, no mention of the effect) and the number of failed runs left out."""
+    if repeats < 1:
+        raise ValueError(f"--repeats = {repeats}: must be >= 1")
+    simulated = simulate_conditions(conditions, params, repeats=repeats, cache=cache, jobs=jobs,
+                                    first_seed=100_000 + 1000 * seed, setup_overrides=setup_overrides,
+                                    progress=progress)
+    rng = np.random.default_rng(seed)
+    rows, failed = [], 0
+    for cond in conditions:
+        for obs_name in MEASURED_OBSERVABLES[cond.rig]:
+            replicate = 0
+            for run in simulated[cond]:
+                if run["status"] != "ok":
+                    failed += 1
+                    continue
+                value = run["values"][obs_name]
+                s = noise[obs_name]
+                value = value * float(np.exp(rng.normal(0, s))) if obs_name in MULTIPLICATIVE else value + float(rng.normal(0, s))
+                replicate += 1
+                rows.append({"rig": cond.rig, "observable": obs_name, "value": round(value, 4),
+                             "replicate": replicate, **cond.as_dict()})
+    return rows, failed

@@ -1,0 +1,105 @@
+"""Effects: zero strength is the base model, bounds are enforced, users can add their own."""
+import json
+import textwrap
+
+import pytest
+
+from beans import BeanSpec, ContactPair, ContactParams
+from beans.effects import REGISTRY
+from calibration.cli import main
+from rigs import DropRig, RollRig, SlideRig
+
+SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
+BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
+
+
+@pytest.mark.parametrize("name", REGISTRY.names())
+def test_zero_strength_is_identical_to_the_base_model(name):
+    cls = REGISTRY.get(name)
+    off = BASE.with_values({f"effects.{name}.{cls.strength}": 0.0})
+    on = BASE.with_values({f"effects.{name}.{cls.strength}": cls.parameters[cls.strength].high})
+    for rig in (DropRig(bean=SPHERE, drop_height_mm=100.0), RollRig(bean=SPHERE, release_mm=20.0)):
+        assert rig.run(off, seed=1).values == rig.run(BASE, seed=1).values
+        assert rig.run(on, seed=1).ok
+
+
+def test_effects_change_what_their_signature_says():
+    vdr = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    low, high = (DropRig(bean=SPHERE, drop_height_mm=h) for h in (100.0, 700.0))
+    # Base: the rebound ratio is flat (e^2); with e ~ v^-k it falls by (7)^-k = 0.61 between 100 and 700 mm.
+    ratio = lambda rig, p: rig.run(p, seed=0).values["rebound_mm"] / rig.drop_height_mm
+    assert ratio(high, BASE) / ratio(low, BASE) == pytest.approx(1.0, abs=0.01)
+    assert ratio(high, vdr) / ratio(low, vdr) == pytest.approx(7 ** -0.25, rel=0.05)
+    visc = BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
+    roll = RollRig(bean=SPHERE, time_step_s=2.5e-4)
+    assert roll.run(visc, seed=0).values["roll_distance_mm"] < 0.8 * roll.run(BASE, seed=0).values["roll_distance_mm"]
+    sticky = BASE.with_values({"effects.cohesion.strength": 1.0})
+    slide = SlideRig(bean=SPHERE, start_angle_deg=20.0)
+    assert slide.run(sticky, seed=0).values["slide_angle_deg"] > slide.run(BASE, seed=0).values["slide_angle_deg"] + 2
+
+
+def test_bounds_and_names_are_checked():
+    with pytest.raises(ValueError, match=r"effects.air_drag.cd = 9.0: must lie in \[0.0, 1.2\]"):
+        BASE.with_values({"effects.air_drag.cd": 9.0})
+    with pytest.raises(ValueError, match="unknown effect 'magic'"):
+        BASE.with_values({"effects.magic.k": 1.0})
+    with pytest.raises(ValueError, match="no parameter 'q'"):
+        BASE.with_values({"effects.air_drag.q": 1.0})
+
+
+def test_catalogue_lists_parameters_with_units_and_bounds(capsys):
+    assert main(["effects", "--json"]) == 0
+    cat = {e["name"]: e for e in json.loads(capsys.readouterr().out)["effects"]}
+    assert {"velocity_dependent_restitution", "viscous_rolling_resistance", "air_drag", "cohesion",
+            "load_dependent_friction"} <= set(cat)
+    for e in cat.values():
+        assert e["explanation"] and e["reference"] and e["strength_parameter"] in e["parameters"]
+        for p in e["parameters"].values():
+            assert p["unit"] and p["low"] <= p["default"] <= p["high"] and p["key"].startswith("effects.")
+
+
+def test_user_effect_module_works_everywhere(tmp_path, capsys):
+    module = tmp_path / "my_effect.py"
+    module.write_text(textwrap.dedent('''
+        from beans.effects import Effect, EffectParameter
+
+        class UpwardPush(Effect):
+            """A constant upward force, as a multiple of the bean's weight."""
+            name = "upward_push"
+            summary = "a constant upward force"
+            explanation = "For testing: it makes beans lighter."
+            reference = "none"
+            parameters = {"fraction": EffectParameter("bean weights", 0.0, 0.9, 0.5, "upward force")}
+            strength = "fraction"
+            adds_energy = True
+
+            def before_step(self, world):
+                c = world.client
+                for bean in world.beans:
+                    pos = c.getBasePositionAndOrientation(bean.body)[0]
+                    f = self.values["fraction"] * bean.mass_kg * world.gravity_m_s2
+                    c.applyExternalForce(bean.body, -1, [0, 0, f], pos, c.WORLD_FRAME)
+    '''))
+    conditions = tmp_path / "cond.csv"
+    conditions.write_text("rig,drop_height_mm\ndrop,100\n")
+    params = tmp_path / "params.json"
+    params.write_text(json.dumps({"bean_steel.restitution": 0.6, "bean_steel.static_friction": 0.0,
+                                  "bean_steel.rolling_friction": 0.0}))
+    sphere = ["--set", "bean.length_mm=6", "--set", "bean.width_mm=6", "--set", "bean.thickness_mm=6",
+              "--set", "bean.n_spheres=1", "--cache", str(tmp_path / "cache"), "--no-progress", "--jobs", "2"]
+    out = tmp_path / "meas.csv"
+    assert main(["fake-lab", "--params", str(params), "--effect", "upward_push:fraction=0.5", "--conditions",
+                 str(conditions), "--repeats", "2", "--noise", "rebound_mm=0", "--out", str(out),
+                 "--effect-module", str(module), *sphere]) == 0
+    capsys.readouterr()
+    rows = out.read_text().splitlines()
+    assert "upward_push" not in out.read_text()
+    # The lab ran the user's effect in worker processes; the same effect run in this process (the lab's first
+    # seed is 100000) must give the same number (the CSV keeps 4 decimals; zero noise was asked for).
+    value = float(rows[1].split(",")[2])
+    REGISTRY.load_module(module)
+    direct = DropRig(bean=SPHERE, drop_height_mm=100.0).run(
+        ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.6, 0.0, 0.0)).with_values(
+            {"effects.upward_push.fraction": 0.5}), seed=100_000).values["rebound_mm"]
+    assert value == pytest.approx(direct, abs=1e-4)
+    assert main(["effects", "--effect-module", str(tmp_path / "missing.py")]) == 2
