@@ -46,7 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=0, help="seed of the first repeat (default 0)")
     run.add_argument("--repeats", type=int, default=10, help="number of repeats, seeds seed..seed+N-1 (default 10)")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    run.add_argument("--jobs", type=int, default=1, help="worker processes for the repeats (default 1)")
+    run.add_argument("--image", metavar="OUT.png", help="repose: save the first repeat's side image, annotated")
     run.set_defaults(handler=cmd_run)
+
+    img = sub.add_parser("repose-image", help="angle of repose from a photo of a heap (the paper's image method)",
+                         description="Grayscale, Otsu threshold, fill holes, largest outer contour, least-squares "
+                                     "line on each flank (leaving out the top and the toe). Works whichever is "
+                                     "darker, heap or background; the top edge of the photo must show background.")
+    img.add_argument("photo", metavar="PHOTO")
+    img.add_argument("--annotate", metavar="OUT.png", help="save the photo with the contour and fitted lines")
+    img.add_argument("--json", action="store_true", help="print repose_deg and flanks_deg as JSON")
+    img.set_defaults(handler=cmd_repose_image)
 
     sweep = sub.add_parser("sweep", help="run a rig over a parameter grid on all cores or a Dask cluster",
                            description="Run a rig over a full grid of --vary keys x --repeats seeds. Finished runs "
@@ -323,14 +334,62 @@ def cmd_run(args) -> int:
         rig, params = build(args.rig, assignments)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if args.jobs < 1:
+        raise UsageError(f"--jobs = {args.jobs}: must be >= 1")
+    if args.image and rig.name != "repose":
+        raise UsageError("--image applies to the repose rig only")
     seeds = list(range(args.seed, args.seed + args.repeats))
-    observations = [rig.run(params, seed=s) for s in seeds]
+    if args.jobs == 1:
+        observations = [rig.run(params, seed=s) for s in seeds]
+    else:
+        import tempfile
+        from rigs.contract import Observation
+        from calibration.sweep import RunCache, grid_specs, run_sweep
+        with tempfile.TemporaryDirectory() as tmp:
+            result = run_sweep(grid_specs(rig, params, [{}], args.repeats, first_seed=args.seed),
+                               cache=RunCache(tmp), jobs=args.jobs, progress=False)
+        observations = [Observation(**o) for o in result.observations]
+    if args.image:
+        _save_repose_image(observations, args.image)
+    for o in observations:
+        o.metadata.pop("side_image_png_b64", None)
     summary = summarise(rig, params, seeds, observations)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         print(format_table(summary))
     return 0 if any(o.ok for o in observations) else 1
+
+
+def _save_repose_image(observations, path) -> None:
+    import base64
+    import cv2
+    from rigs.image import measure_repose_angle
+    first = next((o for o in observations if o.ok and o.metadata.get("side_image_png_b64")), None)
+    if first is None:
+        print("beancal: no successful repose run to draw", file=sys.stderr)
+        return
+    png = np.frombuffer(base64.b64decode(first.metadata["side_image_png_b64"]), np.uint8)
+    measure_repose_angle(cv2.imdecode(png, cv2.IMREAD_COLOR), annotate=path)
+
+
+def cmd_repose_image(args) -> int:
+    from rigs.image import measure_repose_angle, read_image
+    try:
+        result = measure_repose_angle(read_image(args.photo), annotate=args.annotate)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.json:
+        print(json.dumps({"repose_deg": result["repose_deg"], "flanks_deg": result["flanks_deg"],
+                          "height_px": result["height_px"], "base_px": result["base_px"],
+                          "version": package_version()}, indent=2))
+    else:
+        left, right = result["flanks_deg"]
+        print(f"angle of repose {result['repose_deg']:.2f} deg (left flank {left:.2f}, right flank {right:.2f}; "
+              f"heap {result['height_px']:.0f} px high, {result['base_px']:.0f} px wide)")
+        if args.annotate:
+            print(f"annotated image: {args.annotate}")
+    return 0
 
 
 def summarise(rig, params, seeds, observations) -> dict:

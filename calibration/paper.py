@@ -39,6 +39,12 @@ def paper_rig_setup(rig_name: str) -> dict:
     bench = paper_data()["bench"]
     if rig_name == "drop":
         return {"drop_height_mm": bench["drop"]["drop_height_mm"]}
+    if rig_name == "roll":
+        return {"incline_deg": bench["roll"]["incline_deg"], "release_mm": bench["roll"]["release_mm"]}
+    if rig_name == "repose":
+        r = bench["repose"]
+        return {"n_seeds": r["n_seeds"], "cylinder_diameter_mm": r["cylinder_diameter_mm"],
+                "cylinder_height_mm": r["cylinder_height_mm"], "lift_speed_mm_s": r["lift_speed_mm_s"]}
     return {}
 
 

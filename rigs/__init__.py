@@ -5,8 +5,9 @@ from rigs.parts import create_static_part
 from rigs.drop import DropRig
 from rigs.slide import SlideRig
 from rigs.roll import RollRig
+from rigs.repose import ReposeRig
 
-RIGS = {cls.name: cls for cls in (DropRig, SlideRig, RollRig)}
+RIGS = {cls.name: cls for cls in (DropRig, SlideRig, RollRig, ReposeRig)}
 
 __all__ = ["Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
-           "create_static_part", "DropRig", "SlideRig", "RollRig", "RIGS"]
+           "create_static_part", "DropRig", "SlideRig", "RollRig", "ReposeRig", "RIGS"]

@@ -135,6 +135,32 @@ class World:
             effect.before_step(self)
         self.client.stepSimulation()
 
+    def bean_states(self, bounds_min_m, bounds_max_m, max_speed_m_s: float = 20.0):
+        """(positions, velocities) of the registered beans as (N, 3) arrays, after checking they are sane.
+
+        Raises SimulationFailure (rigs.contract) naming the reason when a state is not finite, a bean is outside
+        the box [bounds_min_m, bounds_max_m] (fell through a part or flew away) or faster than max_speed_m_s
+        (no bench test here gives a seed more than ~4 m/s; a faster bean is an engine blow-up). Every rig with
+        many beans calls this, so a blow-up is reported the same way everywhere.
+        """
+        import numpy as np
+        from rigs.contract import SimulationFailure
+        c = self.client
+        pos = np.array([c.getBasePositionAndOrientation(b.body)[0] for b in self.beans])
+        vel = np.array([c.getBaseVelocity(b.body)[0] for b in self.beans])
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+            raise SimulationFailure("non-finite bean state (the engine blew up)")
+        outside = np.any((pos < np.asarray(bounds_min_m)) | (pos > np.asarray(bounds_max_m)), axis=1)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            raise SimulationFailure(f"{int(outside.sum())} beans left the world (fell through a part or flew away),"
+                                    f" e.g. bean {i} at {np.round(pos[i] * 1e3, 1).tolist()} mm")
+        speed = np.sqrt((vel ** 2).sum(axis=1))
+        if speed.max() > max_speed_m_s:
+            raise SimulationFailure(f"a bean moved at {speed.max():.1f} m/s, above the {max_speed_m_s} m/s no bench "
+                                    "test can produce (the engine blew up)")
+        return pos, vel
+
     def __enter__(self) -> "World":
         with quiet_c_stdout():
             c = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)

@@ -1,0 +1,138 @@
+"""The cylinder-lift repose rig on a small heap (80 beans; full scale lives in bench/bench_repose.py).
+
+80 beans in the paper's 36 mm tube make a heap ~18 mm high, two to three beans deep: small, but the tube stays
+wide in bean lengths (3.7) so the charge flows out rather than riding up as a plug.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from beans import ContactPair, ContactParams
+from rigs import ReposeRig, check_rig
+from rigs.repose import particle_angle, side_silhouette
+from rigs.image import measure_repose_angle
+
+PAPER_BB = ContactPair(0.39, 0.53, 0.092)
+STEEL = ContactPair(0.4826, 0.449, 0.0715)  # our steel calibration (BENCHMARKS.md)
+
+
+@pytest.fixture(scope="module")
+def small_heap():
+    rig = ReposeRig(n_seeds=80)
+    params = ContactParams(PAPER_BB, STEEL)
+    return rig, params, check_rig(rig, params, seeds=(0,))[0]
+
+
+def test_small_heap_contract_and_plausible_shape(small_heap):
+    rig, params, obs = small_heap
+    v = obs.values
+    # A heap, not a spill: flanks between 10 and 45 deg, nobody left the floor, heap lower than the column.
+    assert 10.0 < v["repose_deg"] < 45.0
+    assert v["beans_off_floor"] == 0
+    assert 5.0 < v["heap_height_mm"] < 60.0
+    # The heap is wider than the tube it came from (the beans flowed out).
+    assert v["heap_radius_mm"] > rig.cylinder_diameter_mm / 2
+    phases = obs.metadata["phases"]
+    assert set(phases) == {"generate", "fill", "lift", "settle", "measure"}
+    # The lift phase runs until the rim is lift_clearance diameters up: 1.5 * 36 mm at 20 mm/s = 2.7 s.
+    assert phases["lift"]["simulated_s"] == pytest.approx(1.5 * 36.0 / 20.0, abs=0.002)
+
+
+def test_image_and_particle_angles_agree_within_two_degrees(small_heap):
+    _, _, obs = small_heap
+    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
+
+
+def test_fill_is_non_overlapping_and_inside_the_tube():
+    from beans import build_bean_model
+    rig = ReposeRig(n_seeds=150)
+    model = build_bean_model(rig.bean)
+    fills = rig.fill_positions(model, np.random.default_rng(3))
+    assert len(fills) == 150
+    from rigs.repose import _rotation
+    spheres = np.concatenate([p + model.centres_m @ _rotation(q).T for p, q in fills])
+    radii = np.tile(model.radii_m, len(fills))
+    owner = np.repeat(np.arange(len(fills)), len(model.radii_m))
+    inner = rig.cylinder_diameter_mm * 5e-4
+    assert np.all(np.hypot(spheres[:, 0], spheres[:, 1]) + radii <= inner + 1e-9)
+    assert np.all(spheres[:, 2] - radii >= 0)
+    from scipy.spatial import cKDTree
+    pairs = cKDTree(spheres).query_pairs(2 * radii.max())
+    for i, j in pairs:
+        if owner[i] != owner[j]:
+            assert np.linalg.norm(spheres[i] - spheres[j]) >= radii[i] + radii[j]
+    # Same seed, same fill.
+    again = rig.fill_positions(model, np.random.default_rng(3))
+    assert all(np.array_equal(a[0], b[0]) and a[1] == b[1] for a, b in zip(fills, again))
+
+
+def test_silhouette_and_particle_fit_on_a_known_cone():
+    """Spheres packed on a cone surface of 30 deg: both measuring methods must return 30 deg within 1 deg
+    (the spheres' own radius rounds the profile; 1 deg is the size of that bias on a 2 mm sphere carpet)."""
+    rng = np.random.default_rng(0)
+    r = 0.001
+    pts = []
+    for _ in range(6000):
+        rho = 0.05 * math.sqrt(rng.random())
+        a = rng.random() * 2 * math.pi
+        z = max(0.0, (0.05 - rho) * math.tan(math.radians(30)))
+        pts.append([rho * math.cos(a), rho * math.sin(a), z * rng.random()])
+        pts.append([rho * math.cos(a), rho * math.sin(a), z])
+    pts = np.array(pts)
+    radii = np.full(len(pts), r)
+    img = side_silhouette(pts, radii, 6.0)
+    assert abs(measure_repose_angle(img)["repose_deg"] - 30.0) < 1.0
+    assert abs(particle_angle(pts, radii)["repose_deg"] - 30.0) < 1.0
+    # The same cone in a PyBullet world, photographed by TinyRenderer (the default camera).
+    from rigs.repose import camera_side_view
+    from rigs.world import World
+    with World() as world:
+        c = world.client
+        floor = c.createMultiBody(0, c.createCollisionShape(c.GEOM_BOX, halfExtents=[0.25, 0.25, 0.005]),
+                                  basePosition=[0, 0, -0.005])
+        surface = pts[1::2][::3]                     # the cone's surface points only, fewer bodies
+        shape = c.createCollisionShape(c.GEOM_SPHERE, radius=r)
+        bodies = [c.createMultiBody(0, shape, basePosition=p.tolist()) for p in surface]
+        photo = camera_side_view(c, bodies, floor, surface, np.full(len(surface), r), 6.0)
+    assert photo.ndim == 3 and photo[0, 0].max() < 60       # a dark backdrop, beans bright
+    assert abs(measure_repose_angle(photo)["repose_deg"] - 30.0) < 1.0
+
+
+def test_a_blow_up_is_a_failed_run_with_its_reason(tmp_path):
+    """A user effect pushing beans upward far harder than gravity throws them out of the world: the run must
+    fail and say so, not return an angle."""
+    from beans.effects import REGISTRY
+    module = tmp_path / "rocket.py"
+    module.write_text(
+        "from beans.effects import Effect, EffectParameter\n"
+        "class Rocket(Effect):\n"
+        "    name = 'test_rocket'\n"
+        "    summary = explanation = reference = 'test only'\n"
+        "    parameters = {'g_multiple': EffectParameter('1', 0.0, 1000.0, 0.0, 'upward force / weight')}\n"
+        "    strength = 'g_multiple'\n"
+        "    adds_energy = True\n"
+        "    def before_step(self, world):\n"
+        "        c = world.client\n"
+        "        for b in world.beans:\n"
+        "            p = c.getBasePositionAndOrientation(b.body)[0]\n"
+        "            c.applyExternalForce(b.body, -1, [0, 0, self.values['g_multiple'] * b.mass_kg * 9.81], p, c.WORLD_FRAME)\n")
+    REGISTRY.load_module(module)
+    rig = ReposeRig(n_seeds=20, fill_s=0.0, lift_speed_mm_s=200.0)
+    params = ContactParams(PAPER_BB, STEEL).with_values({"effects.test_rocket.g_multiple": 500.0})
+    obs = rig.run(params, seed=0)
+    assert not obs.ok and obs.values == {}
+    assert "left the world" in obs.reason
+
+
+def test_a_heap_still_flowing_is_a_failed_run():
+    rig = ReposeRig(n_seeds=30, fill_s=0.0, lift_speed_mm_s=200.0, max_settle_s=0.1, settle_speed_mm_s=0.01)
+    obs = rig.run(ContactParams(PAPER_BB, STEEL), seed=0)
+    assert not obs.ok and "still moving" in obs.reason
+
+
+def test_bad_setup_names_the_field():
+    with pytest.raises(ValueError, match="n_seeds"):
+        ReposeRig(n_seeds=3)
+    with pytest.raises(ValueError, match="lift_speed_mm_s"):
+        ReposeRig(lift_speed_mm_s=-1.0)
