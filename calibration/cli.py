@@ -100,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     steel.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
                        help="load user-defined effects from a Python file")
     steel.set_defaults(handler=cmd_calibrate_steel)
+    from calibration.commands_reproduce import add_parsers as add_reproduce_parsers
+    add_reproduce_parsers(sub, cal_sub, UsageError)
 
     rsm = sub.add_parser("rsm", help="response-surface statistics on design tables")
     rsm_sub = rsm.add_subparsers(dest="rsm_command", required=True, metavar="ACTION")

@@ -10,8 +10,11 @@ Protocol here:
    only if none of its spheres overlaps another bean's or the wall; then they settle for ``fill_s``.
 2. Lift: every wall segment is driven upwards at ``lift_speed_mm_s`` (a heavy body whose velocity is set each
    step and whose weight is cancelled, so wall friction acts on the beans as on the bench) until its lower rim
-   has risen ``lift_clearance`` times the cylinder diameter above the floor (by then the heap, ~45 mm high
-   for 1000 beans, has left the tube) or the tube is empty.
+   clears the heap (``lift_until="clear"``, the default: the rim 1 mm above the bounding sphere of every bean
+   whose centre lies inside the tube's footprint, checked every 20 ms; the tube is gone from the heap then, and
+   more lifting changes nothing) or, with ``lift_until="fixed"``, until the rim is ``lift_clearance`` tube
+   diameters up. A charge that rides up with the tube (a jammed plug) never clears: after 4 diameters of
+   lift the run fails and says so.
 3. Settle: until the beans' kinetic energy stays below ``settle_speed_mm_s`` (mean speed) for 0.1 s, at most
    ``max_settle_s`` (a heap still flowing then is a failed run).
 
@@ -57,12 +60,18 @@ class ReposeRig(Rig):
     lift_speed_mm_s: float = field(default=20.0, metadata={"help": "lifting speed of the cylinder, mm/s"})
     lift_clearance: float = field(default=1.5, metadata={
         "help": "lift until the rim is this many cylinder diameters above the floor"})
+    lift_until: str = field(default="clear", metadata={
+        "help": "end of the lift: 'clear' (rim above the heap) or 'fixed' (lift_clearance diameters)"})
     fill_s: float = field(default=0.6, metadata={"help": "settling time after filling, s"})
     settle_speed_mm_s: float = field(default=2.0, metadata={"help": "mean bean speed below which the heap is settled, mm/s"})
     max_settle_s: float = field(default=3.0, metadata={"help": "longest settling after the lift, s"})
     time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s"})
     contact_erp: float = field(default=0.2, metadata={
         "help": "contact error reduction; a pile needs > 0 or beans sink into each other"})
+    solver_iterations: int = field(default=20, metadata={
+        "help": "constraint-solver iterations per step (20: the angle is the same as with 50, 10 % faster)"})
+    contact_breaking_mm: float = field(default=0.3, metadata={
+        "help": "gap up to which contact points are kept, mm (smaller: fewer points to solve)"})
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
@@ -76,10 +85,15 @@ class ReposeRig(Rig):
         in_range("repose", "cylinder_height_mm", self.cylinder_height_mm, 20.0, 2000.0)
         in_range("repose", "lift_speed_mm_s", self.lift_speed_mm_s, 0.5, 500.0)
         in_range("repose", "lift_clearance", self.lift_clearance, 0.2, 20.0)
+        if self.lift_until not in ("clear", "fixed"):
+            raise ValueError(f"repose.lift_until = {self.lift_until!r}: must be 'clear' or 'fixed'")
         in_range("repose", "fill_s", self.fill_s, 0.0, 10.0)
         in_range("repose", "settle_speed_mm_s", self.settle_speed_mm_s, 0.01, 100.0)
         in_range("repose", "max_settle_s", self.max_settle_s, 0.1, 60.0)
         in_range("repose", "contact_erp", self.contact_erp, 0.0, 1.0)
+        in_range("repose", "contact_breaking_mm", self.contact_breaking_mm, 0.01, 10.0)
+        if not isinstance(self.solver_iterations, int) or not 1 <= self.solver_iterations <= 1000:
+            raise ValueError(f"repose.solver_iterations = {self.solver_iterations!r}: must be an integer in [1, 1000]")
         in_range("repose", "image_px_per_mm", self.image_px_per_mm, 0.5, 20.0)
         WorldSettings(time_step_s=self.time_step_s)
         if self.renderer not in ("tinyrenderer", "silhouette"):
@@ -144,9 +158,11 @@ class ReposeRig(Rig):
     def _simulate(self, params: ContactParams, seed: int):
         wall_start = time.perf_counter()
         model = build_bean_model(self.bean)
+        bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))  # bounding-sphere radius, m
         coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=True)
         settings = WorldSettings(time_step_s=self.time_step_s, contact_erp=self.contact_erp,
-                                 contact_breaking_threshold_m=0.001)
+                                 contact_breaking_threshold_m=self.contact_breaking_mm * 1e-3,
+                                 solver_iterations=self.solver_iterations)
         dt = settings.time_step_s
         rng = np.random.default_rng(seed)
         fills = self.fill_positions(model, rng)
@@ -196,7 +212,9 @@ class ReposeRig(Rig):
             # Phase 2: lift.
             t0 = time.perf_counter()
             lift = self.lift_speed_mm_s * 1e-3
-            rise_needed = self.lift_clearance * self.cylinder_diameter_mm * 1e-3
+            diameter = self.cylinder_diameter_mm * 1e-3
+            rise_needed = (self.lift_clearance if self.lift_until == "fixed" else 4.0) * diameter
+            footprint = diameter / 2 + bound
             steps = 0
             while steps * dt * lift < rise_needed:
                 drive_walls(lift)
@@ -204,6 +222,16 @@ class ReposeRig(Rig):
                 steps += 1
                 if steps % 200 == 0:
                     bean_state()
+                if self.lift_until == "clear" and steps % 20 == 0:
+                    pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
+                    inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
+                    rim = steps * dt * lift + 0.0002
+                    if not inside.any() or rim > float(pos_now[inside, 2].max()) + bound + 0.001:
+                        break
+            else:
+                if self.lift_until == "clear":
+                    raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
+                                            " the charge rode up with the tube (jammed)")
             phases["lift"] = {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
             # Park the walls out of the way (they no longer touch anything) and settle.
             for w in walls:

@@ -35,8 +35,9 @@ def test_small_heap_contract_and_plausible_shape(small_heap):
     assert v["heap_radius_mm"] > rig.cylinder_diameter_mm / 2
     phases = obs.metadata["phases"]
     assert set(phases) == {"generate", "fill", "lift", "settle", "measure"}
-    # The lift phase runs until the rim is lift_clearance diameters up: 1.5 * 36 mm at 20 mm/s = 2.7 s.
-    assert phases["lift"]["simulated_s"] == pytest.approx(1.5 * 36.0 / 20.0, abs=0.002)
+    # The lift ends when the rim clears the heap: above the heap height, below the 4-diameter limit.
+    rim_mm = phases["lift"]["simulated_s"] * rig.lift_speed_mm_s
+    assert v["heap_height_mm"] < rim_mm < 4 * rig.cylinder_diameter_mm
 
 
 def test_image_and_particle_angles_agree_within_two_degrees(small_heap):

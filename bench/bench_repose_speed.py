@@ -1,0 +1,62 @@
+"""Benchmark: repose-rig speed-ups and their effect on the angle, seed by seed.
+
+Each configuration (a set of setup overrides) runs the same seeds; the table gives the mean image angle and
+particle angle with their standard errors, the median wall time per run and its ratio to the first
+configuration (the baseline), all measured in this run. Runs go to `--jobs` worker processes (each run is
+single-threaded), so wall times include whatever the other worker costs the machine: compare ratios.
+
+Usage: python bench/bench_repose_speed.py [--n 300] [--seeds 4] [--jobs 2] [--configs NAME ...]
+"""
+import argparse
+import statistics
+
+import numpy as np
+from joblib import Parallel, delayed
+
+CONFIGS = {
+    "baseline dt 1 ms": {},
+    "dt 0.5 ms": {"time_step_s": "0.0005"},
+    "dt 2 ms": {"time_step_s": "0.002"},
+    "dt 2 ms, cb 0.3 mm, it 20": {"time_step_s": "0.002", "contact_breaking_mm": "0.3", "solver_iterations": "20"},
+    "dt 1 ms, cb 0.3 mm, it 20": {"contact_breaking_mm": "0.3", "solver_iterations": "20"},
+    "old protocol (fixed 1.5 D lift)": {"lift_until": "fixed"},
+}
+STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
+         "bean_steel.rolling_friction": "0.0715"}
+
+
+def one(name, overrides, n, seed):
+    from calibration.settings import build
+    rig, params = build("repose", {**STEEL, "n_seeds": str(n), **overrides})
+    obs = rig.run(params, seed=seed)
+    return name, seed, obs.ok, obs.values, obs.metadata.get("wall_s"), obs.reason, obs.metadata.get("simulated_s")
+
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--n", type=int, default=300)
+ap.add_argument("--seeds", type=int, default=4)
+ap.add_argument("--jobs", type=int, default=2)
+ap.add_argument("--configs", nargs="*", default=list(CONFIGS))
+args = ap.parse_args()
+tasks = [(c, CONFIGS[c], args.n, s) for c in args.configs for s in range(args.seeds)]
+out = Parallel(n_jobs=args.jobs)(delayed(one)(*t) for t in tasks)
+base_wall = None
+print(f"{args.n} beans, seeds 0..{args.seeds - 1}, {args.jobs} jobs")
+print(f"{'configuration':34} {'image deg':>14} {'particles deg':>14} {'sim s':>6} {'wall s':>7} {'ratio':>6} failed")
+for c in args.configs:
+    rows = [r for r in out if r[0] == c]
+    ok = [r for r in rows if r[2]]
+    img = np.array([r[3]["repose_deg"] for r in ok])
+    par = np.array([r[3]["repose_particles_deg"] for r in ok])
+    wall = statistics.median(r[4] for r in rows)
+    sim = statistics.median(r[6] for r in ok) if ok else float("nan")
+    base_wall = base_wall or wall
+    se = lambda a: a.std(ddof=1) / np.sqrt(len(a)) if len(a) > 1 else float("nan")
+    print(f"{c:34} {img.mean():6.2f} ± {se(img):4.2f}  {par.mean():6.2f} ± {se(par):4.2f} {sim:6.2f} {wall:7.1f} "
+          f"{wall / base_wall:6.2f} {len(rows) - len(ok)}")
+    for r in rows:
+        if not r[2]:
+            print(f"    seed {r[1]} failed: {r[5]}")
+print("per seed (image deg):")
+for c in args.configs:
+    print(f"  {c:34} " + " ".join(f"{r[3].get('repose_deg', float('nan')):6.2f}" for r in out if r[0] == c))

@@ -1,0 +1,96 @@
+"""Bean-bean calibration and `reproduce` end to end on tiny heaps (30 beans, fast lift): the pipeline's structure,
+its report, and its errors. The physics of the repose rig is tested in test_repose.py; the statistics in
+test_rsm.py. Full-scale numbers live in BENCHMARKS.md."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calibration.bean_bean import CCD_SEED0, FACTORS, calibrate_bean
+from calibration.cli import main
+from calibration.paper import paper_data
+from calibration.reproduce import reproduce
+from calibration.sweep import RunCache
+
+TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette"}
+TINY = {"repose": TINY_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
+STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, "bean_steel.rolling_friction": 0.0715}
+
+
+@pytest.fixture(scope="module")
+def tiny_reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    small = {"levels": 3, "repeats": 1}
+    result = reproduce(paper_data(), out=out, preset="fast", jobs=1, progress=False,
+                       steel_overrides={k: small for k in STEEL}, bean_overrides=TINY)
+    return out, result
+
+
+def test_design_structure(tiny_reproduction):
+    _, result = tiny_reproduction
+    bean = result["bean"]
+    assert len(bean["ascent"]) == 4
+    # The path from Table 2's start to its end, in 4 steps.
+    first, last = bean["ascent"][0]["params"], bean["ascent"][-1]["params"]
+    assert [first[k] for k in FACTORS] == pytest.approx([0.34, 0.30, 0.065])
+    assert [last[k] for k in FACTORS] == pytest.approx([0.52, 0.60, 0.125])
+    runs = bean["ccd"]["runs"]
+    assert len(runs) == 8 + 6 + 3
+    assert len({r["seed"] for r in runs}) == len(runs) and runs[0]["seed"] == CCD_SEED0  # own seed each: pure error
+    centre, step = np.array(bean["ccd"]["center"]), np.array(bean["ccd"]["step"])
+    best = bean["ascent"][bean["best_step"] - 1]
+    assert centre.tolist() == pytest.approx([best["params"][k] for k in FACTORS])
+    for r in runs:  # natural = centre + coded * step, with +-1 = the neighbouring steps
+        assert [r["params"][k] for k in FACTORS] == pytest.approx((centre + np.array(r["coded"]) * step).tolist())
+    assert bean["ccd"]["alpha"] == pytest.approx(1.682, abs=1e-3)
+    # The optimum of each surface lies inside the design box.
+    lo, hi = np.array(bean["ccd"]["bounds"]).T
+    for v in bean["verification"].values():
+        x = np.array([v["params"][k] for k in FACTORS])
+        assert np.all(x >= lo - 1e-9) and np.all(x <= hi + 1e-9)
+    # Failures (a 30-bean heap is sometimes too flat to measure) are listed with a reason, never numbers.
+    for f in bean["failures"]:
+        assert f["reason"]
+    # delta is |angle - measured| / measured * 100 wherever an angle exists.
+    for r in runs:
+        if r["angle_deg"] is not None:
+            assert r["delta_pct"] == pytest.approx(abs(r["angle_deg"] - 31.28) / 31.28 * 100)
+
+
+def test_report_and_json(tiny_reproduction):
+    out, result = tiny_reproduction
+    assert set(result["params"]) == set(STEEL) | set(FACTORS)
+    assert set(result["verification"]) == {"drop", "slide", "roll", "repose"}
+    for v in result["verification"].values():
+        assert set(v) >= {"measured", "simulated", "relative_error"}
+    report = (out / "report.md").read_text()
+    assert "## Side by side" in report and "## Paper check" in report
+    assert "eq. (7)" in report and "**no**" in report      # the paper check flags eq. (7)
+    saved = json.loads((out / "reproduce.json").read_text())
+    assert saved["params"] == result["params"] and saved["version"]
+    for fig in result["figures"]:
+        assert Path(fig).is_file()
+    # Every run is in a CSV.
+    assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
+
+
+def test_rerun_is_cached_and_identical(tiny_reproduction, tmp_path):
+    out, result = tiny_reproduction
+    again = calibrate_bean(paper_data(), result["steel"]["params"], cache=RunCache(out / "cache"), preset="fast",
+                           progress=False, overrides=TINY, jobs=1)
+    assert again["verification"] == result["bean"]["verification"]
+
+
+def test_cli_errors(tmp_path, capsys):
+    assert main(["calibrate", "bean", "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err
+    bad = tmp_path / "steel.json"
+    bad.write_text(json.dumps({"params": {"bean_steel.restitution": 0.5}}))
+    assert main(["calibrate", "bean", "--steel", str(bad)]) == 2
+    assert "bean_steel.static_friction" in capsys.readouterr().err
+    assert main(["calibrate", "bean", "--beans", "3"]) == 2
+    assert "--beans" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--preset", "huge"])
+    assert exc.value.code == 2
