@@ -14,12 +14,17 @@ import numpy as np
 from joblib import Parallel, delayed
 
 CONFIGS = {
-    "baseline dt 1 ms": {},
-    "dt 0.5 ms": {"time_step_s": "0.0005"},
-    "dt 2 ms": {"time_step_s": "0.002"},
-    "dt 2 ms, cb 0.3 mm, it 20": {"time_step_s": "0.002", "contact_breaking_mm": "0.3", "solver_iterations": "20"},
-    "dt 1 ms, cb 0.3 mm, it 20": {"contact_breaking_mm": "0.3", "solver_iterations": "20"},
-    "old protocol (fixed 1.5 D lift)": {"lift_until": "fixed"},
+    # The defaults before this benchmark (dt 1 ms, contact breaking 1 mm, 50 solver iterations, fixed 1.5 D lift).
+    "old defaults": {"contact_breaking_mm": "1.0", "solver_iterations": "50", "lift_until": "fixed"},
+    "old, lift until clear": {"contact_breaking_mm": "1.0", "solver_iterations": "50"},
+    "old, dt 0.5 ms": {"contact_breaking_mm": "1.0", "solver_iterations": "50", "lift_until": "fixed",
+                       "time_step_s": "0.0005"},
+    "old, dt 2 ms": {"contact_breaking_mm": "1.0", "solver_iterations": "50", "lift_until": "fixed",
+                     "time_step_s": "0.002"},
+    # The defaults now: contact breaking 0.3 mm, 20 iterations, lift until the rim clears the heap.
+    "new defaults": {},
+    "new, dt 0.5 ms": {"time_step_s": "0.0005"},
+    "new, dt 2 ms": {"time_step_s": "0.002"},
 }
 STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
          "bean_steel.rolling_friction": "0.0715"}
@@ -35,13 +40,14 @@ def one(name, overrides, n, seed):
 ap = argparse.ArgumentParser()
 ap.add_argument("--n", type=int, default=300)
 ap.add_argument("--seeds", type=int, default=4)
+ap.add_argument("--first-seed", type=int, default=0)
 ap.add_argument("--jobs", type=int, default=2)
 ap.add_argument("--configs", nargs="*", default=list(CONFIGS))
 args = ap.parse_args()
-tasks = [(c, CONFIGS[c], args.n, s) for c in args.configs for s in range(args.seeds)]
+tasks = [(c, CONFIGS[c], args.n, s) for c in args.configs for s in range(args.first_seed, args.first_seed + args.seeds)]
 out = Parallel(n_jobs=args.jobs)(delayed(one)(*t) for t in tasks)
 base_wall = None
-print(f"{args.n} beans, seeds 0..{args.seeds - 1}, {args.jobs} jobs")
+print(f"{args.n} beans, seeds {args.first_seed}..{args.first_seed + args.seeds - 1}, {args.jobs} jobs")
 print(f"{'configuration':34} {'image deg':>14} {'particles deg':>14} {'sim s':>6} {'wall s':>7} {'ratio':>6} failed")
 for c in args.configs:
     rows = [r for r in out if r[0] == c]

@@ -411,6 +411,9 @@ def summarise(rig, params, seeds, observations) -> dict:
         "seeds": seeds,
         "observables": obs_summary,
         "failures": [{"seed": o.seed, "reason": o.reason} for o in observations if not o.ok],
+        "wall_s": [o.metadata.get("wall_s") for o in observations],
+        **({"phases": [o.metadata.get("phases") for o in observations]}
+           if any("phases" in o.metadata for o in observations) else {}),
         "version": package_version(),
     }
 
@@ -438,6 +441,10 @@ def format_table(summary: dict) -> str:
         lines.append(f"{stat:>6}  " + "  ".join(cells))
     for f in summary["failures"]:
         lines.append(f"seed {f['seed']} failed: {f['reason']}")
+    for seed, phases in zip(summary["seeds"], summary.get("phases", [])):
+        if phases:
+            lines.append(f"seed {seed} phases (simulated / wall s): " + ", ".join(
+                f"{name} {p['simulated_s']:.2f} / {p['wall_s']:.1f}" for name, p in phases.items()))
     return "\n".join(lines)
 
 

@@ -18,11 +18,9 @@ from calibration.paper_check import paper_checks
 from calibration.sweep import RunCache, write_atomically
 from rigs.contract import package_version
 
-# Steel steps per preset: "paper" is the paper's 7 levels x 10 repeats; "fast" keeps the paper's levels with 5
-# repeats (the drop rebound's sd is ~20 mm, so 5 repeats give the level means to ~9 mm; BENCHMARKS.md).
-STEEL_PRESETS = {"paper": {}, "fast": {k: {"repeats": 5} for k in
-                                       ("bean_steel.restitution", "bean_steel.static_friction",
-                                        "bean_steel.rolling_friction")}}
+# Steel steps per preset: both run the paper's 7 levels x 10 repeats (about a minute with 2 jobs here), so the
+# steel answers of "fast" and "paper" are identical and the presets differ only in the repose heaps.
+STEEL_PRESETS = {"paper": {}, "fast": {}}
 
 
 def public_bean_result(result: dict) -> dict:
