@@ -40,9 +40,9 @@ OBSERVABLE = "repose_deg"
 # and runs fewer repeats (see BENCHMARKS.md for how far its answers move from the full scale).
 PRESETS = {
     "paper": {"repose": {}, "ascent_repeats": 1, "center_points": 9, "verify_repeats": 10},
-    # 300 beans: the tube stays 3.7 bean lengths wide and the heap's angle is that of 1000 beans within its
-    # scatter (BENCHMARKS.md); one run per step and 3 centre points keep it near 13 minutes on 2 cores.
-    "fast": {"repose": {"n_seeds": 300}, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2},
+    # 250 beans in the full 36 mm tube (3.7 bean lengths wide, so no plug); one run per step and 3 centre points
+    # keep `reproduce --preset fast` under 15 minutes on 2 cores. 300 beans took 16.6 min (BENCHMARKS.md).
+    "fast": {"repose": {"n_seeds": 250}, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2},
 }
 
 

@@ -15,7 +15,7 @@ def add_parsers(sub, cal_sub, usage_error) -> None:
         description="The paper's bean-bean calibration on the repose rig: steepest ascent (Table 2), a rotatable "
                     "CCD around the best step with +-1 = the neighbouring steps, quadratic surfaces of the "
                     "relative error delta (the paper's) and of the angle itself, their optima inside the design, "
-                    "and a verification of both. Presets: 'fast' (300 beans, fewer repeats; ~13 min here) and "
+                    "and a verification of both. Presets: 'fast' (250 beans, fewer repeats; ~14 min here) and "
                     "'paper' (1000 beans, the paper's 23-run CCD; hours).")
     bean.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
                       help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
@@ -40,7 +40,7 @@ def add_parsers(sub, cal_sub, usage_error) -> None:
     rep.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
                      help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
     rep.add_argument("--preset", choices=sorted(PRESETS), default="fast",
-                     help="fast: 300-bean heaps, fewer repeats (~13 min here); paper: full scale (hours)")
+                     help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
     rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
     rep.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     rep.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
