@@ -153,6 +153,13 @@ def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "f
         table = anova(X, y, center=centre, step=step, factor_names=list(FACTOR_NAMES))
         fits[name] = {"model": model, "anova": table}
 
+    for name, f in fits.items():
+        model_row = f["anova"].rows["model"]
+        if model_row["p"] is not None and model_row["p"] > 0.05:
+            notes.append(f"the quadratic {name} model is not significant (F {model_row['f']:.2f}, p {model_row['p']:.3f}; "
+                         f"adjusted R² {f['anova'].r2_adj:.2f}): the CCD's responses are within the run-to-run scatter, "
+                         "so its optimum is not a calibration; use more repeats or bigger heaps (--preset paper)")
+
     # 3. Optima.
     opt_delta = optimize_surface(fits["delta_pct"]["model"], bounds, goal="minimize", starts=20, seed=0)
     tol = 0.25  # deg: a quarter degree, below the bench's own repeatability of the angle
@@ -180,6 +187,15 @@ def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "f
                               "std_deg": float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0,
                               "measured_deg": measured,
                               "relative_error": abs(mean - measured) / measured if vals else float("nan")}
+    for name, v, x in (("delta_surface", verification["delta_surface"], opt_delta["x"]),
+                       ("angle_surface", verification["angle_surface"], opt_angle["x"])):
+        pred, se = fits["angle_deg"]["model"].predict_with_se(np.array([x]))
+        sd = v["std_deg"] if v["std_deg"] > 0 else float("nan")
+        v["predicted_deg"], v["predicted_se_deg"] = float(pred[0]), float(se[0])
+        spread = math.hypot(float(se[0]), sd / math.sqrt(max(len(v["angles_deg"]), 1))) if math.isfinite(sd) else float(se[0])
+        if v["angles_deg"] and abs(v["mean_deg"] - pred[0]) > 2 * spread:
+            notes.append(f"{name.replace('_', ' ')} optimum: the verification ({v['mean_deg']:.2f} deg) is more than two "
+                         f"standard errors from the surface's prediction ({pred[0]:.2f} ± {se[0]:.2f} deg)")
     chosen = verification["angle_surface"] if opt_angle["status"] == "ok" else verification["delta_surface"]
     result = {
         "preset": preset, "measured_deg": measured, "setup": rig.setup(), "steel": dict(steel),

@@ -21,7 +21,8 @@ Protocol here:
 Observables: ``repose_deg`` from a side image of the heap through the paper's image pipeline (rigs/image.py):
 PyBullet's TinyRenderer camera level with the floor, 3 m away (nearly orthographic), white beans on a dark
 backdrop (``renderer="silhouette"`` draws the exact orthographic outline of the spheres instead);
-``repose_particles_deg`` from bean positions: the side-view upper envelope of the beans' tops in 1.5 mm bins,
+``repose_particles_deg`` from bean positions: the side-view upper envelope of the beans' tops in 1.5 mm bins over the
+connected heap (beans lying apart are left out, as the image's largest contour leaves them out),
 each flank fitted between 15 % and 85 % of the heap height (the same trims as the image); heap height and base
 radius (mm), beans that left the floor area, and simulated and wall time per phase.
 """
@@ -381,8 +382,10 @@ def side_silhouette(spheres: np.ndarray, radii: np.ndarray, px_per_mm: float) ->
     return img
 
 
-def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, trim: float = 0.15) -> dict:
-    """Angle from bean positions: side-view upper envelope of sphere tops in x bins, one line per flank."""
+def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, trim: float = 0.15,
+                   max_gap_mm: float = 1.5) -> dict:
+    """Angle from bean positions: side-view upper envelope of sphere tops in x bins, one line per flank, over
+    the connected heap only (a gap in the side view wider than ``max_gap_mm`` ends it)."""
     x = spheres[:, 0] * 1e3
     top = (spheres[:, 2] + radii) * 1e3
     bins = np.floor(x / bin_mm).astype(int)
@@ -390,8 +393,19 @@ def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, 
     for b, t in zip(bins, top):
         env[b] = max(env.get(b, -1.0), t)
     keys = np.array(sorted(env))
+    zs_all = np.array([env[k] for k in keys])
+    # The heap is the run of occupied bins around the apex without a gap wider than max_gap_mm: beans that
+    # rolled away and lie apart are left out, as the image's largest contour leaves them out.
+    top_i = int(np.argmax(zs_all))
+    gap = max(1, int(math.ceil(max_gap_mm / bin_mm)))
+    lo = top_i
+    while lo > 0 and keys[lo] - keys[lo - 1] <= gap:
+        lo -= 1
+    hi = top_i
+    while hi < len(keys) - 1 and keys[hi + 1] - keys[hi] <= gap:
+        hi += 1
+    keys, zs = keys[lo:hi + 1], zs_all[lo:hi + 1]
     xs = (keys + 0.5) * bin_mm
-    zs = np.array([env[k] for k in keys])
     peak = float(zs.max())
     apex = xs[int(np.argmax(zs))]
     flanks = []

@@ -85,6 +85,12 @@ def test_silhouette_and_particle_fit_on_a_known_cone():
     img = side_silhouette(pts, radii, 6.0)
     assert abs(measure_repose_angle(img)["repose_deg"] - 30.0) < 1.0
     assert abs(particle_angle(pts, radii)["repose_deg"] - 30.0) < 1.0
+    # A bean that rolled away and lies apart (beyond the toe, 5 mm up on another bean) is not part of the heap
+    # for either method.
+    runaway = np.vstack([pts, [[-0.09, 0.0, 0.0], [-0.09, 0.0, 0.005]]])
+    rr = np.full(len(runaway), r)
+    assert abs(particle_angle(runaway, rr)["repose_deg"] - 30.0) < 1.0
+    assert abs(measure_repose_angle(side_silhouette(runaway, rr, 6.0))["repose_deg"] - 30.0) < 1.0
     # The same cone in a PyBullet world, photographed by TinyRenderer (the default camera).
     from rigs.repose import camera_side_view
     from rigs.world import World
