@@ -25,6 +25,7 @@ CONFIGS = {
     "new defaults": {},
     "new, dt 0.5 ms": {"time_step_s": "0.0005"},
     "new, dt 2 ms": {"time_step_s": "0.002"},
+    "new, dt 0.25 ms": {"time_step_s": "0.00025"},
 }
 STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
          "bean_steel.rolling_friction": "0.0715"}

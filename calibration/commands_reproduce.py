@@ -9,6 +9,19 @@ from calibration.bean_bean import FACTORS, PRESETS
 from rigs.contract import package_version
 
 
+def _add_experiment(parser) -> None:
+    parser.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
+                        help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
+
+
+def _add_run_options(parser) -> None:
+    """Options every long calibration command shares: where the runs go and how the answer is printed."""
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
+    parser.add_argument("--json", action="store_true", help="print params and verification as JSON")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
 def add_parsers(sub, cal_sub, usage_error) -> None:
     bean = cal_sub.add_parser(
         "bean", help="bean-bean restitution, static and rolling friction (repose test: ascent, CCD, RSM)",
@@ -17,18 +30,14 @@ def add_parsers(sub, cal_sub, usage_error) -> None:
                     "relative error delta (the paper's) and of the angle itself, their optima inside the design, "
                     "and a verification of both. Presets: 'fast' (250 beans, fewer repeats; ~14 min here) and "
                     "'paper' (1000 beans, the paper's 23-run CCD; hours).")
-    bean.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
-                      help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
+    _add_experiment(bean)
     bean.add_argument("--steel", metavar="STEEL.json",
                       help="bean-steel values: a `calibrate steel` result or a flat JSON of dotted keys "
                            "(default: the paper's calibrated 0.445 / 0.452 / 0.091)")
     bean.add_argument("--preset", choices=sorted(PRESETS), default="fast", help="scale of the runs (default fast)")
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
     bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
-    bean.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    bean.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
-    bean.add_argument("--json", action="store_true", help="print params and verification as JSON")
-    bean.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_run_options(bean)
     bean.set_defaults(handler=lambda args: cmd_calibrate_bean(args, usage_error))
 
     rep = sub.add_parser(
@@ -37,15 +46,11 @@ def add_parsers(sub, cal_sub, usage_error) -> None:
                     "data or an experiment file; writes a report folder: reproduce.json, CSVs of every run, PNG "
                     "figures and report.md with the paper / ours / difference table and a check of the paper's own "
                     "derived numbers. Resumable: finished runs are cached in OUT/cache.")
-    rep.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
-                     help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
+    _add_experiment(rep)
     rep.add_argument("--preset", choices=sorted(PRESETS), default="fast",
                      help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
     rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
-    rep.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    rep.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="send the runs to a dask.distributed cluster")
-    rep.add_argument("--json", action="store_true", help="print params and verification as JSON")
-    rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_run_options(rep)
     rep.set_defaults(handler=lambda args: cmd_reproduce(args, usage_error))
 
 
