@@ -75,3 +75,14 @@ def test_bean_command_reports_fit_and_figure(tmp_path, capsys):
     assert out["clump_fit"]["n_spheres"] == 12 and abs(out["clump_fit"]["volume_error_pct"]) < 3
     assert fig.stat().st_size > 10_000
     assert main(["bean", "--set", "drop_height_mm=3"]) == 2
+
+
+def test_run_with_jobs_equals_serial_and_image_needs_repose(capsys):
+    assert main(["run", "drop", "--repeats", "2", "--json"]) == 0
+    serial = json.loads(capsys.readouterr().out)
+    assert main(["run", "drop", "--repeats", "2", "--jobs", "2", "--json"]) == 0
+    parallel = json.loads(capsys.readouterr().out)
+    assert parallel["observables"] == serial["observables"] and parallel["seeds"] == [0, 1]
+    assert main(["run", "drop", "--repeats", "1", "--image", "x.png"]) == 2
+    assert "repose" in capsys.readouterr().err
+    assert main(["run", "drop", "--jobs", "0"]) == 2

@@ -48,6 +48,7 @@ def synthetic_heap(angle_deg, *, dark_heap=True, seed=0, width=900, height=420, 
 def test_known_slope_within_half_a_degree(angle, dark_heap):
     result = measure_repose_angle(synthetic_heap(angle, dark_heap=dark_heap, seed=int(angle)))
     assert abs(result["repose_deg"] - angle) < 0.5, result
+    # Each flank alone has half the points of the mean, so its slope error is ~1.4x larger: 0.75 deg.
     assert all(abs(f - angle) < 0.75 for f in result["flanks_deg"]), result["flanks_deg"]
 
 
