@@ -118,7 +118,11 @@ def format_bean(r: dict, out) -> str:
         lines.append(f"{which.replace('_', ' ')} optimum: ({p[FACTORS[0]]:.3f}, {p[FACTORS[1]]:.3f}, {p[FACTORS[2]]:.4f}) "
                      f"-> verification {v['mean_deg']:.2f} ± {v['std_deg']:.2f} deg, error {100 * v['relative_error']:.1f} %")
     lines += [f"note: {n}" for n in r["notes"]]
-    lines.append(f"paper: (0.39, 0.53, 0.092) -> 31.79 deg, 1.63 %; result: {out / 'bean-calibration.json'}")
+    from calibration.paper import paper_data
+    bb = paper_data()["reference"]["bean_bean"]
+    lines.append(f"paper: ({bb['restitution']:g}, {bb['static_friction']:g}, {bb['rolling_friction']:g}) -> "
+                 f"{bb['simulated_repose_deg']:g} deg, {100 * bb['relative_error']:.2f} %; "
+                 f"result: {out / 'bean-calibration.json'}")
     return "\n".join(lines)
 
 

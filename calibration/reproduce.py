@@ -86,9 +86,10 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
     sa = ref["steepest_ascent"]
     row("steepest ascent: best step", sa["best_step"], bean["best_step"], rel=False)
     an = bean["fits"]["delta_pct"]["anova"]
-    row("CCD delta model R²", 0.9887, an["r2"], rel=False)
+    table5 = paper_data()["paper_claims"]["table5"]
+    row("CCD delta model R²", table5["r2"], an["r2"], rel=False)
     if "lack_of_fit" in an["anova"]:
-        row("CCD delta model lack-of-fit p", 0.8557, an["anova"]["lack_of_fit"]["p"], rel=False)
+        row("CCD delta model lack-of-fit p", table5["lack_of_fit_p"], an["anova"]["lack_of_fit"]["p"], rel=False)
     bb = ref["bean_bean"]
     for key, name in zip(FACTORS, ("restitution", "static_friction", "rolling_friction")):
         row(f"bean-bean {name.replace('_', ' ')} (delta surface, the paper's method)", bb[name],

@@ -75,7 +75,7 @@ def test_report_and_json(tiny_reproduction):
     assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
 
 
-def test_rerun_is_cached_and_identical(tiny_reproduction, tmp_path):
+def test_rerun_is_cached_and_identical(tiny_reproduction):
     out, result = tiny_reproduction
     again = calibrate_bean(paper_data(), result["steel"]["params"], cache=RunCache(out / "cache"), preset="fast",
                            progress=False, overrides=TINY, jobs=1)
