@@ -26,6 +26,13 @@ CONFIGS = {
     "new, dt 0.5 ms": {"time_step_s": "0.0005"},
     "new, dt 2 ms": {"time_step_s": "0.002"},
     "new, dt 0.25 ms": {"time_step_s": "0.00025"},
+    "split impulse": {"split_impulse": "true"},
+    "split impulse, dt 0.5 ms": {"split_impulse": "true", "time_step_s": "0.0005"},
+    "split impulse, dt 0.25 ms": {"split_impulse": "true", "time_step_s": "0.00025"},
+    "100 iterations": {"solver_iterations": "100"},
+    "residual 0": {"solver_residual_threshold": "0"},
+    "residual 0, 100 iterations": {"solver_residual_threshold": "0", "solver_iterations": "100"},
+    "residual 0, dt 0.5 ms": {"solver_residual_threshold": "0", "time_step_s": "0.0005"},
 }
 STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
          "bean_steel.rolling_friction": "0.0715"}

@@ -37,7 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from beans import BeanSpec, build_bean_model, create_bean_body, random_orientation, solve_body_coefficients
-from beans._validate import in_range
+from beans._validate import in_range, non_negative
 from beans.effects import build_effects
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
@@ -73,6 +73,11 @@ class ReposeRig(Rig):
         "help": "constraint-solver iterations per step (20: the angle is the same as with 50, 10 % faster)"})
     contact_breaking_mm: float = field(default=0.3, metadata={
         "help": "gap up to which contact points are kept, mm (smaller: fewer points to solve)"})
+    split_impulse: bool = field(default=False, metadata={
+        "help": "push penetrating beans apart in a position-only pass instead of through their velocity "
+                "(exact restitution, but 2.7x slower at 1000 beans and no steeper heap: off; BENCHMARKS.md)"})
+    solver_residual_threshold: float = field(default=1e-7, metadata={
+        "help": "the solver stops early once an iteration's squared velocity corrections sum below this, (m/s)^2"})
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
@@ -93,6 +98,7 @@ class ReposeRig(Rig):
         in_range("repose", "max_settle_s", self.max_settle_s, 0.1, 60.0)
         in_range("repose", "contact_erp", self.contact_erp, 0.0, 1.0)
         in_range("repose", "contact_breaking_mm", self.contact_breaking_mm, 0.01, 10.0)
+        non_negative("repose", "solver_residual_threshold", self.solver_residual_threshold)
         if not isinstance(self.solver_iterations, int) or not 1 <= self.solver_iterations <= 1000:
             raise ValueError(f"repose.solver_iterations = {self.solver_iterations!r}: must be an integer in [1, 1000]")
         in_range("repose", "image_px_per_mm", self.image_px_per_mm, 0.5, 20.0)
@@ -163,7 +169,8 @@ class ReposeRig(Rig):
         coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=True)
         settings = WorldSettings(time_step_s=self.time_step_s, contact_erp=self.contact_erp,
                                  contact_breaking_threshold_m=self.contact_breaking_mm * 1e-3,
-                                 solver_iterations=self.solver_iterations)
+                                 solver_iterations=self.solver_iterations, split_impulse=self.split_impulse,
+                                 solver_residual_threshold=self.solver_residual_threshold)
         dt = settings.time_step_s
         rng = np.random.default_rng(seed)
         fills = self.fill_positions(model, rng)
@@ -172,8 +179,11 @@ class ReposeRig(Rig):
         phases = {"generate": {"wall_s": time.perf_counter() - wall_start, "simulated_s": 0.0}}
         with World(settings, effects=build_effects(params.effect_values())) as world:
             c = world.client
+            # A rigid body (maximal coordinates), like the beans and the walls: PyBullet solves a multibody floor
+            # in its multibody solver, which ignores split impulse, and at this rig's contact ERP 0.2 lets a box
+            # creep at 26 deg on mu 0.5 (6 mm/s, below atan 0.5 = 26.6 deg); the rigid floor holds it.
             floor = c.createMultiBody(0, c.createCollisionShape(c.GEOM_BOX, halfExtents=[FLOOR_HALF_M, FLOOR_HALF_M, 0.005]),
-                                      basePosition=[0, 0, -0.005])
+                                      basePosition=[0, 0, -0.005], useMaximalCoordinates=True)
             c.changeDynamics(floor, -1, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
                              rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0)
             c.setCollisionFilterGroupMask(floor, -1, GROUP_FLOOR, GROUP_BEAN)

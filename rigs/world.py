@@ -64,6 +64,17 @@ class WorldSettings:
     contact_breaking_threshold_m : how far apart contact points are kept. Bullet's default 0.02 m is two
         bean lengths; it must exceed the distance a bean travels in one step (2.7 m/s x 0.25 ms = 0.7 mm at
         the drop test's impact) so speculative contacts stop it at the surface.
+    split_impulse : correct penetration in a separate position-only pass (Bullet's split impulse) instead of
+        feeding contact_erp x depth / dt back into the velocities. With that feedback, an impact that
+        penetrates (depth ~ speed x dt) leaves faster than it came in: a sphere with e = 0.3 dropped 100 mm at
+        dt 1 ms, contact_erp 0.2, rebounds to 0.190 of its height instead of e^2 = 0.09 (0.138 at 0.25 ms);
+        with split impulse 0.085 (0.089). PyBullet applies it only between rigid bodies (createMultiBody with
+        useMaximalCoordinates=True, on both sides: a multibody floor is solved without it) and only below its
+        penetration threshold (-4 cm by default, i.e. never for seeds), so True also sets the threshold to 0.
+        Its price: a box sliding down a plane (mu 0.5, same settings) slides as if mu were 2-4 % higher
+        (0.511-0.519 from its distance at 28-32 deg; 0.503 without split impulse), and steps cost ~1.27x.
+    solver_residual_threshold : the constraint solver stops before solver_iterations once the sum of squared
+        velocity corrections of an iteration falls below this, (m/s)^2. PyBullet's default is 1e-7.
     """
 
     time_step_s: float = 2.5e-4
@@ -72,6 +83,8 @@ class WorldSettings:
     contact_erp: float = 0.0
     restitution_velocity_threshold_m_s: float = 0.05
     contact_breaking_threshold_m: float = 0.002
+    split_impulse: bool = False
+    solver_residual_threshold: float = 1e-7
 
     def __post_init__(self):
         in_range("world", "time_step_s", self.time_step_s, 1e-6, 0.01)
@@ -81,6 +94,7 @@ class WorldSettings:
         in_range("world", "contact_erp", self.contact_erp, 0.0, 1.0)
         non_negative("world", "restitution_velocity_threshold_m_s", self.restitution_velocity_threshold_m_s)
         positive("world", "contact_breaking_threshold_m", self.contact_breaking_threshold_m)
+        non_negative("world", "solver_residual_threshold", self.solver_residual_threshold)
 
 
 @dataclass
@@ -176,6 +190,9 @@ class World:
             contactBreakingThreshold=s.contact_breaking_threshold_m,
             contactSlop=0.0,
             deterministicOverlappingPairs=1,
+            useSplitImpulse=int(s.split_impulse),
+            splitImpulsePenetrationThreshold=0.0 if s.split_impulse else -0.04,
+            solverResidualThreshold=s.solver_residual_threshold,
         )
         self._client = c
         return self

@@ -1,7 +1,8 @@
-"""The cylinder-lift repose rig on a small heap (80 beans; full scale lives in bench/bench_repose.py).
+"""The cylinder-lift repose rig on a small heap (150 beans; full scale lives in bench/bench_repose.py).
 
-80 beans in the paper's 36 mm tube make a heap ~18 mm high, two to three beans deep: small, but the tube stays
-wide in bean lengths (3.7) so the charge flows out rather than riding up as a plug.
+150 beans in the paper's 36 mm tube make a heap ~24 mm high, three to four beans deep: small, but the tube stays
+wide in bean lengths (3.7) so the charge flows out rather than riding up as a plug. 80 beans (two layers) are
+too few to have flanks: on seeds 0-2 their image and particle angles differed by 4.3, 1.6 and 9.4 deg.
 """
 import math
 
@@ -19,7 +20,7 @@ STEEL = ContactPair(0.4826, 0.449, 0.0715)  # our steel calibration (BENCHMARKS.
 
 @pytest.fixture(scope="module")
 def small_heap():
-    rig = ReposeRig(n_seeds=80)
+    rig = ReposeRig(n_seeds=150)
     params = ContactParams(PAPER_BB, STEEL)
     return rig, params, check_rig(rig, params, seeds=(0,))[0]
 
