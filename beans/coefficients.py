@@ -61,6 +61,12 @@ class BodyCoefficients:
         }
 
 
+class UnrepresentableContact(ValueError):
+    """The requested pair coefficients are valid, but no per-body values make Bullet's combination rules
+    produce them all at once (a limit of the engine, not of the input). Rigs turn it into a failed run with
+    this message, so a design point outside what PyBullet can represent is listed as such, not crashed on."""
+
+
 def solve_body_coefficients(params: ContactParams, rolling_radius_m: float, *,
                             bean_bean_contacts: bool = True) -> BodyCoefficients:
     """Per-body coefficients that make Bullet's combined values equal the requested pair values exactly.
@@ -74,7 +80,7 @@ def solve_body_coefficients(params: ContactParams, rolling_radius_m: float, *,
 
     Raises
     ------
-    ValueError
+    UnrepresentableContact (a ValueError)
         When no per-body values reproduce every requested pair (for example bean-steel friction > 0 with
         bean-bean friction 0: f_b**2 = 0 forces f_b = 0 and then f_b * f_s = 0), naming the pair and why.
     """
@@ -85,7 +91,7 @@ def solve_body_coefficients(params: ContactParams, rolling_radius_m: float, *,
     rho_bs = bs.rolling_friction * rolling_radius_m
     for name, pair in (("bean_bean", bb), ("bean_steel", bs)):
         if pair.static_friction > BULLET_COMBINED_LIMIT:
-            raise ValueError(f"{name}.static_friction = {pair.static_friction}: Bullet clamps friction at "
+            raise UnrepresentableContact(f"{name}.static_friction = {pair.static_friction}: Bullet clamps friction at "
                              f"{BULLET_COMBINED_LIMIT}")
 
     if not bean_bean_contacts:
@@ -97,12 +103,12 @@ def solve_body_coefficients(params: ContactParams, rolling_radius_m: float, *,
     e_s = bs.restitution / e_b
     if f_b == 0.0:
         if bs.static_friction > 0:
-            raise ValueError(
+            raise UnrepresentableContact(
                 f"bean_steel.static_friction = {bs.static_friction} cannot be reproduced with "
                 "bean_bean.static_friction = 0 (Bullet multiplies per-body frictions: f_b^2 = 0 forces "
                 "f_b * f_s = 0); give bean_bean.static_friction > 0")
         if rho_bb > 0 or rho_bs > 0:
-            raise ValueError(
+            raise UnrepresentableContact(
                 "rolling friction > 0 cannot be reproduced with bean_bean.static_friction = 0 and "
                 "bean_steel.static_friction = 0 (Bullet's combined rolling friction is r0*f1 + r1*f0)")
         return BodyCoefficients(0.0, e_b, 0.0, 0.0, e_s, 0.0)
@@ -110,7 +116,7 @@ def solve_body_coefficients(params: ContactParams, rolling_radius_m: float, *,
     r_b = rho_bb / (2.0 * f_b)
     r_s = (rho_bs - r_b * f_s) / f_b
     if r_s < -1e-15:
-        raise ValueError(
+        raise UnrepresentableContact(
             f"bean_steel.rolling_friction = {bs.rolling_friction} is too small for bean_bean.rolling_friction = "
             f"{bb.rolling_friction} with these frictions: Bullet's r_b*f_s + r_s*f_b would need a negative steel "
             f"rolling friction; the smallest reproducible bean_steel.rolling_friction is "

@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+from beans.coefficients import UnrepresentableContact
 from beans.materials import ContactParams
 
 
@@ -80,6 +81,9 @@ class Rig(ABC):
             values, metadata = self._simulate(params, seed)
         except SimulationFailure as failure:
             return Observation(values={}, status="failed", reason=str(failure),
+                               metadata={"wall_s": time.perf_counter() - start}, **common)
+        except UnrepresentableContact as limit:
+            return Observation(values={}, status="failed", reason=f"not representable in PyBullet: {limit}",
                                metadata={"wall_s": time.perf_counter() - start}, **common)
         bad = [k for k, v in values.items() if not math.isfinite(v)]
         if bad:

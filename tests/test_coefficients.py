@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from beans import ContactPair, ContactParams, solve_body_coefficients
+from beans import ContactPair, ContactParams, UnrepresentableContact, solve_body_coefficients
 from rigs.world import World, WorldSettings
 
 DT = 1e-4
@@ -112,9 +112,18 @@ def test_single_bean_worlds_solve_even_with_zero_friction():
 
 
 def test_impossible_requests_are_refused_with_reason():
-    with pytest.raises(ValueError, match="bean_bean.static_friction = 0"):
+    with pytest.raises(UnrepresentableContact, match="bean_bean.static_friction = 0"):
         solve_body_coefficients(_params((0.5, 0.0, 0.0), (0.5, 0.4, 0.0)), 2.85e-3)
     # Bean-bean rolling friction needs r_b > 0, which already gives bean-steel r_b * f_s: a smaller
     # bean-steel rolling friction would need a negative steel coefficient.
-    with pytest.raises(ValueError, match="smallest reproducible bean_steel.rolling_friction"):
+    with pytest.raises(UnrepresentableContact, match="smallest reproducible bean_steel.rolling_friction"):
         solve_body_coefficients(_params((0.5, 0.1, 0.2), (0.5, 1.0, 0.0)), 2.85e-3)
+
+
+def test_a_rig_reports_an_unrepresentable_point_as_a_failed_run():
+    """A design point PyBullet cannot represent (a CCD's axial point can be one) is a failed run with the
+    reason, so a sweep lists it instead of crashing; it never reaches the engine."""
+    from rigs import ReposeRig
+    obs = ReposeRig(n_seeds=10).run(_params((0.5, 0.1, 0.2), (0.5, 1.0, 0.0)), seed=0)
+    assert not obs.ok and obs.values == {}
+    assert obs.reason.startswith("not representable in PyBullet") and "bean_steel.rolling_friction" in obs.reason
