@@ -21,18 +21,22 @@ CONFIGS = {
                        "time_step_s": "0.0005"},
     "old, dt 2 ms": {"contact_breaking_mm": "1.0", "solver_iterations": "50", "lift_until": "fixed",
                      "time_step_s": "0.002"},
-    # The defaults now: contact breaking 0.3 mm, 20 iterations, lift until the rim clears the heap.
-    "new defaults": {},
-    "new, dt 0.5 ms": {"time_step_s": "0.0005"},
-    "new, dt 2 ms": {"time_step_s": "0.002"},
-    "new, dt 0.25 ms": {"time_step_s": "0.00025"},
-    "split impulse": {"split_impulse": "true"},
-    "split impulse, dt 0.5 ms": {"split_impulse": "true", "time_step_s": "0.0005"},
-    "split impulse, dt 0.25 ms": {"split_impulse": "true", "time_step_s": "0.00025"},
+    # The defaults of 2026-12-13: contact breaking 0.3 mm, 20 iterations, lift until the rim clears the heap
+    # (the floor became a rigid body on 2026-12-14, so these rows now run on it).
+    "new defaults": {"solver_iterations": "20"},
+    "new, dt 0.5 ms": {"solver_iterations": "20", "time_step_s": "0.0005"},
+    "new, dt 2 ms": {"solver_iterations": "20", "time_step_s": "0.002"},
+    "new, dt 0.25 ms": {"solver_iterations": "20", "time_step_s": "0.00025"},
+    "split impulse": {"solver_iterations": "20", "split_impulse": "true"},
+    "split impulse, dt 0.5 ms": {"solver_iterations": "20", "split_impulse": "true", "time_step_s": "0.0005"},
+    "split impulse, dt 0.25 ms": {"solver_iterations": "20", "split_impulse": "true", "time_step_s": "0.00025"},
+    # The defaults since 2026-12-14: 50 iterations.
+    "defaults": {},
+    "defaults, dt 0.5 ms": {"time_step_s": "0.0005"},
     "100 iterations": {"solver_iterations": "100"},
-    "residual 0": {"solver_residual_threshold": "0"},
+    "residual 0": {"solver_iterations": "20", "solver_residual_threshold": "0"},
     "residual 0, 100 iterations": {"solver_residual_threshold": "0", "solver_iterations": "100"},
-    "residual 0, dt 0.5 ms": {"solver_residual_threshold": "0", "time_step_s": "0.0005"},
+    "residual 0, dt 0.5 ms": {"solver_iterations": "20", "solver_residual_threshold": "0", "time_step_s": "0.0005"},
 }
 STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
          "bean_steel.rolling_friction": "0.0715"}

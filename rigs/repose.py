@@ -69,13 +69,14 @@ class ReposeRig(Rig):
     time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s"})
     contact_erp: float = field(default=0.2, metadata={
         "help": "contact error reduction; a pile needs > 0 or beans sink into each other"})
-    solver_iterations: int = field(default=20, metadata={
-        "help": "constraint-solver iterations per step (20: the angle is the same as with 50, 10 % faster)"})
+    solver_iterations: int = field(default=50, metadata={
+        "help": "constraint-solver iterations per step (a 1000-bean heap at 20 stood 3.7 deg lower, at the "
+                "same wall time: the solver needs iterations to carry the heap's weight down; BENCHMARKS.md)"})
     contact_breaking_mm: float = field(default=0.3, metadata={
         "help": "gap up to which contact points are kept, mm (smaller: fewer points to solve)"})
     split_impulse: bool = field(default=False, metadata={
         "help": "push penetrating beans apart in a position-only pass instead of through their velocity "
-                "(exact restitution, but 2.7x slower at 1000 beans and no steeper heap: off; BENCHMARKS.md)"})
+                "(exact restitution, but 2.8x slower at 1000 beans and no steeper heap: off; BENCHMARKS.md)"})
     solver_residual_threshold: float = field(default=1e-7, metadata={
         "help": "the solver stops early once an iteration's squared velocity corrections sum below this, (m/s)^2"})
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
