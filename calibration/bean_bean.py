@@ -41,8 +41,11 @@ OBSERVABLE = "repose_deg"
 PRESETS = {
     "paper": {"repose": {}, "ascent_repeats": 1, "center_points": 9, "verify_repeats": 10},
     # 250 beans in the full 36 mm tube (3.7 bean lengths wide, so no plug); one run per step and 3 centre points
-    # keep `reproduce --preset fast` under 15 minutes on 2 cores. 300 beans took 16.6 min (BENCHMARKS.md).
-    "fast": {"repose": {"n_seeds": 250}, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2},
+    # keep `reproduce --preset fast` under 15 minutes on 2 cores (12.6 min). 300 beans took 16.6 min; 50 solver
+    # iterations, which a 1000-bean heap needs, took 17.3 min here, where 20 give the same angle on a heap this
+    # shallow (BENCHMARKS.md).
+    "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "ascent_repeats": 1, "center_points": 3,
+             "verify_repeats": 2},
 }
 
 
