@@ -136,7 +136,7 @@ def test_rigid_floor_holds_below_the_friction_angle_at_the_repose_settings():
     PyBullet solves in its multibody solver, lets it creep 6 mm at 26 deg (0.2 mm at dt 0.5 ms): the
     reason the repose rig's floor is a rigid body."""
     import math
-    settings = WorldSettings(time_step_s=1e-3, contact_erp=0.2, solver_iterations=20,
+    settings = WorldSettings(time_step_s=1e-3, contact_erp=0.2, solver_iterations=50,
                              contact_breaking_threshold_m=3e-4)
     assert abs(_box_slide_m(settings, 26.0, floor_maximal=True)) < 1e-3
     tilt = math.radians(30.0)
