@@ -1,3 +1,5 @@
+import math
+
 import pytest
 import trimesh
 
@@ -112,7 +114,6 @@ def test_solver_residual_threshold_is_validated():
 
 def _box_slide_m(settings: WorldSettings, tilt_deg: float, *, floor_maximal: bool) -> float:
     """How far a 10 mm cube (pair friction 0.5) slides in 1 s on a plane tilted by tilt_deg (gravity tilted)."""
-    import math
     with World(settings) as w:
         c = w.client
         g, tilt = settings.gravity_m_s2, math.radians(tilt_deg)
@@ -135,7 +136,6 @@ def test_rigid_floor_holds_below_the_friction_angle_at_the_repose_settings():
     30 deg within 5 % of the analytic 329 mm (measured 318 mm, i.e. mu 0.503). A multibody floor, which
     PyBullet solves in its multibody solver, lets it creep 6 mm at 26 deg (0.2 mm at dt 0.5 ms): the
     reason the repose rig's floor is a rigid body."""
-    import math
     settings = WorldSettings(time_step_s=1e-3, contact_erp=0.2, solver_iterations=50,
                              contact_breaking_threshold_m=3e-4)
     assert abs(_box_slide_m(settings, 26.0, floor_maximal=True)) < 1e-3
