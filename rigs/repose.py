@@ -18,13 +18,15 @@ Protocol here:
 3. Settle: until the beans' kinetic energy stays below ``settle_speed_mm_s`` (mean speed) for 0.1 s, at most
    ``max_settle_s`` (a heap still flowing then is a failed run).
 
-Observables: ``repose_deg`` from a side image of the heap through the paper's image pipeline (rigs/image.py):
+Observables: ``repose_deg`` from side images of the heap through the paper's image pipeline (rigs/image.py):
 PyBullet's TinyRenderer camera level with the floor, 3 m away (nearly orthographic), white beans on a dark
-backdrop (``renderer="silhouette"`` draws the exact orthographic outline of the spheres instead);
+backdrop (``renderer="silhouette"`` draws the exact orthographic outline of the spheres instead), taken from
+``image_views`` azimuths spread over 180 deg (each view sees two flanks) and averaged: a heap poured from a tube is
+uneven around its axis, and one photo, the paper's method, samples only two of its flanks;
 ``repose_particles_deg`` from bean positions: the side-view upper envelope of the beans' tops in 1.5 mm bins over the
 connected heap (beans lying apart are left out, as the image's largest contour leaves them out),
-each flank fitted between 15 % and 85 % of the heap height (the same trims as the image); heap height and base
-radius (mm), beans that left the floor area, and simulated and wall time per phase.
+each flank fitted between 15 % and 85 % of the heap height (the same trims as the image), averaged over the same
+views; heap height and base radius (mm, mean over the views), beans that left the floor area, and simulated and wall time per phase.
 """
 from __future__ import annotations
 
@@ -80,6 +82,10 @@ class ReposeRig(Rig):
     solver_residual_threshold: float = field(default=1e-7, metadata={
         "help": "the solver stops early once an iteration's squared velocity corrections sum below this, (m/s)^2"})
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
+    image_views: int = field(default=4, metadata={
+        "help": "side views of the settled heap, equally spaced in azimuth over 180 deg (each sees two flanks); "
+                "the angles are their mean. 1 = the paper's single photo; 4 halve the run-to-run scatter that "
+                "one view has on an uneven heap (BENCHMARKS.md)"})
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
                 "(exact orthographic outline of the spheres, no shading)"})
@@ -103,6 +109,8 @@ class ReposeRig(Rig):
         if not isinstance(self.solver_iterations, int) or not 1 <= self.solver_iterations <= 1000:
             raise ValueError(f"repose.solver_iterations = {self.solver_iterations!r}: must be an integer in [1, 1000]")
         in_range("repose", "image_px_per_mm", self.image_px_per_mm, 0.5, 20.0)
+        if not isinstance(self.image_views, int) or not 1 <= self.image_views <= 36:
+            raise ValueError(f"repose.image_views = {self.image_views!r}: must be an integer in [1, 36]")
         WorldSettings(time_step_s=self.time_step_s)
         if self.renderer not in ("tinyrenderer", "silhouette"):
             raise ValueError(f"repose.renderer = {self.renderer!r}: must be 'tinyrenderer' or 'silhouette'")
@@ -280,26 +288,33 @@ class ReposeRig(Rig):
             t0 = time.perf_counter()
             spheres = np.concatenate([p + model.centres_m @ _rotation(q).T for p, q in zip(pos, orns)])
             radii = np.tile(model.radii_m, len(beans))
+            azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
             if self.renderer == "tinyrenderer":
                 for w in walls:  # the lifted cylinder is out of the photo
                     c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
-                image = camera_side_view(c, beans, floor, spheres, radii, self.image_px_per_mm)
+                images = [camera_side_view(c, beans, floor, spheres, radii, self.image_px_per_mm, azimuth_deg=a)
+                          for a in azimuths]
             else:
-                image = side_silhouette(spheres, radii, self.image_px_per_mm)
+                images = [side_silhouette(view_coordinates(spheres, a), radii, self.image_px_per_mm) for a in azimuths]
         on_floor = (np.abs(pos[:, 0]) < FLOOR_HALF_M) & (np.abs(pos[:, 1]) < FLOOR_HALF_M)
         try:
-            img = measure_repose_angle(image)
-            particles = particle_angle(spheres, radii)
+            views = [measure_repose_angle(img) for img in images]
+            particle_views = [particle_angle(view_coordinates(spheres, a), radii) for a in azimuths]
         except ValueError as exc:
             raise SimulationFailure(f"no measurable heap: {exc}") from None
         phases["measure"] = {"wall_s": time.perf_counter() - t0, "simulated_s": 0.0}
-        values = {"repose_deg": img["repose_deg"], "repose_particles_deg": particles["repose_deg"],
-                  "heap_height_mm": particles["height_mm"], "heap_radius_mm": particles["radius_mm"],
+        values = {"repose_deg": float(np.mean([v["repose_deg"] for v in views])),
+                  "repose_particles_deg": float(np.mean([v["repose_deg"] for v in particle_views])),
+                  "heap_height_mm": float(np.mean([v["height_mm"] for v in particle_views])),
+                  "heap_radius_mm": float(np.mean([v["radius_mm"] for v in particle_views])),
                   "beans_off_floor": float((~on_floor).sum())}
+        image = images[0]
         import base64
         import cv2
         ok, png = cv2.imencode(".png", image)
-        meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "", "image_flanks_deg": img["flanks_deg"], "particle_flanks_deg": particles["flanks_deg"],
+        meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "", "view_azimuths_deg": azimuths,
+                "image_flanks_deg": [v["flanks_deg"] for v in views],
+                "particle_flanks_deg": [v["flanks_deg"] for v in particle_views],
                 "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3}
         return values, meta
 
@@ -340,22 +355,33 @@ def _frame(spheres, radii):
     return span, height
 
 
-def camera_side_view(c, beans, floor, spheres, radii, px_per_mm: float) -> np.ndarray:
+def view_coordinates(spheres: np.ndarray, azimuth_deg: float) -> np.ndarray:
+    """Sphere centres in the frame of a side view taken from azimuth ``azimuth_deg`` (0 = the camera on the -y
+    axis): x becomes the image's horizontal axis, y its depth, z stays up."""
+    a = math.radians(azimuth_deg)
+    ca, sa = math.cos(a), math.sin(a)
+    x, y = spheres[:, 0], spheres[:, 1]
+    return np.column_stack([x * ca + y * sa, -x * sa + y * ca, spheres[:, 2]])
+
+
+def camera_side_view(c, beans, floor, spheres, radii, px_per_mm: float, azimuth_deg: float = 0.0) -> np.ndarray:
     """The heap as a camera level with the floor sees it, rendered by PyBullet's TinyRenderer (works in DIRECT
     mode): white beans, lit from the front, on a plain dark backdrop; 8-bit BGR.
 
-    The camera stands 3 m away with a narrow field of view, so the projection is nearly orthographic (the
+    The camera stands 3 m away at ``azimuth_deg`` about the heap's axis (0: on the -y axis, looking along +y; the
+    image's horizontal axis is then ``view_coordinates``' x) with a narrow field of view, so the projection is nearly orthographic (the
     heap's depth of +-0.1 m changes the scale by +-3 %, which leaves a straight flank straight). The floor and
     everything else is painted in the backdrop colour, as a photographer's backdrop and a level camera give.
     """
     backdrop = 0.12
-    span, height = _frame(spheres, radii)
+    span, height = _frame(view_coordinates(spheres, azimuth_deg), radii)
     margin = 10.0
     w_mm, h_mm = 2 * (span + margin), height + 2 * margin
     width, heightpx = int(w_mm * px_per_mm), int(h_mm * px_per_mm)
     distance = 3.0
     centre_z = (height / 2) * 1e-3
-    view = c.computeViewMatrix([0, -distance, centre_z], [0, 0, centre_z], [0, 0, 1])
+    a = math.radians(azimuth_deg)
+    view = c.computeViewMatrix([distance * math.sin(a), -distance * math.cos(a), centre_z], [0, 0, centre_z], [0, 0, 1])
     fov = 2 * math.degrees(math.atan(h_mm * 5e-4 / (distance - 0.0)))
     proj = c.computeProjectionMatrixFOV(fov=fov, aspect=w_mm / h_mm, nearVal=distance - 0.5, farVal=distance + 0.5)
     for b in beans:

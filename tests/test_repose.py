@@ -11,7 +11,7 @@ import pytest
 
 from beans import ContactPair, ContactParams
 from rigs import ReposeRig, check_rig
-from rigs.repose import particle_angle, side_silhouette
+from rigs.repose import particle_angle, side_silhouette, view_coordinates
 from rigs.image import measure_repose_angle
 
 PAPER_BB = ContactPair(0.39, 0.53, 0.092)
@@ -107,6 +107,38 @@ def test_silhouette_and_particle_fit_on_a_known_cone():
     assert abs(measure_repose_angle(photo)["repose_deg"] - 30.0) < 1.0
 
 
+def test_views_from_several_azimuths_see_an_uneven_heap_as_it_is():
+    """An elliptic cone (semi-axes a = 50 mm along x, b = 35 mm along y, height H = a tan 25 deg): seen from
+    azimuth phi its outline is a triangle of slope H / sqrt(a^2 cos^2 phi + b^2 sin^2 phi) (the support function
+    of its elliptic cross-sections), 25 deg at 0, 33.7 deg at 90. Each view's silhouette and particle angle must
+    hit that within 1 deg (the sphere-carpet bias above), and PyBullet's camera turned to 90 deg must see the
+    steep sides (the camera turns with the azimuth; at 0 it would see 25 deg)."""
+    rng = np.random.default_rng(1)
+    a, b, r = 0.05, 0.035, 0.001
+    height = a * math.tan(math.radians(25))
+    rho = np.sqrt(rng.random(8000))
+    t = rng.random(8000) * 2 * math.pi
+    surface = np.column_stack([a * rho * np.cos(t), b * rho * np.sin(t), height * (1 - rho)])
+    radii = np.full(len(surface), r)
+    for azimuth in (0.0, 45.0, 90.0, 135.0):
+        phi = math.radians(azimuth)
+        expected = math.degrees(math.atan(height / math.hypot(a * math.cos(phi), b * math.sin(phi))))
+        view = view_coordinates(surface, azimuth)
+        assert abs(particle_angle(view, radii)["repose_deg"] - expected) < 1.0, azimuth
+        assert abs(measure_repose_angle(side_silhouette(view, radii, 6.0))["repose_deg"] - expected) < 1.0, azimuth
+    from rigs.repose import camera_side_view
+    from rigs.world import World
+    few = surface[::4]
+    with World() as world:
+        c = world.client
+        floor = c.createMultiBody(0, c.createCollisionShape(c.GEOM_BOX, halfExtents=[0.25, 0.25, 0.005]),
+                                  basePosition=[0, 0, -0.005])
+        shape = c.createCollisionShape(c.GEOM_SPHERE, radius=r)
+        bodies = [c.createMultiBody(0, shape, basePosition=p.tolist()) for p in few]
+        side = camera_side_view(c, bodies, floor, few, np.full(len(few), r), 6.0, azimuth_deg=90.0)
+    assert abs(measure_repose_angle(side)["repose_deg"] - math.degrees(math.atan(height / b))) < 1.0
+
+
 def test_a_blow_up_is_a_failed_run_with_its_reason(tmp_path):
     """A user effect pushing beans upward far harder than gravity throws them out of the world: the run must
     fail and say so, not return an angle."""
@@ -144,3 +176,5 @@ def test_bad_setup_names_the_field():
         ReposeRig(n_seeds=3)
     with pytest.raises(ValueError, match="lift_speed_mm_s"):
         ReposeRig(lift_speed_mm_s=-1.0)
+    with pytest.raises(ValueError, match=r"image_views = 0: must be an integer in \[1, 36\]"):
+        ReposeRig(image_views=0)
