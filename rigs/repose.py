@@ -84,8 +84,8 @@ class ReposeRig(Rig):
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
     image_views: int = field(default=4, metadata={
         "help": "side views of the settled heap, equally spaced in azimuth over 180 deg (each sees two flanks); "
-                "the angles are their mean. 1 = the paper's single photo; 4 halve the run-to-run scatter that "
-                "one view has on an uneven heap (BENCHMARKS.md)"})
+                "the angles are their mean. 1 = the paper's single photo; on full-scale heaps single views of one "
+                "heap scatter by 1.3 deg and 4 views cut the run-to-run sd from 2.5 to 1.9 deg (BENCHMARKS.md)"})
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
                 "(exact orthographic outline of the spheres, no shading)"})
