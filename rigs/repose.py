@@ -180,143 +180,144 @@ class ReposeRig(Rig):
                                  contact_breaking_threshold_m=self.contact_breaking_mm * 1e-3,
                                  solver_iterations=self.solver_iterations, split_impulse=self.split_impulse,
                                  solver_residual_threshold=self.solver_residual_threshold)
-        dt = settings.time_step_s
-        rng = np.random.default_rng(seed)
-        fills = self.fill_positions(model, rng)
+        fills = self.fill_positions(model, np.random.default_rng(seed))
         top = max(float(p[2]) for p, _ in fills) + 0.01
         wall_height = max(self.cylinder_height_mm * 1e-3, top)
         phases = {"generate": {"wall_s": time.perf_counter() - wall_start, "simulated_s": 0.0}}
         with World(settings, effects=build_effects(params.effect_values())) as world:
-            c = world.client
-            # A rigid body (maximal coordinates), like the beans and the walls: PyBullet solves a multibody floor
-            # in its multibody solver, which ignores split impulse, and at this rig's contact ERP 0.2 lets a box
-            # creep at 26 deg on mu 0.5 (6 mm/s, below atan 0.5 = 26.6 deg); the rigid floor holds it.
-            floor = c.createMultiBody(0, c.createCollisionShape(c.GEOM_BOX, halfExtents=[FLOOR_HALF_M, FLOOR_HALF_M, 0.005]),
-                                      basePosition=[0, 0, -0.005], useMaximalCoordinates=True)
-            c.changeDynamics(floor, -1, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
-                             rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0)
-            c.setCollisionFilterGroupMask(floor, -1, GROUP_FLOOR, GROUP_BEAN)
-            world.register_steel(floor, coeffs)
-            walls = self._create_walls(c, coeffs, wall_height)
-            for w in walls:
-                world.register_steel(w, coeffs)
-            beans = []
-            for pos, q in fills:
-                b = create_bean_body(c, model, coeffs, position_m=pos, orientation_xyzw=q)
-                c.setCollisionFilterGroupMask(b, -1, GROUP_BEAN, GROUP_BEAN | GROUP_WALL | GROUP_FLOOR)
-                world.register_bean(b, model, coeffs)
-                beans.append(b)
-            wall_mass = c.getDynamicsInfo(walls[0], -1)[0]
-
-            def drive_walls(vz):
-                for w in walls:
-                    c.resetBaseVelocity(w, [0, 0, vz], [0, 0, 0])
-                    c.applyExternalForce(w, -1, [0, 0, wall_mass * settings.gravity_m_s2],
-                                         c.getBasePositionAndOrientation(w)[0], c.WORLD_FRAME)
-
-            world_lo = [-2.0, -2.0, -0.02]
-            world_hi = [2.0, 2.0, wall_height + 0.5]
-
-            def bean_state():
-                return world.bean_states(world_lo, world_hi)
-
-            # Phase 1: fill settles inside the standing cylinder.
+            floor, tube, beans = self._build(world, model, coeffs, fills, wall_height)
+            world_box = ([-2.0, -2.0, -0.02], [2.0, 2.0, wall_height + 0.5])
+            phases["fill"] = self._fill(world, tube, world_box)
+            phases["lift"] = self._lift(world, tube, beans, bound, world_box)
+            tube.park()
+            phases["settle"] = self._settle(world, tube, world_box)
+            pos, _ = world.bean_states(*world_box)
             t0 = time.perf_counter()
-            steps = int(self.fill_s / dt)
-            for i in range(steps):
-                drive_walls(0.0)
-                world.step()
-                if i % 200 == 199:
-                    bean_state()
-            phases["fill"] = {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
-            # Phase 2: lift.
-            t0 = time.perf_counter()
-            lift = self.lift_speed_mm_s * 1e-3
-            diameter = self.cylinder_diameter_mm * 1e-3
-            rise_needed = (self.lift_clearance if self.lift_until == "fixed" else 4.0) * diameter
-            footprint = diameter / 2 + bound
-            steps = 0
-            while steps * dt * lift < rise_needed:
-                drive_walls(lift)
-                world.step()
-                steps += 1
-                if steps % 200 == 0:
-                    bean_state()
-                if self.lift_until == "clear" and steps % 20 == 0:
-                    pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
-                    inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
-                    rim = steps * dt * lift + 0.0002
-                    if not inside.any() or rim > float(pos_now[inside, 2].max()) + bound + 0.001:
-                        break
-            else:
-                if self.lift_until == "clear":
-                    raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
-                                            " the charge rode up with the tube (jammed)")
-            phases["lift"] = {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
-            # Park the walls out of the way (they no longer touch anything) and settle.
-            for w in walls:
-                c.resetBaseVelocity(w, [0, 0, 0], [0, 0, 0])
-                c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, 0)
-            t0 = time.perf_counter()
-            threshold = self.settle_speed_mm_s * 1e-3
-            steps, calm, settled, min_speed = 0, 0, False, math.inf
-            hold = max(1, int(0.1 / dt))
-            while steps * dt < self.max_settle_s:
-                for w in walls:
-                    c.applyExternalForce(w, -1, [0, 0, wall_mass * settings.gravity_m_s2],
-                                         c.getBasePositionAndOrientation(w)[0], c.WORLD_FRAME)
-                world.step()
-                steps += 1
-                if steps % 10:
-                    continue
-                _, vel = bean_state()
-                speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
-                if speed > 10 * min_speed + 0.05 and min_speed < threshold:
-                    raise SimulationFailure(f"kinetic energy rose without input (mean speed {speed:.3f} m/s after "
-                                            f"{min_speed:.4f} m/s)")
-                min_speed = min(min_speed, speed)
-                calm = calm + 10 if speed < threshold else 0
-                if calm >= hold:
-                    settled = True
-                    break
-            phases["settle"] = {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
-            if not settled:
-                raise SimulationFailure(f"the heap was still moving after {self.max_settle_s} s of settling "
-                                        f"(mean bean speed {speed * 1e3:.1f} mm/s)")
-            pos, _ = bean_state()
-            orns = [c.getBasePositionAndOrientation(b)[1] for b in beans]
-            t0 = time.perf_counter()
+            orns = [world.client.getBasePositionAndOrientation(b)[1] for b in beans]
             spheres = np.concatenate([p + model.centres_m @ _rotation(q).T for p, q in zip(pos, orns)])
             radii = np.tile(model.radii_m, len(beans))
             azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
             if self.renderer == "tinyrenderer":
-                for w in walls:  # the lifted cylinder is out of the photo
-                    c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
-                images = [camera_side_view(c, beans, floor, spheres, radii, self.image_px_per_mm, azimuth_deg=a)
-                          for a in azimuths]
+                tube.remove_from_view()
+                images = [camera_side_view(world.client, beans, floor, spheres, radii, self.image_px_per_mm,
+                                           azimuth_deg=a) for a in azimuths]
             else:
                 images = [side_silhouette(view_coordinates(spheres, a), radii, self.image_px_per_mm) for a in azimuths]
+        values, views = self._measure(images, spheres, radii, azimuths, pos)
+        phases["measure"] = {"wall_s": time.perf_counter() - t0, "simulated_s": 0.0}
+        import base64
+        import cv2
+        ok, png = cv2.imencode(".png", images[0])
+        meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "",
+                "view_azimuths_deg": azimuths, **views,
+                "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3}
+        return values, meta
+
+    def _build(self, world, model, coeffs, fills, wall_height):
+        """Floor, tube and beans in the world, each with its steel or bean coefficients and collision groups."""
+        c = world.client
+        # A rigid body (maximal coordinates), like the beans and the walls: PyBullet solves a multibody floor
+        # in its multibody solver, which ignores split impulse, and at this rig's contact ERP 0.2 lets a box
+        # creep at 26 deg on mu 0.5 (6 mm/s, below atan 0.5 = 26.6 deg); the rigid floor holds it.
+        floor = c.createMultiBody(0, c.createCollisionShape(c.GEOM_BOX, halfExtents=[FLOOR_HALF_M, FLOOR_HALF_M, 0.005]),
+                                  basePosition=[0, 0, -0.005], useMaximalCoordinates=True)
+        c.changeDynamics(floor, -1, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
+                         rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0)
+        c.setCollisionFilterGroupMask(floor, -1, GROUP_FLOOR, GROUP_BEAN)
+        world.register_steel(floor, coeffs)
+        walls = self._create_walls(c, coeffs, wall_height)
+        for w in walls:
+            world.register_steel(w, coeffs)
+        beans = []
+        for pos, q in fills:
+            b = create_bean_body(c, model, coeffs, position_m=pos, orientation_xyzw=q)
+            c.setCollisionFilterGroupMask(b, -1, GROUP_BEAN, GROUP_BEAN | GROUP_WALL | GROUP_FLOOR)
+            world.register_bean(b, model, coeffs)
+            beans.append(b)
+        return floor, _Tube(c, walls, world.settings.gravity_m_s2), beans
+
+    def _fill(self, world, tube, world_box):
+        """Phase 1: the charge settles for ``fill_s`` inside the standing tube."""
+        t0 = time.perf_counter()
+        steps = int(self.fill_s / world.settings.time_step_s)
+        for i in range(steps):
+            tube.drive(0.0)
+            world.step()
+            if i % 200 == 199:
+                world.bean_states(*world_box)  # fails the run on NaN or a bean outside the world
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * world.settings.time_step_s}
+
+    def _lift(self, world, tube, beans, bound, world_box):
+        """Phase 2: the tube rises at ``lift_speed_mm_s`` until its rim clears the heap (or a fixed height)."""
+        c, dt = world.client, world.settings.time_step_s
+        t0 = time.perf_counter()
+        lift = self.lift_speed_mm_s * 1e-3
+        diameter = self.cylinder_diameter_mm * 1e-3
+        rise_needed = (self.lift_clearance if self.lift_until == "fixed" else 4.0) * diameter
+        footprint = diameter / 2 + bound
+        steps = 0
+        while steps * dt * lift < rise_needed:
+            tube.drive(lift)
+            world.step()
+            steps += 1
+            if steps % 200 == 0:
+                world.bean_states(*world_box)
+            if self.lift_until == "clear" and steps % 20 == 0:
+                pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
+                inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
+                rim = steps * dt * lift + 0.0002
+                if not inside.any() or rim > float(pos_now[inside, 2].max()) + bound + 0.001:
+                    break
+        else:
+            if self.lift_until == "clear":
+                raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
+                                        " the charge rode up with the tube (jammed)")
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
+
+    def _settle(self, world, tube, world_box):
+        """Phase 3: until the mean bean speed stays below ``settle_speed_mm_s`` for 0.1 s; a heap still
+        flowing after ``max_settle_s``, or one whose energy rises again without input, is a failed run."""
+        dt = world.settings.time_step_s
+        t0 = time.perf_counter()
+        threshold = self.settle_speed_mm_s * 1e-3
+        steps, calm, settled, min_speed = 0, 0, False, math.inf
+        hold = max(1, int(0.1 / dt))
+        while steps * dt < self.max_settle_s:
+            tube.hold()
+            world.step()
+            steps += 1
+            if steps % 10:
+                continue
+            _, vel = world.bean_states(*world_box)
+            speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
+            if speed > 10 * min_speed + 0.05 and min_speed < threshold:
+                raise SimulationFailure(f"kinetic energy rose without input (mean speed {speed:.3f} m/s after "
+                                        f"{min_speed:.4f} m/s)")
+            min_speed = min(min_speed, speed)
+            calm = calm + 10 if speed < threshold else 0
+            if calm >= hold:
+                settled = True
+                break
+        if not settled:
+            raise SimulationFailure(f"the heap was still moving after {self.max_settle_s} s of settling "
+                                    f"(mean bean speed {speed * 1e3:.1f} mm/s)")
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
+
+    def _measure(self, images, spheres, radii, azimuths, pos):
+        """The observables from the side images and the bean positions, averaged over the views."""
         on_floor = (np.abs(pos[:, 0]) < FLOOR_HALF_M) & (np.abs(pos[:, 1]) < FLOOR_HALF_M)
         try:
             views = [measure_repose_angle(img) for img in images]
             particle_views = [particle_angle(view_coordinates(spheres, a), radii) for a in azimuths]
         except ValueError as exc:
             raise SimulationFailure(f"no measurable heap: {exc}") from None
-        phases["measure"] = {"wall_s": time.perf_counter() - t0, "simulated_s": 0.0}
         values = {"repose_deg": float(np.mean([v["repose_deg"] for v in views])),
                   "repose_particles_deg": float(np.mean([v["repose_deg"] for v in particle_views])),
                   "heap_height_mm": float(np.mean([v["height_mm"] for v in particle_views])),
                   "heap_radius_mm": float(np.mean([v["radius_mm"] for v in particle_views])),
                   "beans_off_floor": float((~on_floor).sum())}
-        image = images[0]
-        import base64
-        import cv2
-        ok, png = cv2.imencode(".png", image)
-        meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "", "view_azimuths_deg": azimuths,
-                "image_flanks_deg": [v["flanks_deg"] for v in views],
-                "particle_flanks_deg": [v["flanks_deg"] for v in particle_views],
-                "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3}
-        return values, meta
+        return values, {"image_flanks_deg": [v["flanks_deg"] for v in views],
+                        "particle_flanks_deg": [v["flanks_deg"] for v in particle_views]}
 
     def _create_walls(self, c, coeffs, height):
         """The cylinder as N_SEGMENTS box segments, each its own heavy body (compounds lose children past 16)."""
@@ -336,6 +337,36 @@ class ReposeRig(Rig):
             c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, GROUP_BEAN)
             walls.append(w)
         return walls
+
+
+class _Tube:
+    """The cylinder's wall segments as one driven body: each a heavy rigid body whose velocity is set every
+    step and whose weight is cancelled, so the beans feel wall friction as on the bench but cannot push it."""
+
+    def __init__(self, client, walls, gravity_m_s2):
+        self.c, self.walls, self.gravity = client, walls, gravity_m_s2
+        self.mass = client.getDynamicsInfo(walls[0], -1)[0]
+
+    def hold(self):
+        for w in self.walls:
+            self.c.applyExternalForce(w, -1, [0, 0, self.mass * self.gravity],
+                                      self.c.getBasePositionAndOrientation(w)[0], self.c.WORLD_FRAME)
+
+    def drive(self, vz):
+        for w in self.walls:
+            self.c.resetBaseVelocity(w, [0, 0, vz], [0, 0, 0])
+            self.c.applyExternalForce(w, -1, [0, 0, self.mass * self.gravity],
+                                      self.c.getBasePositionAndOrientation(w)[0], self.c.WORLD_FRAME)
+
+    def park(self):
+        """Stop, and touch nothing more: the lifted tube is gone from the heap."""
+        for w in self.walls:
+            self.c.resetBaseVelocity(w, [0, 0, 0], [0, 0, 0])
+            self.c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, 0)
+
+    def remove_from_view(self):
+        for w in self.walls:
+            self.c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
 
 
 def _rotation(q):
