@@ -156,6 +156,21 @@ def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "f
         table = anova(X, y, center=centre, step=step, factor_names=list(FACTOR_NAMES))
         fits[name] = {"model": model, "anova": table}
 
+    # The CCD's replicated centre gives the run-to-run scatter, which says whether the ascent's choice of centre
+    # was one: with one run per step, steps whose errors differ by less than the scatter of a difference of two
+    # runs (1.96 * sqrt(2) * sd) are indistinguishable, and the centre could as well have been any of them.
+    centre_rows = [i for i in ok if np.all(coded[i] == 0)]
+    if len(centre_rows) >= 2:
+        sd = float(np.std([c_vals[i][0] for i in centre_rows], ddof=1))
+        margin = 1.96 * math.sqrt(2.0) * sd / math.sqrt(cfg["ascent_repeats"])
+        err = abs(best["angle_deg"] - measured)
+        rivals = [a["step"] for a in finite if a is not best and abs(a["angle_deg"] - measured) - err < margin]
+        if rivals:
+            notes.append(f"the best ascent step ({best['step']}, {best['angle_deg']:.2f} deg) is not distinguishable "
+                         f"from step(s) {', '.join(map(str, rivals))}: their errors differ by less than "
+                         f"{margin:.2f} deg, the 95 % scatter of a difference of two runs (centre-point sd "
+                         f"{sd:.2f} deg); the CCD's centre is a draw among them (more ascent repeats would settle it)")
+
     for name, f in fits.items():
         model_row = f["anova"].rows["model"]
         if model_row["p"] is not None and model_row["p"] > 0.05:

@@ -13,7 +13,9 @@ from calibration.paper import paper_data
 from calibration.reproduce import reproduce
 from calibration.sweep import RunCache
 
-TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette"}
+# 30 beans make a monolayer, not a heap: one photo usually finds two flanks to fit, four photos from around it
+# usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one.
+TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1}
 TINY = {"repose": TINY_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
 STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, "bean_steel.rolling_friction": 0.0715}
 
@@ -73,6 +75,24 @@ def test_report_and_json(tiny_reproduction):
         assert Path(fig).is_file()
     # Every run is in a CSV.
     assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
+
+
+def test_indistinguishable_ascent_steps_are_named(tiny_reproduction):
+    """The report names the ascent steps whose error is within the scatter of a two-run difference of the best
+    step's (1.96 * sqrt(2) * the CCD centre points' sd), recomputed here from the runs it lists."""
+    _, result = tiny_reproduction
+    bean = result["bean"]
+    centre = [r["angle_deg"] for r in bean["ccd"]["runs"] if not any(r["coded"]) and r["angle_deg"] is not None]
+    margin = 1.96 * np.sqrt(2.0) * np.std(centre, ddof=1)
+    best = bean["ascent"][bean["best_step"] - 1]
+    err = abs(best["angle_deg"] - 31.28)
+    rivals = [a["step"] for a in bean["ascent"] if a["step"] != best["step"] and np.isfinite(a["angle_deg"])
+              and abs(a["angle_deg"] - 31.28) - err < margin]
+    note = [n for n in bean["notes"] if n.startswith("the best ascent step")]
+    if rivals:
+        assert len(note) == 1 and f"step(s) {', '.join(map(str, rivals))}:" in note[0]
+    else:
+        assert not note
 
 
 def test_rerun_is_cached_and_identical(tiny_reproduction):
