@@ -1,8 +1,6 @@
 """Figures (matplotlib, Agg backend: no screen needed). Each function writes a PNG atomically."""
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -11,21 +9,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from beans.atomic import atomic_path  # noqa: E402
+
 
 def save_atomically(fig, path: str | Path) -> Path:
-    """Write a figure to a temporary file beside ``path`` and rename it, so no half-written PNG remains."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
-    os.close(fd)
+    """Write a figure whole or not at all (beans.atomic), and close it."""
     try:
-        fig.savefig(tmp, dpi=130, bbox_inches="tight")
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
+    return Path(path)
 
 
 def clump_figure(model, path):

@@ -15,12 +15,12 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
 from beans import BeanSpec, ContactParams
+from beans.atomic import write_atomically  # noqa: F401  (re-exported: the CLI and reports write through it)
 from rigs import RIGS
 from rigs.contract import package_version
 
@@ -84,21 +84,6 @@ class RunCache:
         path = self._path(key)
         path.parent.mkdir(parents=True, exist_ok=True)
         write_atomically(path, json.dumps(observation))
-
-
-def write_atomically(path: str | Path, text: str) -> None:
-    """Write text to a temporary file beside ``path`` and rename it over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 def flatten_setup(setup: dict, prefix: str = "") -> dict:

@@ -105,8 +105,7 @@ def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe:
 
 def save_annotated(image, mask, result, path) -> Path:
     """The image with the heap contour (green) and the fitted flank lines (red), written atomically."""
-    import os
-    import tempfile
+    from beans.atomic import atomic_path
     canvas = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(canvas, contours, -1, (0, 200, 0), 2)
@@ -121,14 +120,7 @@ def save_annotated(image, mask, result, path) -> Path:
     cv2.putText(canvas, f"repose {result['repose_deg']:.2f} deg", (10, 25), cv2.FONT_HERSHEY_SIMPLEX, 0.7,
                 (0, 0, 255), 2, cv2.LINE_AA)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=path.suffix or ".png", dir=path.parent)
-    os.close(fd)
-    try:
-        if not cv2.imwrite(tmp, canvas):
+    with atomic_path(path, suffix=".png") as tmp:
+        if not cv2.imwrite(str(tmp), canvas):
             raise ValueError(f"cannot write {str(path)!r}")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
