@@ -48,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     run.add_argument("--jobs", type=int, default=1, help="worker processes for the repeats (default 1)")
     run.add_argument("--image", metavar="OUT.png", help="repose: save the first repeat's side image, annotated")
+    run.add_argument("--heap", metavar="OUT.csv", help="repose: save the first repeat's settled heap, one row a bean: "
+                                                      "centre x_mm, y_mm, z_mm and orientation quaternion qx..qw")
     run.set_defaults(handler=cmd_run)
 
     img = sub.add_parser("repose-image", help="angle of repose from a photo of a heap (the paper's image method)",
@@ -338,8 +340,9 @@ def cmd_run(args) -> int:
         raise UsageError(str(exc)) from None
     if args.jobs < 1:
         raise UsageError(f"--jobs = {args.jobs}: must be >= 1")
-    if args.image and rig.name != "repose":
-        raise UsageError("--image applies to the repose rig only")
+    for option in ("image", "heap"):
+        if getattr(args, option) and rig.name != "repose":
+            raise UsageError(f"--{option} applies to the repose rig only")
     seeds = list(range(args.seed, args.seed + args.repeats))
     if args.jobs == 1:
         observations = [rig.run(params, seed=s) for s in seeds]
@@ -353,8 +356,11 @@ def cmd_run(args) -> int:
         observations = [Observation(**o) for o in result.observations]
     if args.image:
         _save_repose_image(observations, args.image)
+    if args.heap:
+        _save_heap(observations, args.heap)
     for o in observations:
         o.metadata.pop("side_image_png_b64", None)
+        o.metadata.pop("heap", None)
     summary = summarise(rig, params, seeds, observations)
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -373,6 +379,18 @@ def _save_repose_image(observations, path) -> None:
         return
     png = np.frombuffer(base64.b64decode(first.metadata["side_image_png_b64"]), np.uint8)
     measure_repose_angle(cv2.imdecode(png, cv2.IMREAD_COLOR), annotate=path)
+
+
+def _save_heap(observations, path) -> None:
+    from calibration.sweep import rows_to_csv, write_atomically
+    first = next((o for o in observations if o.ok and o.metadata.get("heap")), None)
+    if first is None:
+        print("beancal: no successful repose run to save", file=sys.stderr)
+        return
+    heap = first.metadata["heap"]
+    rows = [{"bean": i, "x_mm": p[0], "y_mm": p[1], "z_mm": p[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}
+            for i, (p, q) in enumerate(zip(heap["positions_mm"], heap["orientations_xyzw"]))]
+    write_atomically(path, rows_to_csv(rows))
 
 
 def cmd_repose_image(args) -> int:

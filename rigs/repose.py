@@ -210,6 +210,9 @@ class ReposeRig(Rig):
         ok, png = cv2.imencode(".png", images[0])
         meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "",
                 "view_azimuths_deg": azimuths, **views,
+                # The settled heap itself, to look at or measure another way (`beancal run repose --heap`).
+                "heap": {"positions_mm": np.round(pos * 1e3, 4).tolist(),
+                         "orientations_xyzw": np.round(np.asarray(orns), 7).tolist()},
                 "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3}
         return values, meta
 

@@ -86,3 +86,23 @@ def test_run_with_jobs_equals_serial_and_image_needs_repose(capsys):
     assert main(["run", "drop", "--repeats", "1", "--image", "x.png"]) == 2
     assert "repose" in capsys.readouterr().err
     assert main(["run", "drop", "--jobs", "0"]) == 2
+
+
+def test_run_repose_saves_the_settled_heap(tmp_path, capsys):
+    """--heap writes one row per bean of the first repeat's settled heap: every bean on the floor (centre above
+    0, below the heap's top), unit quaternions; and it is the repose rig's option only."""
+    import csv
+    import numpy as np
+    out = tmp_path / "heap.csv"
+    assert main(["run", "repose", "--set", "n_seeds=60", "--set", "fill_s=0.3", "--set", "renderer=silhouette",
+                 "--repeats", "1", "--heap", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    rows = list(csv.DictReader(open(out)))
+    assert len(rows) == 60 and list(rows[0]) == ["bean", "x_mm", "y_mm", "z_mm", "qx", "qy", "qz", "qw"]
+    z = np.array([float(r["z_mm"]) for r in rows])
+    height = summary["observables"]["heap_height_mm"]["values"][0]
+    assert np.all(z > 0) and z.max() < height
+    q = np.array([[float(r[k]) for k in ("qx", "qy", "qz", "qw")] for r in rows])
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-5)
+    assert main(["run", "drop", "--repeats", "1", "--heap", str(tmp_path / "x.csv")]) == 2
+    assert "--heap applies to the repose rig only" in capsys.readouterr().err
