@@ -358,8 +358,7 @@ class _Tube:
     def drive(self, vz):
         for w in self.walls:
             self.c.resetBaseVelocity(w, [0, 0, vz], [0, 0, 0])
-            self.c.applyExternalForce(w, -1, [0, 0, self.mass * self.gravity],
-                                      self.c.getBasePositionAndOrientation(w)[0], self.c.WORLD_FRAME)
+        self.hold()
 
     def park(self):
         """Stop, and touch nothing more: the lifted tube is gone from the heap."""
