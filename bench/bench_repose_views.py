@@ -36,7 +36,9 @@ def summary(label, per_run):
     if k >= 4 and k % 2 == 0:
         rows.append(("2 views, 90 deg apart", views[:, [0, k // 2]].mean(axis=1)))
     rows.append((f"{k} views", views.mean(axis=1)))
-    within = (views - views.mean(axis=1, keepdims=True)).std(ddof=1) * math.sqrt(k / (k - 1)) if k > 1 else float("nan")
+    # pooled within-heap sd: sum of squared deviations from each heap's own mean over n (k - 1) degrees of freedom
+    dev = views - views.mean(axis=1, keepdims=True)
+    within = math.sqrt((dev ** 2).sum() / (len(views) * (k - 1))) if k > 1 else float("nan")
     print(f"{label}: spread of single views about their heap's mean {within:.2f} deg")
     print(f"  {'estimate':28} {'mean deg':>9} {'sd deg':>7} {'repeats for +-0.5 deg':>22}")
     for name, a in rows:
