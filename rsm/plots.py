@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import itertools
+import re
 from pathlib import Path
 
 import matplotlib
@@ -20,6 +21,11 @@ def _save(fig, path) -> Path:
     finally:
         plt.close(fig)
     return Path(path)
+
+
+def _file_slug(name: str) -> str:
+    """A file-name part from a factor name: Markdown image links and shells both break on spaces."""
+    return re.sub(r"[^A-Za-z0-9.-]+", "_", name).strip("_") or "x"
 
 
 def surface_plots(model, bounds, out_dir, *, names=None, response="response") -> list[Path]:
@@ -45,7 +51,7 @@ def surface_plots(model, bounds, out_dir, *, names=None, response="response") ->
         ax2.set_xlabel(names[i]); ax2.set_ylabel(names[j])
         others = ", ".join(f"{names[m]} = {centre[m]:.4g}" for m in range(k) if m not in (i, j))
         fig.suptitle(f"{response} over {names[i]} and {names[j]} ({others})", fontsize=10)
-        paths.append(_save(fig, Path(out_dir) / f"surface_{names[i]}_{names[j]}.png"))
+        paths.append(_save(fig, Path(out_dir) / f"surface_{_file_slug(names[i])}_{_file_slug(names[j])}.png"))
     return paths
 
 

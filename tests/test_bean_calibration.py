@@ -2,6 +2,7 @@
 its report, and its errors. The physics of the repose rig is tested in test_repose.py; the statistics in
 test_rsm.py. Full-scale numbers live in BENCHMARKS.md."""
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -73,6 +74,11 @@ def test_report_and_json(tiny_reproduction):
     assert saved["params"] == result["params"] and saved["version"]
     for fig in result["figures"]:
         assert Path(fig).is_file()
+    # Every figure link in the report resolves; a space in a link target breaks Markdown's image syntax.
+    links = re.findall(r"!\[[^\]]*\]\(([^)]*)\)", report)
+    assert len(links) == len(result["figures"])
+    for link in links:
+        assert not re.search(r"\s", link) and (out / link).is_file(), link
     # Every run is in a CSV.
     assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
 
