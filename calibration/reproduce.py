@@ -61,6 +61,20 @@ def bean_figures(result: dict, out: Path) -> list[str]:
     return paths
 
 
+def _target_set_sentence(oa: dict, measured_deg: float) -> str:
+    """What the angle surface's target set says about uniqueness: no, one or many grid points."""
+    n, tol = oa["target_set_size"], oa["tolerance_deg"]
+    if n == 0:
+        return (f"The angle surface does not reach the bench angle ({measured_deg:g} deg) within ±{tol} deg anywhere "
+                f"in the design box (25³ grid points); the point reported is its closest approach, "
+                f"{oa['value']:.2f} deg.")
+    where = f"within ±{tol} deg on {n} of 25³ grid points in the design box"
+    if n == 1:
+        return f"The angle surface reaches the bench angle {where}: a single combination."
+    return (f"The angle surface reaches the bench angle {where}: the calibration is not unique; "
+            "the point reported is the member nearest the design centre.")
+
+
 def side_by_side(steel: dict, bean: dict) -> list[dict]:
     """Rows (quantity, paper, ours, difference) of every number the paper reports that we recompute."""
     ref = paper_data()["reference"]
@@ -133,9 +147,7 @@ def markdown_report(result: dict) -> str:
         lines.append(f"- **{name}** = {f['equation']}  (R² {a['r2']:.4f}, adj. {a['r2_adj']:.4f}, pred. "
                      f"{a['r2_pred']:.4f}; lack of fit p {_fmt(lof.get('p'))})")
     oa = bean["optimum_angle_surface"]
-    lines += ["", f"The angle surface reaches the bench angle within ±{oa['tolerance_deg']} deg on "
-              f"{oa['target_set_size']} of 25³ grid points in the design box: the calibration is not unique; "
-              "the point reported is the member nearest the design centre."]
+    lines += ["", _target_set_sentence(oa, bean["measured_deg"])]
     if bean["notes"] or any(s["status"] != "ok" for s in steel["steps"]):
         lines += ["", "## Warnings", ""]
         lines += [f"- {s['param']}: {s['message']}" for s in steel["steps"] if s["status"] != "ok"]

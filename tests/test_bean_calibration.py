@@ -120,3 +120,14 @@ def test_cli_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["reproduce", "--preset", "huge"])
     assert exc.value.code == 2
+
+
+def test_target_set_sentence_matches_its_count():
+    """The report must not call an unreached target 'not unique' (it did, for the 2026-12-15 fast run)."""
+    from calibration.reproduce import _target_set_sentence
+    none = _target_set_sentence({"target_set_size": 0, "tolerance_deg": 0.25, "value": 28.45}, 31.28)
+    assert "does not reach" in none and "28.45" in none and "not unique" not in none
+    one = _target_set_sentence({"target_set_size": 1, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
+    assert "single combination" in one and "not unique" not in one
+    many = _target_set_sentence({"target_set_size": 135, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
+    assert "135 of 25³" in many and "not unique" in many
