@@ -102,6 +102,12 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
     an = bean["fits"]["delta_pct"]["anova"]
     table5 = paper_data()["paper_claims"]["table5"]
     row("CCD delta model R²", table5["r2"], an["r2"], rel=False)
+    # The two sums of squares behind R²: how much the factors move delta, and how much replicated centre points
+    # scatter (the pure error; the paper's 1.89 over 8 df is a centre-point sd of 0.49 % in delta, ~0.15 deg).
+    row("CCD delta model SS (9 df)", table5["model_ss"], an["anova"]["model"]["ss"], rel=False)
+    if "pure_error" in an["anova"]:
+        row(f"CCD delta pure-error SS ({an['anova']['pure_error']['df']} df)", table5["pure_error_ss"],
+            an["anova"]["pure_error"]["ss"], rel=False)
     if "lack_of_fit" in an["anova"]:
         row("CCD delta model lack-of-fit p", table5["lack_of_fit_p"], an["anova"]["lack_of_fit"]["p"], rel=False)
     bb = ref["bean_bean"]

@@ -79,6 +79,26 @@ def test_report_and_json(tiny_reproduction):
     assert len(links) == len(result["figures"])
     for link in links:
         assert not re.search(r"\s", link) and (out / link).is_file(), link
+    # Table 5's sums of squares sit beside ours, and ours are the delta fit's ANOVA.
+    rows = {r["quantity"]: r for r in result["side_by_side"]}
+    anova_rows = result["bean"]["fits"]["delta_pct"]["anova"]["anova"]
+    assert rows["CCD delta model SS (9 df)"]["paper"] == pytest.approx(204.90)
+    assert rows["CCD delta model SS (9 df)"]["ours"] == pytest.approx(anova_rows["model"]["ss"])
+    pe_rows = [r for q, r in rows.items() if q.startswith("CCD delta pure-error SS")]
+    if "pure_error" in anova_rows:
+        assert len(pe_rows) == 1 and pe_rows[0]["paper"] == pytest.approx(1.89)
+        assert pe_rows[0]["ours"] == pytest.approx(anova_rows["pure_error"]["ss"])
+    else:      # the tiny heaps' centre points leave no pure error: no row, not a made-up one
+        assert pe_rows == []
+    # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares.
+    from calibration.paper_check import _table
+    from calibration.reproduce import side_by_side
+    from rsm import anova
+    t4 = np.array(_table("table4_ccd.csv", ["run", "A", "B", "C", "delta_pct"]))
+    bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).as_dict()}}}
+    paper_rows = {r["quantity"]: r for r in side_by_side(result["steel"], bean)}
+    assert paper_rows["CCD delta model SS (9 df)"]["ours"] == pytest.approx(204.90, abs=0.005)
+    assert paper_rows["CCD delta pure-error SS (8 df)"]["ours"] == pytest.approx(1.89, abs=0.005)
     # Every run is in a CSV.
     assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
 
