@@ -72,6 +72,28 @@ def _collect(specs, sweep, n_points):
     return values, failures
 
 
+def repeats_for_significance(f_model: float, df_model: int, df_resid: int, level: float = 0.05) -> int | None:
+    """Repeats per design point that would make a model with this F significant, if the factors' effects are
+    what the design saw: averaging r runs divides the scatter's variance by r, so the model's mean square
+    becomes r (MS_model - MS_resid) + MS_resid and F_r = 1 + r (F - 1). None when F <= 1 (no effect seen above
+    the scatter, nothing to scale). The residual df is kept as it is (conservative: more runs only add df)."""
+    from scipy.stats import f as f_dist
+    if not math.isfinite(f_model) or f_model <= 1.0:
+        return None
+    f_crit = float(f_dist.ppf(1.0 - level, df_model, df_resid))
+    return max(2, math.ceil((f_crit - 1.0) / (f_model - 1.0)))
+
+
+def _repeats_advice(table, preset: str) -> str:
+    m, r = table.rows["model"], table.rows["residual"]
+    n = repeats_for_significance(m["f"], m["df"], r["df"])
+    bigger = " or bigger heaps (--preset paper)" if preset != "paper" else ""
+    if n is None:
+        return f"it sees no effect of the factors above the scatter: widen the design, or repeat each point{bigger}"
+    return (f"if the factors' effects are what this design saw, about {n} repeats per design point would make it "
+            f"significant at 5 % (F grows as 1 + r (F - 1) with r repeats){bigger}")
+
+
 def delta_pct(angle: float, measured: float) -> float:
     return abs(angle - measured) / measured * 100.0
 
@@ -176,7 +198,7 @@ def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "f
         if model_row["p"] is not None and model_row["p"] > 0.05:
             notes.append(f"the quadratic {name} model is not significant (F {model_row['f']:.2f}, p {model_row['p']:.3f}; "
                          f"adjusted R² {f['anova'].r2_adj:.2f}): the CCD's responses are within the run-to-run scatter, "
-                         "so its optimum is not a calibration; use more repeats or bigger heaps (--preset paper)")
+                         f"so its optimum is not a calibration; {_repeats_advice(f['anova'], preset)}")
 
     # 3. Optima.
     opt_delta = optimize_surface(fits["delta_pct"]["model"], bounds, goal="minimize", starts=20, seed=0)

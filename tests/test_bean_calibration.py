@@ -151,3 +151,32 @@ def test_target_set_sentence_matches_its_count():
     assert "single combination" in one and "not unique" not in one
     many = _target_set_sentence({"target_set_size": 135, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
     assert "135 of 25³" in many and "not unique" in many
+
+
+def test_repeats_for_significance_scales_f_as_averaging_does():
+    """The advice 'about r repeats per point' rests on F_r = 1 + r (F - 1): in expectation the model mean square
+    is sigma^2 + signal and the residual's sigma^2, and averaging r runs divides sigma^2 by r. Checked by
+    Monte Carlo on the paper's 23-run CCD with a weak quadratic signal (1500 draws each at r = 1 and r = 4:
+    the mean squares' means carry ~2-4 % sampling error, hence the 10 % tolerance), then the advice itself:
+    the smallest r whose F_r reaches the 5 % critical value of F(9, 13)."""
+    from scipy.stats import f as f_dist
+
+    from calibration.bean_bean import repeats_for_significance
+    from rsm import anova, central_composite
+    X = central_composite(3, center_points=9)
+    signal = 0.6 * X[:, 0] - 0.4 * X[:, 1] ** 2 + 0.3 * X[:, 0] * X[:, 2]
+    rng = np.random.default_rng(7)
+
+    def mean_squares(sigma):
+        ms = np.array([[t.rows["model"]["ms"], t.rows["residual"]["ms"]]
+                       for t in (anova(X, signal + rng.normal(0, sigma, len(X))) for _ in range(1500))])
+        return ms.mean(axis=0)
+
+    m1, e1 = mean_squares(1.0)
+    m4, e4 = mean_squares(1.0 / np.sqrt(4))
+    assert m4 / e4 == pytest.approx(1 + 4 * (m1 / e1 - 1), rel=0.10)
+    f_crit = f_dist.ppf(0.95, 9, 13)
+    for f in (1.2, 1.64, 2.0, 2.5):
+        r = repeats_for_significance(f, 9, 13)
+        assert 1 + r * (f - 1) >= f_crit and (r == 2 or 1 + (r - 1) * (f - 1) < f_crit)
+    assert repeats_for_significance(0.8, 9, 13) is None and repeats_for_significance(1.0, 9, 13) is None
