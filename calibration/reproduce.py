@@ -30,18 +30,30 @@ def public_bean_result(result: dict) -> dict:
 def ascent_figure(result: dict, path) -> Path:
     from calibration.figures import plt, save_atomically
     ref = _paper_table2()
-    fig, ax = plt.subplots(figsize=(5.6, 3.8))
+    fig, ax = plt.subplots(figsize=(8.4, 3.8))
     steps = [a["step"] for a in result["ascent"]]
     for a in result["ascent"]:
         ax.plot([a["step"]] * len(a["angles_deg"]), a["angles_deg"], "o", ms=3, color="tab:blue", alpha=0.5)
-    ax.plot(steps, [a["angle_deg"] for a in result["ascent"]], "s-", color="tab:blue", label="ours (mean of repeats)")
+    means = [a["angle_deg"] for a in result["ascent"]]
+    ax.plot(steps, means, "s-", color="tab:blue", label="ours (mean of repeats)")
+    # The CCD's replicated centre (the best step) is the run-to-run scatter: drawn at that step, and as a 95 %
+    # bar on every step's mean, so that one reads which steps differ by more than the noise.
+    centre = [r["angle_deg"] for r in result.get("ccd", {}).get("runs", [])
+              if r["angle_deg"] is not None and not any(r["coded"])]
+    if len(centre) >= 2:
+        sd = float(np.std(centre, ddof=1))
+        reps = [max(1, len(a["angles_deg"])) for a in result["ascent"]]
+        ax.errorbar(steps, means, yerr=[1.96 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
+                    capsize=3, lw=1, label=f"95 % of the mean (CCD centre-point sd {sd:.2f} deg)")
+        ax.plot([result["best_step"]] * len(centre), centre, "x", ms=5, color="tab:red",
+                label=f"CCD centre runs ({len(centre)}, at step {result['best_step']})")
     if len(ref) == len(steps):
         ax.plot(steps, [r["angle_deg"] for r in ref], "^--", color="grey", label="paper, Table 2 (EDEM)")
     ax.axhline(result["measured_deg"], color="k", ls="--", lw=1, label=f"bench {result['measured_deg']:g} deg")
     ax.set_xlabel("steepest-ascent step (restitution, static, rolling friction rising)")
     ax.set_ylabel("angle of repose, deg")
     ax.set_title(f"steepest ascent, {result['setup']['n_seeds']} beans", fontsize=10)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the axes: it hid the data
     return save_atomically(fig, path)
 
 
