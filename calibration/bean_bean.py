@@ -94,6 +94,23 @@ def _repeats_advice(table, preset: str) -> str:
             f"significant at 5 % (F grows as 1 + r (F - 1) with r repeats){bigger}")
 
 
+def extrapolation_notes(optima: dict, centre, step, alpha: float) -> list[str]:
+    """A note for each optimum beyond the design's sphere. The optimiser searches the box centre +- alpha steps
+    (the paper's eq. 14 bounds), but a CCD's runs lie on or inside the sphere of coded radius alpha: a box
+    corner is sqrt(3) alpha away, where the fitted surface rests on no run. 5 % slack keeps points on the
+    sphere itself (the axial runs) from being flagged."""
+    notes = []
+    for label, x in optima.items():
+        coded = (np.asarray(x, float) - np.asarray(centre, float)) / np.asarray(step, float)
+        radius = float(np.linalg.norm(coded))
+        if radius > alpha * 1.05:
+            notes.append(f"the {label} optimum is at coded ({', '.join(f'{c:+.2f}' for c in coded)}), {radius:.2f} "
+                         f"steps from the centre, beyond the design's radius alpha = {alpha:.3f}: the surface is "
+                         "extrapolated there (no run lies that far out); only the verification runs say what the "
+                         "model does at that point")
+    return notes
+
+
 def delta_pct(angle: float, measured: float) -> float:
     return abs(angle - measured) / measured * 100.0
 
@@ -215,6 +232,9 @@ def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "f
                      "message": f"the angle surface does not reach {measured:g} deg inside the design; the "
                                 f"closest is {closest['value']:.2f} deg"}
         notes.append(opt_angle["message"])
+
+    notes += extrapolation_notes({"delta surface": opt_delta["x"], "angle surface": opt_angle["x"]},
+                                 centre, step, alpha)
 
     # 4. Verification of both answers.
     v_seeds = [list(range(VERIFY_SEED0, VERIFY_SEED0 + int(cfg["verify_repeats"])))] * 2

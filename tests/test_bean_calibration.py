@@ -180,3 +180,14 @@ def test_repeats_for_significance_scales_f_as_averaging_does():
         r = repeats_for_significance(f, 9, 13)
         assert 1 + r * (f - 1) >= f_crit and (r == 2 or 1 + (r - 1) * (f - 1) < f_crit)
     assert repeats_for_significance(0.8, 9, 13) is None and repeats_for_significance(1.0, 9, 13) is None
+
+
+def test_extrapolation_notes_flag_box_corners_not_axial_points():
+    """The paper-preset run's delta optimum sat at a corner of eq. 14's box, coded (+1.68, -1.68, +1.68):
+    2.91 steps out, where no run lies. An axial point (1.682, 0, 0) is a run and must not be flagged."""
+    from calibration.bean_bean import extrapolation_notes
+    centre, step, alpha = np.array([0.52, 0.60, 0.125]), np.array([0.03, 0.05, 0.01]), 1.682
+    corner = centre + alpha * step * np.array([1, -1, 1])
+    axial = centre + alpha * step * np.array([1, 0, 0])
+    notes = extrapolation_notes({"delta surface": corner, "angle surface": axial}, centre, step, alpha)
+    assert len(notes) == 1 and notes[0].startswith("the delta surface optimum") and "2.91 steps" in notes[0]
