@@ -87,11 +87,13 @@ def repeats_for_significance(f_model: float, df_model: int, df_resid: int, level
 def _repeats_advice(table, preset: str) -> str:
     m, r = table.rows["model"], table.rows["residual"]
     n = repeats_for_significance(m["f"], m["df"], r["df"])
-    bigger = " or bigger heaps (--preset paper)" if preset != "paper" else ""
+    bigger = preset != "paper"
     if n is None:
-        return f"it sees no effect of the factors above the scatter: widen the design, or repeat each point{bigger}"
+        return ("it sees no effect of the factors above the scatter: widen the design"
+                + (", repeat each point, or use bigger heaps (--preset paper)" if bigger else " or repeat each point"))
     return (f"if the factors' effects are what this design saw, about {n} repeats per design point would make it "
-            f"significant at 5 % (F grows as 1 + r (F - 1) with r repeats){bigger}")
+            f"significant at 5 % (F grows as 1 + r (F - 1) with r repeats)"
+            + ("; bigger heaps (--preset paper) scatter less" if bigger else ""))
 
 
 def extrapolation_notes(optima: dict, centre, step, alpha: float) -> list[str]:
