@@ -118,7 +118,7 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
     # scatter (the pure error; the paper's 1.89 over 8 df is a centre-point sd of 0.49 % in delta, ~0.15 deg).
     row("CCD delta model SS (9 df)", table5["model_ss"], an["anova"]["model"]["ss"], rel=False)
     if "pure_error" in an["anova"]:
-        row(f"CCD delta pure-error SS ({an['anova']['pure_error']['df']} df)", table5["pure_error_ss"],
+        row("CCD delta pure-error SS (centre points)", table5["pure_error_ss"],
             an["anova"]["pure_error"]["ss"], rel=False)
     if "lack_of_fit" in an["anova"]:
         row("CCD delta model lack-of-fit p", table5["lack_of_fit_p"], an["anova"]["lack_of_fit"]["p"], rel=False)

@@ -98,7 +98,7 @@ def test_report_and_json(tiny_reproduction):
     bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).as_dict()}}}
     paper_rows = {r["quantity"]: r for r in side_by_side(result["steel"], bean)}
     assert paper_rows["CCD delta model SS (9 df)"]["ours"] == pytest.approx(204.90, abs=0.005)
-    assert paper_rows["CCD delta pure-error SS (8 df)"]["ours"] == pytest.approx(1.89, abs=0.005)
+    assert paper_rows["CCD delta pure-error SS (centre points)"]["ours"] == pytest.approx(1.89, abs=0.005)
     # Every run is in a CSV.
     assert (out / "runs-ccd.csv").is_file() and (out / "runs-ascent.csv").is_file()
 
