@@ -90,7 +90,8 @@ def test_report_and_json(tiny_reproduction):
         assert pe_rows[0]["ours"] == pytest.approx(anova_rows["pure_error"]["ss"])
     else:      # the tiny heaps' centre points leave no pure error: no row, not a made-up one
         assert pe_rows == []
-    # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares.
+    # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares (printed to two
+    # decimals, hence ±0.005).
     from calibration.paper_check import _table
     from calibration.reproduce import side_by_side
     from rsm import anova
