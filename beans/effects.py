@@ -246,13 +246,13 @@ class EffectRegistry:
         """Import a user's Python file and register every Effect subclass defined in it."""
         path = Path(path).resolve()
         if not path.is_file():
-            raise ValueError(f"--effect-module {str(path)!r}: no such file")
+            raise ValueError(f"effect module {str(path)!r}: no such file")
         spec = importlib.util.spec_from_file_location(f"beancal_user_effects_{abs(hash(str(path)))}", path)
         module = importlib.util.module_from_spec(spec)
         try:
             spec.loader.exec_module(module)
         except Exception as exc:
-            raise ValueError(f"--effect-module {str(path)!r}: importing it failed: {exc}") from exc
+            raise ValueError(f"effect module {str(path)!r}: importing it failed: {exc}") from exc
         found = []
         for obj in vars(module).values():
             if isinstance(obj, type) and issubclass(obj, Effect) and obj is not Effect and obj.name:
@@ -261,7 +261,7 @@ class EffectRegistry:
                 self._classes[obj.name] = obj
                 found.append(obj.name)
         if not found:
-            raise ValueError(f"--effect-module {str(path)!r}: defines no Effect subclass with a name")
+            raise ValueError(f"effect module {str(path)!r}: defines no Effect subclass with a name")
         if str(path) not in self.modules:
             self.modules.append(str(path))
         return found

@@ -16,7 +16,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_diagnose import BASE, DROPS, ROLLS, _diagnose, _lab  # noqa: E402  (same set-up as the tests)
 
-from calibration.sweep import RunCache  # noqa: E402
 
 CASES = {
     "velocity_dependent_restitution": (BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25}), DROPS, 10),
@@ -27,7 +26,7 @@ CASES = {
 
 trials = int(sys.argv[1]) if len(sys.argv) > 1 else 5
 cases = sys.argv[2:] or list(CASES)
-cache = RunCache(tempfile.mkdtemp(prefix="bench-diagnose-"))
+cache = tempfile.mkdtemp(prefix="bench-diagnose-")
 summary = {}
 for case in cases:
     truth, conditions, repeats = CASES[case]

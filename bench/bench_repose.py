@@ -10,7 +10,7 @@ import argparse
 import statistics
 import time
 
-from calibration.settings import build
+from calibration.setups import build
 
 STEEL_CALIBRATED = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
                     "bean_steel.rolling_friction": "0.0715"}

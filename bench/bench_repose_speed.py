@@ -43,7 +43,7 @@ STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.44
 
 
 def one(name, overrides, n, seed):
-    from calibration.settings import build
+    from calibration.setups import build
     rig, params = build("repose", {**STEEL, "n_seeds": str(n), **overrides})
     obs = rig.run(params, seed=seed)
     return name, seed, obs.ok, obs.values, obs.metadata.get("wall_s"), obs.reason, obs.metadata.get("simulated_s")

@@ -7,7 +7,7 @@ optimum -> verification (the paper's section on bean-bean contact parameters, Ta
 2. The step with the least delta is the centre of a rotatable central composite design whose coded +-1 are the
    neighbouring steps (as the paper's Table 3) and whose axial points lie at +-1.682 steps. The paper's Table 3
    pairs the code +-1.682 with natural values two steps away (0.37/0.49 around 0.43 with steps of 0.03):
-   its axial points were run at coded +-2 and its design was not rotatable as run (NOTES.md). Every CCD run has
+   its axial points were run at coded +-2 and its design was not rotatable as run (docs/paper-notes.md). Every CCD run has
    its own seed, so the replicated centre points give a pure error.
 3. Two quadratic surfaces are fitted (rsm.QuadraticRSM, ANOVA like Design-Expert's): the paper's response
    delta (relative error, %) and the simulated angle itself. The delta surface is minimised inside the design's
@@ -20,21 +20,26 @@ optimum -> verification (the paper's section on bean-bean contact parameters, Ta
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from beans import ContactPair, ContactParams
-from calibration.experiment import experiment_bean, require
+from calibration.errors import CalibrationFailure, InputError
+from calibration.experiment import Experiment
 from calibration.paper import paper_data
-from calibration.sweep import RunCache, RunSpec, _loaded_modules, run_sweep
-from rigs import ReposeRig
-from rsm import QuadraticRSM, anova, central_composite, optimize_surface, steepest_ascent_path, target_set, to_natural
+from calibration.runner import Runner, RunSpec
+from calibration.setups import build_rig
+from rigs.contract import package_version
+from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repeats_for_significance,
+                 steepest_ascent_path, target_set, to_natural)
 
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 FACTOR_NAMES = ("A", "B", "C")
 CCD_SEED0 = 100      # CCD runs use seeds 100, 101, ... (one each); ascent uses 0..; verification 1000..
 VERIFY_SEED0 = 1000
 OBSERVABLE = "repose_deg"
+TARGET_TOLERANCE_DEG = 0.25  # a quarter degree, below the bench's own repeatability of the angle
 
 # Presets: "paper" is the bench protocol at full scale; "fast" keeps the tube and protocol but pours fewer beans
 # and runs fewer repeats (see BENCHMARKS.md for how far its answers move from the full scale).
@@ -49,39 +54,43 @@ PRESETS = {
 }
 
 
+@dataclass(frozen=True)
+class BeanCalibration:
+    """The bean-bean calibration: every stage's runs and answers. ``models`` holds the fitted surfaces
+    (QuadraticRSM, for figures); ``to_dict()`` is the JSON form without them."""
+
+    preset: str
+    measured_deg: float
+    setup: dict
+    steel: dict
+    ascent: list
+    best_step: int
+    ccd: dict
+    fits: dict
+    optimum_delta_surface: dict
+    optimum_angle_surface: dict
+    verification: dict
+    params: dict
+    failures: list
+    notes: list
+    models: dict = field(default_factory=dict, repr=False, compare=False)
+    version: str = field(default_factory=package_version)
+
+    @property
+    def chosen(self) -> dict:
+        """The verification of the answer reported: the angle surface's, unless it never reached the bench."""
+        return self.verification["angle_surface" if self.optimum_angle_surface["status"] == "ok" else "delta_surface"]
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "ascent", "best_step", "ccd",
+                                              "fits", "optimum_delta_surface", "optimum_angle_surface",
+                                              "verification", "params", "failures", "notes")}
+
+
 def _specs(rig, base: ContactParams, points, seeds) -> list[RunSpec]:
     """One spec per (point, seed) pair; ``seeds`` is a list per point."""
-    out = []
-    for i, (point, point_seeds) in enumerate(zip(points, seeds)):
-        p = base.with_values(dict(zip(FACTORS, map(float, point)))).as_dict()
-        for s in point_seeds:
-            out.append(RunSpec(rig=rig.name, setup=rig.setup(), params=p, seed=int(s), point=i,
-                               effect_modules=tuple(_loaded_modules())))
-    return out
-
-
-def _collect(specs, sweep, n_points):
-    """Per point: list of successful angle values, and failure reasons."""
-    values = [[] for _ in range(n_points)]
-    failures = []
-    for s, o in zip(specs, sweep.observations):
-        if o["status"] == "ok":
-            values[s.point].append(float(o["values"][OBSERVABLE]))
-        else:
-            failures.append({"point": s.point, "seed": s.seed, "reason": o["reason"]})
-    return values, failures
-
-
-def repeats_for_significance(f_model: float, df_model: int, df_resid: int, level: float = 0.05) -> int | None:
-    """Repeats per design point that would make a model with this F significant, if the factors' effects are
-    what the design saw: averaging r runs divides the scatter's variance by r, so the model's mean square
-    becomes r (MS_model - MS_resid) + MS_resid and F_r = 1 + r (F - 1). None when F <= 1 (no effect seen above
-    the scatter, nothing to scale). The residual df is kept as it is (conservative: more runs only add df)."""
-    from scipy.stats import f as f_dist
-    if not math.isfinite(f_model) or f_model <= 1.0:
-        return None
-    f_crit = float(f_dist.ppf(1.0 - level, df_model, df_resid))
-    return max(2, math.ceil((f_crit - 1.0) / (f_model - 1.0)))
+    return [RunSpec.of(rig, base.with_values(dict(zip(FACTORS, map(float, point)))), s, point=i)
+            for i, (point, point_seeds) in enumerate(zip(points, seeds)) for s in point_seeds]
 
 
 def _repeats_advice(table, preset: str) -> str:
@@ -117,165 +126,186 @@ def delta_pct(angle: float, measured: float) -> float:
     return abs(angle - measured) / measured * 100.0
 
 
-def calibrate_bean(data: dict, steel: dict, *, cache: RunCache, preset: str = "fast", out_dir=None, jobs=None,
-                   scheduler=None, progress=True, overrides: dict | None = None) -> dict:
-    """Run the bean-bean calibration; return the JSON-ready result.
+def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, preset: str = "fast", out_dir=None,
+                   overrides: dict | None = None) -> BeanCalibration:
+    """Run the bean-bean calibration.
 
     steel : the bean-steel values (dotted keys), e.g. the ``params`` of ``calibrate steel``.
     overrides : {"repose": {...setup...}, "ascent_repeats": n, "center_points": n, "verify_repeats": n,
         "steps": n} on top of the preset (tests use tiny heaps).
     """
     if preset not in PRESETS:
-        raise ValueError(f"preset = {preset!r}: must be one of {', '.join(PRESETS)}")
+        raise InputError(f"preset = {preset!r}: must be one of {', '.join(PRESETS)}")
     cfg = {**PRESETS[preset], **(overrides or {})}
     cfg["repose"] = {**PRESETS[preset]["repose"], **(overrides or {}).get("repose", {})}
-    bench = require(data, "bench.repose")
-    measured = float(require(data, "bench.repose.repose_deg"))
-    ref = paper_data()["reference"]
-    sa = {**ref["steepest_ascent"], **data.get("calibration", {}).get("bean_bean", {}).get("steepest_ascent", {})}
-    n_steps = int(cfg.get("steps", sa["steps"]))
-    setup = {k: bench[k] for k in ("n_seeds", "cylinder_diameter_mm", "cylinder_height_mm", "lift_speed_mm_s")
-             if k in bench}
-    setup.update(cfg["repose"])
-    rig = ReposeRig(bean=experiment_bean(data), **setup)
+    measured = experiment.number("bench.repose.repose_deg")
+    sa = {**paper_data()["reference"]["steepest_ascent"], **experiment.calibration_settings("bean_bean").get(
+        "steepest_ascent", {})}
+    rig = build_rig("repose", {**experiment.repose_setup(), **cfg["repose"]}, bean=experiment.bean)
+    missing = [k for k in ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
+               if k not in steel]
+    if missing:
+        raise InputError(f"steel values: missing {', '.join(missing)}")
     steel_pair = ContactPair(float(steel["bean_steel.restitution"]), float(steel["bean_steel.static_friction"]),
                              float(steel["bean_steel.rolling_friction"]))
     base = ContactParams(bean_bean=ContactPair(0.5, 0.5, 0.05), bean_steel=steel_pair).with_values(
         {k: v for k, v in steel.items() if k.startswith("effects.")})
 
-    def sweep(specs, name):
-        return run_sweep(specs, cache=cache, jobs=jobs, scheduler=scheduler, progress=progress,
-                         out_csv=None if out_dir is None else out_dir / f"runs-{name}.csv")
+    def run(specs, name):
+        return runner.run(specs, out_csv=None if out_dir is None else out_dir / f"runs-{name}.csv",
+                          label=f"repose {name}")
 
-    # 1. Steepest ascent.
-    path = steepest_ascent_path(sa["start"], sa["end"], n_steps)
-    a_seeds = [list(range(cfg["ascent_repeats"]))] * n_steps
-    a_specs = _specs(rig, base, path, a_seeds)
-    a_vals, a_fail = _collect(a_specs, sweep(a_specs, "ascent"), n_steps)
+    notes: list[str] = []
+    path = steepest_ascent_path(sa["start"], sa["end"], int(cfg.get("steps", sa["steps"])))
+    ascent, best, a_fail = _ascent(rig, base, path, int(cfg["ascent_repeats"]), measured, run, notes)
+    step, centre = path[1] - path[0], path[best["step"] - 1]
+    design = _ccd(rig, base, centre, step, int(cfg["center_points"]), best, measured, run)
+    _ascent_rivals(design, ascent, best, measured, int(cfg["ascent_repeats"]), notes)
+    fits = _surfaces(design, centre, step, measured, preset, notes)
+    opt_delta, opt_angle, tset = _optima(fits, design["bounds"], centre, step, design["alpha"], measured, notes)
+    verification, v_fail = _verify(rig, base, fits, opt_delta["x"], opt_angle["x"], int(cfg["verify_repeats"]),
+                                   measured, run, notes)
+    chosen = verification["angle_surface"] if opt_angle["status"] == "ok" else verification["delta_surface"]
+    coded, natural, values = design["coded"], design["natural"], design["values"]
+    return BeanCalibration(
+        preset=preset, measured_deg=measured, setup=rig.setup(), steel=dict(steel), ascent=ascent,
+        best_step=best["step"],
+        ccd={"center": centre.tolist(), "step": step.tolist(), "alpha": design["alpha"],
+             "bounds": design["bounds"].tolist(),
+             "runs": [{"run": i + 1, "coded": coded[i].tolist(), "params": dict(zip(FACTORS, natural[i].tolist())),
+                       "seed": CCD_SEED0 + i, "angle_deg": values[i][0] if values[i] else None,
+                       "delta_pct": delta_pct(values[i][0], measured) if values[i] else None}
+                      for i in range(len(natural))]},
+        fits={name: {"coefficients": f["model"].coef_, "coefficients_coded": f["model"].coef_coded_,
+                     "equation": f["model"].equation(), "anova": f["anova"].as_dict()} for name, f in fits.items()},
+        optimum_delta_surface={"x": opt_delta["x"], "predicted_delta_pct": opt_delta["value"]},
+        optimum_angle_surface={**opt_angle, "tolerance_deg": TARGET_TOLERANCE_DEG,
+                               "target_set_size": len(tset["points"]), "target_set": tset["points"][:2000]},
+        verification=verification, params={**dict(steel), **chosen["params"]},
+        failures=a_fail + design["failures"] + v_fail, notes=notes,
+        models={name: f["model"] for name, f in fits.items()})
+
+
+def _ascent(rig, base, path, repeats, measured, run, notes):
+    """1. Steepest ascent (Table 2): the same seeds at every step, so steps differ by their parameters only."""
+    specs = _specs(rig, base, path, [list(range(repeats))] * len(path))
+    runs = run(specs, "ascent")
     ascent = []
-    for i, (point, vals) in enumerate(zip(path, a_vals)):
+    for i, point in enumerate(path):
+        vals = runs.values(i, OBSERVABLE)
         mean = float(np.mean(vals)) if vals else float("nan")
         ascent.append({"step": i + 1, "params": dict(zip(FACTORS, point.tolist())), "angles_deg": vals,
                        "angle_deg": mean, "delta_pct": delta_pct(mean, measured) if vals else float("nan")})
     finite = [a for a in ascent if math.isfinite(a["delta_pct"])]
     if not finite:
-        raise RuntimeError("every steepest-ascent run failed: " + "; ".join(f["reason"] for f in a_fail[:3]))
+        raise CalibrationFailure("every steepest-ascent run failed: "
+                                 + "; ".join(f["reason"] for f in runs.failures()[:3]))
     best = min(finite, key=lambda a: a["delta_pct"])
-    best_i = best["step"] - 1
-    notes = []
     angles = [a["angle_deg"] for a in finite]
     if not (min(angles) <= measured <= max(angles)):
         notes.append(f"the measured {measured:g} deg lies outside every step's simulated angle "
                      f"({min(angles):.2f}-{max(angles):.2f} deg): the path does not bracket the bench; the CCD is "
                      f"centred on the nearest step ({best['step']}) and its optimum may sit on the design's edge")
-    if best_i in (0, n_steps - 1):
+    if best["step"] in (1, len(path)):
         notes.append(f"the least error is at the path's end (step {best['step']}): the optimum may lie beyond the path")
+    return ascent, best, runs.failures()
 
-    # 2. CCD around the best step, +-1 = neighbouring steps.
-    step = (path[1] - path[0])
-    centre = path[best_i]
-    coded = central_composite(3, center_points=int(cfg["center_points"]))
+
+def _ccd(rig, base, centre, step, center_points, best, measured, run) -> dict:
+    """2. A rotatable CCD around the best step, coded +-1 = the neighbouring steps; one seed per run."""
+    coded = central_composite(3, center_points=center_points)
     natural = to_natural(coded, centre, step)
     if np.any(natural[:, 0] <= 0) or np.any(natural[:, 0] > 1) or np.any(natural[:, 1:] < 0):
-        raise RuntimeError(f"the CCD around step {best['step']} leaves the physical range (restitution in (0, 1], "
-                           f"frictions >= 0): {natural.min(axis=0).round(4).tolist()} - "
-                           f"{natural.max(axis=0).round(4).tolist()}; choose a path away from the bounds")
-    c_seeds = [[CCD_SEED0 + i] for i in range(len(natural))]
-    c_specs = _specs(rig, base, natural, c_seeds)
-    c_vals, c_fail = _collect(c_specs, sweep(c_specs, "ccd"), len(natural))
-    ok = [i for i, v in enumerate(c_vals) if v]
+        raise CalibrationFailure(
+            f"the CCD around step {best['step']} leaves the physical range (restitution in (0, 1], frictions >= 0): "
+            f"{natural.min(axis=0).round(4).tolist()} - {natural.max(axis=0).round(4).tolist()}; choose a path away "
+            "from the bounds")
+    runs = run(_specs(rig, base, natural, [[CCD_SEED0 + i] for i in range(len(natural))]), "ccd")
+    values = [runs.values(i, OBSERVABLE) for i in range(len(natural))]
+    ok = [i for i, v in enumerate(values) if v]
     if len(ok) <= 10:
-        raise RuntimeError(f"only {len(ok)} of {len(natural)} CCD runs succeeded; a quadratic in 3 factors needs > 10")
-    X = natural[ok]
-    theta = np.array([c_vals[i][0] for i in ok])
-    delta = np.array([delta_pct(t, measured) for t in theta])
+        raise CalibrationFailure(f"only {len(ok)} of {len(natural)} CCD runs succeeded; a quadratic in 3 factors "
+                                 "needs > 10")
     alpha = float(np.abs(coded).max())
-    bounds = np.column_stack([centre - alpha * step, centre + alpha * step])
+    return {"coded": coded, "natural": natural, "values": values, "ok": ok, "alpha": alpha,
+            "bounds": np.column_stack([centre - alpha * step, centre + alpha * step]), "failures": runs.failures()}
+
+
+def _ascent_rivals(design, ascent, best, measured, ascent_repeats, notes) -> None:
+    """The CCD's replicated centre gives the run-to-run scatter, which says whether the ascent's choice of centre
+    was one: with one run per step, steps whose errors differ by less than the scatter of a difference of two
+    runs (1.96 * sqrt(2) * sd) are indistinguishable, and the centre could as well have been any of them."""
+    centre_rows = [i for i in design["ok"] if np.all(design["coded"][i] == 0)]
+    if len(centre_rows) < 2:
+        return
+    sd = float(np.std([design["values"][i][0] for i in centre_rows], ddof=1))
+    margin = 1.96 * math.sqrt(2.0) * sd / math.sqrt(ascent_repeats)
+    err = abs(best["angle_deg"] - measured)
+    finite = [a for a in ascent if math.isfinite(a["delta_pct"])]
+    rivals = [a["step"] for a in finite if a is not best and abs(a["angle_deg"] - measured) - err < margin]
+    if rivals:
+        notes.append(f"the best ascent step ({best['step']}, {best['angle_deg']:.2f} deg) is not distinguishable "
+                     f"from step(s) {', '.join(map(str, rivals))}: their errors differ by less than "
+                     f"{margin:.2f} deg, the 95 % scatter of a difference of two runs (centre-point sd "
+                     f"{sd:.2f} deg); the CCD's centre is a draw among them (more ascent repeats would settle it)")
+
+
+def _surfaces(design, centre, step, measured, preset, notes) -> dict:
+    """3. Quadratic surfaces of delta (the paper's response) and of the angle itself, with their ANOVA."""
+    X = design["natural"][design["ok"]]
+    theta = np.array([design["values"][i][0] for i in design["ok"]])
+    delta = np.array([delta_pct(t, measured) for t in theta])
     fits = {}
     for name, y in (("delta_pct", delta), ("angle_deg", theta)):
         model = QuadraticRSM(factor_names=list(FACTOR_NAMES), coded_center=centre, coded_step=step).fit(X, y)
         table = anova(X, y, center=centre, step=step, factor_names=list(FACTOR_NAMES))
         fits[name] = {"model": model, "anova": table}
-
-    # The CCD's replicated centre gives the run-to-run scatter, which says whether the ascent's choice of centre
-    # was one: with one run per step, steps whose errors differ by less than the scatter of a difference of two
-    # runs (1.96 * sqrt(2) * sd) are indistinguishable, and the centre could as well have been any of them.
-    centre_rows = [i for i in ok if np.all(coded[i] == 0)]
-    if len(centre_rows) >= 2:
-        sd = float(np.std([c_vals[i][0] for i in centre_rows], ddof=1))
-        margin = 1.96 * math.sqrt(2.0) * sd / math.sqrt(cfg["ascent_repeats"])
-        err = abs(best["angle_deg"] - measured)
-        rivals = [a["step"] for a in finite if a is not best and abs(a["angle_deg"] - measured) - err < margin]
-        if rivals:
-            notes.append(f"the best ascent step ({best['step']}, {best['angle_deg']:.2f} deg) is not distinguishable "
-                         f"from step(s) {', '.join(map(str, rivals))}: their errors differ by less than "
-                         f"{margin:.2f} deg, the 95 % scatter of a difference of two runs (centre-point sd "
-                         f"{sd:.2f} deg); the CCD's centre is a draw among them (more ascent repeats would settle it)")
-
-    for name, f in fits.items():
-        model_row = f["anova"].rows["model"]
+        model_row = table.rows["model"]
         if model_row["p"] is not None and model_row["p"] > 0.05:
             notes.append(f"the quadratic {name} model is not significant (F {model_row['f']:.2f}, p {model_row['p']:.3f}; "
-                         f"adjusted R² {f['anova'].r2_adj:.2f}): the CCD's responses are within the run-to-run scatter, "
-                         f"so its optimum is not a calibration; {_repeats_advice(f['anova'], preset)}")
+                         f"adjusted R² {table.r2_adj:.2f}): the CCD's responses are within the run-to-run scatter, "
+                         f"so its optimum is not a calibration; {_repeats_advice(table, preset)}")
+    return fits
 
-    # 3. Optima.
+
+def _optima(fits, bounds, centre, step, alpha, measured, notes):
+    """4. The delta surface's minimum in the axial box (eq. 14) and the angle surface's set reaching the bench,
+    with the member nearest the design centre as the point answer."""
     opt_delta = optimize_surface(fits["delta_pct"]["model"], bounds, goal="minimize", starts=20, seed=0)
-    tol = 0.25  # deg: a quarter degree, below the bench's own repeatability of the angle
-    tset = target_set(fits["angle_deg"]["model"], bounds, measured, tol, points_per_axis=25)
+    angle_model = fits["angle_deg"]["model"]
+    tset = target_set(angle_model, bounds, measured, TARGET_TOLERANCE_DEG, points_per_axis=25)
     if tset["points"]:
         pts = np.array(tset["points"])
         nearest = pts[int(np.argmin((((pts - centre) / step) ** 2).sum(axis=1)))]
-        opt_angle = {"x": nearest.tolist(), "value": float(fits["angle_deg"]["model"].predict(nearest[None])[0]),
-                     "status": "ok"}
+        opt_angle = {"x": nearest.tolist(), "value": float(angle_model.predict(nearest[None])[0]), "status": "ok"}
     else:
-        closest = optimize_surface(fits["angle_deg"]["model"], bounds, goal="target", target=measured, seed=0)
+        closest = optimize_surface(angle_model, bounds, goal="target", target=measured, seed=0)
         opt_angle = {"x": closest["x"], "value": closest["value"], "status": "outside",
                      "message": f"the angle surface does not reach {measured:g} deg inside the design; the "
                                 f"closest is {closest['value']:.2f} deg"}
         notes.append(opt_angle["message"])
-
     notes += extrapolation_notes({"delta surface": opt_delta["x"], "angle surface": opt_angle["x"]},
                                  centre, step, alpha)
+    return opt_delta, opt_angle, tset
 
-    # 4. Verification of both answers.
-    v_seeds = [list(range(VERIFY_SEED0, VERIFY_SEED0 + int(cfg["verify_repeats"])))] * 2
-    v_specs = _specs(rig, base, [opt_delta["x"], opt_angle["x"]], v_seeds)
-    v_vals, v_fail = _collect(v_specs, sweep(v_specs, "verify"), 2)
+
+def _verify(rig, base, fits, x_delta, x_angle, repeats, measured, run, notes):
+    """5. Both answers run with fresh seeds and compared with the angle surface's prediction."""
+    seeds = [list(range(VERIFY_SEED0, VERIFY_SEED0 + repeats))] * 2
+    runs = run(_specs(rig, base, [x_delta, x_angle], seeds), "verify")
     verification = {}
-    for name, x, vals in (("delta_surface", opt_delta["x"], v_vals[0]), ("angle_surface", opt_angle["x"], v_vals[1])):
+    for i, (name, x) in enumerate((("delta_surface", x_delta), ("angle_surface", x_angle))):
+        vals = runs.values(i, OBSERVABLE)
         mean = float(np.mean(vals)) if vals else float("nan")
-        verification[name] = {"params": dict(zip(FACTORS, map(float, x))), "angles_deg": vals, "mean_deg": mean,
-                              "std_deg": float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0,
-                              "measured_deg": measured,
-                              "relative_error": abs(mean - measured) / measured if vals else float("nan")}
-    for name, v, x in (("delta_surface", verification["delta_surface"], opt_delta["x"]),
-                       ("angle_surface", verification["angle_surface"], opt_angle["x"])):
+        v = {"params": dict(zip(FACTORS, map(float, x))), "angles_deg": vals, "mean_deg": mean,
+             "std_deg": float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, "measured_deg": measured,
+             "relative_error": abs(mean - measured) / measured if vals else float("nan")}
         pred, se = fits["angle_deg"]["model"].predict_with_se(np.array([x]))
         sd = v["std_deg"] if v["std_deg"] > 0 else float("nan")
         v["predicted_deg"], v["predicted_se_deg"] = float(pred[0]), float(se[0])
-        spread = math.hypot(float(se[0]), sd / math.sqrt(max(len(v["angles_deg"]), 1))) if math.isfinite(sd) else float(se[0])
-        if v["angles_deg"] and abs(v["mean_deg"] - pred[0]) > 2 * spread:
-            notes.append(f"{name.replace('_', ' ')} optimum: the verification ({v['mean_deg']:.2f} deg) is more than two "
+        spread = math.hypot(float(se[0]), sd / math.sqrt(max(len(vals), 1))) if math.isfinite(sd) else float(se[0])
+        if vals and abs(mean - pred[0]) > 2 * spread:
+            notes.append(f"{name.replace('_', ' ')} optimum: the verification ({mean:.2f} deg) is more than two "
                          f"standard errors from the surface's prediction ({pred[0]:.2f} ± {se[0]:.2f} deg)")
-    chosen = verification["angle_surface"] if opt_angle["status"] == "ok" else verification["delta_surface"]
-    result = {
-        "preset": preset, "measured_deg": measured, "setup": rig.setup(), "steel": dict(steel),
-        "ascent": ascent, "best_step": best["step"],
-        "ccd": {"center": centre.tolist(), "step": step.tolist(), "alpha": alpha, "bounds": bounds.tolist(),
-                "runs": [{"run": i + 1, "coded": coded[i].tolist(), "params": dict(zip(FACTORS, natural[i].tolist())),
-                          "seed": c_seeds[i][0], "angle_deg": c_vals[i][0] if c_vals[i] else None,
-                          "delta_pct": delta_pct(c_vals[i][0], measured) if c_vals[i] else None}
-                         for i in range(len(natural))]},
-        "fits": {name: {"coefficients": f["model"].coef_, "coefficients_coded": f["model"].coef_coded_,
-                        "equation": f["model"].equation(), "anova": f["anova"].as_dict()}
-                 for name, f in fits.items()},
-        "optimum_delta_surface": {"x": opt_delta["x"], "predicted_delta_pct": opt_delta["value"]},
-        "optimum_angle_surface": {**opt_angle, "tolerance_deg": tol, "target_set_size": len(tset["points"]),
-                                  "target_set": tset["points"][:2000]},
-        "verification": verification,
-        "params": {**dict(steel), **chosen["params"]},
-        "failures": a_fail + c_fail + v_fail, "notes": notes,
-    }
-    result["_models"] = {name: f["model"] for name, f in fits.items()}  # for figures; dropped before JSON
-    return result
+        verification[name] = v
+    return verification, runs.failures()

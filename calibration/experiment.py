@@ -2,51 +2,93 @@
 from __future__ import annotations
 
 import tomllib
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from beans import BeanSpec
+from calibration.errors import InputError
 from calibration.paper import paper_bean_spec, paper_data
 
+PAPER_SOURCE = "embedded paper data (assets/paper.toml)"
 
-def load_experiment(path: str | Path | None) -> dict:
-    """The parsed experiment (the embedded paper data when ``path`` is None).
+# What each calibration reads from an experiment, checked whole before any run starts.
+STEEL_KEYS = ("bench.drop.drop_height_mm", "bench.drop.rebound_mm", "bench.slide.slide_angle_deg",
+              "bench.roll.incline_deg", "bench.roll.release_mm", "bench.roll.roll_distance_mm")
+BEAN_KEYS = ("bench.repose.repose_deg",)
+REPOSE_SETUP_KEYS = ("n_seeds", "cylinder_diameter_mm", "cylinder_height_mm", "lift_speed_mm_s")
 
-    Raises ValueError naming the file and the problem for an unreadable or malformed file.
+
+@dataclass(frozen=True)
+class Experiment:
+    """Parsed bench measurements (the schema of assets/paper.toml) and where they came from.
+
+    ``Experiment.paper()`` is the embedded paper data; ``Experiment.load(path)`` reads a TOML file. The values a
+    calibration needs are read by dotted path (``bench.drop.rebound_mm``) and checked with ``require``.
     """
-    if path is None:
-        return paper_data()
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"experiment file {str(path)!r}: no such file")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"experiment file {str(path)!r}: not valid TOML ({exc})") from None
-    if "bench" not in data:
-        raise ValueError(f"experiment file {str(path)!r}: needs a [bench.*] section (see assets/paper.toml)")
-    return data
 
+    data: dict
+    source: str = "experiment"
 
-def require(data: dict, dotted: str, source: str = "experiment"):
-    """A value by dotted path, or ValueError naming the missing key."""
-    node = data
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            raise ValueError(f"{source}: missing key {dotted!r}")
-        node = node[part]
-    if isinstance(node, bool) or not isinstance(node, (int, float, list, str, dict)):
-        raise ValueError(f"{source}: key {dotted!r} has an unusable value {node!r}")
-    return node
+    @classmethod
+    def paper(cls) -> "Experiment":
+        return cls(paper_data(), PAPER_SOURCE)
 
+    @classmethod
+    def load(cls, path: str | Path | None) -> "Experiment":
+        """The experiment in ``path`` (the embedded paper data when None); InputError names the file and problem."""
+        if path is None:
+            return cls.paper()
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"experiment file {str(path)!r}: no such file")
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise InputError(f"experiment file {str(path)!r}: not valid TOML ({exc})") from None
+        if "bench" not in data:
+            raise InputError(f"experiment file {str(path)!r}: needs a [bench.*] section (see assets/paper.toml)")
+        return cls(data, str(path))
 
-def experiment_bean(data: dict) -> BeanSpec:
-    """The bean of the experiment: its [bean.size] / [bean.mass] where given, the paper's otherwise."""
-    spec = paper_bean_spec()
-    size, mass = data.get("bean", {}).get("size", {}), data.get("bean", {}).get("mass", {})
-    kwargs = {k: size[k] for k in ("length_mm", "width_mm", "thickness_mm") if k in size}
-    kwargs.update({k: mass[k] for k in ("density_kg_m3", "thousand_seed_weight_g") if k in mass})
-    for key in ("n_spheres", "mass_source"):
-        if key in data.get("bean", {}):
-            kwargs[key] = data["bean"][key]
-    from dataclasses import replace
-    return replace(spec, **kwargs)
+    def require(self, dotted: str):
+        """A value by dotted path, or InputError naming the missing key."""
+        node = self.data
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise InputError(f"{self.source}: missing key {dotted!r}")
+            node = node[part]
+        if isinstance(node, bool) or not isinstance(node, (int, float, list, str, dict)):
+            raise InputError(f"{self.source}: key {dotted!r} has an unusable value {node!r}")
+        return node
+
+    def number(self, dotted: str) -> float:
+        value = self.require(dotted)
+        if not isinstance(value, (int, float)):
+            raise InputError(f"{self.source}: key {dotted!r} = {value!r}: must be a number")
+        return float(value)
+
+    def check(self, keys) -> None:
+        """Every key present and numeric (InputError for the first that is not)."""
+        for key in keys:
+            self.number(key)
+
+    def calibration_settings(self, pair: str) -> dict:
+        """The [calibration.PAIR] table (ranges, levels, repeats, ascent path), empty if absent."""
+        return self.data.get("calibration", {}).get(pair, {})
+
+    def repose_setup(self) -> dict:
+        """The repose rig's bench setup keys that the experiment gives."""
+        bench = self.data.get("bench", {}).get("repose", {})
+        return {k: bench[k] for k in REPOSE_SETUP_KEYS if k in bench}
+
+    @property
+    def bean(self) -> BeanSpec:
+        """The bean of the experiment: its [bean.size] / [bean.mass] where given, the paper's otherwise."""
+        bean = self.data.get("bean", {})
+        size, mass = bean.get("size", {}), bean.get("mass", {})
+        kwargs = {k: size[k] for k in ("length_mm", "width_mm", "thickness_mm") if k in size}
+        kwargs.update({k: mass[k] for k in ("density_kg_m3", "thousand_seed_weight_g") if k in mass})
+        kwargs.update({k: bean[k] for k in ("n_spheres", "mass_source") if k in bean})
+        try:
+            return replace(paper_bean_spec(), **kwargs)
+        except ValueError as exc:
+            raise InputError(f"{self.source}: {exc}") from None

@@ -1,4 +1,4 @@
-"""Figures (matplotlib, Agg backend: no screen needed). Each function writes a PNG atomically."""
+"""Every figure of the workflow (matplotlib, Agg backend: no screen needed). Each function writes a PNG atomically."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,19 +7,27 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import math  # noqa: E402
+
 import numpy as np  # noqa: E402
 
 from beans.atomic import atomic_path  # noqa: E402
+from calibration.paper import paper_table2  # noqa: E402
 
 
-def save_atomically(fig, path: str | Path) -> Path:
+def save_atomically(fig, path: str | Path, dpi: int = 130) -> Path:
     """Write a figure whole or not at all (beans.atomic), and close it."""
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches="tight")
+            fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
     return Path(path)
+
+
+def save_all(figures: dict, out_dir) -> list[Path]:
+    """Save {file name: figure} (as rsm.plots makes them) into ``out_dir``."""
+    return [save_atomically(f, Path(out_dir) / name, dpi=120) for name, f in figures.items()]
 
 
 def clump_figure(model, path):
@@ -47,7 +55,7 @@ def clump_figure(model, path):
     return save_atomically(fig, path)
 
 
-def calibration_curve_figure(step: dict, path):
+def calibration_curve_figure(step: dict, path) -> Path:
     """Like the paper's Fig. 5: repeats as points, the fitted quadratic, the measurement and the solution."""
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
     ax.plot(step["points"]["x"], step["points"]["y"], "o", ms=3, alpha=0.5, color="tab:blue", label="simulated runs")
@@ -71,4 +79,126 @@ def calibration_curve_figure(step: dict, path):
     ax.set_ylabel(step["observable"])
     ax.set_title(f"{step['rig']} test: {step['param']}", fontsize=10)
     ax.legend(fontsize=7, loc="best")
+    return save_atomically(fig, path)
+
+def steel_figures(steel, out_dir) -> list[str]:
+    """One calibration curve per bean-steel step (a SteelCalibration)."""
+    return [str(calibration_curve_figure(s.to_dict(), Path(out_dir) / f"curve-{s.param}.png")) for s in steel.steps]
+
+
+def bean_figures(bean, out: Path) -> list[str]:
+    """The steepest ascent and both response surfaces of a BeanCalibration."""
+    from rsm.plots import surface_figures
+    paths = [str(ascent_figure(bean.to_dict(), Path(out) / "ascent.png"))]
+    for name, model in bean.models.items():
+        figs = surface_figures(model, bean.ccd["bounds"], names=["restitution", "static friction", "rolling friction"],
+                               response=name)
+        paths += [str(p) for p in save_all(figs, Path(out) / f"surface-{name}")]
+    return paths
+
+
+def ascent_figure(result: dict, path) -> Path:
+    ref = paper_table2()
+    fig, ax = plt.subplots(figsize=(8.4, 3.8))
+    steps = [a["step"] for a in result["ascent"]]
+    for a in result["ascent"]:
+        ax.plot([a["step"]] * len(a["angles_deg"]), a["angles_deg"], "o", ms=3, color="tab:blue", alpha=0.5)
+    means = [a["angle_deg"] for a in result["ascent"]]
+    ax.plot(steps, means, "s-", color="tab:blue", label="ours (mean of repeats)")
+    # The CCD's replicated centre (the best step) is the run-to-run scatter: drawn at that step, and as a 95 %
+    # bar on every step's mean, so that one reads which steps differ by more than the noise.
+    centre = [r["angle_deg"] for r in result.get("ccd", {}).get("runs", [])
+              if r["angle_deg"] is not None and not any(r["coded"])]
+    if len(centre) >= 2:
+        sd = float(np.std(centre, ddof=1))
+        reps = [max(1, len(a["angles_deg"])) for a in result["ascent"]]
+        ax.errorbar(steps, means, yerr=[1.96 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
+                    capsize=3, lw=1, label=f"95 % of the mean (CCD centre-point sd {sd:.2f} deg)")
+        ax.plot([result["best_step"]] * len(centre), centre, "x", ms=5, color="tab:red",
+                label=f"CCD centre runs ({len(centre)}, at step {result['best_step']})")
+    if len(ref) == len(steps):
+        ax.plot(steps, [r["angle_deg"] for r in ref], "^--", color="grey", label="paper, Table 2 (EDEM)")
+    ax.axhline(result["measured_deg"], color="k", ls="--", lw=1, label=f"bench {result['measured_deg']:g} deg")
+    ax.set_xlabel("steepest-ascent step (restitution, static, rolling friction rising)")
+    ax.set_ylabel("angle of repose, deg")
+    ax.set_title(f"steepest ascent, {result['setup']['n_seeds']} beans", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the axes: it hid the data
+    return save_atomically(fig, path)
+
+
+def comparison_figures(comparisons: dict[str, Comparison], out_dir) -> list:
+    """Measured vs simulated across each condition variable (with 95 % bands), and residuals; one PNG per rig
+    and observable. ``comparisons`` maps a label ("base", "with effect") to a Comparison."""
+    from calibration.diagnosis.residuals import IMPLAUSIBLE
+    first = next(iter(comparisons.values()))
+    paths = []
+    for group in first.summary["per_rig"]:
+        rig, obs = group["rig"], group["observable"]
+        variables = [t["variable"] for t in group["trends"]] or [None]
+        fig, axes = plt.subplots(2, len(variables), figsize=(5 * len(variables), 6.5), squeeze=False)
+        for col, var in enumerate(variables):
+            ax, axr = axes[0, col], axes[1, col]
+            for k, (label, comp) in enumerate(comparisons.items()):
+                recs = [r for r in comp.records if r["rig"] == rig and r["observable"] == obs]
+                xs = np.array([r["condition"].get(var, i) if var else i for i, r in enumerate(recs)], float)
+                order = np.argsort(xs)
+                recs = [recs[i] for i in order]
+                xs = xs[order]
+                sim = np.array([r["simulated_mean"] for r in recs])
+                lo = np.array([r["simulated_ci95"][0] for r in recs])
+                hi = np.array([r["simulated_ci95"][1] for r in recs])
+                color = f"C{k + 1}"
+                ax.plot(xs, sim, "-", color=color, label=f"model ({label})")
+                ax.fill_between(xs, lo, hi, color=color, alpha=0.2)
+                if k == 0:
+                    meas = np.array([r["measured_mean"] for r in recs])
+                    err = np.array([[r["measured_mean"] - r["measured_ci95"][0], r["measured_ci95"][1] - r["measured_mean"]]
+                                    if math.isfinite(r["measured_ci95"][0]) else [0, 0] for r in recs]).T
+                    ax.errorbar(xs, meas, yerr=err, fmt="ko", capsize=3, label="measured (95 % CI)")
+                z = np.array([r["standardised_residual"] for r in recs])
+                axr.plot(xs, z, "o-", color=color, label=label)
+            axr.axhspan(-IMPLAUSIBLE, IMPLAUSIBLE, color="grey", alpha=0.15)
+            axr.axhline(0, color="k", lw=0.8)
+            ax.set_ylabel(obs); axr.set_ylabel("standardised residual")
+            axr.set_xlabel(var or "condition")
+            ax.legend(fontsize=8)
+            ax.set_title(f"{rig}: {obs}", fontsize=10)
+        paths.append(save_atomically(fig, Path(out_dir) / f"compare-{rig}-{obs}.png"))
+    return paths
+
+
+def before_after_figure(table: dict, path) -> Path:
+    """RMS relative error per rig and overall, base model against the model with the effect."""
+    labels = [f"{r['rig']}\n{r['observable']}" for r in table["per_rig"]] + ["overall"]
+    before = [r["rms_relative_error_before"] for r in table["per_rig"]] + [table["overall_before"]]
+    after = [r["rms_relative_error_after"] for r in table["per_rig"]] + [table["overall_after"]]
+    x = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(1.8 * len(labels) + 2, 3.5))
+    ax.bar(x - 0.2, 100 * np.array(before), 0.4, label="base model")
+    ax.bar(x + 0.2, 100 * np.array(after), 0.4, label="with the effect")
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("RMS relative error, %")
+    ax.legend()
+    return save_atomically(fig, path)
+
+
+def diagnose_figure(result: dict, path) -> Path:
+    """Held-out error of every candidate, and per held-out condition for the leader against the base model."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    names = ["base"] + [r["effect"] for r in result["ranking"]]
+    errs = [result["base"]["heldout_error"]] + [r["heldout_error"] for r in result["ranking"]]
+    axes[0].barh(names[::-1], 100 * np.array(errs[::-1]), color=["C0"] * (len(names) - 1) + ["C7"])
+    axes[0].set_xlabel("held-out RMS relative error, %")
+    axes[0].set_title(f"verdict: {result['verdict']}" + (f" ({result['best']})" if result["best"] else ""), fontsize=10)
+    top = result["ranking"][0]
+    base_h = {(h["condition"], h["observable"]): h for h in result["base"]["heldout"]}
+    labels = [h["condition"] for h in top["heldout"]]
+    x = np.arange(len(labels))
+    axes[1].bar(x - 0.2, [100 * base_h[(h["condition"], h["observable"])]["relative_error"] for h in top["heldout"]], 0.4,
+                label="base model")
+    axes[1].bar(x + 0.2, [100 * h["relative_error"] for h in top["heldout"]], 0.4, label=f"with {top['effect']}")
+    axes[1].axhline(0, color="k", lw=0.8)
+    axes[1].set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+    axes[1].set_ylabel("held-out relative error, %")
+    axes[1].legend(fontsize=8)
     return save_atomically(fig, path)

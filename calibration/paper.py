@@ -1,9 +1,12 @@
 """The paper's data (assets/paper.toml), installed as the package ``beancal_assets``."""
 from __future__ import annotations
 
+import csv
 import functools
 import tomllib
 from importlib import resources
+
+import numpy as np
 
 from beans import BeanSpec, ContactPair, ContactParams
 
@@ -54,3 +57,16 @@ def paper_measurement(rig_name: str) -> dict[str, float]:
     if rig_name == "drop":
         return {"rebound_mm": bench["drop"]["rebound_mm"]}
     return {}
+
+
+def paper_table(name: str, columns) -> np.ndarray:
+    """Numeric columns of one of the paper's tables (assets/*.csv; lines starting with # are comments)."""
+    text = resources.files("beancal_assets").joinpath(name).read_text(encoding="utf-8")
+    rows = [r for r in csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))]
+    return np.array([[float(r[c]) for c in columns] for r in rows])
+
+
+def paper_table2() -> list[dict]:
+    """Table 2, the paper's steepest ascent: step, angle (deg) and delta (%) per step."""
+    t = paper_table("table2_steepest_ascent.csv", ["run", "A", "B", "C", "angle_deg", "delta_pct"])
+    return [{"step": int(r[0]), "angle_deg": r[4], "delta_pct": r[5]} for r in t]

@@ -4,23 +4,15 @@ No simulation: eq. (1)-(2) from the mean dimensions, Table 1's G = E / (2 (1 + n
 tan of the slide angle, eq. (10) from S, beta and L, the roots of eqs. (8), (9) and (11) at the bench values,
 eq. (13) refitted from Table 4, Table 5 from the same fit, eq. (13)'s minimum inside eq. (14)'s bounds and its
 value at the reported optimum, and the spacing of Table 3's axial levels. Every stated number comes from
-assets/paper.toml ([paper_claims] and the bench/reference tables); shared/paper/NOTES.md lists the known errata.
+assets/paper.toml ([paper_claims] and the bench/reference tables); docs/paper-notes.md lists the known errata.
 """
 from __future__ import annotations
 
-import csv
 import math
-from importlib import resources
 
 import numpy as np
 
-from calibration.paper import paper_data
-
-
-def _table(name: str, columns) -> np.ndarray:
-    text = resources.files("beancal_assets").joinpath(name).read_text(encoding="utf-8")
-    rows = [r for r in csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))]
-    return np.array([[float(r[c]) for c in columns] for r in rows])
+from calibration.paper import paper_data, paper_table
 
 
 def _check(what, formula, stated, recomputed, *, rel_tol=None, abs_tol=None, note=""):
@@ -83,7 +75,7 @@ def paper_checks() -> list[dict]:
                                "stated result do not belong together"))
     # Eq. (13) and Table 5 from Table 4.
     from rsm import QuadraticRSM, anova, optimize_surface
-    t4 = _table("table4_ccd.csv", ["A", "B", "C", "delta_pct"])
+    t4 = paper_table("table4_ccd.csv", ["A", "B", "C", "delta_pct"])
     X, y = t4[:, :3], t4[:, 3]
     model = QuadraticRSM(factor_names=["A", "B", "C"]).fit(X, y)
     terms = claims["eq13_terms"]
@@ -125,7 +117,7 @@ def paper_checks() -> list[dict]:
                            f"reported optimum the refitted eq. (13) gives {at_stated:.2f} % (eq. (13) as printed, "
                            f"BC 459.99: minimum {p_best.fun:.2f} % at {np.round(p_best.x, 3).tolist()}, "
                            f"{eq13_printed(claims['optimum']):.2f} % at the reported optimum)"))
-    t3 = _table("table3_factor_codes.csv", ["code", "A", "B", "C"])
+    t3 = paper_table("table3_factor_codes.csv", ["code", "A", "B", "C"])
     ax = t3[np.isclose(np.abs(t3[:, 0]), 1.682)]
     centre_row = t3[t3[:, 0] == 0][0, 1:]
     one = t3[t3[:, 0] == 1][0, 1:]

@@ -9,35 +9,22 @@ the curve is not monotonic there, the step says so and suggests a range; it neve
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from beans import ContactPair, ContactParams
-from calibration.experiment import experiment_bean, require
+from calibration.errors import CalibrationFailure
+from calibration.experiment import Experiment
 from calibration.paper import paper_data
-from calibration.sweep import RunCache, grid_specs, run_sweep
-from rigs import DropRig, RollRig, SlideRig
+from calibration.runner import Runner, grid_specs
+from calibration.setups import build_rig
+from rigs.contract import package_version
 
 VERIFY_SEED0 = 1000  # verification seeds are disjoint from the sweep's 0..repeats-1
 
 # Bean-bean contacts never happen in a single-bean rig; restitution cannot be 0 (its range is (0, 1]).
 UNUSED_BEAN_BEAN = ContactPair(restitution=0.5, static_friction=0.0, rolling_friction=0.0)
-
-
-@dataclass(frozen=True)
-class Step:
-    """One single-factor calibration step."""
-
-    param: str            # dotted key
-    rig: object           # the rig instance
-    observable: str
-    measured: float
-    low: float
-    high: float
-    levels: int
-    repeats: int
-    paper: dict = field(default_factory=dict)
 
 
 def fit_quadratic(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -86,38 +73,110 @@ def invert_quadratic(coeffs, target: float, low: float, high: float) -> tuple[fl
                              f"{values.min():.4g}-{values.max():.4g} on [{low:g}, {high:g}]; {hint}")
 
 
-def paper_steps(data: dict) -> list[dict]:
-    """The three steps' definitions from an experiment (bench values) and the paper's references."""
+@dataclass(frozen=True)
+class StepDefinition:
+    """What one step calibrates, on which rig, against which bench value, over which range."""
+
+    param: str            # dotted key
+    rig: str              # rig name
+    observable: str
+    measured: float
+    low: float
+    high: float
+    levels: int
+    repeats: int
+    setup: dict           # bench setup of the rig for this experiment
+    paper: dict           # the paper's value, error, curve and R² for this step
+
+
+@dataclass(frozen=True)
+class SteelStep:
+    """The outcome of one single-factor step: the sweep, its curve, the solution and its verification."""
+
+    param: str
+    rig: str
+    observable: str
+    range: list
+    levels: int
+    repeats: int
+    level_values: list
+    level_means: list
+    points: dict              # every successful run: {"x": [...], "y": [...]}
+    failed_runs: int
+    curve: list               # [a, b, c] of a x^2 + b x + c
+    r2: float
+    status: str               # "ok", "outside" or "not_monotonic"
+    message: str
+    value: float | None       # the solution (None when not calibrated)
+    value_used: float         # the solution, or the closest level when not calibrated (flagged)
+    measured: float
+    verification_mean: float
+    verification_std: float
+    relative_error: float
+    verification_seeds: list
+    sweep_seeds: list
+    fixed_params: dict
+    setup: dict
+    paper: dict
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SteelCalibration:
+    """The bean-steel calibration: the calibrated values (dotted keys) and every step."""
+
+    params: dict
+    steps: list[SteelStep]
+    experiment: str = ""
+    version: str = field(default_factory=package_version)
+
+    @property
+    def ok(self) -> bool:
+        return all(s.ok for s in self.steps)
+
+    def to_dict(self) -> dict:
+        return {"params": dict(self.params), "steps": [s.to_dict() for s in self.steps],
+                "experiment": self.experiment, "version": self.version}
+
+
+def paper_steps(experiment: Experiment, steps_override: dict | None = None,
+                rig_overrides: dict | None = None) -> list[StepDefinition]:
+    """The three steps' definitions from an experiment (bench values) and the paper's references, in the paper's
+    order. Reads (and so checks) every bench value the steps need before any run starts."""
     ref = paper_data()["reference"]["bean_steel"]
-    cal = data.get("calibration", {}).get("bean_steel", {})
-
-    def settings(name):
-        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **cal.get(name, {})}
-        return float(r["range"][0]), float(r["range"][1]), int(r["levels"]), int(r["repeats"])
-
-    paper = {name: {k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")} for name in ref}
-    return [
-        dict(param="bean_steel.restitution", kind="drop", observable="rebound_mm",
-             measured=float(require(data, "bench.drop.rebound_mm")), range=settings("restitution"),
-             paper=paper["restitution"], setup={"drop_height_mm": float(require(data, "bench.drop.drop_height_mm"))}),
-        dict(param="bean_steel.static_friction", kind="slide", observable="slide_angle_deg",
-             measured=float(require(data, "bench.slide.slide_angle_deg")), range=settings("static_friction"),
-             paper=paper["static_friction"], setup={}),
-        dict(param="bean_steel.rolling_friction", kind="roll", observable="roll_distance_mm",
-             measured=float(require(data, "bench.roll.roll_distance_mm")), range=settings("rolling_friction"),
-             paper=paper["rolling_friction"],
-             setup={"incline_deg": float(require(data, "bench.roll.incline_deg")),
-                    "release_mm": float(require(data, "bench.roll.release_mm"))}),
+    cal = experiment.calibration_settings("bean_steel")
+    number = experiment.number
+    specs = [
+        ("bean_steel.restitution", "drop", "rebound_mm", number("bench.drop.rebound_mm"),
+         {"drop_height_mm": number("bench.drop.drop_height_mm")}),
+        ("bean_steel.static_friction", "slide", "slide_angle_deg", number("bench.slide.slide_angle_deg"), {}),
+        ("bean_steel.rolling_friction", "roll", "roll_distance_mm", number("bench.roll.roll_distance_mm"),
+         {"incline_deg": number("bench.roll.incline_deg"), "release_mm": number("bench.roll.release_mm")}),
     ]
+    out = []
+    for key, rig, observable, measured, setup in specs:
+        name = key.split(".")[1]
+        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **cal.get(name, {}),
+             **(steps_override or {}).get(key, {})}
+        low, high = float(r.get("low", r["range"][0])), float(r.get("high", r["range"][1]))
+        out.append(StepDefinition(
+            param=key, rig=rig, observable=observable, measured=measured, low=low, high=high,
+            levels=int(r["levels"]), repeats=int(r["repeats"]),
+            setup={**setup, **(rig_overrides or {}).get(rig, {})},
+            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")}))
+    return out
 
 
-RIG_CLASSES = {"drop": DropRig, "slide": SlideRig, "roll": RollRig}
-
-
-def calibrate_steel(data: dict, *, cache: RunCache, out_dir=None, jobs=None, scheduler=None, progress=True,
-                    rig_overrides: dict | None = None, steps_override: dict | None = None,
-                    only: tuple[str, ...] | None = None, effect_values: dict | None = None) -> dict:
-    """Run the three steps in order and return the result (JSON-ready).
+def calibrate_steel(experiment: Experiment, runner: Runner, *, out_dir=None, rig_overrides: dict | None = None,
+                    steps_override: dict | None = None, only: tuple[str, ...] | None = None,
+                    effect_values: dict | None = None) -> SteelCalibration:
+    """Run the three steps in order.
 
     rig_overrides : {"drop": {...setup...}, ...} extra setup per rig (tests use smaller settings).
     steps_override : {"bean_steel.restitution": {"levels": 4, "repeats": 3, "low": .., "high": ..}, ...}.
@@ -125,67 +184,63 @@ def calibrate_steel(data: dict, *, cache: RunCache, out_dir=None, jobs=None, sch
     effect_values : dotted effect keys (effects.NAME.KEY) active in every run, for calibrating the base
         parameters with an effect added.
     """
-    bean = experiment_bean(data)
+    definitions = paper_steps(experiment, steps_override, rig_overrides)
+    bean = experiment.bean
     found: dict[str, float] = {}
-    zero = {"bean_steel.static_friction": 0.0, "bean_steel.rolling_friction": 0.0}
-    steps_out = []
-    for definition in paper_steps(data):
-        key = definition["param"]
-        if only is not None and key not in only:
+    steps = []
+    for definition in definitions:
+        if only is not None and definition.param not in only:
             continue
-        low, high, levels, repeats = definition["range"]
-        o = (steps_override or {}).get(key, {})
-        levels, repeats = int(o.get("levels", levels)), int(o.get("repeats", repeats))
-        low, high = float(o.get("low", low)), float(o.get("high", high))
-        setup = {**definition["setup"], **(rig_overrides or {}).get(definition["kind"], {})}
-        rig = RIG_CLASSES[definition["kind"]](bean=bean, **setup)
-        # What is not yet calibrated and cannot matter is zero (the paper's practice); found values are fixed.
-        base_values = {**zero, "bean_steel.restitution": 0.5, **found}
-        base = ContactParams(bean_bean=UNUSED_BEAN_BEAN, bean_steel=ContactPair(0.5, 0.0, 0.0)).with_values(
-            {**base_values, **(effect_values or {})})
-        levels_x = np.linspace(low, high, levels)
-        specs = grid_specs(rig, base, [{key: float(x)} for x in levels_x], repeats)
-        sweep = run_sweep(specs, cache=cache, jobs=jobs, scheduler=scheduler, progress=progress,
-                          out_csv=None if out_dir is None else out_dir / f"runs-{key}.csv")
-        obs_name = definition["observable"]
-        xs, ys, failed = [], [], 0
-        means = []
-        for p_index, x in enumerate(levels_x):
-            vals = [o["values"][obs_name] for s, o in zip(specs, sweep.observations)
-                    if s.point == p_index and o["status"] == "ok"]
-            failed += sum(1 for s, o in zip(specs, sweep.observations) if s.point == p_index and o["status"] != "ok")
-            xs += [x] * len(vals)
-            ys += vals
-            means.append(float(np.mean(vals)) if vals else float("nan"))
-        ok_levels = [i for i, m in enumerate(means) if math.isfinite(m)]
-        if len(ok_levels) < 3:
-            raise RuntimeError(f"{key}: only {len(ok_levels)} levels gave a result; cannot fit a curve")
-        coeffs, r2 = fit_quadratic(levels_x[ok_levels], np.array(means)[ok_levels])
-        value, status, message = invert_quadratic(coeffs, definition["measured"], low, high)
-        if value is None:
-            # Not calibrated: carry on with the level whose mean is closest to the measurement, flagged.
-            closest = ok_levels[int(np.argmin([abs(means[i] - definition["measured"]) for i in ok_levels]))]
-            used = float(levels_x[closest])
-        else:
-            used = value
-        found[key] = used
-        verify_params = base.with_values({key: used})
-        vspecs = grid_specs(rig, verify_params, [{}], repeats, first_seed=VERIFY_SEED0)
-        vsweep = run_sweep(vspecs, cache=cache, jobs=jobs, scheduler=scheduler, progress=progress,
-                           out_csv=None if out_dir is None else out_dir / f"verify-{key}.csv")
-        vvals = np.array([o["values"][obs_name] for o in vsweep.observations if o["status"] == "ok"], float)
-        vmean = float(vvals.mean()) if len(vvals) else float("nan")
-        vstd = float(vvals.std(ddof=1)) if len(vvals) > 1 else 0.0
-        steps_out.append({
-            "param": key, "rig": rig.name, "observable": obs_name, "range": [low, high], "levels": levels,
-            "repeats": repeats, "level_values": levels_x.tolist(), "level_means": means,
-            "points": {"x": xs, "y": ys}, "failed_runs": failed + vsweep.failed,
-            "curve": [float(c) for c in coeffs], "r2": r2, "status": status, "message": message,
-            "value": used if value is not None else None, "value_used": used, "measured": definition["measured"],
-            "verification_mean": vmean, "verification_std": vstd,
-            "relative_error": abs(vmean - definition["measured"]) / abs(definition["measured"]),
-            "verification_seeds": [s.seed for s in vspecs], "sweep_seeds": list(range(repeats)),
-            "fixed_params": {k: v for k, v in base.as_dict().items() if k != key},
-            "setup": rig.setup(), "paper": definition["paper"],
-        })
-    return {"params": {**found, **(effect_values or {})}, "steps": steps_out}
+        step = _run_step(definition, build_rig(definition.rig, definition.setup, bean=bean),
+                         _step_base(found, effect_values), runner, out_dir)
+        found[definition.param] = step.value_used
+        steps.append(step)
+    return SteelCalibration(params={**found, **(effect_values or {})}, steps=steps, experiment=experiment.source)
+
+
+def _step_base(found: dict, effect_values: dict | None) -> ContactParams:
+    """What is not yet calibrated and cannot matter is zero (the paper's practice); found values are fixed."""
+    values = {"bean_steel.static_friction": 0.0, "bean_steel.rolling_friction": 0.0,
+              "bean_steel.restitution": 0.5, **found}
+    return ContactParams(bean_bean=UNUSED_BEAN_BEAN, bean_steel=ContactPair(0.5, 0.0, 0.0)).with_values(
+        {**values, **(effect_values or {})})
+
+
+def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir) -> SteelStep:
+    key = d.param
+    levels_x = np.linspace(d.low, d.high, d.levels)
+    specs = grid_specs(rig, base, [{key: float(x)} for x in levels_x], d.repeats)
+    sweep = runner.run(specs, out_csv=None if out_dir is None else out_dir / f"runs-{key}.csv",
+                       label=f"{key} sweep")
+    xs, ys, means = [], [], []
+    for p_index, x in enumerate(levels_x):
+        vals = sweep.values(p_index, d.observable)
+        xs += [float(x)] * len(vals)
+        ys += vals
+        means.append(float(np.mean(vals)) if vals else float("nan"))
+    ok_levels = [i for i, m in enumerate(means) if math.isfinite(m)]
+    if len(ok_levels) < 3:
+        reasons = "; ".join(sorted(sweep.failure_reasons()))[:300]
+        raise CalibrationFailure(f"{key}: only {len(ok_levels)} of {d.levels} levels gave a result; cannot fit a "
+                                 f"curve (failures: {reasons})")
+    coeffs, r2 = fit_quadratic(levels_x[ok_levels], np.array(means)[ok_levels])
+    value, status, message = invert_quadratic(coeffs, d.measured, d.low, d.high)
+    if value is None:
+        # Not calibrated: carry on with the level whose mean is closest to the measurement, flagged.
+        used = float(levels_x[min(ok_levels, key=lambda i: abs(means[i] - d.measured))])
+    else:
+        used = value
+    vspecs = grid_specs(rig, base.with_values({key: used}), [{}], d.repeats, first_seed=VERIFY_SEED0)
+    vsweep = runner.run(vspecs, out_csv=None if out_dir is None else out_dir / f"verify-{key}.csv",
+                        label=f"{key} verification")
+    vvals = np.array(vsweep.values(0, d.observable), float)
+    vmean = float(vvals.mean()) if len(vvals) else float("nan")
+    return SteelStep(
+        param=key, rig=rig.name, observable=d.observable, range=[d.low, d.high], levels=d.levels,
+        repeats=d.repeats, level_values=levels_x.tolist(), level_means=means, points={"x": xs, "y": ys},
+        failed_runs=sweep.failed + vsweep.failed, curve=[float(c) for c in coeffs], r2=r2, status=status,
+        message=message, value=used if value is not None else None, value_used=used, measured=d.measured,
+        verification_mean=vmean, verification_std=float(vvals.std(ddof=1)) if len(vvals) > 1 else 0.0,
+        relative_error=abs(vmean - d.measured) / abs(d.measured),
+        verification_seeds=[s.seed for s in vspecs], sweep_seeds=list(range(d.repeats)),
+        fixed_params={k: v for k, v in base.as_dict().items() if k != key}, setup=rig.setup(), paper=d.paper)

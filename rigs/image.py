@@ -30,6 +30,19 @@ def read_image(path: str | Path) -> np.ndarray:
     return image
 
 
+def encode_png(image: np.ndarray) -> str:
+    """A BGR image as base64 PNG text (how a run's side image travels in its metadata and the run cache)."""
+    import base64
+    ok, png = cv2.imencode(".png", image)
+    return base64.b64encode(png.tobytes()).decode() if ok else ""
+
+
+def decode_png(text: str) -> np.ndarray:
+    """The inverse of ``encode_png``."""
+    import base64
+    return cv2.imdecode(np.frombuffer(base64.b64decode(text), np.uint8), cv2.IMREAD_COLOR)
+
+
 def heap_mask(image: np.ndarray) -> np.ndarray:
     """Binary mask (uint8 0/255) of the heap: Otsu threshold, polarity by the bottom edge, holes filled,
     only the largest outer contour kept."""

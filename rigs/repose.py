@@ -43,7 +43,7 @@ from beans._validate import in_range, non_negative
 from beans.effects import build_effects
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
-from rigs.image import measure_repose_angle
+from rigs.image import encode_png, measure_repose_angle
 from rigs.world import World, WorldSettings
 
 N_SEGMENTS = 24
@@ -205,10 +205,7 @@ class ReposeRig(Rig):
                 images = [side_silhouette(view_coordinates(spheres, a), radii, self.image_px_per_mm) for a in azimuths]
         values, views = self._measure(images, spheres, radii, azimuths, pos)
         phases["measure"] = {"wall_s": time.perf_counter() - t0, "simulated_s": 0.0}
-        import base64
-        import cv2
-        ok, png = cv2.imencode(".png", images[0])
-        meta = {"phases": phases, "side_image_png_b64": base64.b64encode(png.tobytes()).decode() if ok else "",
+        meta = {"phases": phases, "side_image_png_b64": encode_png(images[0]),
                 "view_azimuths_deg": azimuths, **views,
                 # The settled heap itself, to look at or measure another way (`beancal run repose --heap`).
                 "heap": {"positions_mm": np.round(pos * 1e3, 4).tolist(),

@@ -6,6 +6,7 @@ parts of the interactions. Lack of fit is split from pure error using the replic
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -120,3 +121,14 @@ def anova(X, y, *, center=None, step=None, factor_names=None) -> AnovaTable:
 def _row(ss, df, mse, df_res):
     f = (ss / df) / mse if mse > 0 else float("inf")
     return {"ss": float(ss), "df": df, "ms": float(ss / df), "f": float(f), "p": float(stats.f.sf(f, df, df_res))}
+
+
+def repeats_for_significance(f_model: float, df_model: int, df_resid: int, level: float = 0.05) -> int | None:
+    """Repeats per design point that would make a model with this F significant, if the factors' effects are
+    what the design saw: averaging r runs divides the scatter's variance by r, so the model's mean square
+    becomes r (MS_model - MS_resid) + MS_resid and F_r = 1 + r (F - 1). None when F <= 1 (no effect seen above
+    the scatter, nothing to scale). The residual df is kept as it is (conservative: more runs only add df)."""
+    if not math.isfinite(f_model) or f_model <= 1.0:
+        return None
+    f_crit = float(stats.f.ppf(1.0 - level, df_model, df_resid))
+    return max(2, math.ceil((f_crit - 1.0) / (f_model - 1.0)))

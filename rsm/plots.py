@@ -1,9 +1,11 @@
-"""Response-surface figures (PNG): surfaces and contours per factor pair, predicted vs actual, residuals."""
+"""Response-surface figures: surfaces and contours per factor pair, predicted vs actual, residuals.
+
+Each function returns matplotlib figures keyed by a file name (no file is written here: the statistics package
+does no I/O; calibration.figures saves them atomically)."""
 from __future__ import annotations
 
 import itertools
 import re
-from pathlib import Path
 
 import matplotlib
 
@@ -11,30 +13,20 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from beans.atomic import atomic_path  # noqa: E402
-
-
-def _save(fig, path) -> Path:
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    return Path(path)
-
 
 def _file_slug(name: str) -> str:
     """A file-name part from a factor name: Markdown image links and shells both break on spaces."""
     return re.sub(r"[^A-Za-z0-9.-]+", "_", name).strip("_") or "x"
 
 
-def surface_plots(model, bounds, out_dir, *, names=None, response="response") -> list[Path]:
-    """One PNG per factor pair: 3-D surface and contour map, the other factors at their centre (paper Fig. 7)."""
+def surface_figures(model, bounds, *, names=None, response="response") -> dict:
+    """{file name: figure}, one per factor pair: 3-D surface and contour map, the other factors at their centre
+    (paper Fig. 7)."""
     b = np.asarray(bounds, float)
     k = len(b)
     names = names or [f"x{i}" for i in range(k)]
     centre = b.mean(axis=1)
-    paths = []
+    figures = {}
     for i, j in itertools.combinations(range(k), 2):
         gi, gj = np.meshgrid(np.linspace(*b[i], 40), np.linspace(*b[j], 40))
         X = np.tile(centre, (gi.size, 1))
@@ -51,12 +43,12 @@ def surface_plots(model, bounds, out_dir, *, names=None, response="response") ->
         ax2.set_xlabel(names[i]); ax2.set_ylabel(names[j])
         others = ", ".join(f"{names[m]} = {centre[m]:.4g}" for m in range(k) if m not in (i, j))
         fig.suptitle(f"{response} over {names[i]} and {names[j]} ({others})", fontsize=10)
-        paths.append(_save(fig, Path(out_dir) / f"surface_{_file_slug(names[i])}_{_file_slug(names[j])}.png"))
-    return paths
+        figures[f"surface_{_file_slug(names[i])}_{_file_slug(names[j])}.png"] = fig
+    return figures
 
 
-def diagnostic_plots(model, X, y, out_dir, *, response="response") -> list[Path]:
-    """Predicted vs actual, and residuals vs predicted."""
+def diagnostic_figures(model, X, y, *, response="response") -> dict:
+    """{file name: figure}: predicted vs actual, and residuals vs predicted."""
     pred = model.predict(X)
     resid = np.asarray(y) - pred
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
@@ -67,4 +59,4 @@ def diagnostic_plots(model, X, y, out_dir, *, response="response") -> list[Path]
     axes[1].plot(pred, resid, "o")
     axes[1].axhline(0, color="k", lw=1)
     axes[1].set_xlabel(f"predicted {response}"); axes[1].set_ylabel("residual")
-    return [_save(fig, Path(out_dir) / "predicted_vs_actual.png")]
+    return {"predicted_vs_actual.png": fig}

@@ -10,9 +10,9 @@ import pytest
 
 from calibration.bean_bean import CCD_SEED0, FACTORS, calibrate_bean
 from calibration.cli import main
-from calibration.paper import paper_data
 from calibration.reproduce import reproduce
-from calibration.sweep import RunCache
+from calibration.experiment import Experiment
+from calibration.runner import Runner
 
 # 30 beans make a monolayer, not a heap: one photo usually finds two flanks to fit, four photos from around it
 # usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one.
@@ -25,9 +25,9 @@ STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, 
 def tiny_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     small = {"levels": 3, "repeats": 1}
-    result = reproduce(paper_data(), out=out, preset="fast", jobs=1, progress=False,
+    result = reproduce(Experiment.paper(), Runner(out / "cache", jobs=1, progress=False), out=out, preset="fast",
                        steel_overrides={k: small for k in STEEL}, bean_overrides=TINY)
-    return out, result
+    return out, result.to_dict()
 
 
 def test_design_structure(tiny_reproduction):
@@ -92,10 +92,10 @@ def test_report_and_json(tiny_reproduction):
         assert pe_rows == []
     # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares (printed to two
     # decimals, hence ±0.005).
-    from calibration.paper_check import _table
+    from calibration.paper import paper_table
     from calibration.reproduce import side_by_side
     from rsm import anova
-    t4 = np.array(_table("table4_ccd.csv", ["run", "A", "B", "C", "delta_pct"]))
+    t4 = np.array(paper_table("table4_ccd.csv", ["run", "A", "B", "C", "delta_pct"]))
     bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).as_dict()}}}
     paper_rows = {r["quantity"]: r for r in side_by_side(result["steel"], bean)}
     assert paper_rows["CCD delta model SS (9 df)"]["ours"] == pytest.approx(204.90, abs=0.005)
@@ -124,9 +124,9 @@ def test_indistinguishable_ascent_steps_are_named(tiny_reproduction):
 
 def test_rerun_is_cached_and_identical(tiny_reproduction):
     out, result = tiny_reproduction
-    again = calibrate_bean(paper_data(), result["steel"]["params"], cache=RunCache(out / "cache"), preset="fast",
-                           progress=False, overrides=TINY, jobs=1)
-    assert again["verification"] == result["bean"]["verification"]
+    again = calibrate_bean(Experiment.paper(), result["steel"]["params"], Runner(out / "cache", jobs=1, progress=False),
+                           preset="fast", overrides=TINY)
+    assert again.verification == result["bean"]["verification"]
 
 
 def test_cli_errors(tmp_path, capsys):
@@ -145,12 +145,12 @@ def test_cli_errors(tmp_path, capsys):
 
 def test_target_set_sentence_matches_its_count():
     """The report must not call an unreached target 'not unique' (it did, for the 2026-12-15 fast run)."""
-    from calibration.reproduce import _target_set_sentence
-    none = _target_set_sentence({"target_set_size": 0, "tolerance_deg": 0.25, "value": 28.45}, 31.28)
+    from calibration.report import target_set_sentence
+    none = target_set_sentence({"target_set_size": 0, "tolerance_deg": 0.25, "value": 28.45}, 31.28)
     assert "does not reach" in none and "28.45" in none and "not unique" not in none
-    one = _target_set_sentence({"target_set_size": 1, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
+    one = target_set_sentence({"target_set_size": 1, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
     assert "single combination" in one and "not unique" not in one
-    many = _target_set_sentence({"target_set_size": 135, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
+    many = target_set_sentence({"target_set_size": 135, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
     assert "135 of 25³" in many and "not unique" in many
 
 
@@ -162,7 +162,7 @@ def test_repeats_for_significance_scales_f_as_averaging_does():
     the smallest r whose F_r reaches the 5 % critical value of F(9, 13)."""
     from scipy.stats import f as f_dist
 
-    from calibration.bean_bean import repeats_for_significance
+    from rsm import repeats_for_significance
     from rsm import anova, central_composite
     X = central_composite(3, center_points=9)
     signal = 0.6 * X[:, 0] - 0.4 * X[:, 1] ** 2 + 0.3 * X[:, 0] * X[:, 2]

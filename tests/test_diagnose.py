@@ -8,10 +8,8 @@ version over many trials is bench/bench_diagnose.py.
 import pytest
 
 from beans import ContactPair, ContactParams
-from calibration.diagnose import diagnose
-from calibration.fakelab import DEFAULT_NOISE, fake_lab
-from calibration.measurements import Condition, MeasurementSet
-from calibration.sweep import RunCache
+from calibration.diagnosis import DEFAULT_NOISE, Condition, MeasurementSet, diagnose, fake_lab
+from calibration.runner import Runner
 
 SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
           "time_step_s": 2.5e-4}
@@ -24,8 +22,8 @@ ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s)))
 
 
 def _lab(truth, conditions, repeats, seed, cache):
-    rows, failed = fake_lab(truth, conditions, repeats=repeats, noise=DEFAULT_NOISE, seed=seed, cache=cache,
-                            setup_overrides=SPHERE, jobs=2)
+    rows, failed = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
+                            noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
     assert failed == 0
     groups = {}
     for r in rows:
@@ -37,22 +35,22 @@ def _lab(truth, conditions, repeats, seed, cache):
 
 
 def _diagnose(meas, cache):
-    return diagnose(meas, BASE, CANDIDATES, cache=cache, repeats=1, per_axis=4, seed=0, jobs=2,
-                    setup_overrides=SPHERE)
+    return diagnose(meas, BASE, Runner(cache, jobs=2, progress=False), candidates=CANDIDATES, repeats=1, per_axis=4,
+                    seed=0, setup_overrides=SPHERE)
 
 
 def _assert_found(result, name):
-    assert result["verdict"] == "effect" and result["best"] == name
-    top = result["ranking"][0]
+    assert result.verdict == "effect" and result.best == name
+    top = result.ranking[0]
     assert top["effect"] == name
     assert top["heldout_error"] <= 0.5 * top["heldout_error_base"]  # falls by at least 50 %
-    for wrong in result["ranking"][1:]:
+    for wrong in result.ranking[1:]:
         assert wrong["heldout_error"] >= 0.8 * wrong["heldout_error_base"], wrong["effect"]  # cuts <= 20 %
 
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
-    return RunCache(tmp_path_factory.mktemp("diagnose-cache"))
+    return tmp_path_factory.mktemp("diagnose-cache")
 
 
 def test_hidden_velocity_dependent_restitution_is_found(cache):
@@ -66,9 +64,9 @@ def test_hidden_viscous_rolling_resistance_is_found(cache):
 
 
 def test_no_hidden_effect_gives_none(cache):
-    assert _diagnose(_lab(BASE, DROPS, 10, 5, cache), cache)["verdict"] == "none"
+    assert _diagnose(_lab(BASE, DROPS, 10, 5, cache), cache).verdict == "none"
 
 
 def test_physical_air_drag_is_below_what_the_bench_sees(cache):
     truth = BASE.with_values({"effects.air_drag.cd": 0.47})  # a 6 mm seed in still air
-    assert _diagnose(_lab(truth, DROPS, 10, 6, cache), cache)["verdict"] == "none"
+    assert _diagnose(_lab(truth, DROPS, 10, 6, cache), cache).verdict == "none"

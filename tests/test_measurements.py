@@ -1,7 +1,7 @@
 """Measurement files: validated whole, every error naming the row and the column."""
 import pytest
 
-from calibration.measurements import load_conditions, load_measurements, paper_measurements
+from calibration.diagnosis.measurements import load_conditions, load_measurements, paper_measurements
 
 GOOD = "rig,observable,value,replicate,drop_height_mm,incline_deg\n" \
        "drop,rebound_mm,70.1,1,360,\ndrop,rebound_mm,72.3,2,360,\nroll,roll_distance_mm,230,1,,30\n"
@@ -24,7 +24,7 @@ def test_loads_and_groups(tmp_path):
     ("rig,observable,value\nlathe,rebound_mm,1\n", "row 2, column 'rig': unknown rig 'lathe'"),
     ("rig,observable,value\ndrop,bounce,1\n", "row 2, column 'observable': 'bounce' is not an observable of rig 'drop'"),
     ("rig,observable,value,colour\ndrop,rebound_mm,1,red\n", "unknown column 'colour'"),
-    ("rig,observable,value\ndrop,rebound_mm,seventy\n", "row 2, column 'value': 'seventy' is not a number"),
+    ("rig,observable,value\ndrop,rebound_mm,seventy\n", "row 2, column 'value' = 'seventy': must be a number"),
     ("rig,observable,value,drop_height_mm\ndrop,rebound_mm,70,1\n", "row 2: condition outside what rig 'drop' accepts"),
     ("rig,observable,value,incline_deg\ndrop,rebound_mm,70,30\n", "row 2, column 'incline_deg': not a setup key of rig 'drop'"),
     ("rig,observable\ndrop,rebound_mm\n", "missing column 'value'"),

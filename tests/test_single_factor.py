@@ -7,7 +7,8 @@ import pytest
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
 from calibration.single_factor import calibrate_steel, fit_quadratic, invert_quadratic
-from calibration.sweep import RunCache
+from calibration.experiment import Experiment
+from calibration.runner import Runner
 from rigs import DropRig, RollRig, SlideRig
 
 
@@ -60,17 +61,17 @@ def test_recovers_a_known_synthetic_truth():
     from pathlib import Path
     with tempfile.TemporaryDirectory() as tmp:
         result = calibrate_steel(
-            data, cache=RunCache(Path(tmp)), jobs=1, progress=False,
+            Experiment(data), Runner(Path(tmp), jobs=1, progress=False),
             rig_overrides={"slide": {"start_angle_deg": 15.0}},
             steps_override={"bean_steel.restitution": {"levels": 4, "repeats": 1},
                             "bean_steel.static_friction": {"levels": 4, "repeats": 1},
                             "bean_steel.rolling_friction": {"levels": 4, "repeats": 1, "low": 0.04, "high": 0.06}})
-    p = result["params"]
-    assert all(s["status"] == "ok" for s in result["steps"])
+    p = result.params
+    assert result.ok and all(s.status == "ok" for s in result.steps)
     assert p["bean_steel.restitution"] == pytest.approx(0.5, abs=0.01)
     assert p["bean_steel.static_friction"] == pytest.approx(0.4, abs=0.01)
     assert p["bean_steel.rolling_friction"] == pytest.approx(0.05, rel=0.03)
-    assert all(s["relative_error"] < 0.02 for s in result["steps"])
+    assert all(s.relative_error < 0.02 for s in result.steps)
 
 
 def test_outside_range_is_flagged_not_extrapolated(tmp_path):
@@ -79,10 +80,10 @@ def test_outside_range_is_flagged_not_extrapolated(tmp_path):
             "bench": {"drop": {"drop_height_mm": 100.0, "rebound_mm": 90.0},  # needs e ~ 0.95
                       "slide": {"slide_angle_deg": 24.0}, "roll": {"incline_deg": 30, "release_mm": 50,
                                                                    "roll_distance_mm": 200}}}
-    result = calibrate_steel(data, cache=RunCache(tmp_path), jobs=1, progress=False,
+    result = calibrate_steel(Experiment(data), Runner(tmp_path, jobs=1, progress=False),
                              only=("bean_steel.restitution",),
                              steps_override={"bean_steel.restitution": {"levels": 3, "repeats": 1}})
-    step = result["steps"][0]
+    step = result.steps[0].to_dict()
     assert step["status"] == "outside" and step["value"] is None and "try the range" in step["message"]
     assert step["value_used"] == pytest.approx(0.6)  # the closest level, flagged, not an extrapolation
 
@@ -100,11 +101,12 @@ def test_calibrate_with_an_effect_active(tmp_path):
     sphere = {"bean": {"size": {"length_mm": 6.0, "width_mm": 6.0, "thickness_mm": 6.0}, "n_spheres": 1},
               "bench": {"drop": {"drop_height_mm": 360.0, "rebound_mm": 71.0}, "slide": {"slide_angle_deg": 24.0},
                         "roll": {"incline_deg": 30, "release_mm": 50, "roll_distance_mm": 200}}}
-    kw = dict(cache=RunCache(tmp_path), jobs=1, progress=False, only=("bean_steel.restitution",),
+    runner = Runner(tmp_path, jobs=1, progress=False)
+    kw = dict(only=("bean_steel.restitution",),
               steps_override={"bean_steel.restitution": {"levels": 4, "repeats": 1}})
-    plain = calibrate_steel(sphere, **kw)["params"]["bean_steel.restitution"]
+    plain = calibrate_steel(Experiment(sphere), runner, **kw).params["bean_steel.restitution"]
     effect = {"effects.velocity_dependent_restitution.k": 0.25, "effects.velocity_dependent_restitution.v_ref_m_s": 1.0}
-    result = calibrate_steel(sphere, effect_values=effect, **kw)
+    result = calibrate_steel(Experiment(sphere), runner, effect_values=effect, **kw).to_dict()
     assert plain == pytest.approx(math.sqrt(71 / 360), abs=0.01)  # a sphere: e = sqrt(H2 / H1)
     # e(v) = e0 (v / 1 m/s)^-0.25 at v = sqrt(2 g 0.36) = 2.66 m/s: e0 = 0.444 x 2.66^0.25 = 0.569.
     assert result["params"]["bean_steel.restitution"] == pytest.approx(0.444 * 2.66 ** 0.25, abs=0.015)

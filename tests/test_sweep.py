@@ -6,7 +6,8 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
-from calibration.sweep import RunCache, grid_specs, parse_vary, run_sweep
+from calibration.runner import RunCache, Runner, grid_specs
+from calibration.sweep import parse_vary
 from rigs import DropRig
 
 SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
@@ -33,13 +34,13 @@ def test_resume_after_interruption_recomputes_nothing(tmp_path):
             raise _Interrupt()
 
     with pytest.raises(_Interrupt):
-        run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False, on_result=stop_after_two)
+        Runner(cache, jobs=1, progress=False).run(specs, out_csv=out, on_result=stop_after_two)
     # The two finished runs reached the results file as they finished.
     with open(out) as fh:
         assert len(list(csv.DictReader(fh))) == 2
-    resumed = run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False)
+    resumed = Runner(cache, jobs=1, progress=False).run(specs, out_csv=out)
     assert (resumed.computed, resumed.cached) == (4, 2)
-    again = run_sweep(specs, cache=cache, out_csv=out, jobs=1, progress=False)
+    again = Runner(cache, jobs=1, progress=False).run(specs, out_csv=out)
     assert (again.computed, again.cached) == (0, 6)
     assert again.observations == resumed.observations
     with open(out) as fh:
@@ -50,28 +51,27 @@ def test_resume_after_interruption_recomputes_nothing(tmp_path):
 
 def test_one_and_two_jobs_give_identical_results(tmp_path):
     specs = _specs()
-    one = run_sweep(specs, cache=RunCache(tmp_path / "a"), jobs=1, progress=False)
-    two = run_sweep(specs, cache=RunCache(tmp_path / "b"), jobs=2, progress=False)
-    assert [o["values"] for o in one.observations] == [o["values"] for o in two.observations]
+    one = Runner(RunCache(tmp_path / "a"), jobs=1, progress=False).run(specs)
+    two = Runner(RunCache(tmp_path / "b"), jobs=2, progress=False).run(specs)
+    assert [o.values for o in one.observations] == [o.values for o in two.observations]
 
 
 def test_dask_cluster_equals_local(tmp_path):
     distributed = pytest.importorskip("distributed")
     specs = _specs()[:4]
-    local = run_sweep(specs, cache=RunCache(tmp_path / "local"), jobs=1, progress=False)
+    local = Runner(RunCache(tmp_path / "local"), jobs=1, progress=False).run(specs)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
-        remote = run_sweep(specs, cache=RunCache(tmp_path / "dask"), scheduler=cluster.scheduler_address,
-                           progress=False)
+        remote = Runner(RunCache(tmp_path / "dask"), scheduler=cluster.scheduler_address, progress=False).run(specs)
     assert remote.computed == 4
-    assert [o["values"] for o in remote.observations] == [o["values"] for o in local.observations]
+    assert [o.values for o in remote.observations] == [o.values for o in local.observations]
 
 
 def test_failed_runs_are_recorded_and_counted(tmp_path):
     from rigs import RollRig
     rig = RollRig(max_time_s=0.2)  # too short: every run is "still moving"
     specs = grid_specs(rig, ContactParams(ContactPair(0.5, 0, 0), ContactPair(0.445, 0.45, 0.06)), [{}], repeats=1)
-    result = run_sweep(specs, cache=RunCache(tmp_path / "c"), out_csv=tmp_path / "f.csv", jobs=1, progress=False)
+    result = Runner(RunCache(tmp_path / "c"), jobs=1, progress=False).run(specs, out_csv=tmp_path / "f.csv")
     assert result.failed == 1 and "still moving" in next(iter(result.failure_reasons()))
     row = next(csv.DictReader(open(tmp_path / "f.csv")))
     assert row["status"] == "failed" and row["roll_distance_mm"] == ""

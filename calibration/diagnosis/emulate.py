@@ -1,4 +1,4 @@
-"""Diagnose which physical effect the base model lacks, by recalibration and held-out prediction.
+"""Emulators and recalibration for diagnosis: each measured condition's response over the model's own parameters.
 
 For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
 from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
@@ -8,16 +8,7 @@ rig (1-D for the base model, 2-D with an effect). Calibration then minimises the
 means against the measured means (measured standard error plus the emulator's variance plus a 1 % floor).
 
 Held-out error: leave-one-condition-out over every rig with at least three conditions: calibrate on the others,
-predict the one left out, RMS of the relative errors. Information criteria come from the fit to all conditions:
-BIC = chi2 + k ln n; an effect is nested in the base model at zero strength, a boundary of its range, so the
-likelihood-ratio statistic LR = chi2_base - chi2_effect is referred to the mixture 1/2 chi2_0 + 1/2 chi2_1
-(Self & Liang 1987): p = 1/2 P(chi2_1 > LR).
-
-Verdicts: ``none`` (the base model's chi-square is consistent with noise, p > 0.01, and no candidate is
-decisive); ``effect`` (one candidate cuts the held-out error by at least 30 % with p < 0.01 and clearly beats
-the next: its held-out error at most 2/3 of the runner-up's); ``ambiguous`` (several do, about equally: extra
-conditions that tell them apart are recommended); ``unexplained`` (the base model fails and no candidate removes
-the failure).
+predict the one left out, RMS of the relative errors. The ranking and verdicts are in diagnosis/diagnose.py.
 """
 from __future__ import annotations
 
@@ -26,12 +17,14 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.measurements import Condition, MeasurementSet
-from calibration.simulate import simulate_conditions
+from calibration.diagnosis.measurements import MeasurementSet
+from calibration.diagnosis.simulate import simulate_conditions
+from calibration.errors import CalibrationFailure, InputError
+from calibration.runner import Runner
 
 RIG_PARAMETER = {"drop": "bean_steel.restitution", "slide": "bean_steel.static_friction",
                  "roll": "bean_steel.rolling_friction"}
@@ -112,22 +105,22 @@ def _measured(values, log):
 class Diagnosis:
     """Runs the simulations for the emulators of every model and scores the models."""
 
-    def __init__(self, measurements: MeasurementSet, base: ContactParams, *, cache, repeats=2, per_axis=5,
-                 seed=0, jobs=None, scheduler=None, setup_overrides=None, progress=False):
-        self.meas, self.base, self.cache = measurements, base.without_effects(), cache
-        self.repeats, self.per_axis, self.seed, self.jobs, self.scheduler = repeats, per_axis, seed, jobs, scheduler
-        self.setup_overrides, self.progress = setup_overrides, progress
+    def __init__(self, measurements: MeasurementSet, base: ContactParams, runner: Runner, *, repeats=2, per_axis=5,
+                 seed=0, setup_overrides=None):
+        self.meas, self.base, self.runner = measurements, base.without_effects(), runner
+        self.repeats, self.per_axis, self.seed = repeats, per_axis, seed
+        self.setup_overrides = setup_overrides
         self.groups = list(measurements.groups.items())  # [((cond, obs), values)]
         self.rigs = sorted({c.rig for (c, _), _ in self.groups})
         unsupported = [r for r in self.rigs if r not in RIG_PARAMETER]
         if unsupported:
-            raise ValueError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}")
+            raise InputError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}")
         self.base_keys = [RIG_PARAMETER[r] for r in self.rigs]
         self.base_bounds = {k: parameter_bounds(k, self.base.get(k)) for k in self.base_keys}
         counts = {r: sum(1 for (c, _), _ in self.groups if c.rig == r) for r in self.rigs}
         self.heldout_rigs = [r for r, n in counts.items() if n >= MIN_HELDOUT_CONDITIONS]
         if not self.heldout_rigs:
-            raise ValueError(f"diagnose needs at least {MIN_HELDOUT_CONDITIONS} conditions of one rig to hold some "
+            raise InputError(f"diagnose needs at least {MIN_HELDOUT_CONDITIONS} conditions of one rig to hold some "
                              f"out; got {counts}")
 
     # -- emulators -------------------------------------------------------------------------------------
@@ -150,18 +143,17 @@ class Diagnosis:
                 if model.effect is not None:
                     values.update({f"effects.{model.effect}.{k}": v for k, v in model.effect_values.items()})
                 params = self.base.with_values(values)
-                runs_per_point.append(simulate_conditions(
-                    conds, params, repeats=self.repeats, cache=self.cache, jobs=self.jobs, scheduler=self.scheduler,
-                    setup_overrides=self.setup_overrides, progress=self.progress))
+                runs_per_point.append(simulate_conditions(conds, params, self.runner, repeats=self.repeats,
+                                                          setup_overrides=self.setup_overrides))
             for (cond, obs), _ in [g for g in self.groups if g[0][0].rig == rig]:
                 xs, ys = [], []
                 for theta, sims in zip(design, runs_per_point):
                     for run in sims[cond]:
-                        if run["status"] == "ok" and (obs not in POSITIVE or run["values"][obs] > 0):
+                        if run.ok and (obs not in POSITIVE or run.values[obs] > 0):
                             xs.append(theta)
-                            ys.append(run["values"][obs])
+                            ys.append(run.values[obs])
                 if len(ys) < 3:
-                    raise RuntimeError(f"diagnose: too few successful runs to emulate {cond.label()}")
+                    raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
                 emulators[(cond, obs)] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(
                     np.array(xs), np.array(ys))
         return emulators
@@ -214,12 +206,10 @@ class Diagnosis:
         cls = REGISTRY.get(model.effect)
         fixed = {f"effects.{model.effect}.{k}": v for k, v in model.effect_values.items()}
         conds = [c for c in self.meas.conditions()]
-        off = simulate_conditions(conds, self.base, repeats=1, cache=self.cache, jobs=self.jobs,
-                                  scheduler=self.scheduler, setup_overrides=self.setup_overrides)
-        on = simulate_conditions(conds, self.base.with_values({**fixed, model.strength_key: cls.parameters[cls.strength].high}),
-                                 repeats=1, cache=self.cache, jobs=self.jobs, scheduler=self.scheduler,
-                                 setup_overrides=self.setup_overrides)
-        return any(a["values"] != b["values"] for c in conds for a, b in zip(off[c], on[c]))
+        off = simulate_conditions(conds, self.base, self.runner, repeats=1, setup_overrides=self.setup_overrides)
+        full = self.base.with_values({**fixed, model.strength_key: cls.parameters[cls.strength].high})
+        on = simulate_conditions(conds, full, self.runner, repeats=1, setup_overrides=self.setup_overrides)
+        return any(a.values != b.values for c in conds for a, b in zip(off[c], on[c]))
 
     def score(self, model: ModelSpec) -> dict:
         emulators = self._emulators(model)
@@ -244,52 +234,3 @@ class Diagnosis:
         return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2, "n": n, "k": k,
                 "bic": chi2 + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
                 "heldout": per_condition}
-
-
-def diagnose(measurements: MeasurementSet, base: ContactParams, candidates: list[str], *, cache, repeats=2,
-             per_axis=5, seed=0, jobs=None, scheduler=None, setup_overrides=None, progress=False) -> dict:
-    """Rank candidate effects by held-out error; see the module docstring for the method and the verdicts."""
-    for name in candidates:
-        REGISTRY.get(name)
-    d = Diagnosis(measurements, base, cache=cache, repeats=repeats, per_axis=per_axis, seed=seed, jobs=jobs,
-                  scheduler=scheduler, setup_overrides=setup_overrides, progress=progress)
-    base_score = d.score(ModelSpec(None, {}))
-    dof = max(base_score["n"] - base_score["k"], 1)
-    base_p = float(stats.chi2.sf(base_score["chi2"], dof))
-    ranking = []
-    for name in candidates:
-        cls = REGISTRY.get(name)
-        fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
-        spec = ModelSpec(name, fixed)
-        if not d.influences(spec):
-            # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
-            # and the extra parameter costs ln n in BIC. No emulator is needed.
-            ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
-                            "heldout_error": base_score["heldout_error"], "delta_bic": math.log(base_score["n"]),
-                            "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
-                            "reduction": 0.0, "note": "no influence on the measured conditions even at full strength"})
-            continue
-        s = d.score(spec)
-        lr = max(base_score["chi2"] - s["chi2"], 0.0)
-        p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
-        ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
-                        "heldout_error": s["heldout_error"], "delta_bic": s["bic"] - base_score["bic"],
-                        "p_value": p_value, "chi2": s["chi2"], "heldout": s["heldout"],
-                        "reduction": 1 - s["heldout_error"] / base_score["heldout_error"]
-                        if base_score["heldout_error"] > 0 else 0.0})
-    ranking.sort(key=lambda r: r["heldout_error"])
-    explaining = [r for r in ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01]
-    if base_p > 0.01 and not any(r["reduction"] >= 0.5 and r["p_value"] < 0.001 for r in ranking):
-        verdict, best = "none", None
-    elif not explaining:
-        verdict, best = "unexplained", None
-    elif len(explaining) == 1 or explaining[0]["heldout_error"] <= (2 / 3) * explaining[1]["heldout_error"]:
-        verdict, best = "effect", explaining[0]["effect"]
-    else:
-        verdict, best = "ambiguous", None
-    return {"verdict": verdict, "best": best, "ranking": ranking,
-            "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
-                     "heldout_error": base_score["heldout_error"], "heldout": base_score["heldout"]},
-            "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
-            "settings": {"repeats": repeats, "per_axis": per_axis, "seed": seed,
-                         "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

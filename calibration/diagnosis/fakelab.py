@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
-from calibration.measurements import MEASURED_OBSERVABLES, Condition
-from calibration.simulate import simulate_conditions
+from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition
+from calibration.diagnosis.simulate import simulate_conditions
+from calibration.errors import InputError
+from calibration.runner import Runner
 
 DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5}
 MULTIPLICATIVE = {"rebound_mm", "roll_distance_mm"}
@@ -27,35 +29,39 @@ def parse_noise(text: str | None) -> dict[str, float]:
         key, sep, value = item.partition("=")
         key = key.strip()
         if not sep or key not in DEFAULT_NOISE:
-            raise ValueError(f"--noise {item!r}: expected OBS=S with OBS one of {', '.join(DEFAULT_NOISE)}")
+            raise InputError(f"noise entry {item!r}: expected OBS=S with OBS one of {', '.join(DEFAULT_NOISE)}")
         try:
             s = float(value)
         except ValueError:
-            raise ValueError(f"--noise {item!r}: S must be a number") from None
+            raise InputError(f"noise entry {item!r}: S must be a number") from None
         if not 0 <= s <= 2:
-            raise ValueError(f"--noise {item!r}: S must lie in [0, 2]")
+            raise InputError(f"noise entry {item!r}: S must lie in [0, 2]")
         noise[key] = s
     return noise
 
 
-def fake_lab(params: ContactParams, conditions: list[Condition], *, repeats: int, noise: dict, seed: int, cache,
-             jobs=None, setup_overrides=None, progress=False) -> tuple[list[dict], int]:
-    """Measurement rows (tidy format, no mention of the effect) and the number of failed runs left out."""
+def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner, *, repeats: int,
+             noise: dict | None = None, seed: int = 0, setup_overrides=None) -> tuple[list[dict], int]:
+    """Measurement rows (tidy format, no mention of the effect) and the number of failed runs left out.
+
+    params : the truth, with the hidden effect in it (``effects.NAME.KEY``) or none.
+    noise : per observable, as ``parse_noise`` gives it (default DEFAULT_NOISE).
+    """
     if repeats < 1:
-        raise ValueError(f"--repeats = {repeats}: must be >= 1")
-    simulated = simulate_conditions(conditions, params, repeats=repeats, cache=cache, jobs=jobs,
-                                    first_seed=100_000 + 1000 * seed, setup_overrides=setup_overrides,
-                                    progress=progress)
+        raise InputError(f"repeats = {repeats}: must be >= 1")
+    noise = DEFAULT_NOISE if noise is None else noise
+    simulated = simulate_conditions(conditions, params, runner, repeats=repeats, first_seed=100_000 + 1000 * seed,
+                                    setup_overrides=setup_overrides)
     rng = np.random.default_rng(seed)
     rows, failed = [], 0
     for cond in conditions:
         for obs_name in MEASURED_OBSERVABLES[cond.rig]:
             replicate = 0
             for run in simulated[cond]:
-                if run["status"] != "ok":
+                if not run.ok:
                     failed += 1
                     continue
-                value = run["values"][obs_name]
+                value = run.values[obs_name]
                 s = noise[obs_name]
                 value = value * float(np.exp(rng.normal(0, s))) if obs_name in MULTIPLICATIVE else value + float(rng.normal(0, s))
                 replicate += 1

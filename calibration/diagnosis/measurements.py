@@ -7,15 +7,17 @@ key (``drop_height_mm``, ``incline_deg``, ``release_mm``, ``tilt_rate_deg_s``, `
 from __future__ import annotations
 
 import csv
-import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from beans import BeanSpec
+from beans.atomic import write_atomically
+from calibration.errors import InputError
 from calibration.paper import paper_data
-from rigs import RIGS
+from calibration.runner import rows_to_csv
+from calibration.setups import build_rig as build_rig_from_keys, parse_value, setup_kinds
+from rigs import RIGS, Rig
 
 BASE_COLUMNS = ("rig", "observable", "value", "replicate")
 # The bench measures these; the other observables (restitution_eq7, ...) are derived from them.
@@ -25,10 +27,7 @@ MEASURED_OBSERVABLES = {"drop": ("rebound_mm",), "slide": ("slide_angle_deg",), 
 
 def condition_columns(rig_name: str) -> dict[str, type]:
     """Setup keys a measurement row of this rig may set, with their types."""
-    cls = RIGS[rig_name]
-    out = {f.name: type(f.default) for f in fields(cls) if f.name != "bean" and not f.name.startswith("_")}
-    out.update({f"bean.{f.name}": type(f.default) for f in fields(BeanSpec)})
-    return out
+    return setup_kinds(rig_name)
 
 
 @dataclass(frozen=True)
@@ -70,51 +69,39 @@ class MeasurementSet:
 
 def _parse(value: str, kind: type, where: str):
     try:
-        if kind is bool:
-            low = value.strip().lower()
-            if low not in ("true", "false", "1", "0"):
-                raise ValueError
-            return low in ("true", "1")
-        if kind is int:
-            return int(value)
-        if kind is float:
-            v = float(value)
-            if not math.isfinite(v):
-                raise ValueError
-            return v
-        return value.strip()
-    except ValueError:
-        raise ValueError(f"{where}: {value!r} is not {'an integer' if kind is int else 'a number' if kind is float else 'true/false'}") from None
+        return parse_value(where, value, kind)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
 
 
 def load_measurements(path: str | Path) -> MeasurementSet:
     """Read and validate a measurement CSV; every error names the row and the column."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"measurements {str(path)!r}: no such file")
+        raise InputError(f"measurements {str(path)!r}: no such file")
     with open(path, newline="", encoding="utf-8") as fh:
         lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
     reader = csv.DictReader(lines)
     header = reader.fieldnames or []
     missing = [c for c in BASE_COLUMNS[:3] if c not in header]
     if missing:
-        raise ValueError(f"measurements {str(path)!r}: missing column {missing[0]!r} (need rig, observable, value)")
+        raise InputError(f"measurements {str(path)!r}: missing column {missing[0]!r} (need rig, observable, value)")
     all_conditions = set()
     for rig_name in RIGS:
         all_conditions |= set(condition_columns(rig_name))
     unknown = [c for c in header if c not in BASE_COLUMNS and c not in all_conditions]
     if unknown:
-        raise ValueError(f"measurements {str(path)!r}: unknown column {unknown[0]!r}; condition columns are the rigs' "
+        raise InputError(f"measurements {str(path)!r}: unknown column {unknown[0]!r}; condition columns are the rigs' "
                          f"setup keys: {', '.join(sorted(all_conditions))}")
     groups: dict = {}
     for row_no, row in enumerate(reader, start=2):
         where = f"measurements {path.name}, row {row_no}"
         rig_name = (row.get("rig") or "").strip()
         if rig_name not in RIGS:
-            raise ValueError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
+            raise InputError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
         observable = (row.get("observable") or "").strip()
         if observable not in RIGS[rig_name].observables:
-            raise ValueError(f"{where}, column 'observable': {observable!r} is not an observable of rig {rig_name!r}; "
+            raise InputError(f"{where}, column 'observable': {observable!r} is not an observable of rig {rig_name!r}; "
                              f"allowed: {', '.join(RIGS[rig_name].observables)}")
         value = _parse(row.get("value") or "", float, f"{where}, column 'value'")
         allowed = condition_columns(rig_name)
@@ -123,28 +110,22 @@ def load_measurements(path: str | Path) -> MeasurementSet:
             if column in BASE_COLUMNS or not (row.get(column) or "").strip():
                 continue
             if column not in allowed:
-                raise ValueError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r} (leave it empty)")
+                raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r} (leave it empty)")
             cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
         condition = Condition(rig_name, tuple(sorted(cond.items())))
         try:
             build_rig(condition)
         except ValueError as exc:
-            raise ValueError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
+            raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
         groups.setdefault((condition, observable), []).append(value)
     if not groups:
-        raise ValueError(f"measurements {str(path)!r}: no data rows")
+        raise InputError(f"measurements {str(path)!r}: no data rows")
     return MeasurementSet({k: np.asarray(v, float) for k, v in groups.items()}, source=str(path))
 
 
-def build_rig(condition: Condition, setup_overrides: dict | None = None):
+def build_rig(condition: Condition, setup_overrides: dict | None = None) -> Rig:
     """The rig for a condition: the paper's bench setup, then the overrides, then the condition's own values."""
-    from dataclasses import replace
-    from calibration.paper import paper_bean_spec, paper_rig_setup
-    values = {**paper_rig_setup(condition.rig), **(setup_overrides or {}), **condition.as_dict()}
-    bean_kw = {k[5:]: v for k, v in values.items() if k.startswith("bean.")}
-    setup = {k: v for k, v in values.items() if not k.startswith("bean.")}
-    bean = replace(paper_bean_spec(), **bean_kw)
-    return RIGS[condition.rig](bean=bean, **setup)
+    return build_rig_from_keys(condition.rig, condition.as_dict(), overrides=setup_overrides)
 
 
 def paper_measurements() -> MeasurementSet:
@@ -162,7 +143,6 @@ def paper_measurements() -> MeasurementSet:
 
 def write_measurements(rows: list[dict], path: str | Path) -> None:
     """Write tidy measurement rows (atomically), condition columns in a stable order."""
-    from calibration.sweep import rows_to_csv, write_atomically
     cond_cols = sorted({k for r in rows for k in r if k not in BASE_COLUMNS})
     full = [{**{c: r.get(c, "") for c in BASE_COLUMNS}, **{c: r.get(c, "") for c in cond_cols}} for r in rows]
     write_atomically(path, rows_to_csv(full))
@@ -172,33 +152,33 @@ def load_conditions(path: str | Path) -> list[Condition]:
     """A conditions file: a CSV with a ``rig`` column and condition columns, one row a condition."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"conditions {str(path)!r}: no such file")
+        raise InputError(f"conditions {str(path)!r}: no such file")
     with open(path, newline="", encoding="utf-8") as fh:
         lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
     reader = csv.DictReader(lines)
     header = reader.fieldnames or []
     if "rig" not in header:
-        raise ValueError(f"conditions {str(path)!r}: missing column 'rig'")
+        raise InputError(f"conditions {str(path)!r}: missing column 'rig'")
     out = []
     for row_no, row in enumerate(reader, start=2):
         where = f"conditions {path.name}, row {row_no}"
         rig_name = (row.get("rig") or "").strip()
         if rig_name not in RIGS:
-            raise ValueError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
+            raise InputError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
         allowed = condition_columns(rig_name)
         cond = {}
         for column in header:
             if column == "rig" or not (row.get(column) or "").strip():
                 continue
             if column not in allowed:
-                raise ValueError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r}")
+                raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r}")
             cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
         condition = Condition(rig_name, tuple(sorted(cond.items())))
         try:
             build_rig(condition)
         except ValueError as exc:
-            raise ValueError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
+            raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
         out.append(condition)
     if not out:
-        raise ValueError(f"conditions {str(path)!r}: no rows")
+        raise InputError(f"conditions {str(path)!r}: no rows")
     return out

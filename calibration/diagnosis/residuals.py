@@ -1,4 +1,4 @@
-"""Compare the model with measurements: per condition, per rig and observable, overall; in numbers and words.
+"""The statistics of model against measurements: per condition, per rig and observable, overall; in numbers and words.
 
 Per condition: measured mean and 95 % CI (Student t over the replicates), simulated mean and 95 % CI over the
 seeds, residual (measured - simulated), standardised residual (residual over the combined standard error) and
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from calibration.measurements import MeasurementSet
+from calibration.diagnosis.measurements import MeasurementSet
 
 IMPLAUSIBLE = 3.0
 
@@ -37,8 +37,8 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
     records = []
     for (cond, obs), values in measurements.groups.items():
         runs = simulated[cond]
-        sim_values = [o["values"][obs] for o in runs if o["status"] == "ok"]
-        failures = [o["reason"] for o in runs if o["status"] != "ok"]
+        sim_values = [o.values[obs] for o in runs if o.ok]
+        failures = [o.reason for o in runs if not o.ok]
         m_mean, m_se, m_ci, m_n = _mean_ci(values)
         s_mean, s_se, s_ci, s_n = _mean_ci(sim_values)
         # A single bench value has no spread of its own: its standard error is unknown, so only the
@@ -149,48 +149,7 @@ class Comparison:
         return {"conditions": self.records, **self.summary}
 
 
-def compare(measurements: MeasurementSet, simulated: dict) -> Comparison:
+def compare_runs(measurements: MeasurementSet, simulated: dict) -> Comparison:
+    """Measured against simulated ({condition: [observation, ...]}): per condition, per rig, overall, in words."""
     records = condition_stats(measurements, simulated)
     return Comparison(records, summarise(records))
-
-
-def comparison_figures(comparisons: dict[str, Comparison], out_dir) -> list:
-    """Measured vs simulated across each condition variable (with 95 % bands), and residuals; one PNG per rig
-    and observable. ``comparisons`` maps a label ("base", "with effect") to a Comparison."""
-    from calibration.figures import plt, save_atomically
-    from pathlib import Path
-    first = next(iter(comparisons.values()))
-    paths = []
-    for group in first.summary["per_rig"]:
-        rig, obs = group["rig"], group["observable"]
-        variables = [t["variable"] for t in group["trends"]] or [None]
-        fig, axes = plt.subplots(2, len(variables), figsize=(5 * len(variables), 6.5), squeeze=False)
-        for col, var in enumerate(variables):
-            ax, axr = axes[0, col], axes[1, col]
-            for k, (label, comp) in enumerate(comparisons.items()):
-                recs = [r for r in comp.records if r["rig"] == rig and r["observable"] == obs]
-                xs = np.array([r["condition"].get(var, i) if var else i for i, r in enumerate(recs)], float)
-                order = np.argsort(xs)
-                recs = [recs[i] for i in order]
-                xs = xs[order]
-                sim = np.array([r["simulated_mean"] for r in recs])
-                lo = np.array([r["simulated_ci95"][0] for r in recs])
-                hi = np.array([r["simulated_ci95"][1] for r in recs])
-                color = f"C{k + 1}"
-                ax.plot(xs, sim, "-", color=color, label=f"model ({label})")
-                ax.fill_between(xs, lo, hi, color=color, alpha=0.2)
-                if k == 0:
-                    meas = np.array([r["measured_mean"] for r in recs])
-                    err = np.array([[r["measured_mean"] - r["measured_ci95"][0], r["measured_ci95"][1] - r["measured_mean"]]
-                                    if math.isfinite(r["measured_ci95"][0]) else [0, 0] for r in recs]).T
-                    ax.errorbar(xs, meas, yerr=err, fmt="ko", capsize=3, label="measured (95 % CI)")
-                z = np.array([r["standardised_residual"] for r in recs])
-                axr.plot(xs, z, "o-", color=color, label=label)
-            axr.axhspan(-IMPLAUSIBLE, IMPLAUSIBLE, color="grey", alpha=0.15)
-            axr.axhline(0, color="k", lw=0.8)
-            ax.set_ylabel(obs); axr.set_ylabel("standardised residual")
-            axr.set_xlabel(var or "condition")
-            ax.legend(fontsize=8)
-            ax.set_title(f"{rig}: {obs}", fontsize=10)
-        paths.append(save_atomically(fig, Path(out_dir) / f"compare-{rig}-{obs}.png"))
-    return paths

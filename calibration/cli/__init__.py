@@ -1,0 +1,57 @@
+"""The ``beancal`` command: a thin layer over the library (each command parses, calls one function, prints).
+
+Exit codes: 0 success; 1 a failure after the input was accepted (every run failed in the engine, a method that
+could not go on, an unexpected error); 2 bad input (unknown key, value out of range, unreadable file, ...).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+
+from calibration.cli import calibrate, lab, rsm, run
+from calibration.cli.common import UsageError, keys_epilog
+from calibration.errors import CalibrationFailure, InputError
+from rigs.contract import package_version
+
+__all__ = ["build_parser", "main", "UsageError"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="beancal",
+        description="Calibrate DEM contact parameters of seeds (white kidney beans) on PyBullet: "
+                    "recreate bench tests in headless simulation and compare with measurements.",
+        epilog=keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"beancal {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run.add_parsers(sub)
+    calibrate_parser = sub.add_parser("calibrate", help="calibrate contact parameters against bench measurements")
+    calibrate.add_parsers(sub, calibrate_parser.add_subparsers(dest="target", required=True, metavar="TARGET"))
+    calibrate.add_reproduce_parser(sub)
+    rsm.add_parsers(sub)
+    lab.add_parsers(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run one command; the one place errors become exit codes (set BEANCAL_DEBUG=1 for tracebacks)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except InputError as exc:  # UsageError included
+        print(f"beancal: error: {exc}", file=sys.stderr)
+        return 2
+    except CalibrationFailure as exc:
+        print(f"beancal: failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("beancal: interrupted (finished runs are in the cache; rerun to resume)", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 -- the boundary: anything else is a failure, said in one line
+        if os.environ.get("BEANCAL_DEBUG"):
+            traceback.print_exc()
+        print(f"beancal: failed unexpectedly: {type(exc).__name__}: {exc} (set BEANCAL_DEBUG=1 for the traceback; "
+              "please report it)", file=sys.stderr)
+        return 1

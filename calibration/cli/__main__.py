@@ -1,0 +1,6 @@
+"""`python -m calibration.cli` is `beancal`."""
+import sys
+
+from calibration.cli import main
+
+sys.exit(main())

@@ -1,0 +1,170 @@
+"""`beancal calibrate steel`, `beancal calibrate bean` and `beancal reproduce`."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from beans.atomic import write_atomically
+from calibration.bean_bean import PRESETS
+from calibration.cli.common import (add_json_option, add_run_options, input_errors, print_json, runner_from,
+                                    UsageError)
+from calibration.jsonio import dumps
+
+STEEL_KEYS = ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
+
+
+def _add_experiment(parser) -> None:
+    parser.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
+                        help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
+
+
+def add_parsers(sub, cal_sub) -> None:
+    steel = cal_sub.add_parser(
+        "steel", help="bean-steel restitution, static and rolling friction (drop, slide, roll tests)",
+        description="The paper's single-factor bean-steel calibration: restitution (drop test), then static "
+                    "friction (slide test), then rolling friction (roll test); each a 7-level x 10-repeat sweep, a "
+                    "quadratic curve, its inverse at the measurement and a 10-repeat verification.")
+    _add_experiment(steel)
+    steel.add_argument("--out", default="beancal-steel", metavar="DIR",
+                       help="output folder for the JSON result, CSVs of every run and PNG curves (default beancal-steel)")
+    steel.add_argument("--with-effect", default=None, metavar="NAME[:KEY=VALUE,...]",
+                       help="calibrate with this effect active (its parameters as given, defaults otherwise)")
+    steel.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
+                       help="load user-defined effects from a Python file")
+    add_run_options(steel)
+    add_json_option(steel)
+    steel.set_defaults(handler=cmd_calibrate_steel)
+
+    bean = cal_sub.add_parser(
+        "bean", help="bean-bean restitution, static and rolling friction (repose test: ascent, CCD, RSM)",
+        description="The paper's bean-bean calibration on the repose rig: steepest ascent (Table 2), a rotatable "
+                    "CCD around the best step with +-1 = the neighbouring steps, quadratic surfaces of the "
+                    "relative error delta (the paper's) and of the angle itself, their optima inside the design, "
+                    "and a verification of both. Presets: 'fast' (250 beans, fewer repeats; ~14 min here) and "
+                    "'paper' (1000 beans, the paper's 23-run CCD; hours).")
+    _add_experiment(bean)
+    bean.add_argument("--steel", metavar="STEEL.json",
+                      help="bean-steel values: a `calibrate steel` result or a flat JSON of dotted keys "
+                           "(default: the paper's calibrated 0.445 / 0.452 / 0.091)")
+    bean.add_argument("--preset", choices=sorted(PRESETS), default="fast", help="scale of the runs (default fast)")
+    bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
+    bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
+    add_run_options(bean)
+    add_json_option(bean, "params and verification")
+    bean.set_defaults(handler=cmd_calibrate_bean)
+
+
+def add_reproduce_parser(sub) -> None:
+    rep = sub.add_parser(
+        "reproduce", help="the paper's whole method end to end, with a side-by-side report",
+        description="Steel calibration (drop, slide, roll) then bean-bean calibration (repose) on the embedded paper "
+                    "data or an experiment file; writes a report folder: reproduce.json, CSVs of every run, PNG "
+                    "figures and report.md with the paper / ours / difference table and a check of the paper's own "
+                    "derived numbers. Resumable: finished runs are kept in the run cache.")
+    _add_experiment(rep)
+    rep.add_argument("--preset", choices=sorted(PRESETS), default="fast",
+                     help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
+    rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
+    add_run_options(rep)
+    add_json_option(rep, "params and verification")
+    rep.set_defaults(handler=cmd_reproduce)
+
+
+def cmd_calibrate_steel(args) -> int:
+    from calibration.diagnosis.params import load_effect_modules, parse_effect
+    from calibration.experiment import Experiment
+    from calibration.figures import steel_figures
+    from calibration.report import format_steel
+    from calibration.single_factor import calibrate_steel, paper_steps
+    runner = runner_from(args)
+    with input_errors():
+        load_effect_modules(args.effect_module)
+        effect_values = None
+        if args.with_effect:
+            from beans.effects import REGISTRY
+            name, values = parse_effect(args.with_effect)
+            cls = REGISTRY.get(name)
+            effect_values = {f"effects.{name}.{k}": values.get(k, p.default) for k, p in cls.parameters.items()}
+        experiment = Experiment.load(args.experiment)
+        paper_steps(experiment)  # every bench value the steps need, checked before any run
+    out = Path(args.out)
+    result = calibrate_steel(experiment, runner, out_dir=out, effect_values=effect_values)
+    public = {**result.to_dict(), "figures": steel_figures(result, out)}
+    write_atomically(out / "steel-calibration.json", dumps(public))
+    if args.json:
+        print_json({"params": public["params"], "steps": [_public_step(s) for s in public["steps"]],
+                    "version": public["version"], "out": str(out)})
+    else:
+        print(format_steel(public, out))
+    return 0 if result.ok else 1
+
+
+def _public_step(step: dict) -> dict:
+    keys = ("param", "value", "r2", "measured", "verification_mean", "verification_std", "relative_error",
+            "status", "message", "range", "curve")
+    return {k: step[k] for k in keys}
+
+
+def load_steel(path) -> dict:
+    """Bean-steel values (and effects) from a `calibrate steel` result or a flat JSON; the paper's by default."""
+    from calibration.paper import paper_params
+    if path is None:
+        return {k: v for k, v in paper_params().as_dict().items() if k.startswith("bean_steel.")}
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise UsageError(f"--steel {path!r}: cannot read JSON ({exc})") from None
+    params = data.get("params", data) if isinstance(data, dict) else None
+    if not isinstance(params, dict) or any(k not in params for k in STEEL_KEYS):
+        raise UsageError(f"--steel {path!r}: needs the keys {', '.join(STEEL_KEYS)} (at top level or under 'params')")
+    return {k: float(v) for k, v in params.items() if k.startswith("bean_steel.") or k.startswith("effects.")}
+
+
+def cmd_calibrate_bean(args) -> int:
+    from calibration.bean_bean import calibrate_bean
+    from calibration.experiment import Experiment
+    from calibration.figures import bean_figures
+    from calibration.report import format_bean
+    runner = runner_from(args)
+    steel = load_steel(args.steel)
+    overrides = {}
+    if args.beans is not None:
+        if not 10 <= args.beans <= 5000:
+            raise UsageError(f"--beans = {args.beans}: must be an integer in [10, 5000]")
+        overrides["repose"] = {"n_seeds": args.beans}
+    with input_errors():
+        experiment = Experiment.load(args.experiment)
+        experiment.check(("bench.repose.repose_deg",))
+    out = Path(args.out)
+    result = calibrate_bean(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides)
+    public = {**result.to_dict(), "version": result.version, "figures": bean_figures(result, out),
+              "experiment": experiment.source}
+    write_atomically(out / "bean-calibration.json", dumps(public))
+    if args.json:
+        print_json({"params": public["params"], "verification": public["verification"],
+                    "best_step": public["best_step"], "notes": public["notes"], "version": public["version"],
+                    "out": str(out)})
+    else:
+        print(format_bean(public, out))
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from calibration.experiment import Experiment
+    from calibration.report import format_summary
+    from calibration.reproduce import reproduce
+    from calibration.single_factor import paper_steps
+    runner = runner_from(args)
+    with input_errors():
+        experiment = Experiment.load(args.experiment)
+        paper_steps(experiment)
+        experiment.check(("bench.repose.repose_deg",))
+    result = reproduce(experiment, runner, out=Path(args.out), preset=args.preset).to_dict()
+    if args.json:
+        print_json({"params": result["params"], "verification": result["verification"],
+                    "version": result["version"], "report": str(Path(args.out) / "report.md")})
+    else:
+        print(format_summary(result))
+    print(f"report: {Path(args.out) / 'report.md'}", file=sys.stderr)
+    return 0

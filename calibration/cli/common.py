@@ -1,0 +1,72 @@
+"""What every command shares: the error types, the run options, the key listing, JSON output.
+
+Every command module parses its arguments inside ``input_errors()`` (any ValueError there is the user's input:
+exit 2 with the message), then calls one library function outside it, then prints. What goes wrong after the
+input was accepted is not dressed as bad input: main() reports it as a failure, exit 1.
+"""
+from __future__ import annotations
+
+import argparse
+from contextlib import contextmanager
+
+from calibration.errors import InputError
+from calibration.jsonio import dumps
+from calibration.runner import CACHE_HELP, Runner, default_cache_dir
+from rigs import RIGS
+
+
+class UsageError(InputError):
+    """Bad input from the user: printed as one line and exit code 2."""
+
+
+@contextmanager
+def input_errors(prefix: str = ""):
+    """Treat every ValueError raised inside as bad input (UsageError), optionally prefixed with the option."""
+    try:
+        yield
+    except UsageError:
+        raise
+    except ValueError as exc:
+        raise UsageError(f"{prefix}{exc}") from None
+
+
+def keys_epilog() -> str:
+    from calibration.setups import key_help
+    lines = ["keys for --set (dotted; defaults from the embedded paper data):"]
+    for rig_name in sorted(RIGS):
+        lines.append(f"  rig {rig_name}:")
+        for key, text in key_help(rig_name).items():
+            lines.append(f"    {key:34s} {text}")
+    return "\n".join(lines)
+
+
+def add_run_options(parser: argparse.ArgumentParser, *, jobs_default_text: str = "all cores") -> None:
+    """--jobs, --scheduler, --cache and --no-progress: where and how a command's runs happen (every command that
+    simulates takes them, with the same meaning)."""
+    parser.add_argument("--jobs", type=int, default=None,
+                        help=f"worker processes for the runs (default: {jobs_default_text})")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="send the runs to a dask.distributed cluster instead of local workers")
+    parser.add_argument("--cache", default=None, metavar="DIR", help=CACHE_HELP)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def add_json_option(parser: argparse.ArgumentParser, what: str = "the result") -> None:
+    parser.add_argument("--json", action="store_true", help=f"print {what} as JSON")
+
+
+def runner_from(args, *, default_jobs: int | None = None) -> Runner:
+    """The Runner the run options describe; a bad --jobs is bad input."""
+    jobs = args.jobs if args.jobs is not None else default_jobs
+    if jobs is not None and jobs < 1:
+        raise UsageError(f"--jobs = {jobs}: must be >= 1")
+    return Runner(args.cache or default_cache_dir(), jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
+
+
+def check_positive(option: str, value: int, minimum: int = 1) -> None:
+    if value < minimum:
+        raise UsageError(f"{option} = {value}: must be >= {minimum}")
+
+
+def print_json(obj) -> None:
+    print(dumps(obj))

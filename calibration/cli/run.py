@@ -1,0 +1,162 @@
+"""`beancal run`, `beancal sweep`, `beancal repose-image` and `beancal bean`: one rig, a grid, a photo, the clump."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from calibration.cli.common import (add_json_option, add_run_options, check_positive, input_errors, keys_epilog,
+                                    print_json, runner_from, UsageError)
+from rigs import RIGS
+from rigs.contract import package_version
+
+
+def add_parsers(sub) -> None:
+    run = sub.add_parser("run", help="simulate one bench test, repeated with consecutive seeds",
+                         description="Simulate one bench test with the paper's defaults, overridden by --set.",
+                         epilog=keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("rig", choices=sorted(RIGS), help="which bench test")
+    run.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a parameter or setup key (repeatable); keys listed below")
+    run.add_argument("--seed", type=int, default=0, help="seed of the first repeat (default 0)")
+    run.add_argument("--repeats", type=int, default=10, help="number of repeats, seeds seed..seed+N-1 (default 10)")
+    add_json_option(run, "one JSON object instead of a table")
+    add_run_options(run, jobs_default_text="1, in this process")
+    run.add_argument("--image", metavar="OUT.png", help="repose: save the first repeat's side image, annotated")
+    run.add_argument("--heap", metavar="OUT.csv", help="repose: save the first repeat's settled heap, one row a bean: "
+                                                      "centre x_mm, y_mm, z_mm and orientation quaternion qx..qw")
+    run.set_defaults(handler=cmd_run)
+
+    img = sub.add_parser("repose-image", help="angle of repose from a photo of a heap (the paper's image method)",
+                         description="Grayscale, Otsu threshold, fill holes, largest outer contour, least-squares "
+                                     "line on each flank (leaving out the top and the toe). Works whichever is "
+                                     "darker, heap or background; the top edge of the photo must show background.")
+    img.add_argument("photo", metavar="PHOTO")
+    img.add_argument("--annotate", metavar="OUT.png", help="save the photo with the contour and fitted lines")
+    add_json_option(img, "repose_deg and flanks_deg")
+    img.set_defaults(handler=cmd_repose_image)
+
+    sweep = sub.add_parser("sweep", help="run a rig over a parameter grid on all cores or a Dask cluster",
+                           description="Run a rig over a full grid of --vary keys x --repeats seeds. Finished runs "
+                                       "are cached by content, so an interrupted sweep restarted redoes nothing that "
+                                       "finished; the tidy CSV has one row a run.",
+                           epilog=keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_argument("rig", choices=sorted(RIGS), help="which bench test")
+    sweep.add_argument("--vary", action="append", default=[], metavar="KEY=LO:HI:N",
+                       help="vary a key over N evenly spaced levels from LO to HI (repeatable: a full grid)")
+    sweep.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+                       help="fix a parameter or setup key (repeatable)")
+    sweep.add_argument("--repeats", type=int, default=10, help="seeds per point, seed..seed+N-1 (default 10)")
+    sweep.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    sweep.add_argument("--out", default=None, metavar="FILE.csv", help="results CSV (default beancal-sweep-RIG.csv)")
+    add_run_options(sweep)
+    add_json_option(sweep, "the per-point summary")
+    sweep.set_defaults(handler=cmd_sweep)
+
+    bean = sub.add_parser("bean", help="fit the sphere clump to the bean and report its quality",
+                          description="Fit N spheres to the bean (paper's mean size unless set) and report "
+                                      "volume, inertia and surface errors and both masses.",
+                          epilog=keys_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    bean.add_argument("--set", dest="assignments", action="append", default=[], metavar="bean.KEY=VALUE",
+                      help="override a bean key (bean.length_mm, bean.n_spheres, ...)")
+    bean.add_argument("--figure", metavar="OUT.png", help="write a picture of the clump over the bean")
+    add_json_option(bean, "one JSON object")
+    bean.set_defaults(handler=cmd_bean)
+
+
+def cmd_run(args) -> int:
+    from calibration.report import format_run_table
+    from calibration.setups import build, parse_assignment
+    from calibration.sweep import repeat
+    check_positive("--repeats", args.repeats)
+    check_positive("--seed", args.seed, 0)
+    with input_errors():
+        rig, params = build(args.rig, dict(parse_assignment(a) for a in args.assignments))
+    runner = runner_from(args, default_jobs=1)
+    for option in ("image", "heap"):
+        if getattr(args, option) and rig.name != "repose":
+            raise UsageError(f"--{option} applies to the repose rig only")
+    summary, observations = repeat(rig, params, list(range(args.seed, args.seed + args.repeats)), runner)
+    if args.image:
+        _save_repose_image(observations, args.image)
+    if args.heap:
+        _save_heap(observations, args.heap)
+    print_json(summary) if args.json else print(format_run_table(summary))
+    return 0 if any(o.ok for o in observations) else 1
+
+
+def _save_repose_image(observations, path) -> None:
+    from rigs.image import decode_png, measure_repose_angle
+    first = next((o for o in observations if o.ok and o.metadata.get("side_image_png_b64")), None)
+    if first is None:
+        print("beancal: no successful repose run to draw", file=sys.stderr)
+        return
+    measure_repose_angle(decode_png(first.metadata["side_image_png_b64"]), annotate=path)
+
+
+def _save_heap(observations, path) -> None:
+    from beans.atomic import write_atomically
+    from calibration.runner import rows_to_csv
+    first = next((o for o in observations if o.ok and o.metadata.get("heap")), None)
+    if first is None:
+        print("beancal: no successful repose run to save", file=sys.stderr)
+        return
+    heap = first.metadata["heap"]
+    rows = [{"bean": i, "x_mm": p[0], "y_mm": p[1], "z_mm": p[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}
+            for i, (p, q) in enumerate(zip(heap["positions_mm"], heap["orientations_xyzw"]))]
+    write_atomically(path, rows_to_csv(rows))
+
+
+def cmd_repose_image(args) -> int:
+    from rigs.image import measure_repose_angle, read_image
+    with input_errors():
+        result = measure_repose_angle(read_image(args.photo), annotate=args.annotate)
+    if args.json:
+        print_json({"repose_deg": result["repose_deg"], "flanks_deg": result["flanks_deg"],
+                    "height_px": result["height_px"], "base_px": result["base_px"], "version": package_version()})
+    else:
+        left, right = result["flanks_deg"]
+        print(f"angle of repose {result['repose_deg']:.2f} deg (left flank {left:.2f}, right flank {right:.2f}; "
+              f"heap {result['height_px']:.0f} px high, {result['base_px']:.0f} px wide)")
+        if args.annotate:
+            print(f"annotated image: {args.annotate}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from calibration.report import format_sweep
+    from calibration.setups import parse_assignment
+    from calibration.sweep import parse_vary, sweep
+    check_positive("--repeats", args.repeats)
+    check_positive("--seed", args.seed, 0)
+    runner = runner_from(args)
+    with input_errors():
+        fixed = dict(parse_assignment(a) for a in args.assignments)
+        varies = [parse_vary(v) for v in args.vary]
+    out = Path(args.out or f"beancal-sweep-{args.rig}.csv")
+    summary = sweep(args.rig, varies, fixed, runner, repeats=args.repeats, first_seed=args.seed, out_csv=out)
+    print_json(summary) if args.json else print(format_sweep(summary, RIGS[args.rig].observables))
+    return 0 if summary["failed"] < summary["runs"] else 1
+
+
+def cmd_bean(args) -> int:
+    from beans import build_bean_model
+    from calibration.report import format_bean_model
+    from calibration.setups import build, parse_assignment
+    with input_errors():
+        assignments = dict(parse_assignment(a) for a in args.assignments)
+        bad = [k for k in assignments if not k.startswith("bean.")]
+        if bad:
+            raise ValueError(f"unknown key {bad[0]!r} for beancal bean; only bean.* keys are allowed")
+        rig, _ = build("drop", assignments)
+    model = build_bean_model(rig.bean)
+    report = {"bean": rig.bean.as_dict(), "clump_fit": model.fit.quality(), "mass": model.mass_report(),
+              "spheres": {"centres_mm": [list(c) for c in model.fit.clump.centres_mm],
+                          "radii_mm": list(model.fit.clump.radii_mm)},
+              "version": package_version()}
+    if args.figure:
+        from calibration.figures import clump_figure
+        clump_figure(model, args.figure)
+        report["figure"] = args.figure
+    print_json(report) if args.json else print(format_bean_model(report))
+    return 0

@@ -1,0 +1,103 @@
+"""Compare the model with measurements, and with an effect added: where it fails, and whether the effect helps.
+
+``compare`` simulates every measured condition at the given parameters and reports the statistics of
+diagnosis/residuals.py. With ``effect``, the model is simulated again with that effect: at the strength given,
+or, when none is given, at the strength recalibrated on these measurements (with the base parameters the data
+inform, through diagnosis/emulate.py); the report then has the error per rig before and after.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from beans import ContactParams
+from beans.effects import REGISTRY
+from calibration.diagnosis.measurements import MeasurementSet
+from calibration.diagnosis.params import with_effect
+from calibration.diagnosis.residuals import Comparison, compare_runs
+from calibration.diagnosis.simulate import simulate_conditions
+from calibration.errors import InputError
+from calibration.runner import Runner
+from rigs.contract import package_version
+
+# Emulator design used to recalibrate an effect whose strength is not given (diagnose's defaults).
+RECALIBRATION_REPEATS, RECALIBRATION_GRID = 2, 4
+
+
+@dataclass(frozen=True)
+class ModelCheck:
+    """The model against the measurements; with an effect, the same again and the error before and after."""
+
+    measurements: str
+    params: dict
+    repeats: int
+    base: Comparison
+    effect: str | None = None
+    how: str | None = None            # "as given" or "recalibrated on these measurements"
+    effect_params: dict | None = None
+    with_effect: Comparison | None = None
+    version: str = field(default_factory=package_version)
+
+    def comparisons(self) -> dict[str, Comparison]:
+        """{"base": ..., "with NAME": ...} as the figures label them."""
+        out = {"base": self.base}
+        if self.with_effect is not None:
+            out[f"with {self.effect}"] = self.with_effect
+        return out
+
+    def error_before_after(self) -> dict | None:
+        """RMS relative error and implausible conditions per rig and observable, without and with the effect."""
+        if self.with_effect is None:
+            return None
+        before, after = self.base.summary, self.with_effect.summary
+        rows = [{"rig": b["rig"], "observable": b["observable"], "rms_relative_error_before": b["rms_relative_error"],
+                 "rms_relative_error_after": a["rms_relative_error"], "implausible_before": b["implausible"],
+                 "implausible_after": a["implausible"]} for b, a in zip(before["per_rig"], after["per_rig"])]
+        return {"per_rig": rows, "overall_before": before["rms_relative_error"],
+                "overall_after": after["rms_relative_error"]}
+
+    def to_dict(self) -> dict:
+        out = {"measurements": self.measurements, "params": self.params, "repeats": self.repeats,
+               "version": self.version, **self.base.as_dict()}
+        if self.with_effect is not None:
+            out["with_effect"] = {"effect": self.effect, "how": self.how, "params": self.effect_params,
+                                  **self.with_effect.as_dict()}
+            out["error_before_after"] = self.error_before_after()
+        return out
+
+
+def compare(measurements: MeasurementSet, params: ContactParams, runner: Runner, *, repeats: int = 10,
+            effect: tuple[str, dict] | None = None, setup_overrides: dict | None = None) -> ModelCheck:
+    """Simulate every measured condition with ``repeats`` seeds and compare.
+
+    effect : (name, values) as ``parse_effect`` gives it; without the strength in ``values`` it is recalibrated.
+    setup_overrides : setup keys for every rig that has them (e.g. {"bean.n_spheres": 1}).
+    """
+    if repeats < 2:
+        raise InputError(f"repeats = {repeats}: must be >= 2 (a confidence interval needs two)")
+
+    def check(p: ContactParams) -> Comparison:
+        return compare_runs(measurements, simulate_conditions(measurements.conditions(), p, runner, repeats=repeats,
+                                                              setup_overrides=setup_overrides))
+
+    base = check(params)
+    if effect is None:
+        return ModelCheck(measurements.source, params.as_dict(), repeats, base)
+    name, values = effect
+    effect_params, how = recalibrated_effect(measurements, params, runner, name, values, setup_overrides)
+    return ModelCheck(measurements.source, params.as_dict(), repeats, base, effect=name, how=how,
+                      effect_params=effect_params.as_dict(), with_effect=check(effect_params))
+
+
+def recalibrated_effect(measurements: MeasurementSet, params: ContactParams, runner: Runner, name: str, values: dict,
+                        setup_overrides: dict | None = None) -> tuple[ContactParams, str]:
+    """The parameters with effect ``name``: its values as given when they include its strength, else the strength
+    (and the base parameters the data inform) recalibrated on ``measurements``."""
+    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+    cls = REGISTRY.get(name)
+    if cls.strength in values:
+        return with_effect(params, name, values), "as given"
+    d = Diagnosis(measurements, params, runner, repeats=RECALIBRATION_REPEATS, per_axis=RECALIBRATION_GRID,
+                  setup_overrides=setup_overrides)
+    fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
+    fixed.update(values)
+    return ContactParams.from_dict(d.score(ModelSpec(name, fixed))["params"]), "recalibrated on these measurements"

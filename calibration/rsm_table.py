@@ -1,0 +1,88 @@
+"""A quadratic response surface and its ANOVA on any design table (CSV): the library side of `beancal rsm fit`."""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from calibration.errors import InputError
+from rsm.anova import AnovaTable, anova
+from rsm.model import QuadraticRSM
+
+
+def read_table(path: str | Path, columns: list[str]) -> dict[str, np.ndarray]:
+    """Numeric columns of a CSV with a header (lines starting with # are comments).
+
+    Raises ValueError naming the file, the column and the row for a missing column or a non-numeric cell.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"table {str(path)!r}: no such file")
+    with open(path, newline="", encoding="utf-8") as fh:
+        lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    header = reader.fieldnames or []
+    missing = [c for c in columns if c not in header]
+    if missing:
+        raise InputError(f"table {str(path)!r}: no column {missing[0]!r}; columns are: {', '.join(header)}")
+    out = {c: [] for c in columns}
+    for row_no, row in enumerate(reader, start=2):
+        for c in columns:
+            try:
+                out[c].append(float(row[c]))
+            except (TypeError, ValueError):
+                raise InputError(f"table {str(path)!r}, row {row_no}, column {c!r}: {row[c]!r} is not a number") from None
+    return {c: np.asarray(v) for c, v in out.items()}
+
+
+@dataclass(frozen=True)
+class RsmFit:
+    """A fitted surface and its ANOVA; ``to_dict()`` is the JSON form (coefficients, coding, equation, ANOVA)."""
+
+    table: str
+    factors: dict            # {"A": column, ...}
+    response: str
+    runs: int
+    model: QuadraticRSM = field(repr=False)
+    anova: AnovaTable = field(repr=False)
+    plots: list | None = None
+
+    def to_dict(self) -> dict:
+        out = {"table": self.table, "factors": self.factors, "response": self.response,
+               "runs": self.runs,
+               "coefficients": self.model.coef_, "coefficients_coded": self.model.coef_coded_,
+               "coding": {"center": self.model.center_.tolist(), "step": self.model.step_.tolist()},
+               "equation": self.model.equation(), **self.anova.as_dict()}
+        if self.plots is not None:
+            out["plots"] = self.plots
+        return out
+
+
+def rsm_fit(table: str, factors: list[str], response: str, plots_dir: str | None = None) -> RsmFit:
+    """Fit a full quadratic of ``response`` on ``factors`` (columns of the CSV ``table``), with its ANOVA; with
+    ``plots_dir``, surface/contour and diagnostic PNGs there."""
+    if len(factors) < 1 or len(set(factors)) != len(factors):
+        raise InputError(f"factors {','.join(factors)!r}: need distinct column names")
+    if response in factors:
+        raise InputError(f"response {response!r} is also a factor")
+    data = read_table(table, factors + [response])
+    X = np.column_stack([data[f] for f in factors])
+    y = data[response]
+    names = [chr(ord("A") + i) for i in range(len(factors))]
+    try:
+        table_anova = anova(X, y, factor_names=names)
+    except ValueError as exc:  # too few runs for the terms: the table's fault
+        raise InputError(f"table {str(table)!r}: {exc}") from None
+    model = QuadraticRSM(factor_names=names).fit(X, y)
+    plots = None
+    if plots_dir:
+        from calibration.figures import save_all
+        from rsm.plots import diagnostic_figures, surface_figures
+        bounds = np.column_stack([X.min(axis=0), X.max(axis=0)])
+        figs = {**surface_figures(model, bounds, names=factors, response=response),
+                **diagnostic_figures(model, X, y, response=response)}
+        plots = [str(p) for p in save_all(figs, plots_dir)]
+    return RsmFit(table=str(table), factors=dict(zip(names, factors)), response=response, runs=int(len(y)), model=model,
+                  anova=table_anova, plots=plots)

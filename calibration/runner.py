@@ -1,0 +1,282 @@
+"""The runner: any set of rig runs, in parallel, cached, resumable, returned as typed observations.
+
+Every run is pure (rig setup, parameters, seed -> the same numbers), so a finished run is stored under a
+content address: the SHA-256 of (rig, setup, params, seed, package version, user effect modules). The runner
+first looks up every run in the cache and computes only the missing ones, in worker processes (joblib, ``jobs``)
+or on a dask.distributed cluster (``scheduler``). Each finished run is written to the cache atomically
+(temporary file, then rename) and appended to the results CSV as it arrives; when the batch ends the CSV is
+rewritten whole, in the order of the runs, through a temporary file. An interrupted batch, restarted, redoes
+nothing that finished. A failed run is recorded with its reason like any other; it never disappears or becomes
+a number.
+
+``RunSpec.of(rig, params, seed)`` is the one place a run is described; ``Runner.run(specs)`` the one place
+runs happen.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Iterator
+
+from beans import ContactParams
+from beans.atomic import write_atomically
+from beans.effects import REGISTRY
+from rigs import RIGS, Observation, Rig
+from rigs.contract import package_version
+
+CACHE_ENV = "BEANCAL_CACHE"
+CACHE_HELP = (f"run cache directory (default: ${CACHE_ENV} if set, else .beancal-cache in the working directory; "
+              "finished runs are kept by content, so a rerun or an interrupted command restarted redoes nothing, "
+              "and commands share the runs they have in common)")
+
+
+def default_cache_dir() -> Path:
+    """Where runs are cached unless told otherwise: $BEANCAL_CACHE, else .beancal-cache in the working directory."""
+    return Path(os.environ.get(CACHE_ENV) or ".beancal-cache")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a rig's setup, the parameters (dotted keys), a seed, and its point in a batch."""
+
+    rig: str
+    setup: dict
+    params: dict
+    seed: int
+    point: int = 0
+    effect_modules: tuple = ()  # user effect files the worker must load first (--effect-module)
+
+    @classmethod
+    def of(cls, rig: Rig, params: ContactParams, seed: int, point: int = 0) -> "RunSpec":
+        """The run of ``rig`` with ``params`` and ``seed``; records the user effect modules loaded now, which a
+        worker process must load before it can build the effects."""
+        return cls(rig=rig.name, setup=rig.setup(), params=params.as_dict(), seed=int(seed), point=point,
+                   effect_modules=tuple(REGISTRY.modules))
+
+    def key(self, version: str | None = None) -> str:
+        payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
+                              "version": version or package_version(), "effect_modules": list(self.effect_modules)},
+                             sort_keys=True, default=str)
+        return hashlib.sha256(payload.encode()).hexdigest()
+
+
+def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
+               first_seed: int = 0) -> list[RunSpec]:
+    """Specs for ``points`` (each a dict of dotted parameter values) x ``repeats`` seeds on one rig."""
+    return [RunSpec.of(rig, params.with_values(point), first_seed + r, point=p_index)
+            for p_index, point in enumerate(points) for r in range(repeats)]
+
+
+def execute(spec: RunSpec) -> Observation:
+    """Run one spec (in whatever process or worker)."""
+    from calibration.setups import rig_from_setup
+    for module in spec.effect_modules:
+        if module not in REGISTRY.modules:
+            REGISTRY.load_module(module)
+    rig = rig_from_setup(spec.rig, spec.setup)
+    return rig.run(ContactParams.from_dict(spec.params), seed=spec.seed)
+
+
+class RunCache:
+    """Finished runs as JSON files named by their content address."""
+
+    def __init__(self, directory: str | Path):
+        self.directory = Path(directory)
+
+    def _path(self, key: str) -> Path:
+        return self.directory / key[:2] / f"{key}.json"
+
+    def get(self, key: str) -> Observation | None:
+        path = self._path(key)
+        if not path.is_file():
+            return None
+        try:
+            return Observation(**json.loads(path.read_text()))
+        except (OSError, json.JSONDecodeError, TypeError):
+            return None  # unreadable entry: recompute rather than trust it
+
+    def put(self, key: str, observation: Observation) -> None:
+        path = self._path(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomically(path, json.dumps(observation.as_dict()))
+
+
+def flatten_setup(setup: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in setup.items():
+        if isinstance(v, dict):
+            out.update(flatten_setup(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def observation_row(spec: RunSpec, obs: Observation, observables: Iterable[str]) -> dict:
+    """One CSV row: the run's identity, status, parameters, setup and observables."""
+    row = {"rig": spec.rig, "point": spec.point, "seed": spec.seed, "status": obs.status,
+           "reason": obs.reason, "wall_s": round(obs.metadata.get("wall_s", float("nan")), 4),
+           "version": obs.version}
+    row.update(spec.params)
+    row.update(flatten_setup(spec.setup))
+    for name in observables:
+        row[name] = obs.values.get(name, "")
+    return row
+
+
+def rows_to_csv(rows: list[dict]) -> str:
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+@dataclass
+class Runs:
+    """The observations of a batch, in the order of its specs, and how they were obtained."""
+
+    specs: list[RunSpec]
+    observations: list[Observation]
+    computed: int
+    cached: int
+
+    @property
+    def failed(self) -> int:
+        return sum(not o.ok for o in self.observations)
+
+    def failure_reasons(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for o in self.observations:
+            if not o.ok:
+                out[o.reason] = out.get(o.reason, 0) + 1
+        return out
+
+    def at(self, point: int) -> list[Observation]:
+        """Every observation (ok or failed) of one point, in seed order."""
+        return [o for s, o in zip(self.specs, self.observations) if s.point == point]
+
+    def values(self, point: int, observable: str) -> list[float]:
+        """The successful runs' values of one observable at one point."""
+        return [float(o.values[observable]) for o in self.at(point) if o.ok]
+
+    def failures(self) -> list[dict]:
+        """{point, seed, reason} of every failed run."""
+        return [{"point": s.point, "seed": s.seed, "reason": o.reason}
+                for s, o in zip(self.specs, self.observations) if not o.ok]
+
+    def rows(self) -> list[dict]:
+        observables = RIGS[self.specs[0].rig].observables if self.specs else ()
+        return [observation_row(s, o, observables) for s, o in zip(self.specs, self.observations)]
+
+
+@dataclass(frozen=True)
+class Runner:
+    """Where and how runs happen: the cache, local worker processes or a Dask cluster, progress bars.
+
+    cache : finished runs are kept here (a RunCache or a directory).
+    jobs : worker processes for local runs (default: all cores); ignored with ``scheduler``.
+    scheduler : a dask.distributed scheduler address (tcp://HOST:PORT) to send the runs to instead.
+    progress : show a progress bar per batch.
+    """
+
+    cache: RunCache
+    jobs: int | None = None
+    scheduler: str | None = None
+    progress: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.cache, RunCache):
+            object.__setattr__(self, "cache", RunCache(self.cache))
+        if self.jobs is not None and (not isinstance(self.jobs, int) or self.jobs < 1):
+            raise ValueError(f"jobs = {self.jobs!r}: must be an integer >= 1 (or None for all cores)")
+
+    def quiet(self) -> "Runner":
+        """The same runner without progress bars (for the many small batches of an emulator design)."""
+        return Runner(self.cache, self.jobs, self.scheduler, progress=False)
+
+    def run(self, specs: list[RunSpec], *, out_csv: str | Path | None = None, label: str | None = None,
+            on_result: Callable[[int, Observation], None] | None = None) -> Runs:
+        """Run every spec (from the cache where possible) and return the observations in spec order.
+
+        specs : the runs, all of one rig.
+        out_csv : the tidy results file (one row a run); None for none.
+        label : the progress bar's text (default "RIG runs").
+        on_result : called with (index, observation) after each computed run is stored (tests use it).
+        """
+        if not specs:
+            raise ValueError("the batch has no runs")
+        rigs = {s.rig for s in specs}
+        if len(rigs) != 1:
+            raise ValueError(f"a batch runs one rig, got {sorted(rigs)}")
+        observables = RIGS[specs[0].rig].observables
+        version = package_version()
+        keys = [s.key(version) for s in specs]
+        observations: list[Observation | None] = [self.cache.get(k) for k in keys]
+        pending = [(i, s) for i, s in enumerate(specs) if observations[i] is None]
+        cached = len(specs) - len(pending)
+
+        append = None
+        if out_csv is not None and pending:
+            out_csv = Path(out_csv)
+            done_rows = [observation_row(specs[i], o, observables) for i, o in enumerate(observations)
+                         if o is not None]
+            write_atomically(out_csv, rows_to_csv(done_rows))
+            header_needed = not done_rows
+            append = open(out_csv, "a", newline="")
+        computed = 0
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=len(specs), initial=cached, disable=not self.progress, unit="run",
+                       desc=label or f"{specs[0].rig} runs", dynamic_ncols=True)
+            results = (_dask_results(pending, self.scheduler) if self.scheduler
+                       else _local_results(pending, self.jobs or os.cpu_count() or 1))
+            for i, obs in results:
+                self.cache.put(keys[i], obs)
+                observations[i] = obs
+                computed += 1
+                if append is not None:
+                    text = rows_to_csv([observation_row(specs[i], obs, observables)])
+                    append.write(text if header_needed else text.split("\n", 1)[1])
+                    append.flush()
+                    header_needed = False
+                bar.update(1)
+                if on_result is not None:
+                    on_result(i, obs)
+            bar.close()
+        finally:
+            if append is not None:
+                append.close()
+        runs = Runs(specs=specs, observations=observations, computed=computed, cached=cached)
+        if out_csv is not None:
+            write_atomically(out_csv, rows_to_csv(runs.rows()))
+        return runs
+
+
+def _indexed_execute(i: int, spec: RunSpec) -> tuple[int, Observation]:
+    return i, execute(spec)
+
+
+def _local_results(pending: list[tuple[int, RunSpec]], jobs: int) -> Iterator[tuple[int, Observation]]:
+    if jobs == 1:
+        for i, spec in pending:
+            yield i, execute(spec)
+        return
+    from joblib import Parallel, delayed
+    # Unordered: each run is reported (and cached) as soon as it finishes.
+    yield from Parallel(n_jobs=jobs, return_as="generator_unordered")(
+        delayed(_indexed_execute)(i, spec) for i, spec in pending)
+
+
+def _dask_results(pending: list[tuple[int, RunSpec]], scheduler: str) -> Iterator[tuple[int, Observation]]:
+    from distributed import Client, as_completed
+    with Client(scheduler, timeout="30s") as client:
+        futures = client.map(_indexed_execute, [i for i, _ in pending], [s for _, s in pending], pure=False)
+        for future in as_completed(futures):
+            yield future.result()
