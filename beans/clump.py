@@ -1,7 +1,7 @@
 """Fit a clump of N overlapping spheres to a closed bean mesh (millimetres throughout).
 
 The clump is a row of spheres whose centres lie on the mesh's long principal axis. That choice is physics,
-not convenience: a clump's cross-section decides how it rolls (shared/GUIDE.md, roll probe: two spheres side by
+not convenience: a clump's cross-section decides how it rolls (docs/paper-notes.md, roll probe: two spheres side by
 side rolled only 15-150 mm where a single row with a round cross-section rolled the bench's 237 mm), and for
 collinear centres the union of the spheres is a body of revolution whose volume and inertia can be integrated
 exactly along the axis, so overlaps are never counted twice. The price is that the bean's elliptical

@@ -19,7 +19,7 @@ class BeanSpec:
     """Everything that defines the simulated bean. Defaults are the paper's (assets/paper.toml).
 
     mass_source : "density" (density x clump volume, the paper's EDEM input) or "thousand_seed_weight"
-        (the weighed 0.2492 g a seed). For the mean-size ellipsoid they differ by 8.5 % (NOTES.md erratum 8).
+        (the weighed 0.2492 g a seed). For the mean-size ellipsoid they differ by 8.5 % (docs/paper-notes.md, erratum 8).
     """
 
     length_mm: float = field(default=9.76, metadata={"help": "bean length L, mm"})
@@ -74,7 +74,7 @@ class BeanModel:
         return {
             "mass_from_density_g": round(self.mass_from_density_kg * 1e3, 5),
             "mass_from_thousand_seed_weight_g": round(self.mass_from_thousand_seed_weight_kg * 1e3, 5),
-            # As NOTES.md erratum 8 puts it: the density mass relative to the weighed one.
+            # As docs/paper-notes.md erratum 8 puts it: the density mass relative to the weighed one.
             "density_vs_weighed_pct": round(100 * (self.mass_from_density_kg / self.mass_from_thousand_seed_weight_kg - 1), 2),
             "mass_used": self.spec.mass_source,
             "mass_used_g": round(self.mass_kg * 1e3, 5),

@@ -13,7 +13,7 @@ optimum -> verification (the paper's section on bean-bean contact parameters, Ta
    delta (relative error, %) and the simulated angle itself. The delta surface is minimised inside the design's
    axial box (the paper's eq. 14); the angle surface is solved for angle = measured, and the whole set of
    combinations reaching it within the tolerance is reported, with the member nearest the design centre as
-   the point answer (the sounder method: |error| has a kink at zero that a quadratic cannot follow, NOTES.md
+   the point answer (the sounder method: |error| has a kink at zero that a quadratic cannot follow, docs/paper-notes.md
    erratum 7).
 4. Both answers are verified with ``verify_repeats`` fresh seeds.
 """

@@ -126,7 +126,7 @@ def ascent_figure(result: dict, path) -> Path:
     return save_atomically(fig, path)
 
 
-def comparison_figures(comparisons: dict[str, Comparison], out_dir) -> list:
+def comparison_figures(comparisons: dict, out_dir) -> list:
     """Measured vs simulated across each condition variable (with 95 % bands), and residuals; one PNG per rig
     and observable. ``comparisons`` maps a label ("base", "with effect") to a Comparison."""
     from calibration.diagnosis.residuals import IMPLAUSIBLE

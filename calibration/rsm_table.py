@@ -1,13 +1,13 @@
 """A quadratic response surface and its ANOVA on any design table (CSV): the library side of `beancal rsm fit`."""
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from calibration.errors import InputError
+from calibration.tables import read_csv
 from rsm.anova import AnovaTable, anova
 from rsm.model import QuadraticRSM
 
@@ -15,20 +15,15 @@ from rsm.model import QuadraticRSM
 def read_table(path: str | Path, columns: list[str]) -> dict[str, np.ndarray]:
     """Numeric columns of a CSV with a header (lines starting with # are comments).
 
-    Raises ValueError naming the file, the column and the row for a missing column or a non-numeric cell.
+    Raises InputError naming the file, the column and the row (the file's line) for a missing column or a
+    non-numeric cell.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"table {str(path)!r}: no such file")
-    with open(path, newline="", encoding="utf-8") as fh:
-        lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    header = reader.fieldnames or []
+    header, rows = read_csv(path, "table")
     missing = [c for c in columns if c not in header]
     if missing:
         raise InputError(f"table {str(path)!r}: no column {missing[0]!r}; columns are: {', '.join(header)}")
     out = {c: [] for c in columns}
-    for row_no, row in enumerate(reader, start=2):
+    for row_no, row in rows:
         for c in columns:
             try:
                 out[c].append(float(row[c]))

@@ -67,6 +67,15 @@ class Rig(ABC):
         """The bench setup as plain data (nested dataclasses become dicts)."""
         return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
+    def _prepare(self, params: ContactParams, *, bean_bean_contacts: bool = False):
+        """(bean model, per-body coefficients, effects) for ``params``: what every rig needs before it builds its
+        world (``World(settings, effects=effects)``). Bean-bean contacts need their own coefficient solve."""
+        from beans import build_bean_model, solve_body_coefficients
+        from beans.effects import build_effects
+        model = build_bean_model(self.bean)
+        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=bean_bean_contacts)
+        return model, coeffs, build_effects(params.effect_values())
+
     @abstractmethod
     def _simulate(self, params: ContactParams, seed: int) -> tuple[dict, dict]:
         """Return (values, metadata) or raise SimulationFailure with the reason."""

@@ -7,7 +7,7 @@ Measurement here: ``rebound_mm`` is the largest height of the bean's lowest poin
 after the first impact (all later bounces included, as a video would show them), and ``restitution_eq7`` is
 sqrt(rebound_mm / drop_height_mm).
 
-The impact-phase artefact (shared/GUIDE.md): with the release height fixed, the rebound of a clump depended on
+The impact-phase artefact (docs/paper-notes.md, drop probe): with the release height fixed, the rebound of a clump depended on
 where the impact fell within a time step, so a rig could measure the engine rather than the bean. The release
 height is therefore raised by a seeded random fraction of one step's fall at impact speed (under 1 mm at
 0.1 ms), which spreads the impact phase uniformly across repeats; ``phase_jitter=False`` switches it off to
@@ -22,12 +22,11 @@ from typing import ClassVar
 import numpy as np
 import trimesh
 
-from beans import BeanSpec, build_bean_model, create_bean_body, random_orientation, solve_body_coefficients
+from beans import BeanSpec, create_bean_body, random_orientation
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.parts import create_static_part
-from beans.effects import build_effects
-from rigs.world import World, WorldSettings
+from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
 
 def _min_support_m(model) -> float:
@@ -77,8 +76,7 @@ class DropRig(Rig):
         return max(0.002, 2.0 * math.sqrt(2 * 9.81 * self.drop_height_mm * 1e-3) * self.time_step_s)
 
     def _simulate(self, params: ContactParams, seed: int):
-        model = build_bean_model(self.bean)
-        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=False)
+        model, coeffs, effects = self._prepare(params)
         settings = WorldSettings(time_step_s=self.time_step_s, contact_breaking_threshold_m=self._breaking_threshold_m())
         g, dt = settings.gravity_m_s2, settings.time_step_s
         rng = np.random.default_rng(seed)
@@ -87,7 +85,7 @@ class DropRig(Rig):
         jitter = rng.random() * impact_speed * dt if self.phase_jitter else 0.0
         q = random_orientation(rng)
 
-        with World(settings, effects=build_effects(params.effect_values())) as world:
+        with World(settings, effects=effects) as world:
             c = world.client
             side = self.plate_size_mm * 1e-3
             plate_mesh = trimesh.creation.box([side, side, 0.01])
@@ -113,6 +111,7 @@ class DropRig(Rig):
                 return pos, low, energy
 
             _, _, energy0 = lowest_and_energy()
+            plate_box_min, plate_box_max = [-side / 2, -side / 2, -0.01], [side / 2, side / 2, z0 + 1.0]
             check_energy = not any(e.adds_energy for e in world.effects)
             # Early end: with energy not rising, the lowest point can never again rise above
             # E / (m g) - r_min (all energy as height of the centre of mass, minus the smallest distance from the
@@ -126,11 +125,9 @@ class DropRig(Rig):
             best = -math.inf
             for step in range(1, max_steps + 1):
                 world.step()
+                if step % STATE_CHECK_STEPS == 0:  # NaN, off the plate or a blow-up: a failed run
+                    world.bean_states(plate_box_min, plate_box_max)
                 pos, low, energy = lowest_and_energy()
-                if not all(map(math.isfinite, pos)) or not math.isfinite(energy):
-                    raise SimulationFailure(f"non-finite state at t = {step * dt:.4f} s")
-                if abs(pos[0]) > side / 2 or abs(pos[1]) > side / 2 or pos[2] < -0.01:
-                    raise SimulationFailure(f"the bean left the plate at t = {step * dt:.4f} s, position {pos}")
                 if check_energy and energy > energy0 * 1.02 + 1e-9:
                     raise SimulationFailure(
                         f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
@@ -146,6 +143,7 @@ class DropRig(Rig):
                     break
                 if check_energy and energy / (mass * g) - r_min < best:
                     break
+            world.bean_states(plate_box_min, plate_box_max)  # the state the rebound was read from
             if first_contact_step is None:
                 raise SimulationFailure("the bean never touched the plate")
         rebound_mm = max(best, 0.0) * 1e3

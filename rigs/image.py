@@ -137,3 +137,43 @@ def save_annotated(image, mask, result, path) -> Path:
         if not cv2.imwrite(str(tmp), canvas):
             raise ValueError(f"cannot write {str(path)!r}")
     return path
+
+
+def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, trim: float = 0.15,
+                   max_gap_mm: float = 1.5) -> dict:
+    """The angle of repose from bean positions instead of an image (spheres as (N, 3) m, radii (N,) m, in a
+    side view's frame): side-view upper envelope of sphere tops in x bins, one line per flank, over
+    the connected heap only (a gap in the side view wider than ``max_gap_mm`` ends it)."""
+    x = spheres[:, 0] * 1e3
+    top = (spheres[:, 2] + radii) * 1e3
+    bins = np.floor(x / bin_mm).astype(int)
+    env = {}
+    for b, t in zip(bins, top):
+        env[b] = max(env.get(b, -1.0), t)
+    keys = np.array(sorted(env))
+    zs_all = np.array([env[k] for k in keys])
+    # The heap is the run of occupied bins around the apex without a gap wider than max_gap_mm: beans that
+    # rolled away and lie apart are left out, as the image's largest contour leaves them out.
+    top_i = int(np.argmax(zs_all))
+    gap = max(1, int(math.ceil(max_gap_mm / bin_mm)))
+    lo = top_i
+    while lo > 0 and keys[lo] - keys[lo - 1] <= gap:
+        lo -= 1
+    hi = top_i
+    while hi < len(keys) - 1 and keys[hi + 1] - keys[hi] <= gap:
+        hi += 1
+    keys, zs = keys[lo:hi + 1], zs_all[lo:hi + 1]
+    xs = (keys + 0.5) * bin_mm
+    peak = float(zs.max())
+    apex = xs[int(np.argmax(zs))]
+    flanks = []
+    for sel in (xs < apex, xs > apex):
+        keep = sel & (zs >= trim * peak) & (zs <= (1 - trim) * peak)
+        if keep.sum() < 4:
+            raise ValueError("too few surface bins on a flank to fit a line")
+        slope = np.polyfit(xs[keep], zs[keep], 1)[0]
+        flanks.append(math.degrees(math.atan(abs(slope))))
+    base = xs[zs >= trim * peak]
+    return {"repose_deg": float(np.mean(flanks)), "flanks_deg": flanks, "height_mm": peak,
+            "radius_mm": float((base.max() - base.min()) / 2)}
+

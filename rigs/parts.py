@@ -1,7 +1,7 @@
 """Static steel parts built from trimesh meshes, each checked against its expected bounding box.
 
 A static compound of boxes made with createCollisionShapeArray once got a wrong AABB here (half a ring missing,
-beans fell through; shared/GUIDE.md), so every part is one body and its AABB is compared with the mesh's bounds.
+beans fell through; docs/paper-notes.md), so every part is one body and its AABB is compared with the mesh's bounds.
 """
 from __future__ import annotations
 

@@ -36,19 +36,18 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from beans import BeanSpec, build_bean_model, create_bean_body, random_orientation, solve_body_coefficients
+from beans import BeanSpec, create_bean_body
 from beans._validate import in_range, non_negative
-from beans.effects import build_effects
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
-from rigs.image import encode_png, measure_repose_angle
+from rigs.camera import camera_side_view, side_silhouette, view_coordinates
+from rigs.image import encode_png, measure_repose_angle, particle_angle
+from rigs.packing import fill_cylinder, rotation_matrix
+from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls
 from rigs.world import World, WorldSettings
 
-N_SEGMENTS = 24
 FLOOR_HALF_M = 0.25
-GROUP_BEAN, GROUP_WALL, GROUP_FLOOR = 1, 2, 4
 
 
 @dataclass(frozen=True)
@@ -117,65 +116,14 @@ class ReposeRig(Rig):
 
     # -- filling ---------------------------------------------------------------------------------------
     def fill_positions(self, model, rng):
-        """Non-overlapping (position, quaternion) pairs inside the cylinder, bottom up (random sequential
-        addition with a sphere-level overlap test)."""
-        radius = self.cylinder_diameter_mm * 5e-4
-        bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))
-        placed_spheres = np.zeros((0, 3))
-        placed_radii = np.zeros(0)
-        out = []
-        tree = None
-        z_floor = bound
-        layer_attempts = 0
-        while len(out) < self.n_seeds:
-            q = random_orientation(rng)
-            rot = _rotation(q)
-            r = math.sqrt(rng.random()) * (radius - 0.0002)
-            a = rng.random() * 2 * math.pi
-            z = z_floor + rng.random() * 2 * bound
-            centre = np.array([r * math.cos(a), r * math.sin(a), z])
-            spheres = centre + model.centres_m @ rot.T
-            # Inside the wall: every sphere's outer edge within the radius, and above the floor.
-            if np.any(np.hypot(spheres[:, 0], spheres[:, 1]) + model.radii_m > radius - 1e-4) or \
-                    np.any(spheres[:, 2] - model.radii_m < 1e-4):
-                layer_attempts += 1
-            else:
-                ok = True
-                if tree is not None:
-                    kd, near_idx = tree
-                    tree_d, idx = kd.query(spheres, k=min(24, len(near_idx)), distance_upper_bound=2 * bound)
-                    idx = np.atleast_2d(idx)
-                    tree_d = np.atleast_2d(tree_d)
-                    for i in range(len(spheres)):
-                        valid = idx[i] < len(near_idx)
-                        if np.any(tree_d[i][valid] < model.radii_m[i] + placed_radii[near_idx[idx[i][valid]]] + 1e-4):
-                            ok = False
-                            break
-                if ok:
-                    out.append((centre, q))
-                    placed_spheres = np.vstack([placed_spheres, spheres])
-                    placed_radii = np.concatenate([placed_radii, model.radii_m])
-                    # Only the spheres near the sampling window can be hit: index those (fast for tall columns).
-                    near = placed_spheres[:, 2] > z_floor - 2 * bound
-                    near_idx = np.flatnonzero(near)
-                    tree = (cKDTree(placed_spheres[near_idx]), near_idx)
-                    layer_attempts = 0
-                else:
-                    layer_attempts += 1
-            if layer_attempts > 200:  # this height is full: move the sampling window up
-                z_floor += 0.5 * bound
-                layer_attempts = 0
-                if len(placed_radii):
-                    near_idx = np.flatnonzero(placed_spheres[:, 2] > z_floor - 2 * bound)
-                    tree = (cKDTree(placed_spheres[near_idx]), near_idx) if len(near_idx) else None
-        return out
+        """Non-overlapping (position, quaternion) pairs inside the cylinder, bottom up (rigs/packing.py)."""
+        return fill_cylinder(model, rng, self.n_seeds, self.cylinder_diameter_mm)
 
     # -- simulation ------------------------------------------------------------------------------------
     def _simulate(self, params: ContactParams, seed: int):
         wall_start = time.perf_counter()
-        model = build_bean_model(self.bean)
+        model, coeffs, effects = self._prepare(params, bean_bean_contacts=True)
         bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))  # bounding-sphere radius, m
-        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=True)
         settings = WorldSettings(time_step_s=self.time_step_s, contact_erp=self.contact_erp,
                                  contact_breaking_threshold_m=self.contact_breaking_mm * 1e-3,
                                  solver_iterations=self.solver_iterations, split_impulse=self.split_impulse,
@@ -184,7 +132,7 @@ class ReposeRig(Rig):
         top = max(float(p[2]) for p, _ in fills) + 0.01
         wall_height = max(self.cylinder_height_mm * 1e-3, top)
         phases = {"generate": {"wall_s": time.perf_counter() - wall_start, "simulated_s": 0.0}}
-        with World(settings, effects=build_effects(params.effect_values())) as world:
+        with World(settings, effects=effects) as world:
             floor, tube, beans = self._build(world, model, coeffs, fills, wall_height)
             world_box = ([-2.0, -2.0, -0.02], [2.0, 2.0, wall_height + 0.5])
             phases["fill"] = self._fill(world, tube, world_box)
@@ -194,7 +142,7 @@ class ReposeRig(Rig):
             pos, _ = world.bean_states(*world_box)
             t0 = time.perf_counter()
             orns = [world.client.getBasePositionAndOrientation(b)[1] for b in beans]
-            spheres = np.concatenate([p + model.centres_m @ _rotation(q).T for p, q in zip(pos, orns)])
+            spheres = np.concatenate([p + model.centres_m @ rotation_matrix(q).T for p, q in zip(pos, orns)])
             radii = np.tile(model.radii_m, len(beans))
             azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
             if self.renderer == "tinyrenderer":
@@ -225,7 +173,7 @@ class ReposeRig(Rig):
                          rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0)
         c.setCollisionFilterGroupMask(floor, -1, GROUP_FLOOR, GROUP_BEAN)
         world.register_steel(floor, coeffs)
-        walls = self._create_walls(c, coeffs, wall_height)
+        walls = create_tube_walls(c, coeffs, self.cylinder_diameter_mm, wall_height)
         for w in walls:
             world.register_steel(w, coeffs)
         beans = []
@@ -234,7 +182,7 @@ class ReposeRig(Rig):
             c.setCollisionFilterGroupMask(b, -1, GROUP_BEAN, GROUP_BEAN | GROUP_WALL | GROUP_FLOOR)
             world.register_bean(b, model, coeffs)
             beans.append(b)
-        return floor, _Tube(c, walls, world.settings.gravity_m_s2), beans
+        return floor, Tube(c, walls, world.settings.gravity_m_s2), beans
 
     def _fill(self, world, tube, world_box):
         """Phase 1: the charge settles for ``fill_s`` inside the standing tube."""
@@ -318,170 +266,3 @@ class ReposeRig(Rig):
                   "beans_off_floor": float((~on_floor).sum())}
         return values, {"image_flanks_deg": [v["flanks_deg"] for v in views],
                         "particle_flanks_deg": [v["flanks_deg"] for v in particle_views]}
-
-    def _create_walls(self, c, coeffs, height):
-        """The cylinder as N_SEGMENTS box segments, each its own heavy body (compounds lose children past 16)."""
-        inner = self.cylinder_diameter_mm * 5e-4
-        thick = 0.002
-        seg_len = 2 * (inner + thick) * math.tan(math.pi / N_SEGMENTS) + 0.0005
-        walls = []
-        for k in range(N_SEGMENTS):
-            a = 2 * math.pi * k / N_SEGMENTS
-            shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[thick / 2, seg_len / 2, height / 2])
-            pos = [(inner + thick / 2) * math.cos(a), (inner + thick / 2) * math.sin(a), height / 2 + 0.0002]
-            w = c.createMultiBody(baseMass=100.0, baseCollisionShapeIndex=shape, basePosition=pos,
-                                  baseOrientation=c.getQuaternionFromEuler([0, 0, a]), useMaximalCoordinates=True)
-            c.changeDynamics(w, -1, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
-                             rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
-                             linearDamping=0.0, angularDamping=0.0, activationState=c.ACTIVATION_STATE_DISABLE_SLEEPING)
-            c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, GROUP_BEAN)
-            walls.append(w)
-        return walls
-
-
-class _Tube:
-    """The cylinder's wall segments as one driven body: each a heavy rigid body whose velocity is set every
-    step and whose weight is cancelled, so the beans feel wall friction as on the bench but cannot push it."""
-
-    def __init__(self, client, walls, gravity_m_s2):
-        self.c, self.walls, self.gravity = client, walls, gravity_m_s2
-        self.mass = client.getDynamicsInfo(walls[0], -1)[0]
-
-    def hold(self):
-        for w in self.walls:
-            self.c.applyExternalForce(w, -1, [0, 0, self.mass * self.gravity],
-                                      self.c.getBasePositionAndOrientation(w)[0], self.c.WORLD_FRAME)
-
-    def drive(self, vz):
-        for w in self.walls:
-            self.c.resetBaseVelocity(w, [0, 0, vz], [0, 0, 0])
-        self.hold()
-
-    def park(self):
-        """Stop, and touch nothing more: the lifted tube is gone from the heap."""
-        for w in self.walls:
-            self.c.resetBaseVelocity(w, [0, 0, 0], [0, 0, 0])
-            self.c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, 0)
-
-    def remove_from_view(self):
-        for w in self.walls:
-            self.c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
-
-
-def _rotation(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def _frame(spheres, radii):
-    """The photographer's framing of a heap (mm): half-span in x and height; runaway beans more than six heap
-    heights (at least 60 mm) from the axis are left out of the frame."""
-    xz = spheres[:, [0, 2]] * 1e3
-    r = radii * 1e3
-    height = float((xz[:, 1] + r).max())
-    span = min(float(np.abs(xz[:, 0]).max() + r.max()), max(60.0, 6 * height))
-    return span, height
-
-
-def view_coordinates(spheres: np.ndarray, azimuth_deg: float) -> np.ndarray:
-    """Sphere centres in the frame of a side view taken from azimuth ``azimuth_deg`` (0 = the camera on the -y
-    axis): x becomes the image's horizontal axis, y its depth, z stays up."""
-    a = math.radians(azimuth_deg)
-    ca, sa = math.cos(a), math.sin(a)
-    x, y = spheres[:, 0], spheres[:, 1]
-    return np.column_stack([x * ca + y * sa, -x * sa + y * ca, spheres[:, 2]])
-
-
-def camera_side_view(c, beans, floor, spheres, radii, px_per_mm: float, azimuth_deg: float = 0.0) -> np.ndarray:
-    """The heap as a camera level with the floor sees it, rendered by PyBullet's TinyRenderer (works in DIRECT
-    mode): white beans, lit from the front, on a plain dark backdrop; 8-bit BGR.
-
-    The camera stands 3 m away at ``azimuth_deg`` about the heap's axis (0: on the -y axis, looking along +y; the
-    image's horizontal axis is then ``view_coordinates``' x) with a narrow field of view, so the projection is nearly orthographic (the
-    heap's depth of +-0.1 m changes the scale by +-3 %, which leaves a straight flank straight). The floor and
-    everything else is painted in the backdrop colour, as a photographer's backdrop and a level camera give.
-    """
-    backdrop = 0.12
-    span, height = _frame(view_coordinates(spheres, azimuth_deg), radii)
-    margin = 10.0
-    w_mm, h_mm = 2 * (span + margin), height + 2 * margin
-    width, heightpx = int(w_mm * px_per_mm), int(h_mm * px_per_mm)
-    distance = 3.0
-    centre_z = (height / 2) * 1e-3
-    a = math.radians(azimuth_deg)
-    view = c.computeViewMatrix([distance * math.sin(a), -distance * math.cos(a), centre_z], [0, 0, centre_z], [0, 0, 1])
-    fov = 2 * math.degrees(math.atan(h_mm * 5e-4 / (distance - 0.0)))
-    proj = c.computeProjectionMatrixFOV(fov=fov, aspect=w_mm / h_mm, nearVal=distance - 0.5, farVal=distance + 0.5)
-    for b in beans:
-        c.changeVisualShape(b, -1, rgbaColor=[0.93, 0.91, 0.86, 1.0])   # white kidney beans
-    c.changeVisualShape(floor, -1, rgbaColor=[backdrop, backdrop, backdrop, 1.0])
-    _, _, rgba, _, seg = c.getCameraImage(width, heightpx, view, proj, renderer=c.ER_TINY_RENDERER, shadow=0,
-                                          lightDirection=[0.3, -1.0, 0.6])
-    rgb = np.asarray(rgba, np.uint8).reshape(heightpx, width, 4)[:, :, :3]
-    seg = np.asarray(seg).reshape(heightpx, width)
-    bean_ids = np.array(beans)
-    # The backdrop: every pixel that is not a bean (sky, floor, far floor edge) takes the backdrop colour.
-    img = np.where(np.isin(seg, bean_ids)[:, :, None], rgb, np.uint8(backdrop * 255))
-    return np.ascontiguousarray(img[:, :, ::-1])
-
-
-def side_silhouette(spheres: np.ndarray, radii: np.ndarray, px_per_mm: float) -> np.ndarray:
-    """Orthographic side view (x-z plane) of the spheres: dark heap on a white background, uint8 (H, W).
-
-    Beans more than 3 heap-heights away from the heap's axis (runaways) are left out of the frame, as a
-    photographer frames the heap."""
-    import cv2
-    xz = spheres[:, [0, 2]] * 1e3
-    r = radii * 1e3
-    span, height = _frame(spheres, radii)
-    keep = np.abs(xz[:, 0]) < span
-    margin = 10.0
-    w = int(2 * (span + margin) * px_per_mm)
-    h = int((height + 2 * margin) * px_per_mm)
-    img = np.full((h, w), 255, np.uint8)
-    for (x, z), rr in zip(xz[keep], r[keep]):
-        cx = int(round((x + span + margin) * px_per_mm))
-        cz = int(round((height + margin - z) * px_per_mm))
-        cv2.circle(img, (cx, cz), max(1, int(round(rr * px_per_mm))), 40, -1)
-    # The floor line: beans stand on z = 0.
-    return img
-
-
-def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, trim: float = 0.15,
-                   max_gap_mm: float = 1.5) -> dict:
-    """Angle from bean positions: side-view upper envelope of sphere tops in x bins, one line per flank, over
-    the connected heap only (a gap in the side view wider than ``max_gap_mm`` ends it)."""
-    x = spheres[:, 0] * 1e3
-    top = (spheres[:, 2] + radii) * 1e3
-    bins = np.floor(x / bin_mm).astype(int)
-    env = {}
-    for b, t in zip(bins, top):
-        env[b] = max(env.get(b, -1.0), t)
-    keys = np.array(sorted(env))
-    zs_all = np.array([env[k] for k in keys])
-    # The heap is the run of occupied bins around the apex without a gap wider than max_gap_mm: beans that
-    # rolled away and lie apart are left out, as the image's largest contour leaves them out.
-    top_i = int(np.argmax(zs_all))
-    gap = max(1, int(math.ceil(max_gap_mm / bin_mm)))
-    lo = top_i
-    while lo > 0 and keys[lo] - keys[lo - 1] <= gap:
-        lo -= 1
-    hi = top_i
-    while hi < len(keys) - 1 and keys[hi + 1] - keys[hi] <= gap:
-        hi += 1
-    keys, zs = keys[lo:hi + 1], zs_all[lo:hi + 1]
-    xs = (keys + 0.5) * bin_mm
-    peak = float(zs.max())
-    apex = xs[int(np.argmax(zs))]
-    flanks = []
-    for sel in (xs < apex, xs > apex):
-        keep = sel & (zs >= trim * peak) & (zs <= (1 - trim) * peak)
-        if keep.sum() < 4:
-            raise ValueError("too few surface bins on a flank to fit a line")
-        slope = np.polyfit(xs[keep], zs[keep], 1)[0]
-        flanks.append(math.degrees(math.atan(abs(slope))))
-    base = xs[zs >= trim * peak]
-    return {"repose_deg": float(np.mean(flanks)), "flanks_deg": flanks, "height_mm": peak,
-            "radius_mm": float((base.max() - base.min()) / 2)}

@@ -21,13 +21,12 @@ from typing import ClassVar
 import numpy as np
 import trimesh
 
-from beans import BeanSpec, build_bean_model, create_bean_body, random_orientation, solve_body_coefficients
+from beans import BeanSpec, create_bean_body, random_orientation
 from beans._validate import in_range
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.parts import create_static_part
-from beans.effects import build_effects
-from rigs.world import World, WorldSettings
+from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
 ORIENTATIONS = ("across", "random")
 STOP_SPEED_M_S = 5e-4
@@ -60,8 +59,7 @@ class RollRig(Rig):
         WorldSettings(time_step_s=self.time_step_s)
 
     def _simulate(self, params: ContactParams, seed: int):
-        model = build_bean_model(self.bean)
-        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=False)
+        model, coeffs, effects = self._prepare(params)
         settings = WorldSettings(time_step_s=self.time_step_s)
         dt = settings.time_step_s
         rng = np.random.default_rng(seed)
@@ -69,7 +67,7 @@ class RollRig(Rig):
         s_release = self.release_mm * 1e-3
         steel = dict(friction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
                      rolling_friction_m=coeffs.steel_rolling_friction_m)
-        with World(settings, effects=build_effects(params.effect_values())) as world:
+        with World(settings, effects=effects) as world:
             c = world.client
             plane_len = self.plane_length_mm * 1e-3
             floor = trimesh.creation.box([plane_len + 0.2, 0.3, 0.01])
@@ -97,14 +95,13 @@ class RollRig(Rig):
             steps_max = int(self.max_time_s / dt)
             hold_steps = int(STOP_HOLD_S / dt)
             still = 0
+            box = ([-slope_len - 0.05, -0.15, -0.01], [plane_len, 0.15, 1.0])  # incline and plane, generously
             for step in range(1, steps_max + 1):
                 world.step()
+                if step % STATE_CHECK_STEPS == 0:  # NaN, off the incline and plane, or a blow-up: a failed run
+                    world.bean_states(*box)
                 pos, _ = c.getBasePositionAndOrientation(bean)
                 lin, ang = c.getBaseVelocity(bean)
-                if not all(map(math.isfinite, pos)):
-                    raise SimulationFailure(f"non-finite state at t = {step * dt:.3f} s")
-                if abs(pos[1]) > 0.15 or pos[0] > plane_len or pos[2] < -0.01:
-                    raise SimulationFailure(f"the bean left the plane at t = {step * dt:.3f} s, position {pos}")
                 if math.hypot(*lin) < STOP_SPEED_M_S and math.hypot(*ang) < STOP_SPIN_RAD_S:
                     still += 1
                     if still >= hold_steps:
@@ -112,8 +109,10 @@ class RollRig(Rig):
                 else:
                     still = 0
             else:
+                world.bean_states(*box)
                 raise SimulationFailure(f"the bean was still moving after {self.max_time_s} s "
                                         f"(at x = {pos[0] * 1e3:.1f} mm); raise max_time_s or rolling friction")
+            world.bean_states(*box)  # the state the distance is read from
         if pos[0] <= 0:
             raise SimulationFailure(f"the bean stopped on the incline, {-pos[0] * 1e3:.1f} mm short of the foot")
         distance_mm = pos[0] * 1e3

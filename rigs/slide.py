@@ -23,12 +23,11 @@ from typing import ClassVar
 
 import numpy as np
 
-from beans import BeanSpec, build_bean_model, solve_body_coefficients
+from beans import BeanSpec
 from beans._validate import in_range
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
-from beans.effects import build_effects
-from rigs.world import World, WorldSettings
+from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
 SLIDERS = ("beans", "block")
 MAX_COMPOUND_CHILDREN = 16   # PyBullet's createCollisionShapeArray silently drops children beyond this
@@ -130,14 +129,13 @@ class SlideRig(Rig):
         return chosen
 
     def _simulate(self, params: ContactParams, seed: int):
-        model = build_bean_model(self.bean)
-        coeffs = solve_body_coefficients(params, model.rolling_radius_m, bean_bean_contacts=False)
+        model, coeffs, effects = self._prepare(params)
         settings = WorldSettings(time_step_s=self.time_step_s)
         dt = settings.time_step_s
         rate = math.radians(self.tilt_rate_deg_s)
         start = math.radians(self.start_angle_deg)
         plate_len, plate_half_w, plate_t = 0.30, 0.10, 0.01
-        with World(settings, effects=build_effects(params.effect_values())) as world:
+        with World(settings, effects=effects) as world:
             c = world.client
             plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
                                                  collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
@@ -183,9 +181,9 @@ class SlideRig(Rig):
             while steps < max_steps:
                 world.step()
                 steps += 1
+                if steps % STATE_CHECK_STEPS == 0:  # NaN or a blow-up: a failed run
+                    world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
                 rel = relative_along_slope()
-                if not np.all(np.isfinite(rel)):
-                    raise SimulationFailure(f"non-finite slider position at t = {steps * dt:.3f} s")
                 moved = rel0[0] - rel[0]  # positive down the slope, towards the hinge
                 if abs(rel[2] - rel0[2]) > 0.002:
                     raise SimulationFailure(f"the slider left the plate surface (tipped or jumped) at tilt "
@@ -201,6 +199,7 @@ class SlideRig(Rig):
                     break
             else:
                 raise SimulationFailure(f"no slide up to the maximum tilt of {self.max_angle_deg} deg")
+            world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])  # the state the onset was read from
         alpha = math.degrees(onset_angle)
         return ({"slide_angle_deg": alpha, "static_friction_tan": math.tan(onset_angle)},
                 {"simulated_s": 0.2 + steps * dt, "confirm_angle_deg": math.degrees(angle)})

@@ -48,6 +48,12 @@ with quiet_c_stdout():
     from pybullet_utils import bullet_client
 
 
+# How often a single-bean rig checks its bean's state (World.bean_states): every step tripled the drop rig's cost;
+# a blow-up found ten steps late is still a failed run, and no number is read from a state that was not checked
+# before the run ends.
+STATE_CHECK_STEPS = 10
+
+
 @dataclass(frozen=True)
 class WorldSettings:
     """Engine settings of one world.

@@ -28,7 +28,7 @@ def test_ellipsoid_mesh_is_watertight_with_ellipsoid_volume():
     assert mesh.is_watertight
     # A level-4 icosphere under-fills the smooth ellipsoid by about 0.2 %.
     assert mesh.volume == pytest.approx(d.ellipsoid_volume_mm3, rel=0.005)
-    assert d.ellipsoid_volume_mm3 == pytest.approx(167.2, abs=0.05)  # NOTES.md erratum 8
+    assert d.ellipsoid_volume_mm3 == pytest.approx(167.2, abs=0.05)  # docs/paper-notes.md erratum 8
 
 
 def test_union_of_one_sphere_is_analytic():
@@ -71,7 +71,7 @@ def test_mass_sources_reported_and_differ_as_noted():
     rep = model.mass_report()
     assert rep["mass_used"] == "density"
     assert rep["mass_from_thousand_seed_weight_g"] == pytest.approx(0.2492)
-    # Clump volume ~ ellipsoid volume (167 mm^3) x 1363.6 kg/m^3 = 0.228 g; NOTES.md erratum 8 says 8.5 % apart
+    # Clump volume ~ ellipsoid volume (167 mm^3) x 1363.6 kg/m^3 = 0.228 g; docs/paper-notes.md erratum 8 says 8.5 % apart
     # for the exact ellipsoid (the clump's volume differs from it by its fit error, < 1 %).
     assert rep["mass_from_density_g"] == pytest.approx(0.228, rel=0.01)
     assert -10.0 < rep["density_vs_weighed_pct"] < -7.5

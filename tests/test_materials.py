@@ -26,7 +26,7 @@ def test_with_values_names_the_pair():
 
 def test_material_moduli_consistent_with_table_1():
     bean = Material("bean", 1363.6, 0.34, 128.30)
-    # Table 1: E = 343.84 MPa = 2 G (1 + nu) (NOTES.md erratum 5).
+    # Table 1: E = 343.84 MPa = 2 G (1 + nu) (docs/paper-notes.md, erratum 5).
     assert bean.elastic_modulus_mpa == pytest.approx(343.84, abs=0.01)
     with pytest.raises(ValueError, match="poisson_ratio"):
         Material("bean", 1363.6, 0.7, 128.3)

@@ -1,5 +1,5 @@
 """The paper check recomputes the paper's derived numbers; the ones it flags must be exactly the errata that
-shared/paper/NOTES.md lists (found there by hand), and the ones it passes must be those the paper got right."""
+docs/paper-notes.md lists (found there by hand), and the ones it passes must be those the paper got right."""
 from calibration.paper_check import format_checks, paper_checks
 
 
@@ -19,7 +19,7 @@ def test_flags_are_the_known_errata():
     assert checks["eq. (13) refitted from Table 4"]["note"] == "BC: Table 4 gives 455.99, eq. (13) prints 459.99"
     assert abs(checks["restitution from the drop test, eq. (7)"]["recomputed"] - 0.4441) < 1e-4
     assert abs(checks["bean-steel static friction: root of eq. (9) at the bench value 24.15"]["recomputed"] - 0.931) < 1e-3
-    # NOTES.md erratum 7: with eq. (13) as printed the minimum is ~1.97 % and the reported optimum gives ~2.44 %.
+    # docs/paper-notes.md erratum 7: with eq. (13) as printed the minimum is ~1.97 % and the reported optimum gives ~2.44 %.
     note = checks["eq. (13)'s minimum inside eq. (14)'s bounds"]["note"]
     assert "minimum 1.97 %" in note and "2.44 % at the reported optimum" in note
     assert "FLAG" in format_checks(list(checks.values()))

@@ -11,7 +11,9 @@ import pytest
 
 from beans import ContactPair, ContactParams
 from rigs import ReposeRig, check_rig
-from rigs.repose import particle_angle, side_silhouette, view_coordinates
+from rigs.camera import camera_side_view, side_silhouette, view_coordinates
+from rigs.image import particle_angle
+from rigs.packing import rotation_matrix
 from rigs.image import measure_repose_angle
 
 PAPER_BB = ContactPair(0.39, 0.53, 0.092)
@@ -52,8 +54,7 @@ def test_fill_is_non_overlapping_and_inside_the_tube():
     model = build_bean_model(rig.bean)
     fills = rig.fill_positions(model, np.random.default_rng(3))
     assert len(fills) == 150
-    from rigs.repose import _rotation
-    spheres = np.concatenate([p + model.centres_m @ _rotation(q).T for p, q in fills])
+    spheres = np.concatenate([p + model.centres_m @ rotation_matrix(q).T for p, q in fills])
     radii = np.tile(model.radii_m, len(fills))
     owner = np.repeat(np.arange(len(fills)), len(model.radii_m))
     inner = rig.cylinder_diameter_mm * 5e-4
@@ -93,7 +94,6 @@ def test_silhouette_and_particle_fit_on_a_known_cone():
     assert abs(particle_angle(runaway, rr)["repose_deg"] - 30.0) < 1.0
     assert abs(measure_repose_angle(side_silhouette(runaway, rr, 6.0))["repose_deg"] - 30.0) < 1.0
     # The same cone in a PyBullet world, photographed by TinyRenderer (the default camera).
-    from rigs.repose import camera_side_view
     from rigs.world import World
     with World() as world:
         c = world.client
@@ -126,7 +126,6 @@ def test_views_from_several_azimuths_see_an_uneven_heap_as_it_is():
         view = view_coordinates(surface, azimuth)
         assert abs(particle_angle(view, radii)["repose_deg"] - expected) < 1.0, azimuth
         assert abs(measure_repose_angle(side_silhouette(view, radii, 6.0))["repose_deg"] - expected) < 1.0, azimuth
-    from rigs.repose import camera_side_view
     from rigs.world import World
     few = surface[::4]
     with World() as world:

@@ -54,7 +54,7 @@ def test_table4_reproduces_eq13(table4):
                "A2": 1484.22, "B2": 372.32, "C2": 14902.63}
     for term, value in printed.items():
         assert round(m.coef_[term], 2) == pytest.approx(value, abs=0.005), term
-    # eq. (13) prints 459.99 for BC; Table 4 as printed gives 455.99 (NOTES.md erratum 6).
+    # eq. (13) prints 459.99 for BC; Table 4 as printed gives 455.99 (docs/paper-notes.md, erratum 6).
     assert round(m.coef_["BC"], 2) == pytest.approx(455.99, abs=0.005)
 
 
@@ -97,7 +97,7 @@ def test_optimum_inside_eq14_bounds(table4):
     m = QuadraticRSM().fit(X, y)
     bounds = [(0.37, 0.49), (0.35, 0.55), (0.075, 0.115)]
     best = optimize_surface(m, bounds, starts=10, seed=1)
-    # NOTES.md erratum 7: the minimum lies near (0.370, 0.550, 0.094), not at the reported (0.39, 0.53, 0.092).
+    # docs/paper-notes.md erratum 7: the minimum lies near (0.370, 0.550, 0.094), not at the reported (0.39, 0.53, 0.092).
     assert best["x"] == pytest.approx([0.370, 0.550, 0.094], abs=0.002)
     assert best["value"] < float(m.predict([[0.39, 0.53, 0.092]])[0])
     hit = optimize_surface(m, bounds, goal="target", target=5.0, starts=5, seed=1)

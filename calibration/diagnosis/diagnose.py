@@ -1,11 +1,7 @@
 """Diagnose which physical effect the base model lacks, by recalibration and held-out prediction.
 
-For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
-from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
-are recalibrated on the measurements. To keep that affordable each measured condition gets an emulator: a
-Gaussian process (scikit-learn) fitted to simulations on a small grid over the model's own parameters of that
-rig (1-D for the base model, 2-D with an effect). Calibration then minimises the chi-square of the emulated
-means against the measured means (measured standard error plus the emulator's variance plus a 1 % floor).
+The base model and each candidate effect are recalibrated on the measurements through per-condition emulators
+(diagnosis/emulate.py).
 
 Held-out error: leave-one-condition-out over every rig with at least three conditions: calibrate on the others,
 predict the one left out, RMS of the relative errors. Information criteria come from the fit to all conditions:

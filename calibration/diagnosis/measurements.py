@@ -6,7 +6,6 @@ key (``drop_height_mm``, ``incline_deg``, ``release_mm``, ``tilt_rate_deg_s``, `
 """
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from calibration.errors import InputError
 from calibration.paper import paper_data
 from calibration.runner import rows_to_csv
 from calibration.setups import build_rig as build_rig_from_keys, parse_value, setup_kinds
+from calibration.tables import read_csv
 from rigs import RIGS, Rig
 
 BASE_COLUMNS = ("rig", "observable", "value", "replicate")
@@ -74,15 +74,35 @@ def _parse(value: str, kind: type, where: str):
         raise InputError(str(exc)) from None
 
 
+def _condition(row: dict, header: list[str], rig_name: str, skip, where: str) -> Condition:
+    """The condition a row describes: its non-empty setup columns, parsed and checked against the rig."""
+    allowed = condition_columns(rig_name)
+    cond = {}
+    for column in header:
+        if column in skip or not (row.get(column) or "").strip():
+            continue
+        if column not in allowed:
+            raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r} (leave it empty)")
+        cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
+    condition = Condition(rig_name, tuple(sorted(cond.items())))
+    try:
+        build_rig(condition)
+    except ValueError as exc:
+        raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
+    return condition
+
+
+def _rig_name(row: dict, where: str) -> str:
+    rig_name = (row.get("rig") or "").strip()
+    if rig_name not in RIGS:
+        raise InputError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
+    return rig_name
+
+
 def load_measurements(path: str | Path) -> MeasurementSet:
-    """Read and validate a measurement CSV; every error names the row and the column."""
+    """Read and validate a measurement CSV; every error names the row (the file's line) and the column."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"measurements {str(path)!r}: no such file")
-    with open(path, newline="", encoding="utf-8") as fh:
-        lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    header = reader.fieldnames or []
+    header, rows = read_csv(path, "measurements")
     missing = [c for c in BASE_COLUMNS[:3] if c not in header]
     if missing:
         raise InputError(f"measurements {str(path)!r}: missing column {missing[0]!r} (need rig, observable, value)")
@@ -94,29 +114,15 @@ def load_measurements(path: str | Path) -> MeasurementSet:
         raise InputError(f"measurements {str(path)!r}: unknown column {unknown[0]!r}; condition columns are the rigs' "
                          f"setup keys: {', '.join(sorted(all_conditions))}")
     groups: dict = {}
-    for row_no, row in enumerate(reader, start=2):
+    for row_no, row in rows:
         where = f"measurements {path.name}, row {row_no}"
-        rig_name = (row.get("rig") or "").strip()
-        if rig_name not in RIGS:
-            raise InputError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
+        rig_name = _rig_name(row, where)
         observable = (row.get("observable") or "").strip()
         if observable not in RIGS[rig_name].observables:
             raise InputError(f"{where}, column 'observable': {observable!r} is not an observable of rig {rig_name!r}; "
                              f"allowed: {', '.join(RIGS[rig_name].observables)}")
         value = _parse(row.get("value") or "", float, f"{where}, column 'value'")
-        allowed = condition_columns(rig_name)
-        cond = {}
-        for column in header:
-            if column in BASE_COLUMNS or not (row.get(column) or "").strip():
-                continue
-            if column not in allowed:
-                raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r} (leave it empty)")
-            cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
-        condition = Condition(rig_name, tuple(sorted(cond.items())))
-        try:
-            build_rig(condition)
-        except ValueError as exc:
-            raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
+        condition = _condition(row, header, rig_name, BASE_COLUMNS, where)
         groups.setdefault((condition, observable), []).append(value)
     if not groups:
         raise InputError(f"measurements {str(path)!r}: no data rows")
@@ -151,34 +157,13 @@ def write_measurements(rows: list[dict], path: str | Path) -> None:
 def load_conditions(path: str | Path) -> list[Condition]:
     """A conditions file: a CSV with a ``rig`` column and condition columns, one row a condition."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"conditions {str(path)!r}: no such file")
-    with open(path, newline="", encoding="utf-8") as fh:
-        lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    header = reader.fieldnames or []
+    header, rows = read_csv(path, "conditions")
     if "rig" not in header:
         raise InputError(f"conditions {str(path)!r}: missing column 'rig'")
     out = []
-    for row_no, row in enumerate(reader, start=2):
+    for row_no, row in rows:
         where = f"conditions {path.name}, row {row_no}"
-        rig_name = (row.get("rig") or "").strip()
-        if rig_name not in RIGS:
-            raise InputError(f"{where}, column 'rig': unknown rig {rig_name!r}; allowed: {', '.join(sorted(RIGS))}")
-        allowed = condition_columns(rig_name)
-        cond = {}
-        for column in header:
-            if column == "rig" or not (row.get(column) or "").strip():
-                continue
-            if column not in allowed:
-                raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r}")
-            cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
-        condition = Condition(rig_name, tuple(sorted(cond.items())))
-        try:
-            build_rig(condition)
-        except ValueError as exc:
-            raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
-        out.append(condition)
+        out.append(_condition(row, header, _rig_name(row, where), ("rig",), where))
     if not out:
         raise InputError(f"conditions {str(path)!r}: no rows")
     return out

@@ -1,0 +1,74 @@
+"""Random sequential packing of sphere clumps into a cylinder: how the repose rig fills its tube."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from beans import random_orientation
+
+
+def rotation_matrix(q) -> np.ndarray:
+    """The 3 x 3 rotation matrix of a quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def fill_cylinder(model, rng, n_beans: int, diameter_mm: float) -> list[tuple[np.ndarray, tuple]]:
+    """Non-overlapping (centre m, quaternion xyzw) pairs of ``n_beans`` clumps inside a vertical cylinder of
+    inner diameter ``diameter_mm`` standing on z = 0, bottom up: random sequential addition (seeded positions and
+    orientations, each accepted only if none of its spheres overlaps another bean's or the wall), with a sampling
+    window that moves up as each height fills."""
+    radius = diameter_mm * 5e-4
+    bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))
+    placed_spheres = np.zeros((0, 3))
+    placed_radii = np.zeros(0)
+    out = []
+    tree = None
+    z_floor = bound
+    layer_attempts = 0
+    while len(out) < n_beans:
+        q = random_orientation(rng)
+        rot = rotation_matrix(q)
+        r = math.sqrt(rng.random()) * (radius - 0.0002)
+        a = rng.random() * 2 * math.pi
+        z = z_floor + rng.random() * 2 * bound
+        centre = np.array([r * math.cos(a), r * math.sin(a), z])
+        spheres = centre + model.centres_m @ rot.T
+        # Inside the wall: every sphere's outer edge within the radius, and above the floor.
+        if np.any(np.hypot(spheres[:, 0], spheres[:, 1]) + model.radii_m > radius - 1e-4) or \
+                np.any(spheres[:, 2] - model.radii_m < 1e-4):
+            layer_attempts += 1
+        else:
+            ok = True
+            if tree is not None:
+                kd, near_idx = tree
+                tree_d, idx = kd.query(spheres, k=min(24, len(near_idx)), distance_upper_bound=2 * bound)
+                idx = np.atleast_2d(idx)
+                tree_d = np.atleast_2d(tree_d)
+                for i in range(len(spheres)):
+                    valid = idx[i] < len(near_idx)
+                    if np.any(tree_d[i][valid] < model.radii_m[i] + placed_radii[near_idx[idx[i][valid]]] + 1e-4):
+                        ok = False
+                        break
+            if ok:
+                out.append((centre, q))
+                placed_spheres = np.vstack([placed_spheres, spheres])
+                placed_radii = np.concatenate([placed_radii, model.radii_m])
+                # Only the spheres near the sampling window can be hit: index those (fast for tall columns).
+                near = placed_spheres[:, 2] > z_floor - 2 * bound
+                near_idx = np.flatnonzero(near)
+                tree = (cKDTree(placed_spheres[near_idx]), near_idx)
+                layer_attempts = 0
+            else:
+                layer_attempts += 1
+        if layer_attempts > 200:  # this height is full: move the sampling window up
+            z_floor += 0.5 * bound
+            layer_attempts = 0
+            if len(placed_radii):
+                near_idx = np.flatnonzero(placed_spheres[:, 2] > z_floor - 2 * bound)
+                tree = (cKDTree(placed_spheres[near_idx]), near_idx) if len(near_idx) else None
+    return out

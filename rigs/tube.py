@@ -1,0 +1,57 @@
+"""The bottomless steel cylinder of the repose test, as wall segments driven upwards like the bench's lifted tube."""
+from __future__ import annotations
+
+import math
+
+N_SEGMENTS = 24
+GROUP_BEAN, GROUP_WALL, GROUP_FLOOR = 1, 2, 4   # collision groups: walls and floor touch beans only
+
+
+def create_tube_walls(c, coeffs, diameter_mm: float, height: float) -> list[int]:
+    """The cylinder (inner diameter ``diameter_mm``, ``height`` m) as N_SEGMENTS box segments, each its own heavy
+    body (compounds lose children past 16; see tests/test_world.py)."""
+    inner = diameter_mm * 5e-4
+    thick = 0.002
+    seg_len = 2 * (inner + thick) * math.tan(math.pi / N_SEGMENTS) + 0.0005
+    walls = []
+    for k in range(N_SEGMENTS):
+        a = 2 * math.pi * k / N_SEGMENTS
+        shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[thick / 2, seg_len / 2, height / 2])
+        pos = [(inner + thick / 2) * math.cos(a), (inner + thick / 2) * math.sin(a), height / 2 + 0.0002]
+        w = c.createMultiBody(baseMass=100.0, baseCollisionShapeIndex=shape, basePosition=pos,
+                              baseOrientation=c.getQuaternionFromEuler([0, 0, a]), useMaximalCoordinates=True)
+        c.changeDynamics(w, -1, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
+                         rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
+                         linearDamping=0.0, angularDamping=0.0, activationState=c.ACTIVATION_STATE_DISABLE_SLEEPING)
+        c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, GROUP_BEAN)
+        walls.append(w)
+    return walls
+
+
+class Tube:
+    """The cylinder's wall segments as one driven body: each a heavy rigid body whose velocity is set every
+    step and whose weight is cancelled, so the beans feel wall friction as on the bench but cannot push it."""
+
+    def __init__(self, client, walls, gravity_m_s2):
+        self.c, self.walls, self.gravity = client, walls, gravity_m_s2
+        self.mass = client.getDynamicsInfo(walls[0], -1)[0]
+
+    def hold(self):
+        for w in self.walls:
+            self.c.applyExternalForce(w, -1, [0, 0, self.mass * self.gravity],
+                                      self.c.getBasePositionAndOrientation(w)[0], self.c.WORLD_FRAME)
+
+    def drive(self, vz):
+        for w in self.walls:
+            self.c.resetBaseVelocity(w, [0, 0, vz], [0, 0, 0])
+        self.hold()
+
+    def park(self):
+        """Stop, and touch nothing more: the lifted tube is gone from the heap."""
+        for w in self.walls:
+            self.c.resetBaseVelocity(w, [0, 0, 0], [0, 0, 0])
+            self.c.setCollisionFilterGroupMask(w, -1, GROUP_WALL, 0)
+
+    def remove_from_view(self):
+        for w in self.walls:
+            self.c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
