@@ -194,11 +194,17 @@ def compare_text(out: dict) -> str:
     if "error_before_after" in out:
         t = out["error_before_after"]
         lines.append(f"\nwith {out['with_effect']['effect']} ({out['with_effect']['how']}): overall RMS relative error "
-                     f"{100 * t['overall_before']:.1f} % -> {100 * t['overall_after']:.1f} %")
+                     f"{_pct(t['overall_before'])} -> {_pct(t['overall_after'])}")
         for r in t["per_rig"]:
-            lines.append(f"  {r['rig']} {r['observable']}: {100 * r['rms_relative_error_before']:.1f} % -> "
-                         f"{100 * r['rms_relative_error_after']:.1f} %, implausible {r['implausible_before']} -> {r['implausible_after']}")
+            lines.append(f"  {r['rig']} {r['observable']}: {_pct(r['rms_relative_error_before'])} -> "
+                         f"{_pct(r['rms_relative_error_after'])}, implausible {r['implausible_before']} -> {r['implausible_after']}")
+    lines += [f"note: {n}" for n in out.get("notes", [])]
     return "\n".join(lines)
+
+
+def _pct(fraction) -> str:
+    """A relative error as a percentage; "n/a" where there is none (every run failed: see the notes)."""
+    return f"{100 * fraction:.1f} %" if fraction is not None and math.isfinite(fraction) else "n/a"
 
 
 def compare_markdown(out: dict) -> str:
@@ -210,15 +216,16 @@ def compare_markdown(out: dict) -> str:
         lines.append(f"| {r['label']} | {r['observable']} | {r['measured_mean']:.4g} ({r['measured_ci95'][0]:.4g}–{r['measured_ci95'][1]:.4g}) "
                      f"| {r['simulated_mean']:.4g} ({r['simulated_ci95'][0]:.4g}–{r['simulated_ci95'][1]:.4g}) "
                      f"| {r['standardised_residual']:.2f} | {'yes' if r['implausible'] else ''} |")
-    lines += ["", f"Overall RMS relative error: {100 * out['rms_relative_error']:.1f} %."]
+    lines += ["", f"Overall RMS relative error: {_pct(out['rms_relative_error'])}."]
+    lines += [f"Note: {n}" for n in out.get("notes", [])]
     if "error_before_after" in out:
         t = out["error_before_after"]
         lines += ["", f"## With {out['with_effect']['effect']} ({out['with_effect']['how']})", "",
                   "| rig | observable | RMS rel. error before | after | implausible before | after |", "| --- | --- | --- | --- | --- | --- |"]
         for r in t["per_rig"]:
-            lines.append(f"| {r['rig']} | {r['observable']} | {100 * r['rms_relative_error_before']:.1f} % | "
-                         f"{100 * r['rms_relative_error_after']:.1f} % | {r['implausible_before']} | {r['implausible_after']} |")
-        lines.append(f"| overall | | {100 * t['overall_before']:.1f} % | {100 * t['overall_after']:.1f} % | | |")
+            lines.append(f"| {r['rig']} | {r['observable']} | {_pct(r['rms_relative_error_before'])} | "
+                         f"{_pct(r['rms_relative_error_after'])} | {r['implausible_before']} | {r['implausible_after']} |")
+        lines.append(f"| overall | | {_pct(t['overall_before'])} | {_pct(t['overall_after'])} | | |")
     lines += ["", *[f"![]({Path(f).name})" for f in out.get("figures", [])]]
     return "\n".join(lines) + "\n"
 

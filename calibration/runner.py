@@ -1,7 +1,10 @@
 """The runner: any set of rig runs, in parallel, cached, resumable, returned as typed observations.
 
 Every run is pure (rig setup, parameters, seed -> the same numbers), so a finished run is stored under a
-content address: the SHA-256 of (rig, setup, params, seed, package version, user effect modules). The runner
+content address: the SHA-256 of (rig, setup, params, seed, package version, the source of the code that
+computes a run -- beans/ and rigs/ -- and PyBullet's version, and the content of any user effect module). A cache
+made by other code, or before an effect file was edited, is never served. Each entry carries the SHA-256 of its
+own payload and the run it answers: an edited or truncated entry, or one of another run, is recomputed. The runner
 first looks up every run in the cache and computes only the missing ones, in worker processes (joblib, ``jobs``)
 or on a dask.distributed cluster (``scheduler``). Each finished run is written to the cache atomically
 (temporary file, then rename) and appended to the results CSV as it arrives; when the batch ends the CSV is
@@ -15,9 +18,11 @@ runs happen.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +31,7 @@ from typing import Callable, Iterable, Iterator
 from beans import ContactParams
 from beans.atomic import write_atomically
 from beans.effects import REGISTRY
+from calibration.errors import InputError
 from rigs import RIGS, Observation, Rig
 from rigs.contract import package_version
 
@@ -60,9 +66,38 @@ class RunSpec:
 
     def key(self, version: str | None = None) -> str:
         payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
-                              "version": version or package_version(), "effect_modules": list(self.effect_modules)},
+                              "version": version or package_version(), "code": code_fingerprint(),
+                              "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
                              sort_keys=True, default=str)
         return hashlib.sha256(payload.encode()).hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
+    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
+    be shown without running them)."""
+    import beans
+    import pybullet
+    import rigs
+    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
+    for package in (beans, rigs):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root.parent)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def file_digest(path: str) -> str:
+    """SHA-256 of a user effect module's content (an edited file makes new runs)."""
+    stat = Path(path).stat()
+    return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
@@ -82,28 +117,56 @@ def execute(spec: RunSpec) -> Observation:
     return rig.run(ContactParams.from_dict(spec.params), seed=spec.seed)
 
 
+def _payload_digest(observation: dict) -> str:
+    return hashlib.sha256(json.dumps(observation, sort_keys=True).encode()).hexdigest()
+
+
 class RunCache:
-    """Finished runs as JSON files named by their content address."""
+    """Finished runs as JSON files named by their content address, each with a checksum of its payload."""
 
     def __init__(self, directory: str | Path):
         self.directory = Path(directory)
+        self.rejected = 0  # entries found but not trusted (edited, truncated, of another run): recomputed
 
     def _path(self, key: str) -> Path:
         return self.directory / key[:2] / f"{key}.json"
 
-    def get(self, key: str) -> Observation | None:
+    def get(self, key: str, spec: RunSpec | None = None) -> Observation | None:
+        """The stored run, or None when there is none or it cannot be trusted (then it is recomputed)."""
         path = self._path(key)
         if not path.is_file():
             return None
         try:
-            return Observation(**json.loads(path.read_text()))
-        except (OSError, json.JSONDecodeError, TypeError):
-            return None  # unreadable entry: recompute rather than trust it
+            entry = json.loads(path.read_text())
+            obs = entry["observation"]
+            if entry.get("sha256") != _payload_digest(obs):
+                raise ValueError("checksum")
+            observation = Observation(**obs)
+            _check_observation(observation, spec)
+            return observation
+        except (OSError, ValueError, TypeError, KeyError):
+            self.rejected += 1
+            return None
 
     def put(self, key: str, observation: Observation) -> None:
         path = self._path(key)
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomically(path, json.dumps(observation.as_dict()))
+        obs = observation.as_dict()
+        write_atomically(path, json.dumps({"key": key, "sha256": _payload_digest(obs), "observation": obs}))
+
+
+def _check_observation(o: Observation, spec: RunSpec | None) -> None:
+    """ValueError unless ``o`` is a well-formed observation of ``spec`` (status, finite values of the rig's
+    observables when ok, the spec's rig, seed, params and setup)."""
+    if o.status not in ("ok", "failed") or not isinstance(o.values, dict) or not isinstance(o.metadata, dict):
+        raise ValueError("shape")
+    if o.ok:
+        names = RIGS[o.rig].observables
+        if set(o.values) != set(names) or not all(isinstance(o.values[n], (int, float)) and math.isfinite(o.values[n])
+                                                  for n in names):
+            raise ValueError("values")
+    if spec is not None and (o.rig, o.seed, o.params, o.setup) != (spec.rig, spec.seed, spec.params, spec.setup):
+        raise ValueError("another run")
 
 
 def flatten_setup(setup: dict, prefix: str = "") -> dict:
@@ -218,7 +281,7 @@ class Runner:
         observables = RIGS[specs[0].rig].observables
         version = package_version()
         keys = [s.key(version) for s in specs]
-        observations: list[Observation | None] = [self.cache.get(k) for k in keys]
+        observations: list[Observation | None] = [self.cache.get(k, s) for k, s in zip(keys, specs)]
         pending = [(i, s) for i, s in enumerate(specs) if observations[i] is None]
         cached = len(specs) - len(pending)
 
@@ -235,8 +298,12 @@ class Runner:
             from tqdm import tqdm
             bar = tqdm(total=len(specs), initial=cached, disable=not self.progress, unit="run",
                        desc=label or f"{specs[0].rig} runs", dynamic_ncols=True)
-            results = (_dask_results(pending, self.scheduler) if self.scheduler
-                       else _local_results(pending, self.jobs or os.cpu_count() or 1))
+            if not pending:
+                results = iter(())  # everything cached: no workers, no cluster to reach
+            elif self.scheduler:
+                results = _dask_results(pending, self.scheduler)
+            else:
+                results = _local_results(pending, self.jobs or os.cpu_count() or 1)
             for i, obs in results:
                 self.cache.put(keys[i], obs)
                 observations[i] = obs
@@ -264,7 +331,7 @@ def _indexed_execute(i: int, spec: RunSpec) -> tuple[int, Observation]:
 
 
 def _local_results(pending: list[tuple[int, RunSpec]], jobs: int) -> Iterator[tuple[int, Observation]]:
-    if jobs == 1:
+    if jobs == 1 or len(pending) == 1:  # one run: no worker process to start
         for i, spec in pending:
             yield i, execute(spec)
         return
@@ -276,7 +343,13 @@ def _local_results(pending: list[tuple[int, RunSpec]], jobs: int) -> Iterator[tu
 
 def _dask_results(pending: list[tuple[int, RunSpec]], scheduler: str) -> Iterator[tuple[int, Observation]]:
     from distributed import Client, as_completed
-    with Client(scheduler, timeout="30s") as client:
+    try:
+        client = Client(scheduler, timeout="30s")
+    except (OSError, ValueError, TypeError) as exc:
+        raise InputError(f"scheduler {scheduler!r}: cannot reach a dask.distributed scheduler there "
+                         f"({type(exc).__name__}: {exc}); start one with `dask scheduler` and give its "
+                         "tcp://HOST:PORT") from None
+    with client:
         futures = client.map(_indexed_execute, [i for i, _ in pending], [s for _, s in pending], pure=False)
         for future in as_completed(futures):
             yield future.result()

@@ -7,6 +7,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from beans import random_orientation
+from rigs.contract import SimulationFailure
+
+ATTEMPTS_PER_WINDOW = 200   # failed placements before the sampling window moves up half a bounding radius
+EMPTY_WINDOW_MOVES = 12     # window moves without a placement (6 radii: far above the charge) before giving up
 
 
 def rotation_matrix(q) -> np.ndarray:
@@ -21,7 +25,11 @@ def fill_cylinder(model, rng, n_beans: int, diameter_mm: float) -> list[tuple[np
     """Non-overlapping (centre m, quaternion xyzw) pairs of ``n_beans`` clumps inside a vertical cylinder of
     inner diameter ``diameter_mm`` standing on z = 0, bottom up: random sequential addition (seeded positions and
     orientations, each accepted only if none of its spheres overlaps another bean's or the wall), with a sampling
-    window that moves up as each height fills."""
+    window that moves up as each height fills.
+
+    Raises SimulationFailure when no bean can be placed in ``EMPTY_WINDOW_MOVES`` window moves in a row (the
+    window is then far above every bean placed, in empty tube): the bean does not fit the tube in practice.
+    """
     radius = diameter_mm * 5e-4
     bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))
     placed_spheres = np.zeros((0, 3))
@@ -29,7 +37,7 @@ def fill_cylinder(model, rng, n_beans: int, diameter_mm: float) -> list[tuple[np
     out = []
     tree = None
     z_floor = bound
-    layer_attempts = 0
+    layer_attempts = empty_moves = 0
     while len(out) < n_beans:
         q = random_orientation(rng)
         rot = rotation_matrix(q)
@@ -62,12 +70,19 @@ def fill_cylinder(model, rng, n_beans: int, diameter_mm: float) -> list[tuple[np
                 near = placed_spheres[:, 2] > z_floor - 2 * bound
                 near_idx = np.flatnonzero(near)
                 tree = (cKDTree(placed_spheres[near_idx]), near_idx)
-                layer_attempts = 0
+                layer_attempts = empty_moves = 0
             else:
                 layer_attempts += 1
-        if layer_attempts > 200:  # this height is full: move the sampling window up
+        if layer_attempts > ATTEMPTS_PER_WINDOW:  # this height is full: move the sampling window up
             z_floor += 0.5 * bound
             layer_attempts = 0
+            empty_moves += 1
+            if empty_moves > EMPTY_WINDOW_MOVES:
+                raise SimulationFailure(
+                    f"the packing failed: no bean could be placed inside the {diameter_mm:g} mm tube in "
+                    f"{EMPTY_WINDOW_MOVES * ATTEMPTS_PER_WINDOW} random positions and orientations in empty tube "
+                    f"(after {len(out)} of {n_beans} beans); the bean (bounding sphere {2e3 * bound:.1f} mm) does not "
+                    "fit: widen the tube or use a smaller bean")
             if len(placed_radii):
                 near_idx = np.flatnonzero(placed_spheres[:, 2] > z_floor - 2 * bound)
                 tree = (cKDTree(placed_spheres[near_idx]), near_idx) if len(near_idx) else None

@@ -49,6 +49,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("beancal: interrupted (finished runs are in the cache; rerun to resume)", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`beancal ... | head`): nothing more to say, to anyone
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python flushes stdout at exit: let that go nowhere
+        return 141
     except Exception as exc:  # noqa: BLE001 -- the boundary: anything else is a failure, said in one line
         if os.environ.get("BEANCAL_DEBUG"):
             traceback.print_exc()

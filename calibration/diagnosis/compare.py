@@ -55,9 +55,23 @@ class ModelCheck:
         return {"per_rig": rows, "overall_before": before["rms_relative_error"],
                 "overall_after": after["rms_relative_error"]}
 
+    def notes(self) -> list[str]:
+        """Why some numbers are missing (null in JSON): single replicates, failed runs."""
+        out = []
+        if any(r["measured_n"] < 2 for r in self.base.records):
+            out.append("a condition with one measured replicate has no measured CI or standard error (null): its "
+                       "implausibility counts the simulation's scatter only, a lower bound on the misfit")
+        for label, comp in self.comparisons().items():
+            failed = [r for r in comp.records if r["simulated_n"] == 0]
+            if failed:
+                reasons = sorted({x for r in failed for x in r["failure_reasons"]})
+                out.append(f"{label}: every run failed at {len(failed)} of {len(comp.records)} conditions, so their "
+                           f"simulated values are missing (null); reasons: {'; '.join(reasons)[:300]}")
+        return out
+
     def to_dict(self) -> dict:
         out = {"measurements": self.measurements, "params": self.params, "repeats": self.repeats,
-               "version": self.version, **self.base.as_dict()}
+               "version": self.version, **self.base.as_dict(), "notes": self.notes()}
         if self.with_effect is not None:
             out["with_effect"] = {"effect": self.effect, "how": self.how, "params": self.effect_params,
                                   **self.with_effect.as_dict()}
