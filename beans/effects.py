@@ -28,6 +28,13 @@ class EffectParameter:
     default: float
     help: str
 
+    def __post_init__(self):
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (self.low, self.high, self.default)):
+            raise ValueError(f"effect parameter ({self.help!r}): low, high and default must be finite numbers")
+        if not self.low <= self.default <= self.high:
+            raise ValueError(f"effect parameter ({self.help!r}): needs low <= default <= high, got "
+                             f"{self.low} <= {self.default} <= {self.high}")
+
 
 class Effect:
     """Base class. Subclasses set the ClassVars and implement ``before_step(world)``."""
@@ -227,6 +234,9 @@ class LoadDependentFriction(Effect):
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction)
 
 
+BUILTIN_NAMES = frozenset(cls.name for cls in BUILTIN_EFFECTS)
+
+
 class EffectRegistry:
     """Effect classes by name: the built-ins plus those loaded from user modules."""
 
@@ -258,6 +268,9 @@ class EffectRegistry:
             if isinstance(obj, type) and issubclass(obj, Effect) and obj is not Effect and obj.name:
                 if not obj.parameters or obj.strength not in obj.parameters:
                     raise ValueError(f"effect {obj.name!r} in {path.name}: needs parameters and a strength parameter")
+                if obj.name in BUILTIN_NAMES:
+                    raise ValueError(f"effect {obj.name!r} in {path.name}: a built-in effect has that name; give "
+                                     "yours another (built-ins: " + ", ".join(sorted(BUILTIN_NAMES)) + ")")
                 self._classes[obj.name] = obj
                 found.append(obj.name)
         if not found:

@@ -37,6 +37,7 @@ from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repea
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 FACTOR_NAMES = ("A", "B", "C")
 CCD_SEED0 = 100      # CCD runs use seeds 100, 101, ... (one each); ascent uses 0..; verification 1000..
+CCD_RETRIES = 2      # a failed CCD run is rerun with seed 200 + run, then 300 + run
 VERIFY_SEED0 = 1000
 OBSERVABLE = "repose_deg"
 TARGET_TOLERANCE_DEG = 0.25  # a quarter degree, below the bench's own repeatability of the angle
@@ -173,7 +174,7 @@ def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, prese
         ccd={"center": centre.tolist(), "step": step.tolist(), "alpha": design["alpha"],
              "bounds": design["bounds"].tolist(),
              "runs": [{"run": i + 1, "coded": coded[i].tolist(), "params": dict(zip(FACTORS, natural[i].tolist())),
-                       "seed": CCD_SEED0 + i, "angle_deg": values[i][0] if values[i] else None,
+                       "seed": design["seeds"][i], "angle_deg": values[i][0] if values[i] else None,
                        "delta_pct": delta_pct(values[i][0], measured) if values[i] else None}
                       for i in range(len(natural))]},
         fits={name: {"coefficients": f["model"].coef_, "coefficients_coded": f["model"].coef_coded_,
@@ -220,15 +221,29 @@ def _ccd(rig, base, centre, step, center_points, best, measured, run) -> dict:
             f"the CCD around step {best['step']} leaves the physical range (restitution in (0, 1], frictions >= 0): "
             f"{natural.min(axis=0).round(4).tolist()} - {natural.max(axis=0).round(4).tolist()}; choose a path away "
             "from the bounds")
-    runs = run(_specs(rig, base, natural, [[CCD_SEED0 + i] for i in range(len(natural))]), "ccd")
+    seeds = [CCD_SEED0 + i for i in range(len(natural))]
+    runs = run(_specs(rig, base, natural, [[s] for s in seeds]), "ccd")
     values = [runs.values(i, OBSERVABLE) for i in range(len(natural))]
+    failures = runs.failures()
+    # A failed run leaves a hole in the design, and holes can make terms inestimable (both axial runs of a factor
+    # gone: its square is aliased). Each failed point is run again with a fresh seed, twice at most; the failure
+    # stays on record.
+    for attempt in range(1, CCD_RETRIES + 1):
+        missing = [i for i, v in enumerate(values) if not v]
+        if not missing:
+            break
+        retry_seeds = [CCD_SEED0 + 100 * attempt + i for i in missing]
+        retry = run(_specs(rig, base, natural[missing], [[s] for s in retry_seeds]), f"ccd-retry{attempt}")
+        for j, i in enumerate(missing):
+            values[i], seeds[i] = retry.values(j, OBSERVABLE), retry_seeds[j]
+        failures += [{**f, "point": missing[f["point"]]} for f in retry.failures()]
     ok = [i for i, v in enumerate(values) if v]
     if len(ok) <= 10:
         raise CalibrationFailure(f"only {len(ok)} of {len(natural)} CCD runs succeeded; a quadratic in 3 factors "
                                  "needs > 10")
     alpha = float(np.abs(coded).max())
-    return {"coded": coded, "natural": natural, "values": values, "ok": ok, "alpha": alpha,
-            "bounds": np.column_stack([centre - alpha * step, centre + alpha * step]), "failures": runs.failures()}
+    return {"coded": coded, "natural": natural, "values": values, "ok": ok, "alpha": alpha, "seeds": seeds,
+            "bounds": np.column_stack([centre - alpha * step, centre + alpha * step]), "failures": failures}
 
 
 def _ascent_rivals(design, ascent, best, measured, ascent_repeats, notes) -> None:
@@ -257,8 +272,12 @@ def _surfaces(design, centre, step, measured, preset, notes) -> dict:
     delta = np.array([delta_pct(t, measured) for t in theta])
     fits = {}
     for name, y in (("delta_pct", delta), ("angle_deg", theta)):
+        try:
+            table = anova(X, y, center=centre, step=step, factor_names=list(FACTOR_NAMES))
+        except ValueError as exc:  # runs that failed even when repeated left the design unable to fit the terms
+            raise CalibrationFailure(f"the CCD's successful runs ({len(X)} of {len(design['natural'])}) cannot fit "
+                                     f"the {name} surface: {exc}") from None
         model = QuadraticRSM(factor_names=list(FACTOR_NAMES), coded_center=centre, coded_step=step).fit(X, y)
-        table = anova(X, y, center=centre, step=step, factor_names=list(FACTOR_NAMES))
         fits[name] = {"model": model, "anova": table}
         model_row = table.rows["model"]
         if model_row["p"] is not None and model_row["p"] > 0.05:

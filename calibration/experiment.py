@@ -1,6 +1,7 @@
 """Experiment files: the bench measurements a calibration targets (TOML, same schema as assets/paper.toml)."""
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -60,10 +61,13 @@ class Experiment:
             raise InputError(f"{self.source}: key {dotted!r} has an unusable value {node!r}")
         return node
 
-    def number(self, dotted: str) -> float:
+    def number(self, dotted: str, *, positive: bool = False) -> float:
+        """A finite number by dotted path (> 0 with ``positive``: a measured height, angle or distance)."""
         value = self.require(dotted)
-        if not isinstance(value, (int, float)):
-            raise InputError(f"{self.source}: key {dotted!r} = {value!r}: must be a number")
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"{self.source}: key {dotted!r} = {value!r}: must be a finite number")
+        if positive and value <= 0:
+            raise InputError(f"{self.source}: key {dotted!r} = {value!r}: must be > 0 (a measured value)")
         return float(value)
 
     def check(self, keys) -> None:

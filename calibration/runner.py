@@ -91,7 +91,10 @@ def code_fingerprint() -> str:
 
 def file_digest(path: str) -> str:
     """SHA-256 of a user effect module's content (an edited file makes new runs)."""
-    stat = Path(path).stat()
+    try:
+        stat = Path(path).stat()
+    except FileNotFoundError:  # loaded earlier in this process, deleted since: its content is unknown now
+        return "missing"
     return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
 
 

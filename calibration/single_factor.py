@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from beans import ContactPair, ContactParams
-from calibration.errors import CalibrationFailure
+from calibration.errors import CalibrationFailure, InputError
 from calibration.experiment import Experiment
 from calibration.paper import paper_data
 from calibration.runner import Runner, grid_specs
@@ -151,7 +151,13 @@ def paper_steps(experiment: Experiment, steps_override: dict | None = None,
     order. Reads (and so checks) every bench value the steps need before any run starts."""
     ref = paper_data()["reference"]["bean_steel"]
     cal = experiment.calibration_settings("bean_steel")
-    number = experiment.number
+    unknown = sorted(set(cal) - set(ref))
+    if unknown:
+        raise InputError(f"{experiment.source}: [calibration.bean_steel.{unknown[0]}] is not a parameter; allowed: "
+                         f"{', '.join(ref)}")
+
+    def number(key):
+        return experiment.number(key, positive=True)
     specs = [
         ("bean_steel.restitution", "drop", "rebound_mm", number("bench.drop.rebound_mm"),
          {"drop_height_mm": number("bench.drop.drop_height_mm")}),
@@ -162,15 +168,38 @@ def paper_steps(experiment: Experiment, steps_override: dict | None = None,
     out = []
     for key, rig, observable, measured, setup in specs:
         name = key.split(".")[1]
-        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **cal.get(name, {}),
+        where = f"{experiment.source}: [calibration.bean_steel.{name}]"
+        given = cal.get(name, {})
+        if not isinstance(given, dict) or set(given) - {"range", "levels", "repeats"}:
+            bad = sorted(set(given) - {"range", "levels", "repeats"}) if isinstance(given, dict) else [repr(given)]
+            raise InputError(f"{where}: unknown key {bad[0]}; allowed: range, levels, repeats")
+        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **given,
              **(steps_override or {}).get(key, {})}
-        low, high = float(r.get("low", r["range"][0])), float(r.get("high", r["range"][1]))
+        low, high, levels, repeats = _step_settings(r, where, key)
         out.append(StepDefinition(
             param=key, rig=rig, observable=observable, measured=measured, low=low, high=high,
-            levels=int(r["levels"]), repeats=int(r["repeats"]),
-            setup={**setup, **(rig_overrides or {}).get(rig, {})},
+            levels=levels, repeats=repeats, setup={**setup, **(rig_overrides or {}).get(rig, {})},
             paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")}))
     return out
+
+
+def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, int]:
+    """(low, high, levels, repeats) of a step, checked: a quadratic needs 3 levels; the range lies where the
+    parameter is physical (restitution in (0, 1], frictions >= 0)."""
+    rng = r["range"]
+    if not (isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            and math.isfinite(v) for v in rng)):
+        raise InputError(f"{where}: range = {rng!r}: must be [low, high], two numbers")
+    low, high = float(r.get("low", rng[0])), float(r.get("high", rng[1]))
+    for name, value, minimum in (("levels", r["levels"], 3), ("repeats", r["repeats"], 1)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise InputError(f"{where}: {name} = {value!r}: must be an integer >= {minimum}"
+                             + (" (a quadratic curve needs three levels)" if name == "levels" else ""))
+    lowest = 0.0
+    if not (low < high and low >= lowest and (not key.endswith("restitution") or (low > 0 and high <= 1))):
+        allowed = "0 < low < high <= 1" if key.endswith("restitution") else "0 <= low < high"
+        raise InputError(f"{where}: range = [{low:g}, {high:g}]: must satisfy {allowed}")
+    return low, high, int(r["levels"]), int(r["repeats"])
 
 
 def calibrate_steel(experiment: Experiment, runner: Runner, *, out_dir=None, rig_overrides: dict | None = None,

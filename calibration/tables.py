@@ -1,24 +1,49 @@
-"""The one reader of the CSV files users write (measurements, conditions, design tables)."""
+"""The one reader of the CSV files users write (measurements, conditions, design tables), as spreadsheets write
+them: a UTF-8 byte-order mark is skipped, and a header without commas but with semicolons or tabs sets the
+delimiter (with semicolons, a decimal comma in a number, 1,5, reads as 1.5: unambiguous there)."""
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 from calibration.errors import InputError
+
+_DECIMAL_COMMA = re.compile(r"^\s*[-+]?\d+,\d+(?:[eE][-+]?\d+)?\s*$")
+
+
+def _delimiter(header_line: str) -> str:
+    if "," in header_line:
+        return ","
+    for d in (";", "\t"):
+        if d in header_line:
+            return d
+    return ","
 
 
 def read_csv(path: str | Path, what: str) -> tuple[list[str], list[tuple[int, dict]]]:
     """(header, [(line number, row), ...]) of a CSV with a header row; blank lines and lines starting with # are
     left out, and each row keeps its line number in the file, so that an error can point at it. InputError
-    names ``what`` and the file when it does not exist."""
+    names ``what`` and the file when it does not exist or cannot be read as text."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{what} {str(path)!r}: no such file")
-    with open(path, newline="", encoding="utf-8") as fh:
-        numbered = [(n, line) for n, line in enumerate(fh, start=1)
-                    if line.strip() and not line.lstrip().startswith("#")]
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            numbered = [(n, line) for n, line in enumerate(fh, start=1)
+                        if line.strip() and not line.lstrip().startswith("#")]
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} {str(path)!r}: not UTF-8 text ({exc.reason} at byte {exc.start}); save it as "
+                         "CSV UTF-8") from None
     if not numbered:
         return [], []
-    reader = csv.DictReader(line for _, line in numbered)
-    header = list(reader.fieldnames or [])
-    return header, [(numbered[i][0], row) for i, row in enumerate(reader, start=1)]
+    delimiter = _delimiter(numbered[0][1])
+    reader = csv.DictReader((line for _, line in numbered), delimiter=delimiter)
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    rows = []
+    for i, row in enumerate(reader, start=1):
+        values = [v for v in row.values()]
+        if delimiter == ";":
+            values = [v.replace(",", ".") if isinstance(v, str) and _DECIMAL_COMMA.match(v) else v for v in values]
+        rows.append((numbered[i][0], dict(zip(header, values))))
+    return header, rows

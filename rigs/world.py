@@ -150,9 +150,14 @@ class World:
         self.steel_restitution = coefficients.steel_restitution
 
     def step(self) -> None:
-        """One engine step, effects first."""
+        """One engine step, effects first. An effect that raises fails the run (with its name and the error)
+        instead of ending the whole command: a user's effect is code the rig cannot vouch for."""
         for effect in self.effects:
-            effect.before_step(self)
+            try:
+                effect.before_step(self)
+            except Exception as exc:  # noqa: BLE001 -- reported as the run's failure reason
+                from rigs.contract import SimulationFailure
+                raise SimulationFailure(f"effect {effect.name!r} raised {type(exc).__name__}: {exc}") from exc
         self.client.stepSimulation()
 
     def bean_states(self, bounds_min_m, bounds_max_m, max_speed_m_s: float = 20.0):

@@ -56,7 +56,9 @@ def anova(X, y, *, center=None, step=None, factor_names=None) -> AnovaTable:
 
     center, step : the coding used for the partial SS (default: midpoint and half-range of X). Only the
         centre changes the main effects' rows; the step does not change any SS.
-    Raises ValueError when there are too few runs for the model (N must exceed the 1 + 2k + k(k-1)/2 terms).
+    Raises ValueError when there are too few runs for the model (N must exceed the 1 + 2k + k(k-1)/2 terms) or
+    when the design cannot estimate every term (aliased terms, named, as Design-Expert refuses them: a constant
+    factor, one factor a multiple of another, too few distinct points).
     """
     X, y = np.asarray(X, float), np.asarray(y, float)
     if X.ndim != 2 or y.shape != (len(X),):
@@ -72,6 +74,12 @@ def anova(X, y, *, center=None, step=None, factor_names=None) -> AnovaTable:
     coded = (X - center) / step
     M = np.column_stack([np.ones(n), PolynomialFeatures(2, include_bias=False).fit_transform(coded)])
     names = term_names(k, factor_names)
+    aliased = aliased_terms(M, ["intercept"] + names)
+    if aliased:
+        raise ValueError(f"the design cannot estimate every term of the quadratic model: {', '.join(aliased)} "
+                         f"{'is' if len(aliased) == 1 else 'are'} aliased with earlier terms (a constant factor, one "
+                         "factor a multiple of another, or too few distinct points); drop or vary the factors "
+                         "involved")
     sse, _ = _sse(M, y)
     sst = float(((y - y.mean()) ** 2).sum())
     df_res = n - p
@@ -107,10 +115,11 @@ def anova(X, y, *, center=None, step=None, factor_names=None) -> AnovaTable:
     table.rows["total"] = {"ss": sst, "df": int(n - 1), "ms": None, "f": None, "p": None}
     table.r2 = 1 - sse / sst
     table.r2_adj = 1 - mse / (sst / (n - 1))
-    H = M @ np.linalg.pinv(M.T @ M) @ M.T
-    fitted = H @ y
+    # Leverages from a thin QR (N x p), not the N x N hat matrix: 100k runs need 8 MB, not 75 GB.
+    Q, _ = np.linalg.qr(M)
+    fitted = Q @ (Q.T @ y)
     resid = y - fitted
-    h = np.clip(np.diag(H), None, 1 - 1e-12)
+    h = np.clip((Q ** 2).sum(axis=1), None, 1 - 1e-12)
     table.press = float(((resid / (1 - h)) ** 2).sum())
     table.r2_pred = 1 - table.press / sst
     table.cv_pct = 100 * np.sqrt(mse) / float(np.mean(y))
@@ -132,3 +141,18 @@ def repeats_for_significance(f_model: float, df_model: int, df_resid: int, level
         return None
     f_crit = float(stats.f.ppf(1.0 - level, df_model, df_resid))
     return max(2, math.ceil((f_crit - 1.0) / (f_model - 1.0)))
+
+
+def aliased_terms(M: np.ndarray, names: list[str], tol: float = 1e-9) -> list[str]:
+    """Columns of the model matrix M (N, p) that are linear combinations of the columns before them, by name:
+    taken in model order, a term that does not raise the rank cannot be estimated apart from the others."""
+    out, rank = [], 0
+    scale = np.linalg.norm(M, axis=0)
+    scale[scale == 0] = 1.0
+    Ms = M / scale
+    for j in range(M.shape[1]):
+        r = np.linalg.matrix_rank(Ms[:, : j + 1], tol=tol * max(1, np.sqrt(len(M))))
+        if r == rank:
+            out.append(names[j])
+        rank = r
+    return out

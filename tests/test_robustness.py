@@ -94,3 +94,140 @@ def test_no_cluster_is_reached_when_every_run_is_cached_and_a_bad_one_is_bad_inp
     assert main(["run", "drop", "--repeats", "1", "--scheduler", "notaurl", "--cache", str(tmp_path / "c2"),
                  "--no-progress"]) == 2
     assert "scheduler 'notaurl': cannot reach a dask.distributed scheduler" in capsys.readouterr().err
+
+
+# -- item 3: rsm fit refuses what it cannot estimate, and scales -------------------------------------------------
+def _table(tmp_path, X, y):
+    path = tmp_path / "design.csv"
+    path.write_text("A,B,C,y\n" + "".join(f"{a},{b},{c},{v}\n" for (a, b, c), v in zip(X, y)))
+    return path
+
+
+@pytest.mark.parametrize("make,needle", [
+    (lambda X: np.column_stack([X[:, 0], 2 * X[:, 0], X[:, 2]]), "B, AB, B2, BC are aliased"),
+    (lambda X: np.column_stack([X[:, 0], X[:, 1], np.full(len(X), 0.3)]), "C, AC, BC, C2 are aliased"),
+    (lambda X: np.repeat(X[:1], len(X), axis=0), "A, B, C, A2, AB, AC, B2, BC, C2 are aliased"),
+])
+def test_rsm_fit_names_aliased_terms_and_exits_2(tmp_path, capsys, make, needle):
+    from rsm import central_composite
+    X = central_composite(3, center_points=9)
+    y = 1 + X[:, 0] + np.random.default_rng(0).normal(0, 0.1, len(X))
+    path = _table(tmp_path, make(X), y)
+    assert main(["rsm", "fit", str(path), "--factors", "A,B,C", "--response", "y"]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_anova_of_many_runs_needs_no_n_by_n_matrix():
+    """60 000 runs: the hat matrix would be 28.8 GB; leverages from a thin QR need 5 MB."""
+    from rsm import anova
+    rng = np.random.default_rng(1)
+    X = rng.random((60_000, 3))
+    table = anova(X, X.sum(axis=1) + rng.normal(0, 0.1, len(X)))
+    # y = sum(x) + N(0, 0.1): R² = var(sum x) / (var(sum x) + 0.01) = 0.25 / 0.26 (x ~ U(0, 1), var 1/12 each).
+    assert table.r2 == pytest.approx(0.25 / 0.26, abs=0.005) and table.r2_pred == pytest.approx(table.r2, abs=1e-3)
+
+
+# -- item 8: the experiment file is checked whole before any run -------------------------------------------------
+@pytest.mark.parametrize("edit,needle", [
+    ('rebound_mm = nan', "'bench.drop.rebound_mm' = nan: must be a finite number"),
+    ('rebound_mm = 0', "'bench.drop.rebound_mm' = 0: must be > 0"),
+    ('rebound_mm = [71.0]', "'bench.drop.rebound_mm' = [71.0]: must be a finite number"),
+    ('[calibration.bean_steel.restitution]\nlevels = 2', "levels = 2: must be an integer >= 3"),
+    ('[calibration.bean_steel.restitution]\nlevls = 5', "unknown key levls"),
+    ('[calibration.bean_steel.restitutoin]\nlevels = 5', "restitutoin] is not a parameter"),
+    ('[calibration.bean_steel.restitution]\nrange = 5', "range = 5: must be [low, high]"),
+    ('[calibration.bean_steel.restitution]\nrange = [0.6, 1.2]', "must satisfy 0 < low < high <= 1"),
+])
+def test_calibrate_steel_rejects_a_bad_experiment_before_any_run(tmp_path, capsys, edit, needle, monkeypatch):
+    import calibration.single_factor as sf
+    base = ("[bench.drop]\ndrop_height_mm = 360\nrebound_mm = 71.0\n[bench.slide]\nslide_angle_deg = 24.15\n"
+            "[bench.roll]\nincline_deg = 30\nrelease_mm = 50\nroll_distance_mm = 237.2\n")
+    text = base.replace("rebound_mm = 71.0", edit) if edit.startswith("rebound_mm") else base + edit + "\n"
+    exp = tmp_path / "exp.toml"
+    exp.write_text(text)
+    monkeypatch.setattr(sf, "calibrate_steel", lambda *a, **k: pytest.fail("runs started on a bad experiment"))
+    assert main(["calibrate", "steel", str(exp), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert needle in capsys.readouterr().err
+
+
+# -- item 9: outputs that cannot be written are bad input, said before computing -----------------------------------
+def test_unwritable_outputs_exit_2_before_computing(tmp_path, capsys):
+    a_file = tmp_path / "plain.txt"
+    a_file.write_text("x")
+    cases = [
+        (["calibrate", "steel", "--out", str(a_file)], "--out"),
+        (["run", "drop", "--cache", str(a_file)], "--cache"),
+        (["repose-image", str(a_file), "--annotate", str(tmp_path / "out.txt")], "must end in .png"),
+        (["sweep", "drop", "--out", str(a_file / "x.csv")], "--out"),
+    ]
+    for args, needle in cases:
+        assert main([*args, "--no-progress"] if args[0] in ("calibrate", "run", "sweep") else args) == 2, args
+        err = capsys.readouterr().err
+        assert needle in err and "Traceback" not in err, (args, err)
+
+
+# -- item 10: a rig-specific --set on mixed measurements applies where the rig has the key -------------------------
+def test_rig_specific_set_on_mixed_measurements(tmp_path):
+    from calibration.diagnosis.measurements import Condition, build_rig
+    from calibration.setups import parse_setup_overrides
+    overrides = parse_setup_overrides(["drop_height_mm=200", "time_step_s=2.5e-4"])
+    drop = build_rig(Condition("drop", ()), overrides)
+    roll = build_rig(Condition("roll", (("release_mm", 25.0),)), overrides)  # a TypeError from RollRig before
+    assert drop.drop_height_mm == 200.0 and roll.release_mm == 25.0 and roll.time_step_s == 2.5e-4
+    with pytest.raises(ValueError, match="time_step_s"):
+        build_rig(Condition("drop", ()), parse_setup_overrides(["time_step_s=1"]))
+
+
+# -- item 12: user effects are checked, cannot replace a built-in, and fail a run rather than the command ----------
+EFFECT = '''
+from beans.effects import Effect, EffectParameter
+
+class Mine(Effect):
+    name = "{name}"
+    summary = explanation = reference = "test"
+    strength = "k"
+    parameters = {{"k": EffectParameter("1", {low}, {high}, {default}, "strength")}}
+
+    def before_step(self, world):
+        {body}
+'''
+
+
+@pytest.mark.parametrize("fields,needle", [
+    (dict(name="mine", low=0.0, high=1.0, default=2.0, body="pass"), "needs low <= default <= high"),
+    (dict(name="mine", low=1.0, high=0.0, default=0.5, body="pass"), "needs low <= default <= high"),
+    (dict(name="air_drag", low=0.0, high=1.0, default=0.5, body="pass"), "a built-in effect has that name"),
+])
+def test_bad_user_effects_are_refused(tmp_path, fields, needle):
+    from beans.effects import EffectRegistry
+    module = tmp_path / "mine.py"
+    module.write_text(EFFECT.format(**fields))
+    with pytest.raises(ValueError, match=needle):
+        EffectRegistry().load_module(module)
+
+
+def test_an_effect_that_raises_fails_the_run(tmp_path, monkeypatch):
+    from beans.effects import REGISTRY
+    # The process-wide registry is restored afterwards: later runs must not record (or load) this module.
+    monkeypatch.setattr(REGISTRY, "_classes", dict(REGISTRY._classes))
+    monkeypatch.setattr(REGISTRY, "modules", list(REGISTRY.modules))
+    module = tmp_path / "broken.py"
+    module.write_text(EFFECT.format(name="broken_effect", low=0.0, high=1.0, default=0.5,
+                                    body="raise RuntimeError('my bug')"))
+    REGISTRY.load_module(module)
+    obs = DropRig(bean=SPHERE, drop_height_mm=50.0).run(PARAMS.with_values({"effects.broken_effect.k": 0.5}), seed=0)
+    assert obs.status == "failed" and "effect 'broken_effect' raised RuntimeError: my bug" in obs.reason
+
+
+# -- item 14: CSVs as spreadsheets write them ----------------------------------------------------------------------
+@pytest.mark.parametrize("text", [
+    "\ufeffrig,observable,value,replicate,drop_height_mm\ndrop,rebound_mm,70.5,1,360\n",          # BOM (Excel)
+    "rig;observable;value;replicate;drop_height_mm\ndrop;rebound_mm;70,5;1;360\n",                 # ; and 70,5
+    "rig\tobservable\tvalue\treplicate\tdrop_height_mm\ndrop\trebound_mm\t70.5\t1\t360\n",          # tabs
+])
+def test_measurements_from_a_spreadsheet(tmp_path, text):
+    from calibration.diagnosis import load_measurements
+    path = tmp_path / "m.csv"
+    path.write_text(text, encoding="utf-8")
+    (cond, obs), values = next(iter(load_measurements(path).groups.items()))
+    assert cond.as_dict() == {"drop_height_mm": 360.0} and obs == "rebound_mm" and list(values) == [70.5]

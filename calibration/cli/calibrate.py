@@ -7,8 +7,8 @@ from pathlib import Path
 
 from beans.atomic import write_atomically
 from calibration.bean_bean import PRESETS
-from calibration.cli.common import (add_json_option, add_run_options, input_errors, print_json, runner_from,
-                                    UsageError)
+from calibration.cli.common import (add_json_option, add_run_options, input_errors, output_dir, print_json,
+                                    runner_from, UsageError)
 from calibration.jsonio import dumps
 
 STEEL_KEYS = ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
@@ -88,7 +88,7 @@ def cmd_calibrate_steel(args) -> int:
             effect_values = {f"effects.{name}.{k}": values.get(k, p.default) for k, p in cls.parameters.items()}
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)  # every bench value the steps need, checked before any run
-    out = Path(args.out)
+    out = output_dir(args.out, "--out")
     result = calibrate_steel(experiment, runner, out_dir=out, effect_values=effect_values)
     public = {**result.to_dict(), "figures": steel_figures(result, out)}
     write_atomically(out / "steel-calibration.json", dumps(public))
@@ -136,7 +136,7 @@ def cmd_calibrate_bean(args) -> int:
     with input_errors():
         experiment = Experiment.load(args.experiment)
         experiment.check(("bench.repose.repose_deg",))
-    out = Path(args.out)
+    out = output_dir(args.out, "--out")
     result = calibrate_bean(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides)
     public = {**result.to_dict(), "version": result.version, "figures": bean_figures(result, out),
               "experiment": experiment.source}
@@ -160,7 +160,7 @@ def cmd_reproduce(args) -> int:
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))
-    result = reproduce(experiment, runner, out=Path(args.out), preset=args.preset).to_dict()
+    result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset).to_dict()
     if args.json:
         print_json({"params": result["params"], "verification": result["verification"],
                     "version": result["version"], "report": str(Path(args.out) / "report.md")})

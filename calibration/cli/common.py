@@ -7,7 +7,9 @@ input was accepted is not dressed as bad input: main() reports it as a failure, 
 from __future__ import annotations
 
 import argparse
+import tempfile
 from contextlib import contextmanager
+from pathlib import Path
 
 from calibration.errors import InputError
 from calibration.jsonio import dumps
@@ -55,12 +57,41 @@ def add_json_option(parser: argparse.ArgumentParser, what: str = "the result") -
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON")
 
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
+def output_dir(path, option: str) -> Path:
+    """A folder a command will write into, created and probed with a temporary file now: a command that cannot
+    write its results says so before it computes anything (bad input, exit 2)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"{option} {str(p)!r}: is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=p, prefix=".beancal-probe-"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{option} {str(p)!r}: cannot write there ({exc.strerror or exc})") from None
+    return p
+
+
+def output_file(path, option: str, suffixes: tuple[str, ...]) -> Path:
+    """A file a command will write, checked now: its kind by suffix, and a folder it can be written into."""
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {str(p)!r}: must end in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise UsageError(f"{option} {str(p)!r}: is a folder, not a file")
+    output_dir(p.parent, option)
+    return p
+
+
 def runner_from(args, *, default_jobs: int | None = None) -> Runner:
-    """The Runner the run options describe; a bad --jobs is bad input."""
+    """The Runner the run options describe; a bad --jobs or an unwritable --cache is bad input."""
     jobs = args.jobs if args.jobs is not None else default_jobs
     if jobs is not None and jobs < 1:
         raise UsageError(f"--jobs = {jobs}: must be >= 1")
-    return Runner(args.cache or default_cache_dir(), jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
+    return Runner(output_dir(args.cache or default_cache_dir(), "--cache"), jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
 
 
 def check_positive(option: str, value: int, minimum: int = 1) -> None:

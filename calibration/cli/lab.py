@@ -5,8 +5,8 @@ import argparse
 from pathlib import Path
 
 from beans.atomic import write_atomically
-from calibration.cli.common import (add_json_option, add_run_options, check_positive, input_errors, print_json,
-                                    runner_from)
+from calibration.cli.common import (add_json_option, add_run_options, check_positive, input_errors, output_dir,
+                                    output_file, print_json, runner_from)
 from calibration.jsonio import dumps
 from rigs.contract import package_version
 
@@ -106,6 +106,7 @@ def cmd_fake_lab(args) -> int:
             params = with_effect(params, *parse_effect(args.effect))
         conditions = load_conditions(args.conditions)
         noise = parse_noise(args.noise)
+    output_file(args.out, "--out", (".csv",))
     rows, failed = fake_lab(params, conditions, runner, repeats=args.repeats, noise=noise, seed=args.seed,
                             setup_overrides=overrides)
     write_measurements(rows, args.out)
@@ -124,6 +125,8 @@ def cmd_compare(args) -> int:
         meas = load_measurements(args.measurements)
         params = load_params(args.params)
         effect = parse_effect(args.with_effect) if args.with_effect else None
+    if args.report:
+        output_dir(args.report, "--report")
     check = compare(meas, params, runner, repeats=args.repeats, effect=effect, setup_overrides=overrides)
     out = check.to_dict()
     if args.report:
@@ -149,6 +152,8 @@ def cmd_diagnose(args) -> int:
         meas = load_measurements(args.measurements)
         params = load_params(args.params)
         candidates = [c.strip() for c in args.effects.split(",")] if args.effects else None
+    if args.report:
+        output_dir(args.report, "--report")
     report = diagnose(meas, params, runner, candidates=candidates, repeats=args.repeats, per_axis=args.grid,
                       seed=args.seed, setup_overrides=overrides)
     result = report.to_dict()

@@ -1,7 +1,7 @@
 """`beancal rsm fit`: a quadratic response surface and its ANOVA on any design table."""
 from __future__ import annotations
 
-from calibration.cli.common import add_json_option, input_errors, print_json
+from calibration.cli.common import add_json_option, input_errors, output_dir, print_json
 
 
 def add_parsers(sub) -> None:
@@ -22,6 +22,8 @@ def add_parsers(sub) -> None:
 def cmd_rsm_fit(args) -> int:
     from calibration.report import format_fit
     from calibration.rsm_table import rsm_fit
+    if args.plots:
+        output_dir(args.plots, "--plots")
     with input_errors():
         factors = [f.strip() for f in args.factors.split(",") if f.strip()]
         fit = rsm_fit(args.table, factors, args.response, args.plots)

@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from calibration.cli.common import (add_json_option, add_run_options, check_positive, input_errors, keys_epilog,
-                                    print_json, runner_from, UsageError)
+from calibration.cli.common import (IMAGE_SUFFIXES, add_json_option, add_run_options, check_positive, input_errors,
+                                    keys_epilog, output_file, print_json, runner_from, UsageError)
 from rigs import RIGS
 from rigs.contract import package_version
 
@@ -76,6 +75,10 @@ def cmd_run(args) -> int:
     for option in ("image", "heap"):
         if getattr(args, option) and rig.name != "repose":
             raise UsageError(f"--{option} applies to the repose rig only")
+    if args.image:
+        output_file(args.image, "--image", IMAGE_SUFFIXES)
+    if args.heap:
+        output_file(args.heap, "--heap", (".csv",))
     summary, observations = repeat(rig, params, list(range(args.seed, args.seed + args.repeats)), runner)
     if args.image:
         _save_repose_image(observations, args.image)
@@ -109,6 +112,8 @@ def _save_heap(observations, path) -> None:
 
 def cmd_repose_image(args) -> int:
     from rigs.image import measure_repose_angle, read_image
+    if args.annotate:
+        output_file(args.annotate, "--annotate", IMAGE_SUFFIXES)
     with input_errors():
         result = measure_repose_angle(read_image(args.photo), annotate=args.annotate)
     if args.json:
@@ -133,7 +138,7 @@ def cmd_sweep(args) -> int:
     with input_errors():
         fixed = dict(parse_assignment(a) for a in args.assignments)
         varies = [parse_vary(v) for v in args.vary]
-    out = Path(args.out or f"beancal-sweep-{args.rig}.csv")
+    out = output_file(args.out or f"beancal-sweep-{args.rig}.csv", "--out", (".csv",))
     summary = sweep(args.rig, varies, fixed, runner, repeats=args.repeats, first_seed=args.seed, out_csv=out)
     print_json(summary) if args.json else print(format_sweep(summary, RIGS[args.rig].observables))
     return 0 if summary["failed"] < summary["runs"] else 1
@@ -149,6 +154,8 @@ def cmd_bean(args) -> int:
         if bad:
             raise ValueError(f"unknown key {bad[0]!r} for beancal bean; only bean.* keys are allowed")
         rig, _ = build("drop", assignments)
+    if args.figure:
+        output_file(args.figure, "--figure", IMAGE_SUFFIXES)
     model = build_bean_model(rig.bean)
     report = {"bean": rig.bean.as_dict(), "clump_fit": model.fit.quality(), "mass": model.mass_report(),
               "spheres": {"centres_mm": [list(c) for c in model.fit.clump.centres_mm],
