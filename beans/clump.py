@@ -50,7 +50,10 @@ class SphereClump:
         return len(self.radii_mm)
 
 
-def union_mass_properties(centres: np.ndarray, radii: np.ndarray, spacing_mm: float = 0.05):
+CHECK_CELLS_PER_EXTENT = 200  # voxels along the clump's longest extent, at least (0.05 mm for a 10 mm bean)
+
+
+def union_mass_properties(centres: np.ndarray, radii: np.ndarray, spacing_mm: float | None = None):
     """Volume, centroid and inertia tensor of the union of spheres, each point of space counted once.
 
     Midpoint voxel integration on a regular grid; the error falls as spacing**2 (0.05 mm on a 10 mm bean:
@@ -61,7 +64,9 @@ def union_mass_properties(centres: np.ndarray, radii: np.ndarray, spacing_mm: fl
     ----------
     centres : (N, 3) array, mm
     radii : (N,) array, mm
-    spacing_mm : grid spacing, mm
+    spacing_mm : grid spacing, mm; default 0.05 mm, coarser for clumps over 10 mm long so that the grid has
+        ``CHECK_CELLS_PER_EXTENT`` cells along the longest extent whatever the size (the relative error, which
+        goes as (spacing / size)**2, stays that of a 10 mm bean; the cost stays a 10 mm bean's)
 
     Returns
     -------
@@ -75,6 +80,8 @@ def union_mass_properties(centres: np.ndarray, radii: np.ndarray, spacing_mm: fl
         raise ValueError(f"union_mass_properties: need centres (N, 3) and radii (N,), got {centres.shape}, {radii.shape}")
     lo = (centres - radii[:, None]).min(axis=0)
     hi = (centres + radii[:, None]).max(axis=0)
+    if spacing_mm is None:
+        spacing_mm = max(0.05, float((hi - lo).max()) / CHECK_CELLS_PER_EXTENT)
     axes = [np.arange(lo[k] + spacing_mm / 2, hi[k], spacing_mm) for k in range(3)]
     dv = spacing_mm ** 3
     yy, zz = np.meshgrid(axes[1], axes[2], indexing="ij")
@@ -176,7 +183,7 @@ class ClumpFit:
         }
 
 
-def fit_clump(mesh: trimesh.Trimesh, n_spheres: int = 12, *, grid_spacing_mm: float = 0.05) -> ClumpFit:
+def fit_clump(mesh: trimesh.Trimesh, n_spheres: int = 12, *, grid_spacing_mm: float | None = None) -> ClumpFit:
     """Fit ``n_spheres`` collinear spheres to a closed mesh (mm).
 
     The centres lie on the long principal axis inside the mesh; centres and radii minimise the squared
@@ -189,7 +196,7 @@ def fit_clump(mesh: trimesh.Trimesh, n_spheres: int = 12, *, grid_spacing_mm: fl
     ----------
     mesh : watertight trimesh.Trimesh in mm (any position and orientation).
     n_spheres : int, >= 1.
-    grid_spacing_mm : voxel spacing of the independent quality check.
+    grid_spacing_mm : voxel spacing of the independent quality check (default: union_mass_properties').
     """
     if not isinstance(n_spheres, int) or n_spheres < 1 or n_spheres > 64:
         raise ValueError(f"fit_clump: n_spheres = {n_spheres!r}: must be an integer in [1, 64]")

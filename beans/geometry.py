@@ -11,6 +11,10 @@ import trimesh
 from beans._validate import positive
 
 
+SEED_SIZE_MM = (0.5, 60.0)   # bounds on each axis of a seed, mm
+MAX_ASPECT = 20              # longest over shortest axis
+
+
 @dataclass(frozen=True)
 class BeanDimensions:
     """The three axes a caliper measures, in mm: length L >= width W >= thickness T."""
@@ -20,8 +24,17 @@ class BeanDimensions:
     thickness_mm: float
 
     def __post_init__(self):
+        # What a seed can be: from poppy (~1 mm) to the largest beans (~40 mm), with room either side; no thinner
+        # than 1/20 of its length (a needle or a flake is not a clump of spheres in a row).
         for name in ("length_mm", "width_mm", "thickness_mm"):
             positive("BeanDimensions", name, getattr(self, name))
+            v = getattr(self, name)
+            if not SEED_SIZE_MM[0] <= v <= SEED_SIZE_MM[1]:
+                raise ValueError(f"bean.{name} = {v!r}: must lie in [{SEED_SIZE_MM[0]}, {SEED_SIZE_MM[1]}] mm "
+                                 "(the size of a seed)")
+        if self.thickness_mm * MAX_ASPECT < self.length_mm:
+            raise ValueError(f"bean.thickness_mm = {self.thickness_mm!r}: must be at least 1/{MAX_ASPECT} of "
+                             f"bean.length_mm = {self.length_mm!r} (a clump in a row cannot model a flake)")
         if not (self.length_mm >= self.width_mm >= self.thickness_mm):
             raise ValueError(
                 f"BeanDimensions: need length_mm >= width_mm >= thickness_mm, got "

@@ -22,9 +22,9 @@ class BeanSpec:
         (the weighed 0.2492 g a seed). For the mean-size ellipsoid they differ by 8.5 % (docs/paper-notes.md, erratum 8).
     """
 
-    length_mm: float = field(default=9.76, metadata={"help": "bean length L, mm"})
-    width_mm: float = field(default=6.07, metadata={"help": "bean width W, mm"})
-    thickness_mm: float = field(default=5.39, metadata={"help": "bean thickness T, mm"})
+    length_mm: float = field(default=9.76, metadata={"help": "bean length L, mm, 0.5-60"})
+    width_mm: float = field(default=6.07, metadata={"help": "bean width W, mm, 0.5-60, <= L"})
+    thickness_mm: float = field(default=5.39, metadata={"help": "bean thickness T, mm, 0.5-60, <= W, >= L/20"})
     n_spheres: int = field(default=12, metadata={"help": "spheres in the clump, integer 1-16"})
     density_kg_m3: float = field(default=1363.6, metadata={"help": "bean density, kg/m^3"})
     thousand_seed_weight_g: float = field(default=249.2, metadata={"help": "mass of 1000 seeds, g"})

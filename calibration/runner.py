@@ -18,11 +18,9 @@ runs happen.
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import io
 import json
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +29,7 @@ from typing import Callable, Iterable, Iterator
 from beans import ContactParams
 from beans.atomic import write_atomically
 from beans.effects import REGISTRY
+from calibration.cache import RunCache, code_fingerprint, file_digest
 from calibration.errors import InputError
 from rigs import RIGS, Observation, Rig
 from rigs.contract import package_version
@@ -72,37 +71,6 @@ class RunSpec:
         return hashlib.sha256(payload.encode()).hexdigest()
 
 
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
-    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
-    be shown without running them)."""
-    import beans
-    import pybullet
-    import rigs
-    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
-    for package in (beans, rigs):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*.py")):
-            h.update(str(path.relative_to(root.parent)).encode())
-            h.update(path.read_bytes())
-    return h.hexdigest()
-
-
-def file_digest(path: str) -> str:
-    """SHA-256 of a user effect module's content (an edited file makes new runs)."""
-    try:
-        stat = Path(path).stat()
-    except FileNotFoundError:  # loaded earlier in this process, deleted since: its content is unknown now
-        return "missing"
-    return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
-
-
-@functools.lru_cache(maxsize=64)
-def _file_digest(path: str, mtime_ns: int, size: int) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
                first_seed: int = 0) -> list[RunSpec]:
     """Specs for ``points`` (each a dict of dotted parameter values) x ``repeats`` seeds on one rig."""
@@ -118,58 +86,6 @@ def execute(spec: RunSpec) -> Observation:
             REGISTRY.load_module(module)
     rig = rig_from_setup(spec.rig, spec.setup)
     return rig.run(ContactParams.from_dict(spec.params), seed=spec.seed)
-
-
-def _payload_digest(observation: dict) -> str:
-    return hashlib.sha256(json.dumps(observation, sort_keys=True).encode()).hexdigest()
-
-
-class RunCache:
-    """Finished runs as JSON files named by their content address, each with a checksum of its payload."""
-
-    def __init__(self, directory: str | Path):
-        self.directory = Path(directory)
-        self.rejected = 0  # entries found but not trusted (edited, truncated, of another run): recomputed
-
-    def _path(self, key: str) -> Path:
-        return self.directory / key[:2] / f"{key}.json"
-
-    def get(self, key: str, spec: RunSpec | None = None) -> Observation | None:
-        """The stored run, or None when there is none or it cannot be trusted (then it is recomputed)."""
-        path = self._path(key)
-        if not path.is_file():
-            return None
-        try:
-            entry = json.loads(path.read_text())
-            obs = entry["observation"]
-            if entry.get("sha256") != _payload_digest(obs):
-                raise ValueError("checksum")
-            observation = Observation(**obs)
-            _check_observation(observation, spec)
-            return observation
-        except (OSError, ValueError, TypeError, KeyError):
-            self.rejected += 1
-            return None
-
-    def put(self, key: str, observation: Observation) -> None:
-        path = self._path(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        obs = observation.as_dict()
-        write_atomically(path, json.dumps({"key": key, "sha256": _payload_digest(obs), "observation": obs}))
-
-
-def _check_observation(o: Observation, spec: RunSpec | None) -> None:
-    """ValueError unless ``o`` is a well-formed observation of ``spec`` (status, finite values of the rig's
-    observables when ok, the spec's rig, seed, params and setup)."""
-    if o.status not in ("ok", "failed") or not isinstance(o.values, dict) or not isinstance(o.metadata, dict):
-        raise ValueError("shape")
-    if o.ok:
-        names = RIGS[o.rig].observables
-        if set(o.values) != set(names) or not all(isinstance(o.values[n], (int, float)) and math.isfinite(o.values[n])
-                                                  for n in names):
-            raise ValueError("values")
-    if spec is not None and (o.rig, o.seed, o.params, o.setup) != (spec.rig, spec.seed, spec.params, spec.setup):
-        raise ValueError("another run")
 
 
 def flatten_setup(setup: dict, prefix: str = "") -> dict:

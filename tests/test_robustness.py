@@ -47,7 +47,7 @@ def test_an_untrustworthy_cache_entry_is_recomputed(tmp_path, tamper):
     elif tamper == "another_run":  # a consistent entry, but of another seed
         other = Runner(RunCache(tmp_path / "other"), jobs=1, progress=False).run(
             [RunSpec(**{**spec.__dict__, "seed": 5})]).observations[0]
-        from calibration.runner import _payload_digest
+        from calibration.cache import _payload_digest
         obs = other.as_dict()
         path.write_text(json.dumps({"key": spec.key(), "sha256": _payload_digest(obs), "observation": obs}))
     else:
@@ -231,3 +231,26 @@ def test_measurements_from_a_spreadsheet(tmp_path, text):
     path.write_text(text, encoding="utf-8")
     (cond, obs), values = next(iter(load_measurements(path).groups.items()))
     assert cond.as_dict() == {"drop_height_mm": 360.0} and obs == "rebound_mm" and list(values) == [70.5]
+
+
+# -- item 7: beans are seed-sized, and the clump check costs the same at any size ---------------------------------
+@pytest.mark.parametrize("sets,needle", [
+    (["bean.length_mm=1e5"], "bean.length_mm = 100000.0: must lie in [0.5, 60.0] mm"),
+    (["bean.length_mm=50", "bean.width_mm=1", "bean.thickness_mm=1"], "at least 1/20 of bean.length_mm"),
+    (["bean.thickness_mm=1e-6"], "bean.thickness_mm = 1e-06: must lie in [0.5, 60.0] mm"),
+])
+def test_impossible_beans_are_bad_input(capsys, sets, needle):
+    assert main(["bean", *[a for s in sets for a in ("--set", s)]]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_a_large_bean_is_checked_on_a_grid_scaled_to_its_size():
+    """A 40 x 20 x 20 mm bean (took > 20 s at a fixed 0.05 mm grid): 200 cells along its length, so its volume
+    check is as accurate, relative to its size, as a 10 mm bean's at 0.05 mm (the midpoint rule's error goes
+    as (spacing / size)^2: ~0.1 %; the fit itself matches volume to ~0.2 %, hence 1 %)."""
+    from beans.clump import union_mass_properties
+    model = build_bean_model(BeanSpec(length_mm=40.0, width_mm=20.0, thickness_mm=20.0))
+    assert abs(model.fit.quality()["volume_error_pct"]) < 1.0
+    # One sphere of radius 10 mm: 4/3 pi r^3 = 4188.8 mm^3 at the size-scaled spacing (0.1 mm).
+    volume, _, _ = union_mass_properties(np.zeros((1, 3)), np.array([10.0]))
+    assert volume == pytest.approx(4 / 3 * np.pi * 1000, rel=0.002)

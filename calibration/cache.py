@@ -1,0 +1,102 @@
+"""The run cache: finished runs as JSON files named by their content address, never served when in doubt.
+
+The address (``RunSpec.key``) covers everything that decides a run's numbers, including the source of the code
+that computes it (``code_fingerprint``) and the content of user effect modules (``file_digest``). Each entry carries
+the SHA-256 of its own payload and the run it answers; an edited, truncated or misfiled entry is recomputed.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from beans.atomic import write_atomically
+from rigs import RIGS, Observation
+
+if TYPE_CHECKING:
+    from calibration.runner import RunSpec
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
+    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
+    be shown without running them)."""
+    import beans
+    import pybullet
+    import rigs
+    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
+    for package in (beans, rigs):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root.parent)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def file_digest(path: str) -> str:
+    """SHA-256 of a user effect module's content (an edited file makes new runs)."""
+    try:
+        stat = Path(path).stat()
+    except FileNotFoundError:  # loaded earlier in this process, deleted since: its content is unknown now
+        return "missing"
+    return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+def _payload_digest(observation: dict) -> str:
+    return hashlib.sha256(json.dumps(observation, sort_keys=True).encode()).hexdigest()
+
+
+class RunCache:
+    """Finished runs as JSON files named by their content address, each with a checksum of its payload."""
+
+    def __init__(self, directory: str | Path):
+        self.directory = Path(directory)
+        self.rejected = 0  # entries found but not trusted (edited, truncated, of another run): recomputed
+
+    def _path(self, key: str) -> Path:
+        return self.directory / key[:2] / f"{key}.json"
+
+    def get(self, key: str, spec: RunSpec | None = None) -> Observation | None:
+        """The stored run, or None when there is none or it cannot be trusted (then it is recomputed)."""
+        path = self._path(key)
+        if not path.is_file():
+            return None
+        try:
+            entry = json.loads(path.read_text())
+            obs = entry["observation"]
+            if entry.get("sha256") != _payload_digest(obs):
+                raise ValueError("checksum")
+            observation = Observation(**obs)
+            _check_observation(observation, spec)
+            return observation
+        except (OSError, ValueError, TypeError, KeyError):
+            self.rejected += 1
+            return None
+
+    def put(self, key: str, observation: Observation) -> None:
+        path = self._path(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        obs = observation.as_dict()
+        write_atomically(path, json.dumps({"key": key, "sha256": _payload_digest(obs), "observation": obs}))
+
+
+def _check_observation(o: Observation, spec: RunSpec | None) -> None:
+    """ValueError unless ``o`` is a well-formed observation of ``spec`` (status, finite values of the rig's
+    observables when ok, the spec's rig, seed, params and setup)."""
+    if o.status not in ("ok", "failed") or not isinstance(o.values, dict) or not isinstance(o.metadata, dict):
+        raise ValueError("shape")
+    if o.ok:
+        names = RIGS[o.rig].observables
+        if set(o.values) != set(names) or not all(isinstance(o.values[n], (int, float)) and math.isfinite(o.values[n])
+                                                  for n in names):
+            raise ValueError("values")
+    if spec is not None and (o.rig, o.seed, o.params, o.setup) != (spec.rig, spec.seed, spec.params, spec.setup):
+        raise ValueError("another run")
