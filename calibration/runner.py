@@ -215,8 +215,12 @@ class Runner:
         computed = 0
         try:
             from tqdm import tqdm
-            bar = tqdm(total=len(specs), initial=cached, disable=not self.progress, unit="run",
+            # A batch found whole in the cache gets one line, not a bar drawn twice.
+            bar = tqdm(total=len(specs), initial=cached, disable=not self.progress or not pending, unit="run",
                        desc=label or f"{specs[0].rig} runs", dynamic_ncols=True)
+            if self.progress and not pending:
+                import sys
+                print(f"{label or specs[0].rig + ' runs'}: {len(specs)} runs, all from the cache", file=sys.stderr)
             if not pending:
                 results = iter(())  # everything cached: no workers, no cluster to reach
             elif self.scheduler:

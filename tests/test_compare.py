@@ -40,7 +40,10 @@ def test_compare_agrees_where_the_data_are_the_model(runner):
     summary = check.base.summary
     # The sphere's rebound is e^2 H within the engine's 0.5 % (test_drop.py), the data's means are e^2 H exactly.
     assert summary["rms_relative_error"] < 0.01
-    assert not summary["where_it_fails"] and check.with_effect is None
+    assert not any(r["implausible"] for r in check.base.records) and check.with_effect is None
+    # The sphere hardly scatters (phase jitter only) where the data scatter 1 %: the means agree, the scatters
+    # do not, and compare says which way.
+    assert "your beans vary more than the model's one bean" in summary["where_it_fails"][0]["text"]
     assert check.to_dict()["params"] == PARAMS.as_dict()
 
 
@@ -160,3 +163,18 @@ def test_failures_after_the_input_are_not_bad_input(monkeypatch, tmp_path, capsy
     assert main(["calibrate", "steel", "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert "failed unexpectedly: ValueError" in err and "Traceback" not in err and "error:" not in err
+
+
+def test_scatter_is_evidence_too(runner):
+    """The default 12-sphere bean's drops scatter ~30 % (its orientation at impact); bench data that scatter 2 %
+    around the same mean are told apart by the F test on the two scatters, and compare says which is wider."""
+    params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
+    heights = (200.0, 400.0)
+    groups = {(Condition("drop", (("drop_height_mm", h),)), "rebound_mm"):
+              0.2 * h * (1 + 0.02 * np.linspace(-1.5, 1.5, 10)) for h in heights}
+    check = compare(MeasurementSet(groups, "tight bench"), params, runner, repeats=6)
+    scatter = check.base.summary["per_rig"][0]["scatter"]
+    assert scatter["measured_cv"] == pytest.approx(0.02 * np.std(np.linspace(-1.5, 1.5, 10), ddof=1), rel=1e-6)
+    assert scatter["simulated_cv"] > 0.1 and scatter["p_value"] < 0.01  # the clump's drop: 20-35 % (GUIDE)
+    text = check.base.summary["where_it_fails"][0]["text"]
+    assert "the model's bean varies more from run to run than yours do" in text

@@ -70,3 +70,28 @@ def test_no_hidden_effect_gives_none(cache):
 def test_physical_air_drag_is_below_what_the_bench_sees(cache):
     truth = BASE.with_values({"effects.air_drag.cd": 0.47})  # a 6 mm seed in still air
     assert _diagnose(_lab(truth, DROPS, 10, 6, cache), cache).verdict == "none"
+
+
+def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_path):
+    """The bean everyone uses: one drop scatters 20-35 % across seeds. Five heights, ten lab replicates each
+    (lab noise at its defaults), hidden velocity-dependent restitution k = 0.25 (the rebound ratio falls ~30 %
+    from 120 to 700 mm). With emulators of the mean (their variance that of the mean, not of one run) the effect
+    is named and cuts the held-out error by more than half; with one run's scatter in the emulator variance the
+    chi-square denominators are ~2.5x wider, the likelihood-ratio test cannot reach p < 0.01 and the verdict was
+    `none` (issue 13). A regression test, not a rate: lab seed 6 is one where bench/bench_diagnose_bean.py finds
+    the effect (5 of 10 lab seeds at ten replicates; the rate and why it is that low are in BENCHMARKS.md)."""
+    base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
+    truth = base.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
+    rows, failed = fake_lab(truth, conditions, runner, repeats=10, seed=6)
+    groups = {}
+    for r in rows:
+        groups.setdefault((Condition("drop", (("drop_height_mm", r["drop_height_mm"]),)), r["observable"]),
+                          []).append(r["value"])
+    import numpy as np
+    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, "virtual lab, 12-sphere bean")
+    result = diagnose(meas, base, runner, candidates=["velocity_dependent_restitution", "air_drag"], repeats=2,
+                      per_axis=4)
+    _assert_found(result, "velocity_dependent_restitution")
+    assert result.settings["repeats_used"]["base / drop"] > 2  # the scatter asked for more seeds than it started with

@@ -65,7 +65,10 @@ def add_parsers(sub) -> None:
     dia.add_argument("measurements", metavar="MEAS.csv")
     dia.add_argument("--params", required=True, metavar="PARAMS.json")
     dia.add_argument("--effects", default=None, metavar="NAME,...", help="candidates (default: every known effect)")
-    dia.add_argument("--repeats", type=int, default=2, help="seeds per emulator design point (default 2)")
+    dia.add_argument("--repeats", type=int, default=2, help="seeds per emulator design point to start with (default 2)")
+    dia.add_argument("--max-repeats", type=int, default=None, metavar="N",
+                     help="run budget: seeds a design point may get while the emulated mean is less sure than a "
+                          "third of the measurement's standard error (default 8)")
     dia.add_argument("--grid", type=int, default=4, help="design points per parameter axis (default 4)")
     dia.add_argument("--seed", type=int, default=0)
     dia.add_argument("--report", default=None, metavar="DIR", help="write diagnose.json, diagnose.md and a figure here")
@@ -155,7 +158,7 @@ def cmd_diagnose(args) -> int:
     if args.report:
         output_dir(args.report, "--report")
     report = diagnose(meas, params, runner, candidates=candidates, repeats=args.repeats, per_axis=args.grid,
-                      seed=args.seed, setup_overrides=overrides)
+                      seed=args.seed, setup_overrides=overrides, max_repeats=args.max_repeats)
     result = report.to_dict()
     if args.report:
         folder = Path(args.report)

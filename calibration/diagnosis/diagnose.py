@@ -9,11 +9,13 @@ BIC = chi2 + k ln n; an effect is nested in the base model at zero strength, a b
 likelihood-ratio statistic LR = chi2_base - chi2_effect is referred to the mixture 1/2 chi2_0 + 1/2 chi2_1
 (Self & Liang 1987): p = 1/2 P(chi2_1 > LR).
 
-Verdicts: ``none`` (the base model's chi-square is consistent with noise, p > 0.01, and no candidate is
-decisive); ``effect`` (one candidate cuts the held-out error by at least 30 % with p < 0.01 and clearly beats
-the next: its held-out error at most 2/3 of the runner-up's); ``ambiguous`` (several do, about equally: extra
-conditions that tell them apart are recommended); ``unexplained`` (the base model fails and no candidate removes
-the failure).
+A candidate *explains* the data when it cuts the held-out error by at least 30 % and its likelihood-ratio test
+against the base model has p < 0.01. Verdicts: ``effect`` (one candidate explains and clearly beats the next: its
+held-out error at most 2/3 of the runner-up's); ``ambiguous`` (several explain, about equally: extra conditions
+that tell them apart are recommended); ``none`` (no candidate explains, and the base model's chi-square is
+consistent with noise, p > 0.01); ``unexplained`` (the base model fails, p <= 0.01, and no candidate explains).
+A misfit the base model's own chi-square cannot reject can still be explained by an effect: with the emulators'
+variance that of the mean (diagnosis/mean_emulator.py), the nested test is the sharper of the two, and it decides.
 """
 from __future__ import annotations
 
@@ -67,10 +69,12 @@ class DiagnosisReport:
 
 
 def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner, *, candidates: list[str] | None = None,
-             repeats: int = 2, per_axis: int = 4, seed: int = 0, setup_overrides: dict | None = None) -> DiagnosisReport:
+             repeats: int = 2, per_axis: int = 4, seed: int = 0, setup_overrides: dict | None = None,
+             max_repeats: int | None = None) -> DiagnosisReport:
     """Recalibrate the base model and each candidate effect on ``measurements``, rank them by held-out error and
     give a verdict (module docstring). ``params`` are the starting values (their effects are dropped);
-    ``candidates`` default to every known effect; ``repeats`` seeds per emulator design point on a grid of
+    ``candidates`` default to every known effect; ``repeats`` seeds at first (then up to ``max_repeats``, default
+    emulate.MAX_REPEATS, while the emulated means are less sure than a third of the data's) per emulator design point on a grid of
     ``per_axis`` points per parameter."""
     from calibration.diagnosis.compare import compare
     from calibration.diagnosis.recommend import recommend_conditions
@@ -82,8 +86,13 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
             raise InputError(str(exc)) from None
     if repeats < 1 or per_axis < 3:
         raise InputError(f"repeats = {repeats}, grid = {per_axis}: repeats must be >= 1 and the grid >= 3")
-    d = Diagnosis(measurements, params, runner, repeats=repeats, per_axis=per_axis, seed=seed,
+    d = Diagnosis(measurements, params, runner, repeats=repeats, per_axis=per_axis, seed=seed, max_repeats=max_repeats,
                   setup_overrides=setup_overrides)
+    if runner.progress:  # the cost before the work (the cache may hold part of it)
+        import sys
+        first, most = d.planned_runs(candidates)
+        print(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point, "
+              f"up to {most} if the scatter asks for {d.max_repeats}", file=sys.stderr)
     where = compare(measurements, params, runner, repeats=max(repeats, 2), setup_overrides=setup_overrides)
     ranked = rank_candidates(d, candidates)
     recommendation = None
@@ -121,10 +130,8 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                         if base_score["heldout_error"] > 0 else 0.0})
     ranking.sort(key=lambda r: r["heldout_error"])
     explaining = [r for r in ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01]
-    if base_p > 0.01 and not any(r["reduction"] >= 0.5 and r["p_value"] < 0.001 for r in ranking):
-        verdict, best = "none", None
-    elif not explaining:
-        verdict, best = "unexplained", None
+    if not explaining:
+        verdict, best = ("none" if base_p > 0.01 else "unexplained"), None
     elif len(explaining) == 1 or explaining[0]["heldout_error"] <= (2 / 3) * explaining[1]["heldout_error"]:
         verdict, best = "effect", explaining[0]["effect"]
     else:
@@ -133,5 +140,6 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
             "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
                      "heldout_error": base_score["heldout_error"], "heldout": base_score["heldout"]},
             "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
-            "settings": {"repeats": d.repeats, "per_axis": d.per_axis, "seed": d.seed,
+            "settings": {"repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
+                         "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

@@ -13,7 +13,6 @@ predict the one left out, RMS of the relative errors. The ranking and verdicts a
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,16 +20,18 @@ from scipy import optimize
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.diagnosis.measurements import MeasurementSet
+from calibration.diagnosis.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.diagnosis.measurements import MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
-from calibration.runner import Runner
+from calibration.runner import Runner, RunSpec
 
 RIG_PARAMETER = {"drop": "bean_steel.restitution", "slide": "bean_steel.static_friction",
                  "roll": "bean_steel.rolling_friction"}
 POSITIVE = {"rebound_mm", "roll_distance_mm"}  # emulated on a log scale
 FLOOR = 0.01  # relative floor on every condition's uncertainty (emulator and engine residue)
 MIN_HELDOUT_CONDITIONS = 3
+MAX_REPEATS = 8  # the run budget: seeds a design point may get while the emulated mean is less sure than the data
 
 
 def parameter_bounds(key: str, value: float) -> tuple[float, float]:
@@ -54,37 +55,6 @@ class ModelSpec:
         return None if self.effect is None else f"effects.{self.effect}.{REGISTRY.get(self.effect).strength}"
 
 
-class ConditionEmulator:
-    """GP emulator of one condition's observable over the model's parameters for that rig (unit cube inputs)."""
-
-    def __init__(self, names, bounds, transform_log: bool, seed: int):
-        self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
-
-    def _unit(self, theta):
-        return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
-
-    def fit(self, thetas, values):
-        from sklearn.gaussian_process import GaussianProcessRegressor
-        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-        X = self._unit(thetas)
-        y = np.log(values) if self.log else np.asarray(values, float)
-        d = X.shape[1]
-        kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0)) + WhiteKernel(1e-4, (1e-9, 1e-1))
-        self.gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=2, random_state=self.seed)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self.gp.fit(X, y)
-        return self
-
-    def predict(self, theta):
-        """(mean, variance) in the transformed scale."""
-        m, s = self.gp.predict(self._unit(theta)[None, :], return_std=True)
-        return float(m[0]), float(s[0]) ** 2
-
-    def natural(self, value):
-        return math.exp(value) if self.log else value
-
-
 def _design(bounds, per_axis, strength_axis=None):
     """A full grid; the effect-strength axis (if any) spaced quadratically from 0, where a nested effect's
     interesting values are (a weak effect is the common case, and the response is most curved there)."""
@@ -95,20 +65,15 @@ def _design(bounds, per_axis, strength_axis=None):
     return np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(bounds), -1).T
 
 
-def _measured(values, log):
-    v = np.log(values) if log else np.asarray(values, float)
-    mean = float(v.mean())
-    se = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
-    return mean, se
-
-
 class Diagnosis:
     """Runs the simulations for the emulators of every model and scores the models."""
 
     def __init__(self, measurements: MeasurementSet, base: ContactParams, runner: Runner, *, repeats=2, per_axis=5,
-                 seed=0, setup_overrides=None):
+                 seed=0, setup_overrides=None, max_repeats: int | None = None):
         self.meas, self.base, self.runner = measurements, base.without_effects(), runner
         self.repeats, self.per_axis, self.seed = repeats, per_axis, seed
+        self.max_repeats = max(repeats, MAX_REPEATS if max_repeats is None else max_repeats)
+        self.repeats_used: dict = {}  # (effect, rig) -> seeds a design point got
         self.setup_overrides = setup_overrides
         self.groups = list(measurements.groups.items())  # [((cond, obs), values)]
         self.rigs = sorted({c.rig for (c, _), _ in self.groups})
@@ -123,9 +88,12 @@ class Diagnosis:
             raise InputError(f"diagnose needs at least {MIN_HELDOUT_CONDITIONS} conditions of one rig to hold some "
                              f"out; got {counts}")
 
-    # -- emulators -------------------------------------------------------------------------------------
+    # -- emulators ----------------------------------------------------------------------------------
     def _emulators(self, model: ModelSpec) -> dict:
-        """{(condition, observable): emulator}."""
+        """{(condition, observable): emulator of its mean}, from one batch of runs per rig: every design point x
+        condition x seed, the same seeds everywhere (common random numbers). Seeds are added, up to
+        ``max_repeats`` a point, until the emulated mean is three times as sure as the measurement
+        (run sd / sqrt(repeats) <= measured se / 3) at every condition of the rig."""
         emulators = {}
         for rig in self.rigs:
             names = [RIG_PARAMETER[rig]]
@@ -136,27 +104,64 @@ class Diagnosis:
                 bounds.append((0.0, cls.parameters[cls.strength].high))
             design = _design(bounds, self.per_axis if len(names) > 1 else 2 * self.per_axis - 1,
                              strength_axis=1 if model.effect is not None else None)
-            conds = [c for (c, _), _ in self.groups if c.rig == rig]
-            runs_per_point = []
-            for theta in design:
-                values = dict(zip(names, theta))
-                if model.effect is not None:
-                    values.update({f"effects.{model.effect}.{k}": v for k, v in model.effect_values.items()})
-                params = self.base.with_values(values)
-                runs_per_point.append(simulate_conditions(conds, params, self.runner, repeats=self.repeats,
-                                                          setup_overrides=self.setup_overrides))
-            for (cond, obs), _ in [g for g in self.groups if g[0][0].rig == rig]:
-                xs, ys = [], []
-                for theta, sims in zip(design, runs_per_point):
-                    for run in sims[cond]:
-                        if run.ok and (obs not in POSITIVE or run.values[obs] > 0):
-                            xs.append(theta)
-                            ys.append(run.values[obs])
-                if len(ys) < 3:
+            keys = [k for k, _ in self.groups if k[0].rig == rig]
+            conds = list(dict.fromkeys(c for c, _ in keys))
+            fixed = {} if model.effect is None else {f"effects.{model.effect}.{k}": v
+                                                     for k, v in model.effect_values.items()}
+            params = [self.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in design]
+            runs, repeats = {}, 0
+            target = self.repeats
+            while repeats < target:
+                runs.update(self._batch(conds, params, range(repeats, target)))
+                repeats = target
+                target = min(self.max_repeats, max(target, self._repeats_needed(keys, design, runs, repeats)))
+            for key in keys:
+                cond, obs = key
+                groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
+                if sum(len(g) for g in groups) < 3:
                     raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
-                emulators[(cond, obs)] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(
-                    np.array(xs), np.array(ys))
+                emulators[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(design, groups)
+            self.repeats_used[(model.effect, rig)] = repeats
         return emulators
+
+    def planned_runs(self, candidates: list[str]) -> tuple[int, int]:
+        """(runs at the first seeds, runs at most) that the emulators of the base model and of ``candidates``
+        need, before any is simulated (the cache may already hold some)."""
+        first = most = 0
+        for effect in [None, *candidates]:
+            points = (2 * self.per_axis - 1) if effect is None else self.per_axis ** 2
+            n = sum(points * sum(1 for (c, _), _ in self.groups if c.rig == rig) for rig in self.rigs)
+            first, most = first + n * self.repeats, most + n * self.max_repeats
+        return first, most
+
+    def _batch(self, conds, params, seeds) -> dict:
+        """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
+        index = [(j, cond) for j in range(len(params)) for cond in conds]
+        rigs = {cond: build_rig(cond, self.setup_overrides) for cond in conds}
+        specs = [RunSpec.of(rigs[cond], params[j], seed, point=i) for i, (j, cond) in enumerate(index)
+                 for seed in seeds]
+        by_rig: dict[str, list] = {}
+        for spec in specs:
+            by_rig.setdefault(spec.rig, []).append(spec)
+        out = {}
+        for rig_specs in by_rig.values():
+            done = self.runner.run(rig_specs, label=f"diagnose {rig_specs[0].rig} emulator runs")
+            for i in sorted({s.point for s in rig_specs}):
+                out[index[i]] = done.at(i)
+        return out
+
+    def _repeats_needed(self, keys, design, runs, repeats) -> int:
+        """Seeds a point needs so that run sd / sqrt(seeds) <= measured se / 3 at every condition (on the
+        emulator's scale); the measured se of a single replicate is unknown, so such a condition asks nothing."""
+        needed = repeats
+        for cond, obs in keys:
+            log = obs in POSITIVE
+            groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
+            sd, _ = pooled_run_scatter(groups, log)
+            _, se = mean_and_se(self.meas.groups[(cond, obs)], log)
+            if sd and se > 0:
+                needed = max(needed, math.ceil((3 * sd / se) ** 2))
+        return needed
 
     # -- calibration -----------------------------------------------------------------------------------
     def _names_bounds(self, model):
@@ -176,7 +181,7 @@ class Diagnosis:
                 continue
             emu = emulators[key]
             m, var = emu.predict(np.array([values[n] for n in emu.names]))
-            y, se = _measured(measured, emu.log)
+            y, se = mean_and_se(measured, emu.log)
             floor = FLOOR if emu.log else FLOOR * abs(y)
             total += (m - y) ** 2 / (se ** 2 + var + floor ** 2)
         return total

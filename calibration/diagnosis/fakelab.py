@@ -3,8 +3,11 @@
 Noise model (per replicate): heights and distances (rebound_mm, roll_distance_mm) are multiplied by a
 log-normal factor exp(N(0, s)) with s the log standard deviation, because their scatter grows with their size;
 angles (slide_angle_deg, repose_deg) get additive Gaussian noise of s degrees. Each replicate is a separate
-simulated run (its own seed, hence its own release orientation) plus that noise. The lab's seeds start at
-100000 + 1000 x seed, disjoint from the seeds that compare and diagnose simulate with.
+simulated run (its own seed, hence its own release orientation) plus that noise: replicate r of condition i has
+seed 100000 + 1000 x seed + i + r x (number of conditions), so no two runs of a lab share a seed (until
+2026-12-16 every condition reused the same seeds: the same ten orientations at every height made the lab's errors
+common to all conditions, a fitted parameter absorbed them, and diagnose saw a chi-square far below its degrees
+of freedom). The lab's seeds are disjoint from the seeds that compare and diagnose simulate with.
 """
 from __future__ import annotations
 
@@ -50,8 +53,11 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
     if repeats < 1:
         raise InputError(f"repeats = {repeats}: must be >= 1")
     noise = DEFAULT_NOISE if noise is None else noise
+    if repeats * len(conditions) > 1000:
+        raise InputError(f"repeats x conditions = {repeats * len(conditions)}: must be <= 1000 (each lab seed owns 1000 "
+                         "run seeds)")
     simulated = simulate_conditions(conditions, params, runner, repeats=repeats, first_seed=100_000 + 1000 * seed,
-                                    setup_overrides=setup_overrides)
+                                    setup_overrides=setup_overrides, seed_stride=len(conditions))
     rng = np.random.default_rng(seed)
     rows, failed = [], 0
     for cond in conditions:

@@ -50,6 +50,8 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
             "rig": cond.rig, "condition": cond.as_dict(), "label": cond.label(), "observable": obs,
             "measured_mean": m_mean, "measured_ci95": list(m_ci), "measured_n": m_n, "measured_se": m_se,
             "simulated_mean": s_mean, "simulated_ci95": list(s_ci), "simulated_n": s_n, "simulated_se": s_se,
+            # One replicate's and one run's scatter, relative (sd / mean): the bench's and the model's.
+            "measured_cv": _cv(m_se, m_n, m_mean), "simulated_cv": _cv(s_se, s_n, s_mean),
             "failed_runs": len(failures), "failure_reasons": sorted(set(failures)),
             "residual": residual, "relative_error": residual / m_mean if m_mean else float("nan"),
             "standardised_residual": z, "implausibility": abs(z) if math.isfinite(z) else float("nan"),
@@ -85,6 +87,28 @@ def _trend(records, variable):
             "ratio_at_low": float(1 + y[order[0]]), "ratio_at_high": float(1 + y[order[-1]])}
 
 
+def _cv(se: float, n: int, mean: float) -> float:
+    return se * math.sqrt(n) / abs(mean) if n >= 2 and mean and math.isfinite(se) else float("nan")
+
+
+def scatter_test(records: list[dict]) -> dict | None:
+    """The bench's replicate scatter against the model's run scatter over a rig's conditions: relative variances
+    pooled over the conditions (weights n - 1), their ratio and a two-sided F test. None without replicates on
+    both sides, or for a model that does not scatter at all (a deterministic stand-in: nothing to compare)."""
+    def pooled(cv_key, n_key):
+        pairs = [(r[cv_key], r[n_key] - 1) for r in records if math.isfinite(r[cv_key]) and r[n_key] >= 2]
+        dof = sum(d for _, d in pairs)
+        return (math.sqrt(sum(c ** 2 * d for c, d in pairs) / dof), dof) if dof else (float("nan"), 0)
+    cv_m, dof_m = pooled("measured_cv", "measured_n")
+    cv_s, dof_s = pooled("simulated_cv", "simulated_n")
+    if not (dof_m and dof_s) or cv_s == 0:
+        return None
+    f = cv_m ** 2 / cv_s ** 2
+    p = float(min(1.0, 2 * min(stats.f.cdf(f, dof_m, dof_s), stats.f.sf(f, dof_m, dof_s))))
+    return {"measured_cv": cv_m, "simulated_cv": cv_s, "ratio": cv_m / cv_s, "p_value": p,
+            "dof": [dof_m, dof_s]}
+
+
 def summarise(records: list[dict]) -> dict:
     groups: dict = {}
     for r in records:
@@ -97,9 +121,10 @@ def summarise(records: list[dict]) -> dict:
                             if isinstance(r["condition"].get(k), (int, float)) and not isinstance(r["condition"].get(k), bool)})
         trends = [t for t in (_trend([r for r in recs if v in r["condition"]], v) for v in variables) if t]
         n_imp = sum(r["implausible"] for r in recs)
+        scatter = scatter_test(recs)
         per_group.append({"rig": rig, "observable": obs, "conditions": len(recs), "rms_relative_error": rms,
-                          "implausible": n_imp, "trends": trends})
-        sentences.append(_sentence(rig, obs, recs, trends, n_imp, rms))
+                          "implausible": n_imp, "trends": trends, "scatter": scatter})
+        sentences.append(_sentence(rig, obs, recs, trends, n_imp, rms, scatter))
     all_rel = np.array([r["relative_error"] for r in records], float)
     return {"per_rig": per_group, "rms_relative_error": float(np.sqrt(np.nanmean(all_rel ** 2))),
             "where_it_fails": [s for s in sentences if s["fails"]], "sentences": [s["text"] for s in sentences]}
@@ -120,7 +145,7 @@ def _ratio_phrase(obs, var, recs):
             f"{lo['condition'][var]:g}-{hi['condition'][var]:g} while the model's {move(s0, s1)} ({s0:.3g} -> {s1:.3g})")
 
 
-def _sentence(rig, obs, recs, trends, n_imp, rms):
+def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
     significant = [t for t in trends if t["p_value"] < 0.05]
     parts = []
     for t in significant:
@@ -136,8 +161,16 @@ def _sentence(rig, obs, recs, trends, n_imp, rms):
             parts.append(f"measured {obs} is {mean_ratio:.2f}x the model's with no clear trend")
         else:
             parts.append(f"the model matches {obs} within the scatter (RMS relative error {100 * rms:.1f} %)")
+    scatter_differs = scatter is not None and scatter["p_value"] < 0.01
+    if scatter_differs:
+        who = ("the model's bean varies more from run to run than yours do (how it lands or lies matters more in "
+               "the model than on the bench)" if scatter["simulated_cv"] > scatter["measured_cv"] else
+               "your beans vary more than the model's one bean (bean-to-bean size and shape, or measurement noise, "
+               "which the model does not have)")
+        parts.append(f"your {obs} scatter {100 * scatter['measured_cv']:.0f} % a replicate, the model's "
+                     f"{100 * scatter['simulated_cv']:.0f} % a run (F test p = {scatter['p_value']:.2g}): {who}")
     text = f"{rig}: " + "; ".join(parts) + f"; {n_imp} of {len(recs)} conditions implausible (|I| > {IMPLAUSIBLE:g})"
-    return {"text": text, "fails": bool(n_imp or significant)}
+    return {"text": text, "fails": bool(n_imp or significant or scatter_differs)}
 
 
 @dataclass

@@ -1,0 +1,99 @@
+"""An emulator of a condition's *mean* response, with the uncertainty of that mean -- not one run's scatter.
+
+A rig with a 12-sphere bean is a stochastic simulator: one drop scatters 20-35 % across seeds (the orientation at
+impact). A GP fitted to single runs with a white-noise kernel interpolates that noise, and its
+``predict(return_std=True)`` returns one run's scatter, which then swamps every chi-square. Here:
+
+- each design point contributes the mean of its runs; the run scatter is pooled over the design points of the
+  condition (on the log scale for heights and distances: relative scatter, roughly constant across parameters),
+  and the variance of each point's mean, scatter^2 / runs, is the GP's known per-point noise (``alpha``);
+- the kernel has no white-noise term, so the predictive variance is that of the mean function;
+- without replicates (one run a point) the run scatter is estimated by a white-noise term first and then, as
+  above, kept out of the predictive variance;
+- heights and distances are emulated as the log of the mean (a rebound of 0 is data: it lowers the mean).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+TINY = 1e-9          # floor on a mean before its log (mm), and relative floor on a known noise variance
+
+
+def mean_and_se(values, log: bool) -> tuple[float, float]:
+    """A sample's mean and the standard error of that mean, on the emulator's scale (log of the mean, with the
+    delta-method standard error se / mean, for heights and distances). One value has standard error 0."""
+    v = np.asarray(values, float)
+    mean = float(v.mean())
+    se = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
+    if not log:
+        return mean, se
+    m = max(mean, TINY)
+    return math.log(m), se / m
+
+
+def pooled_run_scatter(groups: list[np.ndarray], log: bool) -> tuple[float | None, int]:
+    """(sd of one run, degrees of freedom) pooled over groups of replicates; relative sd on the log scale.
+    None when no group has two runs."""
+    ss, dof = 0.0, 0
+    for v in groups:
+        v = np.asarray(v, float)
+        if len(v) < 2:
+            continue
+        m = v.mean()
+        dev = (v / max(m, TINY) - 1.0) if log else (v - m)
+        ss += float((dev ** 2).sum())
+        dof += len(v) - 1
+    return (math.sqrt(ss / dof), dof) if dof else (None, 0)
+
+
+class ConditionEmulator:
+    """GP emulator of one condition's mean observable over the model's parameters for that rig (unit-cube inputs).
+
+    ``fit(thetas, groups)``: thetas (P, d) design points, groups a list of P arrays of run values. Fitted
+    attributes: ``run_sd_`` (one run's scatter on the emulator's scale), ``run_dof_`` (its degrees of freedom; 0
+    when estimated from a white-noise term), ``gp_``.
+    """
+
+    def __init__(self, names, bounds, transform_log: bool, seed: int):
+        self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
+
+    def _unit(self, theta):
+        return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
+
+    def fit(self, thetas, groups):
+        from sklearn.gaussian_process import GaussianProcessRegressor
+        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+        keep = [i for i, g in enumerate(groups) if len(g)]
+        X = self._unit(np.asarray(thetas, float)[keep])
+        counts = np.array([len(groups[i]) for i in keep], float)
+        y = np.array([mean_and_se(groups[i], self.log)[0] for i in keep])
+        self.mu_, self.scale_ = float(y.mean()), float(y.std()) or 1.0
+        yn = (y - self.mu_) / self.scale_
+        d = X.shape[1]
+        mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
+        sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if sd is None:
+                # No replicates: the white-noise term estimates one run's scatter, then leaves the kernel.
+                probe = GaussianProcessRegressor(mean_kernel + WhiteKernel(1e-2, (1e-10, 1.0)), n_restarts_optimizer=2,
+                                                 random_state=self.seed).fit(X, yn)
+                sd = math.sqrt(probe.kernel_.k2.noise_level) * self.scale_
+                mean_kernel = probe.kernel_.k1
+            self.run_sd_, self.run_dof_ = float(sd), dof
+            alpha = np.maximum((sd / self.scale_) ** 2 / counts, TINY)
+            self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
+                                                random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
+            self.gp_.fit(X, yn)
+        return self
+
+    def predict(self, theta) -> tuple[float, float]:
+        """(mean, variance of the mean) on the emulator's scale at one parameter point."""
+        m, s = self.gp_.predict(self._unit(theta)[None, :], return_std=True)
+        return float(m[0]) * self.scale_ + self.mu_, (float(s[0]) * self.scale_) ** 2
+
+    def natural(self, value: float) -> float:
+        return math.exp(value) if self.log else value

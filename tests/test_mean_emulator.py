@@ -1,0 +1,70 @@
+"""The emulator of a condition's mean: its predictive variance is that of the mean, not one run's scatter.
+
+A synthetic stochastic simulator with a known mean function and known run scatter stands in for a rig (the
+12-sphere bean's drops scatter ~30 %); the GUIDE's warning is that a GP with a white-noise kernel returns one
+run's scatter from predict(return_std=True). These tests fail if that comes back."""
+import math
+
+import numpy as np
+import pytest
+
+from calibration.diagnosis.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+
+THETA = np.linspace(0.3, 0.6, 7)[:, None]
+
+
+def _runs(n, rel_sd, seed, zeros=0):
+    """Rebound-like runs: mean 100 (theta / 0.45)^2 mm, log-normal relative scatter rel_sd; ``zeros`` runs of 0
+    at every point (a bean that tumbled flat)."""
+    rng = np.random.default_rng(seed)
+    groups = []
+    for t in THETA[:, 0]:
+        v = 100 * (t / 0.45) ** 2 * np.exp(rng.normal(0, rel_sd, n))
+        groups.append(np.concatenate([v, np.zeros(zeros)]))
+    return groups
+
+
+@pytest.mark.parametrize("n", [4, 8])
+def test_predictive_sd_is_that_of_the_mean(n):
+    """30 % scatter a run, n runs a point: the mean of a point is known to 0.3 / sqrt(n) (relative), and a GP
+    pooling 7 smooth points knows it better still; one run's 0.3 would mean the noise leaked into the mean."""
+    from scipy.stats import chi2
+    emu = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0).fit(THETA, _runs(n, 0.3, 1))
+    # The pooled estimate of one run's relative sd (sqrt(exp(0.09) - 1) = 0.307 for a log-normal 0.3) lies in
+    # its own 99.8 % sampling interval over 7 (n - 1) degrees of freedom.
+    dof, true_sd = 7 * (n - 1), math.sqrt(math.exp(0.09) - 1)
+    assert emu.run_dof_ == dof
+    assert math.sqrt(chi2.ppf(0.001, dof) / dof) < emu.run_sd_ / true_sd < math.sqrt(chi2.ppf(0.999, dof) / dof)
+    sds = [math.sqrt(emu.predict(t)[1]) for t in THETA]
+    assert max(sds) < 1.5 * emu.run_sd_ / math.sqrt(n) and max(sds) < 0.3 / 2
+    # And it is right about the mean: within 3 of its own standard errors at every design point.
+    for t, sd in zip(THETA, sds):
+        truth = math.log(100 * (t[0] / 0.45) ** 2 * math.exp(0.3 ** 2 / 2))  # the mean of a log-normal
+        assert abs(emu.predict(t)[0] - truth) < 3 * sd + 0.02
+
+
+def test_without_replicates_the_scatter_is_estimated_then_left_out():
+    """One run a point at 25 points: a white-noise term estimates the 30 % scatter, then leaves the kernel."""
+    theta = np.linspace(0.3, 0.6, 25)[:, None]
+    rng = np.random.default_rng(4)
+    groups = [np.array([100 * (t / 0.45) ** 2 * math.exp(rng.normal(0, 0.3))]) for t in theta[:, 0]]
+    emu = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0).fit(theta, groups)
+    assert 0.15 < emu.run_sd_ < 0.45 and emu.run_dof_ == 0
+    # Well below one run's 0.3 everywhere (a leaked white-noise term would put it above 0.3): the ends of the
+    # range rest on fewer neighbours than the middle.
+    sds = [math.sqrt(emu.predict(t)[1]) for t in THETA]
+    assert max(sds) < 0.7 * 0.3 and max(sds[1:-1]) < 0.3 / 2
+
+
+def test_zero_rebounds_are_data_not_nan():
+    emu = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0).fit(THETA, _runs(6, 0.2, 5, zeros=2))
+    m, v = emu.predict(THETA[3])
+    assert math.isfinite(m) and math.isfinite(v)
+    assert emu.natural(m) == pytest.approx(100 * 0.75 * math.exp(0.02), rel=0.15)  # 6 of 8 runs at ~100 mm
+    assert mean_and_se([0.0, 0.0], True)[0] < -10 and math.isfinite(mean_and_se([0.0, 0.0], True)[1])
+
+
+def test_pooled_scatter_needs_replicates():
+    assert pooled_run_scatter([np.array([1.0]), np.array([2.0])], False) == (None, 0)
+    sd, dof = pooled_run_scatter([np.array([1.0, 3.0]), np.array([2.0, 4.0])], False)
+    assert sd == pytest.approx(math.sqrt(2.0)) and dof == 2
