@@ -55,11 +55,13 @@ def repeat(rig: Rig, params, seeds: list[int], runner: Runner | None = None) -> 
         observations = [rig.run(params, seed=s) for s in seeds]
     else:
         observations = runner.run([RunSpec.of(rig, params, s) for s in seeds]).observations
+    observables = {}
+    for name in rig.observables:
+        values = [o.values[name] if o.ok else None for o in observations]  # None marks a failed run
+        observables[name] = {"values": values, **_observable_stats(values)}
     summary = {
         "rig": rig.name, "setup": rig.setup(), "params": params.as_dict(), "seeds": list(seeds),
-        "observables": {name: {"values": vals, **_observable_stats(vals)}
-                        for name in rig.observables
-                        for vals in [[o.values[name] if o.ok else None for o in observations]]},
+        "observables": observables,
         "failures": [{"seed": o.seed, "reason": o.reason} for o in observations if not o.ok],
         "wall_s": [o.metadata.get("wall_s") for o in observations],
         **({"phases": [o.metadata.get("phases") for o in observations]}

@@ -2,10 +2,11 @@
 
 For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
 from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
-are recalibrated on the measurements. To keep that affordable each measured condition gets an emulator: a
-Gaussian process (scikit-learn) fitted to simulations on a small grid over the model's own parameters of that
-rig (1-D for the base model, 2-D with an effect). Calibration then minimises the chi-square of the emulated
-means against the measured means (measured standard error plus the emulator's variance plus a 1 % floor).
+are recalibrated on the measurements. To keep that affordable each measured condition gets an emulator of its
+mean response (diagnosis/mean_emulator.py: a Gaussian process over the replicate means of a small grid over the
+model's own parameters of that rig, 1-D for the base model, 2-D with an effect; its variance is that of the
+mean). Calibration then minimises the chi-square of the emulated means against the measured means (the measured
+mean's standard error, plus the emulated mean's variance, plus a 1 % floor for what neither captures).
 
 Held-out error: leave-one-condition-out over every rig with at least three conditions: calibrate on the others,
 predict the one left out, RMS of the relative errors. The ranking and verdicts are in diagnosis/diagnose.py.
