@@ -141,15 +141,8 @@ class Diagnosis:
         rigs = {cond: build_rig(cond, self.setup_overrides) for cond in conds}
         specs = [RunSpec.of(rigs[cond], params[j], seed, point=i) for i, (j, cond) in enumerate(index)
                  for seed in seeds]
-        by_rig: dict[str, list] = {}
-        for spec in specs:
-            by_rig.setdefault(spec.rig, []).append(spec)
-        out = {}
-        for rig_specs in by_rig.values():
-            done = self.runner.run(rig_specs, label=f"diagnose {rig_specs[0].rig} emulator runs")
-            for i in sorted({s.point for s in rig_specs}):
-                out[index[i]] = done.at(i)
-        return out
+        done = self.runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
+        return {key: done.at(i) for i, key in enumerate(index)}
 
     def _repeats_needed(self, keys, design, runs, repeats) -> int:
         """Seeds a point needs so that run sd / sqrt(seeds) <= measured se / 3 at every condition (on the
