@@ -1,11 +1,14 @@
 """The angle of repose from a side image of a heap, the paper's method (Fig. 6) in OpenCV.
 
-grayscale -> binarise (Otsu) -> fill holes -> largest outer contour -> the upper boundary of each flank, leaving
-out the top and the toe -> a least-squares line on each flank -> the angle of each flank and their mean.
+[base line: the plate's edge, if in view] -> grayscale -> binarise (Otsu, then again with the light evened out)
+-> fill holes -> largest outer contour above the base line -> the upper boundary of each flank, leaving out the
+top and the toe -> a least-squares line on each flank -> the angle of each flank and their mean.
 
-Works on rendered heaps and on a user's photo, whichever is darker, heap or background. Pixels are taken as square (a photo
-must be taken square-on; scale does not matter, aspect ratio does). The top edge of the image must show
-background: the side of the threshold that fills the top edge is taken as background.
+Works on rendered heaps and on a user's photo, whichever is darker, heap or background. Pixels are taken as
+square (a photo must be taken square-on and level; scale does not matter, aspect ratio does). The top edge of
+the image must show background: the side of the threshold that fills the top edge is taken as background. In a
+bench photo the plate, the table's edge and the floor below the heap are left out by measuring above the base
+line (``find_base_line``); a heap that touches the image's border is measured with a warning.
 """
 from __future__ import annotations
 
@@ -43,18 +46,45 @@ def decode_png(text: str) -> np.ndarray:
     return cv2.imdecode(np.frombuffer(base64.b64decode(text), np.uint8), cv2.IMREAD_COLOR)
 
 
+def _heap_side(gray: np.ndarray) -> np.ndarray:
+    """Otsu threshold of ``gray`` with the heap 255 and the background 0 (the top edge is background)."""
+    _, binary = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    band = max(2, binary.shape[0] // 50)
+    return 255 - binary if binary[:band].mean() > 127 else binary
+
+
+def _even_light(gray: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """``gray`` divided by a plane fitted to its background pixels: light that falls off across a photo (by
+    +-30 % or more) would otherwise push one side of the backdrop over the threshold. A plane, not a
+    higher-order surface, because it is fitted to the background only and extrapolated under the heap."""
+    h, w = gray.shape
+    ys, xs = np.mgrid[0:h:4, 0:w:4]
+    keep = background[::4, ::4]
+    if keep.sum() < 0.05 * keep.size:
+        return gray
+    design = np.column_stack([np.ones(int(keep.sum())), xs[keep] / w, ys[keep] / h])
+    coef, *_ = np.linalg.lstsq(design, gray[::4, ::4][keep].astype(float), rcond=None)
+    yy, xx = np.mgrid[0:h, 0:w]
+    light = coef[0] + coef[1] * xx / w + coef[2] * yy / h
+    mean = float(light.mean())
+    if mean <= 0 or np.min(light) <= 0.05 * mean:
+        return gray
+    return np.clip(gray * (mean / light), 0, 255).astype(np.uint8)
+
+
 def heap_mask(image: np.ndarray) -> np.ndarray:
-    """Binary mask (uint8 0/255) of the heap: Otsu threshold, polarity by the bottom edge, holes filled,
-    only the largest outer contour kept."""
+    """Binary mask (uint8 0/255) of the heap: Otsu threshold (twice, the second time with the light evened out
+    from the background the first found), polarity by the top edge, holes filled, only the largest outer
+    contour kept."""
     gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image.astype(np.uint8)
     if float(gray.std()) < 2.0:
         raise NoHeapError("the image is almost uniform: no heap to measure")
     gray = cv2.GaussianBlur(gray, (5, 5), 0)
-    _, binary = cv2.threshold(gray, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    binary = _heap_side(gray)
+    for _ in range(2):
+        background = cv2.erode((binary == 0).astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
+        binary = _heap_side(_even_light(gray, background))
     h = binary.shape[0]
-    band = max(2, h // 50)
-    if binary[:band].mean() > 127:  # the top edge is background: make the background 0 and the heap 255
-        binary = 255 - binary
     # Fill holes: everything not reachable from the top edge through background is heap.
     flood = binary.copy()
     ff_mask = np.zeros((h + 2, binary.shape[1] + 2), np.uint8)
@@ -74,6 +104,51 @@ def heap_mask(image: np.ndarray) -> np.ndarray:
     return mask
 
 
+def find_base_line(image: np.ndarray) -> int | None:
+    """The image row of the line the heap stands on (the plate's top edge in a bench photo), or None.
+
+    A bench photo shows below the heap the plate's front edge, the table's edge or the floor: bands that may
+    fall on the heap's side of the threshold and would be measured as part of it. The base line is found as the
+    highest horizontal edge that crosses at least 60 % of the image's width (the heap's toe interrupts it less
+    than that; texture, soft shadows and uneven light give no such edge), has a band below it that is even
+    along the row (a line behind the heap would have heap below it in the heap's columns), and has a heap
+    above it that reaches down to it. The camera must be level to within about half a degree (the edge is
+    looked for within +-2 rows). Renders and silhouettes have no such line; they return None.
+    """
+    gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image.astype(np.uint8)
+    g = cv2.GaussianBlur(gray, (5, 5), 0).astype(np.float32)
+    h = g.shape[0]
+    if h < 40:
+        return None
+    step = np.zeros_like(g)
+    step[2:-2] = np.abs(g[4:] - g[:-4])           # a step of D grey levels reads D at its row
+    lo, hi = np.percentile(g, [1, 99])
+    contrast = max(float(hi - lo), 1.0)
+    strong = (step > max(8.0, 0.12 * contrast)).astype(np.uint8)
+    strong = cv2.dilate(strong, np.ones((5, 1), np.uint8))
+    crossing = strong.mean(axis=1) >= 0.6
+    rows = np.flatnonzero(crossing)
+    if rows.size == 0:
+        return None
+    runs = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
+    mean_step = step.mean(axis=1)
+    for run in runs:
+        row = int(run[np.argmax(mean_step[run])])
+        if row < 0.2 * h or row + 9 > h:
+            continue
+        band = np.median(g[row + 3:row + 9], axis=0)
+        if float(band.std()) > 0.2 * contrast:
+            continue                                # the heap (or something else) goes on below this line
+        try:
+            mask = heap_mask(image[:row])
+        except NoHeapError:
+            continue
+        bottom = int(np.max(np.flatnonzero(mask.any(axis=1))))
+        if bottom >= row - 1 - max(3, int(0.02 * h)):
+            return row
+    return None
+
+
 def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe: float = 0.15,
                          annotate: str | Path | None = None) -> dict:
     """The angle of repose of the heap in ``image`` (BGR or gray array).
@@ -81,14 +156,19 @@ def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe:
     trim_top, trim_toe : fractions of the heap's height left out at the top (the rounded apex) and at the
         toe (the foot where beans roll out); each flank is fitted between them.
 
+    When the image shows the line the heap stands on (``find_base_line``), only the part above it is measured
+    and heights count from it; otherwise the heap's lowest row is its base.
+
     Returns {"repose_deg": mean of the flanks, "flanks_deg": [left, right], "lines": [...], "height_px",
-    "base_px"}. Raises NoHeapError when no heap is found, ValueError when a flank has too few points.
+    "base_px", "ground_row_px", "base_line_row_px" (None when no base line was found), "warnings": [...]}.
+    Raises NoHeapError when no heap is found, ValueError when a flank has too few points.
     """
-    mask = heap_mask(image)
+    base_line = find_base_line(image)
+    mask = heap_mask(image if base_line is None else image[:base_line])
     h, w = mask.shape
     columns = np.flatnonzero(mask.any(axis=0))
     tops = np.array([np.argmax(mask[:, x] > 0) for x in columns])
-    ground = int(np.max(np.flatnonzero(mask.any(axis=1))))
+    ground = int(np.max(np.flatnonzero(mask.any(axis=1)))) if base_line is None else base_line - 1
     heights = ground - tops
     apex_i = int(np.argmax(heights))
     peak = float(heights[apex_i])
@@ -109,8 +189,13 @@ def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe:
         flanks.append(math.degrees(math.atan(abs(slope))))
         lines.append({"side": side, "slope_px_per_px": float(slope), "intercept_px": float(intercept),
                       "x_range_px": [float(xs[keep].min()), float(xs[keep].max())], "points": int(keep.sum())})
+    warnings = [f"the heap touches the image's {edge} border: part of it may be outside the frame; "
+                "photograph the whole heap with background around it"
+                for edge, touches in (("left", columns[0] == 0), ("right", columns[-1] == w - 1),
+                                      ("top", bool(mask[0].any()))) if touches]
     result = {"repose_deg": float(np.mean(flanks)), "flanks_deg": [float(f) for f in flanks], "lines": lines,
-              "height_px": peak, "base_px": float(columns[-1] - columns[0] + 1), "ground_row_px": ground}
+              "height_px": peak, "base_px": float(columns[-1] - columns[0] + 1), "ground_row_px": ground,
+              "base_line_row_px": base_line, "warnings": warnings}
     if annotate is not None:
         save_annotated(image, mask, result, annotate)
     return result
@@ -123,6 +208,10 @@ def save_annotated(image, mask, result, path) -> Path:
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(canvas, contours, -1, (0, 200, 0), 2)
     ground = result["ground_row_px"]
+    base_text = ("base line (blue) found in the image" if result["base_line_row_px"] is not None
+                 else "no base line in view: the heap's lowest row is its base (blue)")
+    cv2.line(canvas, (0, ground), (canvas.shape[1] - 1, ground), (255, 80, 0), 1)
+    cv2.putText(canvas, base_text, (10, 50), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 80, 0), 1, cv2.LINE_AA)
     for line, angle in zip(result["lines"], result["flanks_deg"]):
         x0, x1 = line["x_range_px"]
         p0 = (int(x0), int(ground - (line["slope_px_per_px"] * x0 + line["intercept_px"])))

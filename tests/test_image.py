@@ -111,3 +111,64 @@ def test_cli_repose_image(tmp_path, capsys):
     cv2.imwrite(str(blank), np.full((100, 100), 200, np.uint8))
     assert main(["repose-image", str(blank)]) == 2
     assert "no heap" in capsys.readouterr().err
+
+
+# Photo-like images (tests/photo_like.py): textured backdrop, uneven light, the heap's shadow, the plate's front
+# edge, the table's edge and a floor of the beans' side of the threshold below, bean texture, JPEG noise. The
+# tolerance is the issue's 1 deg on each flank: the outline is ragged by bean-sized ellipses (~6 px) along
+# flanks of ~250 px, which moves a least-squares slope by a few tenths of a degree (0.56 deg worst over 40
+# seeded images when this was written).
+import sys                                    # noqa: E402
+from pathlib import Path                      # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from photo_like import bench_photo            # noqa: E402
+
+
+@pytest.mark.parametrize("light_beans", [False, True])
+@pytest.mark.parametrize("angle", [22.0, 31.3, 40.0])
+def test_bench_photo_measured_above_its_base_line(angle, light_beans):
+    photo = bench_photo(angle, light_beans=light_beans, seed=int(angle))
+    result = measure_repose_angle(photo)
+    assert result["base_line_row_px"] == 470           # the plate's top edge, where the generator put it
+    assert all(abs(f - angle) < 1.0 for f in result["flanks_deg"]), result["flanks_deg"]
+    assert result["warnings"] == []
+
+
+def test_bench_photo_the_way_it_failed_before():
+    """The issue's case: a 31.3 deg heap whose floor band took the heap's side of the threshold read ~24 deg
+    (7 deg off) before the base line was looked for; light falling off by +-30 % pushed a third of the
+    backdrop over the threshold. Both must now read within 1 deg, and an asymmetric heap keeps its flanks."""
+    for photo in (bench_photo(31.3, seed=1), bench_photo(31.3, seed=1, light_gradient=0.3, jpeg_quality=40),
+                  bench_photo(31.3, light_beans=True, seed=2, light_gradient=0.3)):
+        assert all(abs(f - 31.3) < 1.0 for f in measure_repose_angle(photo)["flanks_deg"])
+    left, right = measure_repose_angle(bench_photo(28.0, seed=4, skew_right_deg=36.0))["flanks_deg"]
+    assert abs(left - 28.0) < 1.0 and abs(right - 36.0) < 1.0
+
+
+def test_heap_touching_the_border_is_warned_and_base_annotated(tmp_path):
+    out = tmp_path / "ann.png"
+    result = measure_repose_angle(bench_photo(20.0, seed=1, base_half_px=520), annotate=out)
+    assert {w.split("'s ")[1].split()[0] for w in result["warnings"]} == {"left", "right"}
+    annotated = cv2.imread(str(out))
+    # The base line is drawn in blue across the image at the row found.
+    row = annotated[result["ground_row_px"]]
+    blue = (row[:, 0] > 200) & (row[:, 2] < 80)
+    assert blue.mean() > 0.5
+    # A floor band of another grey is a base line (at the ground row 380, to the pixel the edge filter can
+    # place it); a silhouette on white with nothing below the heap has none, and its lowest row is its base.
+    assert abs(measure_repose_angle(synthetic_heap(30.0, base_half=200))["base_line_row_px"] - 380) <= 1
+    bare = synthetic_heap(30.0, base_half=200, noise=0)
+    bare[380:] = bare[0, 0]
+    result = measure_repose_angle(bare)
+    assert result["base_line_row_px"] is None and abs(result["repose_deg"] - 30.0) < 0.5
+
+
+def test_cli_repose_image_prints_warnings(tmp_path, capsys):
+    photo = tmp_path / "wide.jpg"
+    cv2.imwrite(str(photo), bench_photo(20.0, seed=1, base_half_px=520))
+    assert main(["repose-image", str(photo)]) == 0
+    captured = capsys.readouterr()
+    assert "touches the image's left border" in captured.err
+    assert main(["repose-image", str(photo), "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["warnings"]) == 2

@@ -118,11 +118,18 @@ def cmd_repose_image(args) -> int:
         result = measure_repose_angle(read_image(args.photo), annotate=args.annotate)
     if args.json:
         print_json({"repose_deg": result["repose_deg"], "flanks_deg": result["flanks_deg"],
-                    "height_px": result["height_px"], "base_px": result["base_px"], "version": package_version()})
+                    "height_px": result["height_px"], "base_px": result["base_px"],
+                    "base_line_row_px": result["base_line_row_px"], "warnings": result["warnings"],
+                    "version": package_version()})
     else:
+        for warning in result["warnings"]:
+            print(f"beancal: warning: {warning}", file=sys.stderr)
         left, right = result["flanks_deg"]
         print(f"angle of repose {result['repose_deg']:.2f} deg (left flank {left:.2f}, right flank {right:.2f}; "
-              f"heap {result['height_px']:.0f} px high, {result['base_px']:.0f} px wide)")
+              f"heap {result['height_px']:.0f} px high, {result['base_px']:.0f} px wide; "
+              + ("standing on the base line found at row " + str(result["base_line_row_px"])
+                 if result["base_line_row_px"] is not None else "no base line in view: its lowest row is its base")
+              + ")")
         if args.annotate:
             print(f"annotated image: {args.annotate}")
     return 0
