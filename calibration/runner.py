@@ -22,6 +22,7 @@ import hashlib
 import io
 import json
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
@@ -253,15 +254,29 @@ def _indexed_execute(i: int, spec: RunSpec) -> tuple[int, Observation]:
     return i, execute(spec)
 
 
+def _exit_with_parent(parent_pid: int) -> None:
+    """Worker initializer: end this worker within a second of its parent's death. A killed parent (kill -9, a
+    closed terminal) cannot tell joblib's loky workers to stop, and they would go on with the queued runs and
+    then idle for loky's 300 s timeout, two processes holding cores and memory for nothing."""
+    import threading
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="beancal-parent-watch").start()
+
+
 def _local_results(pending: list[tuple[int, RunSpec]], jobs: int) -> Iterator[tuple[int, Observation]]:
     if jobs == 1 or len(pending) == 1:  # one run: no worker process to start
         for i, spec in pending:
             yield i, execute(spec)
         return
-    from joblib import Parallel, delayed
+    from joblib import Parallel, delayed, parallel_config
     # Unordered: each run is reported (and cached) as soon as it finishes.
-    yield from Parallel(n_jobs=jobs, return_as="generator_unordered")(
-        delayed(_indexed_execute)(i, spec) for i, spec in pending)
+    with parallel_config(backend="loky", initializer=_exit_with_parent, initargs=(os.getpid(),)):
+        yield from Parallel(n_jobs=jobs, return_as="generator_unordered")(
+            delayed(_indexed_execute)(i, spec) for i, spec in pending)
 
 
 def _dask_results(pending: list[tuple[int, RunSpec]], scheduler: str) -> Iterator[tuple[int, Observation]]:

@@ -88,6 +88,9 @@ class ReposeRig(Rig):
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
                 "(exact orthographic outline of the spheres, no shading)"})
+    min_heap_height_beans: float = field(default=2.0, metadata={
+        "help": "a heap lower than this many bean thicknesses is a failed run: a layer a bean or two high has no "
+                "flanks, and a line fitted to it measures the outline of single beans (0-10)"})
     bean: BeanSpec = field(default_factory=BeanSpec)
 
     def __post_init__(self):
@@ -108,6 +111,7 @@ class ReposeRig(Rig):
         if not isinstance(self.solver_iterations, int) or not 1 <= self.solver_iterations <= 1000:
             raise ValueError(f"repose.solver_iterations = {self.solver_iterations!r}: must be an integer in [1, 1000]")
         in_range("repose", "image_px_per_mm", self.image_px_per_mm, 0.5, 20.0)
+        in_range("repose", "min_heap_height_beans", self.min_heap_height_beans, 0.0, 10.0)
         if not isinstance(self.image_views, int) or not 1 <= self.image_views <= 36:
             raise ValueError(f"repose.image_views = {self.image_views!r}: must be an integer in [1, 36]")
         WorldSettings(time_step_s=self.time_step_s)
@@ -264,5 +268,11 @@ class ReposeRig(Rig):
                   "heap_height_mm": float(np.mean([v["height_mm"] for v in particle_views])),
                   "heap_radius_mm": float(np.mean([v["radius_mm"] for v in particle_views])),
                   "beans_off_floor": float((~on_floor).sum())}
+        lowest = self.min_heap_height_beans * self.bean.thickness_mm
+        if values["heap_height_mm"] < lowest:
+            raise SimulationFailure(
+                f"the heap is {values['heap_height_mm']:.1f} mm high, less than {self.min_heap_height_beans:g} bean "
+                f"thicknesses ({lowest:.1f} mm): too low to have flanks (it measured {values['repose_deg']:.1f} deg); "
+                f"pour more beans (n_seeds = {self.n_seeds})")
         return values, {"image_flanks_deg": [v["flanks_deg"] for v in views],
                         "particle_flanks_deg": [v["flanks_deg"] for v in particle_views]}

@@ -15,8 +15,11 @@ from calibration.experiment import Experiment
 from calibration.runner import Runner
 
 # 30 beans make a monolayer, not a heap: one photo usually finds two flanks to fit, four photos from around it
-# usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one.
-TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1}
+# usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one. Such a
+# layer (~11 mm, two bean thicknesses) is below the rig's default lowest heap (2 thicknesses, a failed run): these
+# tests of the pipeline's structure accept one bean thickness so that most of their runs give a number.
+TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1,
+               "min_heap_height_beans": 1.0}
 TINY = {"repose": TINY_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
 STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, "bean_steel.rolling_friction": 0.0715}
 

@@ -1,6 +1,7 @@
 """Nothing silently wrong from the run cache, valid JSON always, clear failures instead of hangs (issue 16 items
 1, 2, 5, 6, 11). Small worlds: a one-sphere bean dropped 50 mm."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,6 +84,21 @@ def test_a_bean_that_cannot_fit_the_tube_fails_the_run_instead_of_hanging():
     big = build_bean_model(BeanSpec(length_mm=16.0, width_mm=16.0, thickness_mm=16.0, n_spheres=1))
     with pytest.raises(SimulationFailure, match="the packing failed: no bean could be placed inside the 15 mm tube"):
         fill_cylinder(big, np.random.default_rng(0), 10, 15.0)
+
+
+def test_a_heap_too_low_to_have_flanks_is_a_failed_run():
+    """Issue 16 item 4: 30 beans through a 15 mm tube spread into a layer ~9 mm high (1.6 bean thicknesses, seeds
+    0 and 1 when this was written) that used to report 'ok' at 3-5 deg. With the default lowest heap of two bean
+    thicknesses (10.8 mm for the default bean) it is a failed run with the heights in its reason; the same heap
+    with the limit lowered to one thickness gives its (meaningless) number, so the reason is the height check."""
+    from rigs import ReposeRig
+    params = ContactParams(bean_bean=ContactPair(0.5, 0.5, 0.05), bean_steel=ContactPair(0.45, 0.45, 0.09))
+    setup = dict(n_seeds=30, cylinder_diameter_mm=15.0, fill_s=0.1, lift_speed_mm_s=60.0, renderer="silhouette",
+                 image_views=1)
+    low = ReposeRig(**setup).run(params, seed=0)
+    assert not low.ok and low.values == {}
+    assert "too low to have flanks" in low.reason and "less than 2 bean thicknesses (10.8 mm)" in low.reason
+    assert ReposeRig(**setup, min_heap_height_beans=1.0).run(params, seed=0).values["heap_height_mm"] < 10.8
 
 
 def test_no_cluster_is_reached_when_every_run_is_cached_and_a_bad_one_is_bad_input(tmp_path, capsys):
@@ -254,3 +270,47 @@ def test_a_large_bean_is_checked_on_a_grid_scaled_to_its_size():
     # One sphere of radius 10 mm: 4/3 pi r^3 = 4188.8 mm^3 at the size-scaled spacing (0.1 mm).
     volume, _, _ = union_mass_properties(np.zeros((1, 3)), np.array([10.0]))
     assert volume == pytest.approx(4 / 3 * np.pi * 1000, rel=0.002)
+
+
+WORKERS_THEN_KILLED = """
+import os, signal, sys, time
+from joblib import Parallel, delayed, parallel_config
+from calibration import runner
+
+def pid(_):
+    time.sleep(0.3)            # long enough that both workers take tasks
+    return os.getpid()
+
+with parallel_config(backend="loky", initializer=runner._exit_with_parent, initargs=(os.getpid(),)):
+    pids = set(Parallel(n_jobs=2)(delayed(pid)(i) for i in range(20)))
+print(" ".join(map(str, sorted(pids))), flush=True)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def test_workers_end_with_a_killed_parent(tmp_path):
+    """Issue 16 item 13: workers of a parent killed with SIGKILL used to idle for loky's 300 s; the Runner's
+    worker initializer ends them within about a second (5 s allowed: the watch polls every second and the
+    machine may be busy)."""
+    import os
+    import subprocess
+    import sys
+    import time
+    script = tmp_path / "killed.py"
+    script.write_text(WORKERS_THEN_KILLED)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == -9
+    pids = [int(p) for p in done.stdout.split()]
+    assert len(pids) == 2
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    deadline = time.monotonic() + 5.0
+    while any(map(alive, pids)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(map(alive, pids))
