@@ -9,7 +9,8 @@ Cases: vdr (velocity-dependent restitution k 0.25, drops 120-700 mm), none (drop
 physical size, drops), offset (outside the catalogue: every measured rebound +8 mm, a reading offset), vrr
 (viscous rolling resistance beta 1 /s, rolls at releases 25-100 mm and inclines 15-45 deg).
 
-Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR]; one JSON line a trial on stdout,
+Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N];
+one JSON line a trial on stdout,
 then a summary line per case.
 """
 import argparse
@@ -36,10 +37,12 @@ CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effe
 }
 
 
-def trial(case: str, seed: int, runner: Runner) -> dict:
+def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10) -> dict:
     truth, conditions, offset, _ = CASES[case]
+    if heights and conditions is DROPS:
+        conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
     start = time.perf_counter()
-    rows, failed = fake_lab(truth, conditions, runner, repeats=10, seed=seed)
+    rows, failed = fake_lab(truth, conditions, runner, repeats=replicates, seed=seed)
     groups: dict = {}
     for r in rows:
         cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
@@ -47,12 +50,25 @@ def trial(case: str, seed: int, runner: Runner) -> dict:
         value = r["value"] + (offset if r["observable"] == "rebound_mm" else 0.0)
         groups.setdefault((cond, r["observable"]), []).append(value)
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
-    report = diagnose(meas, BASE, runner, repeats=2, per_axis=4)
+    report = diagnose(meas, BASE, runner, repeats=2, per_axis=4, candidates=candidates)
     top = report.ranking[0]
     return {"case": case, "seed": seed, "verdict": report.verdict, "best": report.best, "top": top["effect"],
             "reduction": top["reduction"], "p_value": top["p_value"], "base_p": report.base["p_value"],
-            "base_heldout": report.base["heldout_error"], "repeats_used": report.settings["repeats_used"],
+            "base_heldout": report.base["heldout_error"], "base_misfit": report.base["heldout_misfit"],
+            "heldout_error_drop": 1 - top["heldout_error"] / report.base["heldout_error"],
+            "ranking": [{k: r[k] for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit", "reduction",
+                                           "heldout_error")} for r in report.ranking],
+            "earlier_rule": earlier_rule(report),
+            "repeats_used": report.settings["repeats_used"],
             "lab_failed": failed, "wall_s": round(time.perf_counter() - start, 1)}
+
+
+def earlier_rule(report) -> str | None:
+    """The verdict's effect under the rule before 2026-12-16 (held-out misfit cut >= 30 % and LR p < 0.01,
+    best held-out first), for comparison on the same trials; None when no candidate passed it."""
+    passing = sorted((r for r in report.ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01),
+                     key=lambda r: r["heldout_misfit"])
+    return passing[0]["effect"] if passing else None
 
 
 def summary(case: str, rows: list[dict]) -> dict:
@@ -61,10 +77,12 @@ def summary(case: str, rows: list[dict]) -> dict:
     if expected:
         right = [r for r in rows if r["verdict"] == "effect" and r["best"] == expected]
         return {"case": case, "trials": n, "named_with_verdict_effect": len(right) / n,
+                "named_by_earlier_rule": sum(r["earlier_rule"] == expected for r in rows) / n,
                 "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None,
                 "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
     return {"case": case, "trials": n, "none": sum(r["verdict"] == "none" for r in rows) / n,
             "confident_wrong_effect": sum(r["verdict"] == "effect" for r in rows) / n,
+            "earlier_rule_named_an_effect": sum(r["earlier_rule"] is not None for r in rows) / n,
             "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
 
 
@@ -74,11 +92,17 @@ if __name__ == "__main__":
     parser.add_argument("cases", nargs="+", choices=sorted(CASES))
     parser.add_argument("--cache", default="/tmp/bench-diagnose-bean-cache")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--first", type=int, default=1, help="the first virtual-lab seed")
+    parser.add_argument("--heights", help="drop heights for the drop cases, mm, comma-separated "
+                                          "(default 120,250,400,550,700)")
+    parser.add_argument("--replicates", type=int, default=10, help="replicates a condition in the virtual lab")
+    parser.add_argument("--candidates", help="comma-separated effects (default: the whole catalogue)")
     args = parser.parse_args()
     runner = Runner(args.cache, jobs=args.jobs, progress=False)
     for case in args.cases:
         rows = []
-        for seed in range(1, args.trials + 1):
-            rows.append(trial(case, seed, runner))
+        for seed in range(args.first, args.first + args.trials):
+            rows.append(trial(case, seed, runner, args.candidates.split(",") if args.candidates else None,
+                              [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)

@@ -236,11 +236,14 @@ def diagnose_text(result: dict) -> str:
     lines += ["where the base model fails:"] + [f"  {s}" for s in result["where_it_fails"] or ["nowhere beyond the scatter"]]
     b = result["base"]
     lines += ["", f"base model recalibrated: chi2 {b['chi2']:.1f} on {b['dof']} dof (p = {b['p_value']:.3g}), "
-                  f"held-out error {100 * b['heldout_error']:.1f} %", "",
-              f"{'candidate':32} {'held-out error':>15} {'reduction':>10} {'delta BIC':>10} {'p':>10}"]
+                  f"held-out error {100 * b['heldout_error']:.1f} %, beyond noise {100 * b['heldout_misfit']:.1f} %", "",
+              "held-out error: leave one condition out, predict it; beyond noise: the part the measured means' and",
+              "the emulators' uncertainty do not account for (what a model answers for); reduction: of that part.", "",
+              f"{'candidate':32} {'held-out error':>15} {'beyond noise':>13} {'reduction':>10} {'delta BIC':>10} "
+              f"{'p':>10}"]
     for r in result["ranking"]:
-        lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['reduction']:>9.0f}% "
-                     f"{r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
+        lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
+                     f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
     if result["verdict"] == "effect":
         from beans.effects import REGISTRY
         cls = REGISTRY.get(result["best"])
@@ -248,11 +251,34 @@ def diagnose_text(result: dict) -> str:
         lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
             f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
                   f"  {cls.explanation}", f"  reference: {cls.reference}"]
+    if result.get("power"):
+        lines += ["", "what these data would have detected (80 % of the time at the verdict's p < "
+                      f"{result['settings'].get('p_threshold', 0.01):.2g}), the smallest strength:"]
+        lines += [f"  {_detection_text(entry)}" for entry in result["power"]]
+        lines += ["  (a wider range of the condition, e.g. drop heights to 1000 mm, also sharpens the test: an effect",
+                  "  that grows with speed or distance shows most at the ends)"]
     if result.get("ambiguous_between"):
         lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
                   "measure next where they disagree most:"]
         lines += [f"  {r['condition']}: {r['relative_difference'] * 100:.0f} % apart" for r in result.get("recommendation", [])]
     return "\n".join(lines)
+
+
+def _detection_text(entry: dict) -> str:
+    """One candidate's detection limit in words (diagnose.detection_limits)."""
+    name, unit = entry["strength"].split(".")[-1], entry["unit"]
+    low, high = entry["range"]
+    if entry["detectable"] is None:
+        return f"{entry['effect']}: {entry.get('note', 'not testable here')}"
+
+    def at(v):
+        return f"not even at {high:g} {unit} (the top of its range)" if v is None else f"{name} >= {v:.3g} {unit}"
+    limits = entry["detectable"]
+    text = (f"{entry['effect']}: {at(limits['1x replicates'])}; with 2x the replicates {at(limits['2x replicates'])},"
+            f" 4x {at(limits['4x replicates'])} (range {low:g}-{high:g} {unit})")
+    if entry.get("emulator_limited"):
+        text += "; the emulators' uncertainty limits this: raise --max-repeats"
+    return text
 
 
 def diagnose_markdown(result: dict) -> str:

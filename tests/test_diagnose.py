@@ -63,8 +63,24 @@ def test_hidden_viscous_rolling_resistance_is_found(cache):
     _assert_found(_diagnose(_lab(truth, ROLLS, 5, 4, cache), cache), "viscous_rolling_resistance")
 
 
-def test_no_hidden_effect_gives_none(cache):
-    assert _diagnose(_lab(BASE, DROPS, 10, 5, cache), cache).verdict == "none"
+def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
+    """A verdict `none` says, per candidate, the smallest strength these data would have detected. With a
+    one-sphere bean the emulators are nearly exact, so the measured means' variance alone sets the test: for a
+    small effect the noncentrality grows as strength^2 x replicates, so 4x the replicates halves the detectable
+    strength (0.5, within 20 % for the curvature of the response and the strength grid's interpolation). The
+    velocity-dependent restitution's k = 0.25 (what test_hidden_velocity_dependent_restitution_is_found finds at
+    these conditions) must lie above the limit; a candidate without influence on drops has no limit."""
+    result = _diagnose(_lab(BASE, DROPS, 10, 5, cache), cache)
+    assert result.verdict == "none"
+    power = {entry["effect"]: entry for entry in result.power}
+    assert set(power) == set(CANDIDATES)
+    vdr = power["velocity_dependent_restitution"]["detectable"]
+    assert vdr["1x replicates"] < 0.25
+    assert vdr["4x replicates"] < vdr["2x replicates"] < vdr["1x replicates"]
+    assert vdr["4x replicates"] / vdr["1x replicates"] == pytest.approx(0.5, rel=0.2)
+    assert power["load_dependent_friction"]["detectable"] is None      # no influence on a drop
+    from calibration.report import diagnose_text
+    assert "what these data would have detected" in diagnose_text(result.to_dict())
 
 
 def test_physical_air_drag_is_below_what_the_bench_sees(cache):
@@ -72,26 +88,58 @@ def test_physical_air_drag_is_below_what_the_bench_sees(cache):
     assert _diagnose(_lab(truth, DROPS, 10, 6, cache), cache).verdict == "none"
 
 
+def _twelve_sphere_lab(truth, conditions, repeats, seed, runner):
+    rows, failed = fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
+    groups = {}
+    for r in rows:
+        cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
+                                                if k not in ("rig", "observable", "value", "replicate"))))
+        groups.setdefault((cond, r["observable"]), []).append(r["value"])
+    import numpy as np
+    return MeasurementSet({k: np.array(v) for k, v in groups.items()}, "virtual lab, 12-sphere bean")
+
+
+TWELVE_BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
+
+
+def _assert_named_beyond_noise(result, name):
+    """Named with verdict `effect`, first in the ranking, and the held-out misfit (the held-out error beyond what
+    the measured means' and emulators' uncertainty give) at least halved."""
+    assert result.verdict == "effect" and result.best == name, (result.verdict, result.best)
+    top = result.ranking[0]
+    assert top["effect"] == name and top["reduction"] >= 0.5
+
+
 def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_path):
     """The bean everyone uses: one drop scatters 20-35 % across seeds. Five heights, ten lab replicates each
     (lab noise at its defaults), hidden velocity-dependent restitution k = 0.25 (the rebound ratio falls ~30 %
-    from 120 to 700 mm). With emulators of the mean (their variance that of the mean, not of one run) the effect
-    is named and cuts the held-out error by more than half; with one run's scatter in the emulator variance the
-    chi-square denominators are ~2.5x wider, the likelihood-ratio test cannot reach p < 0.01 and the verdict was
-    `none` (issue 13). A regression test, not a rate: lab seed 6 is one where bench/bench_diagnose_bean.py finds
-    the effect (5 of 10 lab seeds at ten replicates; the rate and why it is that low are in BENCHMARKS.md)."""
-    base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
-    truth = base.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    from 120 to 700 mm). With emulators of the mean (their variance that of the mean, not of one run) and their
+    errors correlated across heights as the common seeds make them, the effect is named at p 6e-5. With one run's
+    scatter in the emulator variance the chi-square denominators are ~2.5x wider and the likelihood-ratio test
+    cannot pass its threshold (0.01 / 2 candidates): the verdict was `none` (issue 13). A regression test, not a
+    rate: lab seed 6 is one where bench/bench_diagnose_bean.py finds the effect; the rate over seeds and why it
+    is what it is are in BENCHMARKS.md."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    truth = TWELVE_BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
-    rows, failed = fake_lab(truth, conditions, runner, repeats=10, seed=6)
-    groups = {}
-    for r in rows:
-        groups.setdefault((Condition("drop", (("drop_height_mm", r["drop_height_mm"]),)), r["observable"]),
-                          []).append(r["value"])
-    import numpy as np
-    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, "virtual lab, 12-sphere bean")
-    result = diagnose(meas, base, runner, candidates=["velocity_dependent_restitution", "air_drag"], repeats=2,
-                      per_axis=4)
-    _assert_found(result, "velocity_dependent_restitution")
+    meas = _twelve_sphere_lab(truth, conditions, 10, 6, runner)
+    result = diagnose(meas, TWELVE_BASE, runner, candidates=["velocity_dependent_restitution", "air_drag"],
+                      repeats=2, per_axis=4)
+    _assert_named_beyond_noise(result, "velocity_dependent_restitution")
     assert result.settings["repeats_used"]["base / drop"] > 2  # the scatter asked for more seeds than it started with
+    assert result.settings["p_threshold"] == pytest.approx(0.005)
+
+
+def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(tmp_path):
+    """The roll set with the 12-sphere bean: three roll conditions (releases 25 and 100 mm at 30 deg, 50 mm at
+    45 deg), ten lab replicates, hidden viscous rolling resistance beta = 1 /s (the distance rolled grows less
+    than in proportion to the release). Its roll distances scatter ~6 % a run, so the scatter asks for few seeds;
+    a grid of 3 points per axis keeps this test at ~2 minutes. Lab seed 1; bench/bench_diagnose_bean.py case
+    vrr has the rate."""
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    truth = TWELVE_BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
+    conditions = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(r))))
+                  for r, b in ((25, 30), (100, 30), (50, 45))]
+    meas = _twelve_sphere_lab(truth, conditions, 10, 1, runner)
+    result = diagnose(meas, TWELVE_BASE, runner, candidates=["viscous_rolling_resistance"], repeats=2, per_axis=3)
+    _assert_named_beyond_noise(result, "viscous_rolling_resistance")

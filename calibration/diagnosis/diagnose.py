@@ -9,13 +9,24 @@ BIC = chi2 + k ln n; an effect is nested in the base model at zero strength, a b
 likelihood-ratio statistic LR = chi2_base - chi2_effect is referred to the mixture 1/2 chi2_0 + 1/2 chi2_1
 (Self & Liang 1987): p = 1/2 P(chi2_1 > LR).
 
-A candidate *explains* the data when it cuts the held-out error by at least 30 % and its likelihood-ratio test
-against the base model has p < 0.01. Verdicts: ``effect`` (one candidate explains and clearly beats the next: its
-held-out error at most 2/3 of the runner-up's); ``ambiguous`` (several explain, about equally: extra conditions
-that tell them apart are recommended); ``none`` (no candidate explains, and the base model's chi-square is
-consistent with noise, p > 0.01); ``unexplained`` (the base model fails, p <= 0.01, and no candidate explains).
-A misfit the base model's own chi-square cannot reject can still be explained by an effect: with the emulators'
-variance that of the mean (diagnosis/mean_emulator.py), the nested test is the sharper of the two, and it decides.
+Held-out errors are against measured means that are themselves uncertain (8-12 % with 10 replicates of a
+12-sphere bean's drop), so even the true model's held-out error is about that large. What a model answers for is
+the *held-out misfit*, the held-out error beyond that noise (emulate.heldout_misfit).
+
+A candidate *explains* the data when (1) its likelihood-ratio test against the base model has p < 0.01 / m, m
+the number of candidates tested (Bonferroni: the chance that any of them passes by noise alone stays below 1 %;
+every candidate adds one parameter to a nested model), (2) the recalibrated model with it fits, its
+chi-square consistent with noise (p > 0.01), and (3) it does not predict held-out conditions worse than the base
+model (held-out misfit not larger: the guard against a fit that does not generalise). A held-out criterion
+with a margin (an earlier rule asked a 30 % cut) cannot be met with such data even by the true model: on drop
+sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut the held-out misfit 1-13 %
+(BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
+BIC order). Verdicts: ``effect`` (one candidate explains and clearly beats the next: a chi-square lower by at
+least 4.6, a likelihood ratio of 10); ``ambiguous``
+(several explain, about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
+explains, and the base model's chi-square is consistent with noise, p > 0.01); ``unexplained`` (the base model
+fails, p <= 0.01, and no candidate explains). The chi-squares count the emulators' errors with their correlation
+across conditions (common seeds).
 """
 from __future__ import annotations
 
@@ -47,6 +58,7 @@ class DiagnosisReport:
     where_it_fails: list = field(default_factory=list)
     measurements: str = ""
     recommendation: list | None = None
+    power: list | None = None    # for a verdict "none": the smallest strength of each candidate these data detect
     version: str = field(default_factory=package_version)
 
     def to_dict(self) -> dict:
@@ -55,16 +67,20 @@ class DiagnosisReport:
                "where_it_fails": self.where_it_fails, "version": self.version, "measurements": self.measurements}
         if self.recommendation is not None:
             out["recommendation"] = self.recommendation
+        if self.power is not None:
+            out["power"] = self.power
         return out
 
     def public(self) -> dict:
         """The short form ``diagnose --json`` prints."""
         out = {"verdict": self.verdict, "best": self.best, "where_it_fails": self.where_it_fails,
                "version": self.version, "measurements": self.measurements,
-               "ranking": [{k: r[k] for k in ("effect", "params", "heldout_error_base", "heldout_error", "delta_bic",
-                                              "p_value")} for r in self.ranking]}
+               "ranking": [{k: r[k] for k in ("effect", "params", "heldout_error_base", "heldout_error",
+                                              "heldout_misfit", "reduction", "delta_bic", "p_value")}
+                           for r in self.ranking]}
         full = self.to_dict()
-        out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "base", "settings") if k in full})
+        out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "power", "base", "settings")
+                    if k in full})
         return out
 
 
@@ -91,15 +107,65 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     if runner.progress:  # the cost before the work (the cache may hold part of it)
         import sys
         first, most = d.planned_runs(candidates)
-        print(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point, "
-              f"up to {most} if the scatter asks for {d.max_repeats}", file=sys.stderr)
+        first_s, most_s = d.planned_seconds(candidates, workers=1 if runner.scheduler else None)
+        where_runs = ("of one core's time, shared by the cluster's workers" if runner.scheduler
+                      else f"on {runner.jobs or 'all'} local worker(s)")
+        print(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point "
+              f"(~{_duration(first_s)} {where_runs}), up to {most} if the scatter asks for {d.max_repeats} "
+              f"(~{_duration(most_s)}); runs already in the cache cost nothing", file=sys.stderr)
     where = compare(measurements, params, runner, repeats=max(repeats, 2), setup_overrides=setup_overrides)
     ranked = rank_candidates(d, candidates)
-    recommendation = None
+    recommendation = power = None
     if ranked["verdict"] == "ambiguous":
         recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides)
+    if ranked["verdict"] == "none":
+        power = detection_limits(d, ranked)
     return DiagnosisReport(**ranked, where_it_fails=[s["text"] for s in where.base.summary["where_it_fails"]],
-                           measurements=measurements.source, recommendation=recommendation)
+                           measurements=measurements.source, recommendation=recommendation, power=power)
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
+
+
+def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
+    """For each candidate: the smallest strength these conditions and replicates would have detected (80 % of
+    the time at the verdict's p threshold), and with 2 and 4 times the replicates
+    (emulate.Diagnosis.detectable_strength)."""
+    base_theta = {k: float(ranked["base"]["params"][k]) for k in d.base_keys}
+    out = []
+    for r in ranked["ranking"]:
+        cls = REGISTRY.get(r["effect"])
+        par = cls.parameters[cls.strength]
+        entry = {"effect": r["effect"], "strength": f"effects.{r['effect']}.{cls.strength}", "unit": par.unit,
+                 "range": [par.low, par.high]}
+        if "note" in r:        # no influence on these conditions at all
+            entry.update({"detectable": None, "note": r["note"]})
+        else:
+            fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
+            limits = d.detectable_strength(ModelSpec(r["effect"], fixed), base_theta,
+                                           alpha=ranked["settings"]["p_threshold"])
+            entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
+            now, most = limits[1], limits[4]
+            entry["emulator_limited"] = bool(now is not None and most is not None and most > 0.8 * now)
+        out.append(entry)
+    return out
+
+
+def _clearly_better(first: dict, second: dict) -> bool:
+    """Whether the best explaining candidate beats the runner-up clearly enough to be named alone: a chi-square
+    lower by at least 4.6, a likelihood ratio of 10 (held-out misfits are too noisy to separate two candidates
+    that both fit: 0.000 against 0.006 is no evidence)."""
+    return second["chi2"] - first["chi2"] >= 4.6
+
+
+FAMILY_ALPHA = 0.01   # the chance that noise alone names any effect
+
+
+def explains(candidate: dict, tested: int) -> bool:
+    """The module docstring's three conditions, with ``tested`` candidates sharing FAMILY_ALPHA."""
+    return (candidate["p_value"] < FAMILY_ALPHA / max(tested, 1) and candidate["fit_p_value"] > 0.01
+            and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
 
 
 def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
@@ -116,30 +182,37 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
             # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
             # and the extra parameter costs ln n in BIC. No emulator is needed.
             ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
-                            "heldout_error": base_score["heldout_error"], "delta_bic": math.log(base_score["n"]),
+                            "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
+                            "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
+                            "delta_bic": math.log(base_score["n"]),
                             "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
                             "reduction": 0.0, "note": "no influence on the measured conditions even at full strength"})
             continue
         s = d.score(spec)
         lr = max(base_score["chi2"] - s["chi2"], 0.0)
         p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
+        misfit = base_score["heldout_misfit"]
         ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
-                        "heldout_error": s["heldout_error"], "delta_bic": s["bic"] - base_score["bic"],
-                        "p_value": p_value, "chi2": s["chi2"], "heldout": s["heldout"],
-                        "reduction": 1 - s["heldout_error"] / base_score["heldout_error"]
-                        if base_score["heldout_error"] > 0 else 0.0})
-    ranking.sort(key=lambda r: r["heldout_error"])
-    explaining = [r for r in ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01]
+                        "heldout_error": s["heldout_error"], "heldout_misfit": s["heldout_misfit"],
+                        "heldout_misfit_base": misfit,
+                        "fit_p_value": float(stats.chi2.sf(s["chi2"], max(s["n"] - s["k"], 1))),
+                        "delta_bic": s["bic"] - base_score["bic"], "p_value": p_value, "chi2": s["chi2"],
+                        "heldout": s["heldout"],
+                        "reduction": 1 - s["heldout_misfit"] / misfit if misfit > 0 else 0.0})
+    ranking.sort(key=lambda r: r["chi2"])
+    tested = sum(1 for r in ranking if "note" not in r)
+    explaining = [r for r in ranking if explains(r, tested)]
     if not explaining:
         verdict, best = ("none" if base_p > 0.01 else "unexplained"), None
-    elif len(explaining) == 1 or explaining[0]["heldout_error"] <= (2 / 3) * explaining[1]["heldout_error"]:
+    elif len(explaining) == 1 or _clearly_better(*explaining[:2]):
         verdict, best = "effect", explaining[0]["effect"]
     else:
         verdict, best = "ambiguous", None
     return {"verdict": verdict, "best": best, "ranking": ranking,
             "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
-                     "heldout_error": base_score["heldout_error"], "heldout": base_score["heldout"]},
+                     "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
+                     "heldout": base_score["heldout"]},
             "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
-            "settings": {"repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
+            "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

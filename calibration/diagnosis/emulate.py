@@ -56,6 +56,60 @@ class ModelSpec:
         return None if self.effect is None else f"effects.{self.effect}.{REGISTRY.get(self.effect).strength}"
 
 
+def detectable_lambda(alpha: float, power: float = 0.8) -> float:
+    """The noncentrality at which the nested likelihood-ratio test (p = 1/2 P(chi2_1 > LR): sqrt(LR) > z_(1-alpha))
+    rejects with probability ``power``: (z_(1-alpha) + z_power)^2; 10.0 at alpha 0.01, 13.8 at 0.002."""
+    from scipy import stats
+    return float((stats.norm.isf(alpha) + stats.norm.ppf(power)) ** 2)
+
+
+def _first_crossing(x: np.ndarray, y: np.ndarray, level: float) -> float | None:
+    """The smallest x at which y (sampled at increasing x) reaches ``level``, interpolated on log x; None when
+    it never does."""
+    above = np.flatnonzero(y >= level)
+    if not above.size:
+        return None
+    i = int(above[0])
+    if i == 0:
+        return float(x[0])
+    t = (level - y[i - 1]) / (y[i] - y[i - 1])
+    return float(math.exp(math.log(x[i - 1]) + t * (math.log(x[i]) - math.log(x[i - 1]))))
+
+
+def heldout_misfit(errors, noise_variances) -> float:
+    """The held-out error beyond what noise alone gives: sqrt(max(mean(e^2 - noise^2), 0)), e the relative
+    held-out errors, noise^2 the variance of each from the measured mean's se and the emulator. With 10
+    replicates a condition the measured means alone are 8-12 % uncertain, so even the true model's held-out
+    error is ~10 % and the raw error of a right effect falls by a fraction of what it explains; this is the part
+    a model is answerable for (an unbiased estimate of its mean squared discrepancy, clipped at 0)."""
+    excess = float(np.mean(np.square(errors) - np.asarray(noise_variances)))
+    return math.sqrt(max(excess, 0.0))
+
+
+def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
+    """Correlation across conditions of the runs' deviations from their design point's mean, pooled over the
+    design points, pairing runs by seed (every condition and point has the same seeds): how much an emulator's
+    error at one condition goes with its error at another. Complete seeds only, so the matrix is a correlation
+    matrix (positive semi-definite); the identity when fewer than three seeds pair up."""
+    deviations = []
+    for j in range(n_points):
+        by_seed = [{o.seed: o.values[obs] for o in runs[(j, cond)] if o.ok} for cond, obs in keys]
+        seeds = sorted(set.intersection(*(set(d) for d in by_seed)))
+        if len(seeds) < 2:
+            continue
+        block = np.array([[math.log(max(d[s], 1e-9)) if obs in POSITIVE else d[s] for s in seeds]
+                          for d, (_, obs) in zip(by_seed, keys)])
+        deviations.append(block - block.mean(axis=1, keepdims=True))
+    if not deviations or sum(b.shape[1] for b in deviations) < 3:
+        return np.eye(len(keys))
+    d = np.concatenate(deviations, axis=1)
+    ss = np.sqrt((d ** 2).sum(axis=1))
+    ss[ss == 0] = 1.0
+    corr = (d @ d.T) / np.outer(ss, ss)
+    np.fill_diagonal(corr, 1.0)
+    return corr
+
+
 def _design(bounds, per_axis, strength_axis=None):
     """A full grid; the effect-strength axis (if any) spaced quadratically from 0, where a nested effect's
     interesting values are (a weak effect is the common case, and the response is most curved there)."""
@@ -75,8 +129,10 @@ class Diagnosis:
         self.repeats, self.per_axis, self.seed = repeats, per_axis, seed
         self.max_repeats = max(repeats, MAX_REPEATS if max_repeats is None else max_repeats)
         self.repeats_used: dict = {}  # (effect, rig) -> seeds a design point got
+        self._emulator_memo: dict = {}
         self.setup_overrides = setup_overrides
         self.groups = list(measurements.groups.items())  # [((cond, obs), values)]
+        self._measured = {key: mean_and_se(values, key[1] in POSITIVE) for key, values in self.groups}
         self.rigs = sorted({c.rig for (c, _), _ in self.groups})
         unsupported = [r for r in self.rigs if r not in RIG_PARAMETER]
         if unsupported:
@@ -122,18 +178,43 @@ class Diagnosis:
                 if sum(len(g) for g in groups) < 3:
                     raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
                 emulators[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(design, groups)
+            for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
+                emulators[key].correlation_ = dict(zip(keys, row))
             self.repeats_used[(model.effect, rig)] = repeats
         return emulators
 
     def planned_runs(self, candidates: list[str]) -> tuple[int, int]:
         """(runs at the first seeds, runs at most) that the emulators of the base model and of ``candidates``
         need, before any is simulated (the cache may already hold some)."""
-        first = most = 0
+        first, most = self._planned_by_rig(candidates)
+        return sum(first.values()), sum(most.values())
+
+    def _planned_by_rig(self, candidates):
+        first, most = {}, {}
         for effect in [None, *candidates]:
             points = (2 * self.per_axis - 1) if effect is None else self.per_axis ** 2
-            n = sum(points * sum(1 for (c, _), _ in self.groups if c.rig == rig) for rig in self.rigs)
-            first, most = first + n * self.repeats, most + n * self.max_repeats
+            for rig in self.rigs:
+                n = points * sum(1 for (c, _), _ in self.groups if c.rig == rig)
+                first[rig] = first.get(rig, 0) + n * self.repeats
+                most[rig] = most.get(rig, 0) + n * self.max_repeats
         return first, most
+
+    def planned_seconds(self, candidates: list[str], workers: int | None = None) -> tuple[float, float]:
+        """(wall seconds at the first seeds, at most) for the runs ``planned_runs`` counts, on ``workers``
+        processes (default the Runner's local workers), from one run of each measured condition at the base parameters (made now, or its time as
+        recorded in the cache when it was made) -- an estimate before any emulator run; cached runs cost nothing,
+        so a rerun takes less."""
+        import os
+        pilot = simulate_conditions(self.meas.conditions(), self.base, self.runner.quiet(), repeats=1,
+                                    setup_overrides=self.setup_overrides)
+        per_run = {}
+        for rig in self.rigs:
+            times = [o.metadata.get("wall_s", 0.0) for c, obs in pilot.items() if c.rig == rig for o in obs]
+            per_run[rig] = float(np.median(times)) if times else 0.0
+        workers = workers or self.runner.jobs or os.cpu_count() or 1
+        first, most = self._planned_by_rig(candidates)
+        return (sum(first[r] * per_run[r] for r in self.rigs) / workers,
+                sum(most[r] * per_run[r] for r in self.rigs) / workers)
 
     def _batch(self, conds, params, seeds) -> dict:
         """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
@@ -167,31 +248,41 @@ class Diagnosis:
             bounds.append((0.0, cls.parameters[cls.strength].high))
         return names, np.asarray(bounds, float)
 
-    def _chi2(self, theta_all, names, emulators, use):
+    def _chi2(self, theta_all, names, emulators, use, measured=None):
+        """chi2 = r' C^-1 r over the conditions in ``use``: r the emulated minus the measured means, C the measured
+        means' variances (independent replicates) + the floor + the emulators' errors, correlated across a rig's
+        conditions (common seeds: ``seed_correlation``). A run whose bean bounces high at one height tends to at
+        every height (the orientation at impact), so much of an emulator's error is a common level that the
+        base parameter absorbs; treating the errors as independent would count it against every shape."""
         values = dict(zip(names, theta_all))
-        total = 0.0
-        for key, measured in self.groups:
-            if key not in use:
-                continue
+        keys = [key for key, _ in self.groups if key in use]
+        r = np.empty(len(keys))
+        sd_emu = np.empty(len(keys))
+        diag = np.empty(len(keys))
+        for i, key in enumerate(keys):
             emu = emulators[key]
             m, var = emu.predict(np.array([values[n] for n in emu.names]))
-            y, se = mean_and_se(measured, emu.log)
+            y, se = (self._measured if measured is None else measured)[key]
             floor = FLOOR if emu.log else FLOOR * abs(y)
-            total += (m - y) ** 2 / (se ** 2 + var + floor ** 2)
-        return total
+            r[i], sd_emu[i], diag[i] = m - y, math.sqrt(var), se ** 2 + floor ** 2
+        corr = np.array([[emulators[a].correlation_.get(b, 0.0) for b in keys] for a in keys])
+        cov = np.diag(diag) + corr * np.outer(sd_emu, sd_emu)
+        return float(r @ np.linalg.solve(cov, r))
 
-    def _fit(self, model, emulators, use):
+    def _fit(self, model, emulators, use, measured=None, starts=None):
         names, bounds = self._names_bounds(model)
-        rng = np.random.default_rng(self.seed)
-        starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
-                                          for _ in range(5)]
-        if model.effect is not None:  # also start from zero strength, where the base model lives
-            s = bounds.mean(axis=1).copy()
-            s[-1] = 0.0
-            starts.append(s)
+        if starts is None:
+            rng = np.random.default_rng(self.seed)
+            starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
+                                              for _ in range(5)]
+            if model.effect is not None:  # also start from zero strength, where the base model lives
+                s = bounds.mean(axis=1).copy()
+                s[-1] = 0.0
+                starts.append(s)
         best = None
         for x0 in starts:
-            res = optimize.minimize(self._chi2, x0, args=(names, emulators, use), method="L-BFGS-B", bounds=bounds)
+            res = optimize.minimize(self._chi2, np.clip(x0, bounds[:, 0], bounds[:, 1]),
+                                    args=(names, emulators, use, measured), method="L-BFGS-B", bounds=bounds)
             if best is None or res.fun < best.fun:
                 best = res
         return dict(zip(names, map(float, best.x))), float(best.fun)
@@ -210,11 +301,53 @@ class Diagnosis:
         on = simulate_conditions(conds, full, self.runner, repeats=1, setup_overrides=self.setup_overrides)
         return any(a.values != b.values for c in conds for a, b in zip(off[c], on[c]))
 
+    def emulators(self, model: ModelSpec) -> dict:
+        """The model's emulators, built (and their runs made) on first use."""
+        key = (model.effect, tuple(sorted(model.effect_values.items())))
+        if key not in self._emulator_memo:
+            self._emulator_memo[key] = self._emulators(model)
+        return self._emulator_memo[key]
+
+    def detectable_strength(self, model: ModelSpec, base_theta: dict, replicate_factors=(1, 2, 4),
+                            alpha: float = 0.01) -> dict:
+        """The smallest strength of ``model``'s effect that these conditions would detect 80 % of the time at
+        p < ``alpha``, now and with ``f`` times the replicates: {f: strength or None (not even at the top of its
+        range)}.
+
+        Noise-free data are made with the effect's own emulators at the base parameters found and strength s; the
+        likelihood-ratio statistic of the base model against the effect on those data is the noncentrality
+        lambda(s) of the test (its expected value under that truth, less 1). The test (the chi-square mixture:
+        sqrt(LR) > z_(1-alpha)) detects with 80 % power once lambda >= ``detectable_lambda(alpha)``. f times the replicates divides the measured means' variance by f; the emulators'
+        variance stays, so when it dominates more replicates help little (raise --max-repeats instead).
+        """
+        base, emus_base = ModelSpec(None, {}), self.emulators(ModelSpec(None, {}))
+        emus = self.emulators(model)
+        names, bounds = self._names_bounds(model)
+        keys = {k for k, _ in self.groups}
+        strengths = bounds[-1, 1] * np.geomspace(1 / 256, 1.0, 17)
+        base_start = np.array([base_theta[n] for n in names[:-1]])
+        out = {}
+        for f in replicate_factors:
+            lam = []
+            for strength in strengths:
+                truth = {**base_theta, model.strength_key: float(strength)}
+                data = {}
+                for key in keys:
+                    emu = emus[key]
+                    data[key] = (emu.predict(np.array([truth[n] for n in emu.names]))[0],
+                                 self._measured[key][1] / math.sqrt(f))
+                _, chi_base = self._fit(base, emus_base, keys, data, starts=[base_start])
+                _, chi_effect = self._fit(model, emus, keys, data,
+                                          starts=[np.array([truth[n] for n in names])])
+                lam.append(max(chi_base - chi_effect, 0.0))
+            out[f] = _first_crossing(strengths, np.array(lam), detectable_lambda(alpha))
+        return out
+
     def score(self, model: ModelSpec) -> dict:
-        emulators = self._emulators(model)
+        emulators = self.emulators(model)
         keys = [k for k, _ in self.groups]
         theta, chi2 = self._fit(model, emulators, set(keys))
-        errors = []
+        errors, noise = [], []
         per_condition = []
         for key, measured in self.groups:
             if key[0].rig not in self.heldout_rigs:
@@ -224,12 +357,19 @@ class Diagnosis:
             pred = self._predict(emu, theta_loo)
             mean = float(np.mean(measured))
             errors.append((pred - mean) / mean)
+            # What noise alone would give: the measured mean's relative se and the emulator's error at the
+            # held-out parameters (both relative on the log scale; made relative otherwise).
+            _, var = emu.predict(np.array([theta_loo[n] for n in emu.names]))
+            _, se = self._measured[key]
+            scale = 1.0 if emu.log else max(abs(mean), 1e-12)
+            noise.append((se ** 2 + var) / scale ** 2)
             per_condition.append({"condition": key[0].label(), "observable": key[1], "measured": mean,
-                                  "predicted_heldout": pred, "relative_error": (pred - mean) / mean})
+                                  "predicted_heldout": pred, "relative_error": (pred - mean) / mean,
+                                  "noise_relative_sd": math.sqrt(noise[-1])})
         n, k = len(keys), len(theta)
         params = self.base.with_values(theta)
         if model.effect is not None:
             params = params.with_values({f"effects.{model.effect}.{kk}": v for kk, v in model.effect_values.items()})
         return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2, "n": n, "k": k,
                 "bic": chi2 + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
-                "heldout": per_condition}
+                "heldout_misfit": heldout_misfit(errors, noise), "heldout": per_condition}
