@@ -105,15 +105,18 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     d = Diagnosis(measurements, params, runner, repeats=repeats, per_axis=per_axis, seed=seed, max_repeats=max_repeats,
                   setup_overrides=setup_overrides)
     if runner.progress:  # the cost before the work (the cache may hold part of it)
+        import os
         import sys
         first, most = d.planned_runs(candidates)
         first_s, most_s = d.planned_seconds(candidates, workers=1 if runner.scheduler else None)
         where_runs = ("of one core's time, shared by the cluster's workers" if runner.scheduler
-                      else f"on {runner.jobs or 'all'} local worker(s)")
+                      else f"on {runner.jobs or os.cpu_count() or 1} local worker(s)")
         print(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point "
               f"(~{_duration(first_s)} {where_runs}), up to {most} if the scatter asks for {d.max_repeats} "
               f"(~{_duration(most_s)}); runs already in the cache cost nothing", file=sys.stderr)
-    where = compare(measurements, params, runner, repeats=max(repeats, 2), setup_overrides=setup_overrides)
+    # Where the starting model fails, with as many seeds as `compare` takes by default (2 seeds leave every
+    # simulated mean so uncertain that nothing looks implausible).
+    where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
     ranked = rank_candidates(d, candidates)
     recommendation = power = None
     if ranked["verdict"] == "ambiguous":
