@@ -21,17 +21,22 @@ ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s)))
          for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]
 
 
-def _lab(truth, conditions, repeats, seed, cache):
-    rows, failed = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
-                            noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
-    assert failed == 0
+def _measurements(rows, source):
+    """The virtual lab's tidy rows as a MeasurementSet, grouped by condition and observable."""
+    import numpy as np
     groups = {}
     for r in rows:
         cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
                                                 if k not in ("rig", "observable", "value", "replicate"))))
         groups.setdefault((cond, r["observable"]), []).append(r["value"])
-    import numpy as np
-    return MeasurementSet({k: np.array(v) for k, v in groups.items()}, "virtual lab")
+    return MeasurementSet({k: np.array(v) for k, v in groups.items()}, source)
+
+
+def _lab(truth, conditions, repeats, seed, cache):
+    rows, failed = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
+                            noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
+    assert failed == 0
+    return _measurements(rows, "virtual lab")
 
 
 def _diagnose(meas, cache):
@@ -89,14 +94,8 @@ def test_physical_air_drag_is_below_what_the_bench_sees(cache):
 
 
 def _twelve_sphere_lab(truth, conditions, repeats, seed, runner):
-    rows, failed = fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
-    groups = {}
-    for r in rows:
-        cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
-                                                if k not in ("rig", "observable", "value", "replicate"))))
-        groups.setdefault((cond, r["observable"]), []).append(r["value"])
-    import numpy as np
-    return MeasurementSet({k: np.array(v) for k, v in groups.items()}, "virtual lab, 12-sphere bean")
+    rows, _ = fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
+    return _measurements(rows, "virtual lab, 12-sphere bean")
 
 
 TWELVE_BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
