@@ -56,6 +56,25 @@ def test_without_replicates_the_scatter_is_estimated_then_left_out():
     assert max(sds) < 0.7 * 0.3 and max(sds[1:-1]) < 0.3 / 2
 
 
+def test_common_seeds_keep_their_common_error():
+    """Every point run with the same 8 seeds, whose errors are one common offset (what a drop's seed does across
+    restitution values: correlation 0.99-1.00): averaging the 7 points does not shrink that offset, so the
+    predictive sd must be at least one run's 0.3 / sqrt(8) = 0.106 everywhere, and the true mean must lie within
+    3 of those sd (the offset is the mean of 8 draws of sd 0.3: ~0.1) plus 0.05 (the log of a mean of log-normal
+    values sits sd^2 / 2 = 0.045 above the mean of their logs). Without common_seeds the GP takes the
+    points as independent and reports less."""
+    rng = np.random.default_rng(7)
+    offsets = rng.normal(0, 0.3, 8)                     # one per seed, the same at every point
+    groups = [100 * (t / 0.45) ** 2 * np.exp(offsets + rng.normal(0, 0.03, 8)) for t in THETA[:, 0]]
+    common = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0, common_seeds=True).fit(THETA, groups)
+    independent = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0).fit(THETA, groups)
+    for t in THETA:
+        m, v = common.predict(t)
+        assert math.sqrt(v) >= 0.3 / math.sqrt(8) * 0.8     # the pooled sd is itself estimated (56 dof): 20 %
+        assert abs(m - math.log(100 * (t[0] / 0.45) ** 2)) < 3 * math.sqrt(v) + 0.05
+    assert independent.predict(THETA[3])[1] < common.predict(THETA[3])[1]
+
+
 def test_zero_rebounds_are_data_not_nan():
     emu = ConditionEmulator(["x"], [(0.3, 0.6)], transform_log=True, seed=0).fit(THETA, _runs(6, 0.2, 5, zeros=2))
     m, v = emu.predict(THETA[3])

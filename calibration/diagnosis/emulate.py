@@ -177,7 +177,8 @@ class Diagnosis:
                 groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
                 if sum(len(g) for g in groups) < 3:
                     raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
-                emulators[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed).fit(design, groups)
+                emulators[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed,
+                                                   common_seeds=True).fit(design, groups)
             for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
                 emulators[key].correlation_ = dict(zip(keys, row))
             self.repeats_used[(model.effect, rig)] = repeats

@@ -7,7 +7,11 @@ impact). A GP fitted to single runs with a white-noise kernel interpolates that 
 - each design point contributes the mean of its runs; the run scatter is pooled over the design points of the
   condition (on the log scale for heights and distances: relative scatter, roughly constant across parameters),
   and the variance of each point's mean, scatter^2 / runs, is the GP's known per-point noise (``alpha``);
-- the kernel has no white-noise term, so the predictive variance is that of the mean function;
+- the kernel has no white-noise term, so the predictive variance is that of the mean function -- but not less
+  than run scatter^2 / runs when every design point is run with the same seeds (common random numbers), and one
+  seed's drop at restitution 0.40 and 0.54 correlates 0.99-1.00, so the points' errors are one common error
+  that the GP, which takes them as independent, would wrongly average away (by ~2.3x in variance at 7 points,
+  8 seeds: the true model then failed its own fit at 15 replicates, BENCHMARKS.md);
 - without replicates (one run a point) the run scatter is estimated by a white-noise term first and then, as
   above, kept out of the predictive variance;
 - heights and distances are emulated as the log of the mean (a rebound of 0 is data: it lowers the mean).
@@ -57,8 +61,11 @@ class ConditionEmulator:
     when estimated from a white-noise term), ``gp_``.
     """
 
-    def __init__(self, names, bounds, transform_log: bool, seed: int):
+    def __init__(self, names, bounds, transform_log: bool, seed: int, common_seeds: bool = False):
+        """common_seeds: every design point was run with the same seeds (diagnose does), so their errors are one
+        common error and the predictive variance is at least run scatter^2 / runs."""
         self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
+        self.common_seeds = common_seeds
 
     def _unit(self, theta):
         return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
@@ -84,6 +91,7 @@ class ConditionEmulator:
                 sd = math.sqrt(probe.kernel_.k2.noise_level) * self.scale_
                 mean_kernel = probe.kernel_.k1
             self.run_sd_, self.run_dof_ = float(sd), dof
+            self.common_var_ = float(sd) ** 2 / float(np.median(counts)) if self.common_seeds else 0.0
             alpha = np.maximum((sd / self.scale_) ** 2 / counts, TINY)
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
@@ -91,9 +99,10 @@ class ConditionEmulator:
         return self
 
     def predict(self, theta) -> tuple[float, float]:
-        """(mean, variance of the mean) on the emulator's scale at one parameter point."""
+        """(mean, variance of the mean) on the emulator's scale at one parameter point; the variance at least
+        that of the mean of the common seeds (module docstring)."""
         m, s = self.gp_.predict(self._unit(theta)[None, :], return_std=True)
-        return float(m[0]) * self.scale_ + self.mu_, (float(s[0]) * self.scale_) ** 2
+        return float(m[0]) * self.scale_ + self.mu_, max((float(s[0]) * self.scale_) ** 2, self.common_var_)
 
     def natural(self, value: float) -> float:
         return math.exp(value) if self.log else value
