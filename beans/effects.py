@@ -43,6 +43,7 @@ class Effect:
     summary: ClassVar[str] = ""
     explanation: ClassVar[str] = ""
     reference: ClassVar[str] = ""
+    look_alikes: ClassVar[str] = ""  # what else makes the same signature in the bench data, to rule out first
     parameters: ClassVar[dict[str, EffectParameter]] = {}
     strength: ClassVar[str] = ""  # the parameter whose value 0 switches the effect off
     adds_energy: ClassVar[bool] = False  # True if it can do positive work (rigs then skip the energy-rise check)
@@ -99,6 +100,12 @@ class VelocityDependentRestitution(Effect):
     reference = ("C. Thornton, Z. Ning (1998) A theoretical model for the stick/bounce behaviour of adhesive, "
                  "elastic-plastic spheres. Powder Technology 99, 154-162; Y. Kuwabara, K. Kono (1987) Jpn. J. Appl. "
                  "Phys. 26, 1230.")
+    look_alikes = (
+        "a constant offset in reading the rebound height (from the bean's top instead of its bottom adds about one "
+        "bean thickness) also makes the rebound ratio fall with height relative to the model, and diagnose takes "
+        "one for the other (BENCHMARKS.md: +8 mm named this effect in 2 of 10 labs at 5 heights x 10 replicates, "
+        "in most at 7 x 15); check how the rebound is read, or drop from below 100 mm as well, where an offset "
+        "changes the ratio most")
     parameters = {
         "k": EffectParameter("dimensionless", 0.0, 0.6, 0.25, "exponent of the speed law (0: off; 1/4 elastic-plastic)"),
         "v_ref_m_s": EffectParameter("m/s", 0.1, 10.0, 1.0, "speed at which e equals the base restitution"),

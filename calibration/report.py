@@ -251,7 +251,7 @@ def diagnose_text(result: dict) -> str:
         lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
             f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
                   f"  {cls.explanation}", f"  reference: {cls.reference}"]
-        if getattr(cls, "look_alikes", ""):
+        if cls.look_alikes:
             lines += [f"  rule out first: {cls.look_alikes}"]
     if result.get("power"):
         lines += ["", "what these data would have detected (80 % of the time at the verdict's p < "

@@ -142,3 +142,17 @@ def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(
     meas = _twelve_sphere_lab(truth, conditions, 10, 1, runner)
     result = diagnose(meas, TWELVE_BASE, runner, candidates=["viscous_rolling_resistance"], repeats=2, per_axis=3)
     _assert_named_beyond_noise(result, "viscous_rolling_resistance")
+
+
+def test_a_named_effect_comes_with_what_looks_like_it():
+    """The report under a named speed-dependent restitution says what else makes its signature (a reading offset
+    on the rebound: BENCHMARKS.md measures how often diagnose takes one for the other)."""
+    from calibration.report import diagnose_text
+    row = {"effect": "velocity_dependent_restitution", "params": {"bean_steel.restitution": 0.5,
+           "effects.velocity_dependent_restitution.k": 0.25}, "heldout_error": 0.06, "heldout_misfit": 0.0,
+           "reduction": 1.0, "delta_bic": -13.0, "p_value": 6e-5}
+    result = {"verdict": "effect", "best": "velocity_dependent_restitution", "where_it_fails": [],
+              "base": {"chi2": 15.6, "dof": 4, "p_value": 0.004, "heldout_error": 0.2, "heldout_misfit": 0.15},
+              "ranking": [row], "settings": {"calibrated": ["bean_steel.restitution"]}}
+    text = diagnose_text(result)
+    assert "rule out first: a constant offset in reading the rebound height" in text
