@@ -91,7 +91,9 @@ class ConditionEmulator:
                 sd = math.sqrt(probe.kernel_.k2.noise_level) * self.scale_
                 mean_kernel = probe.kernel_.k1
             self.run_sd_, self.run_dof_ = float(sd), dof
-            self.common_var_ = float(sd) ** 2 / float(np.median(counts)) if self.common_seeds else 0.0
+            # Only a scatter measured from replicates is the seeds' error; without replicates the white-noise term
+            # also holds the GP's misfit (a deterministic stand-in's whole "scatter"), which is no common error.
+            self.common_var_ = float(sd) ** 2 / float(np.median(counts)) if self.common_seeds and dof > 0 else 0.0
             alpha = np.maximum((sd / self.scale_) ** 2 / counts, TINY)
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
