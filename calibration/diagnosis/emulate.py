@@ -234,7 +234,7 @@ class Diagnosis:
             log = obs in POSITIVE
             groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
             sd, _ = pooled_run_scatter(groups, log)
-            _, se = mean_and_se(self.meas.groups[(cond, obs)], log)
+            _, se = self._measured[(cond, obs)]
             if sd and se > 0:
                 needed = max(needed, math.ceil((3 * sd / se) ** 2))
         return needed
