@@ -33,6 +33,7 @@ CONFIGS = {
     # The defaults since 2026-12-14: 50 iterations.
     "defaults": {},
     "defaults, dt 0.5 ms": {"time_step_s": "0.0005"},
+    "defaults, dt 2 ms": {"time_step_s": "0.002"},
     "100 iterations": {"solver_iterations": "100"},
     "residual 0": {"solver_iterations": "20", "solver_residual_threshold": "0"},
     "residual 0, 100 iterations": {"solver_residual_threshold": "0", "solver_iterations": "100"},
@@ -46,7 +47,10 @@ def one(name, overrides, n, seed):
     from calibration.setups import build
     rig, params = build("repose", {**STEEL, "n_seeds": str(n), **overrides})
     obs = rig.run(params, seed=seed)
-    return name, seed, obs.ok, obs.values, obs.metadata.get("wall_s"), obs.reason, obs.metadata.get("simulated_s")
+    phases = {k: v for k, v in obs.metadata.get("phases", {}).items()}
+    extra = {k: obs.metadata[k] for k in ("fill_column_mm", "settle_trace") if k in obs.metadata}
+    return (name, seed, obs.ok, obs.values, obs.metadata.get("wall_s"), obs.reason, obs.metadata.get("simulated_s"),
+            phases, extra)
 
 
 ap = argparse.ArgumentParser()
@@ -55,9 +59,18 @@ ap.add_argument("--seeds", type=int, default=4)
 ap.add_argument("--first-seed", type=int, default=0)
 ap.add_argument("--jobs", type=int, default=2)
 ap.add_argument("--configs", nargs="*", default=list(CONFIGS))
+ap.add_argument("--out", help="write every run (values, phases, wall and simulated s) to this JSON file")
 args = ap.parse_args()
-tasks = [(c, CONFIGS[c], args.n, s) for c in args.configs for s in range(args.first_seed, args.first_seed + args.seeds)]
-out = Parallel(n_jobs=args.jobs)(delayed(one)(*t) for t in tasks)
+# Seed by seed, every configuration in turn: a run cut short still has the configurations paired.
+tasks = [(c, CONFIGS[c], args.n, s) for s in range(args.first_seed, args.first_seed + args.seeds) for c in args.configs]
+out = []
+for r in Parallel(n_jobs=args.jobs, return_as="generator")(delayed(one)(*t) for t in tasks):
+    out.append(r)
+    if args.out:  # after every run: a benchmark cut short keeps what it measured
+        import json
+        with open(args.out, "w") as fh:
+            json.dump([dict(zip(("config", "seed", "ok", "values", "wall_s", "reason", "simulated_s", "phases",
+                                 "extra"), row)) for row in out], fh, indent=1)
 base_wall = None
 print(f"{args.n} beans, seeds {args.first_seed}..{args.first_seed + args.seeds - 1}, {args.jobs} jobs")
 print(f"{'configuration':34} {'image deg':>14} {'particles deg':>14} {'sim s':>6} {'wall s':>7} {'ratio':>6} failed")

@@ -236,11 +236,9 @@ def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, 
     x = spheres[:, 0] * 1e3
     top = (spheres[:, 2] + radii) * 1e3
     bins = np.floor(x / bin_mm).astype(int)
-    env = {}
-    for b, t in zip(bins, top):
-        env[b] = max(env.get(b, -1.0), t)
-    keys = np.array(sorted(env))
-    zs_all = np.array([env[k] for k in keys])
+    keys, which = np.unique(bins, return_inverse=True)
+    zs_all = np.full(len(keys), -np.inf)
+    np.maximum.at(zs_all, which, top)  # the envelope: the highest sphere top in each bin
     # The heap is the run of occupied bins around the apex without a gap wider than max_gap_mm: beans that
     # rolled away and lie apart are left out, as the image's largest contour leaves them out.
     top_i = int(np.argmax(zs_all))

@@ -43,7 +43,7 @@ from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
 from rigs.image import encode_png, measure_repose_angle, particle_angle
-from rigs.packing import fill_cylinder, rotation_matrix
+from rigs.packing import deposit_cylinder, fill_cylinder, rotation_matrix
 from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls
 from rigs.world import World, WorldSettings
 
@@ -64,9 +64,24 @@ class ReposeRig(Rig):
         "help": "lift until the rim is this many cylinder diameters above the floor"})
     lift_until: str = field(default="clear", metadata={
         "help": "end of the lift: 'clear' (rim above the heap) or 'fixed' (lift_clearance diameters)"})
-    fill_s: float = field(default=0.6, metadata={"help": "settling time after filling, s"})
+    fill_s: float = field(default=0.6, metadata={
+        "help": "settling time after filling, s (with fill_until='calm': the longest)"})
+    fill_method: str = field(default="random", metadata={
+        "help": "how the beans are put in the tube: 'random' (random sequential addition in the air, packs ~0.3, "
+                "the column falls ~270 mm into place) or 'deposit' (each bean lowered to its first contact, the "
+                "lowest-topped of 64 tries; packs ~0.35)"})
+    fill_until: str = field(default="time", metadata={
+        "help": "end of the fill: 'time' (fill_s) or 'calm' (once the column has stopped falling: the mean bean "
+                "speed below fill_calm_mm_s for 0.05 s, at most fill_s)"})
+    fill_calm_mm_s: float = field(default=10.0, metadata={
+        "help": "mean bean speed below which the column has stopped falling (fill_until='calm'), mm/s; a packed "
+                "column jitters at 2-5 mm/s and falls at ~500"})
     settle_speed_mm_s: float = field(default=2.0, metadata={"help": "mean bean speed below which the heap is settled, mm/s"})
     max_settle_s: float = field(default=3.0, metadata={"help": "longest settling after the lift, s"})
+    settle_until: str = field(default="speed", metadata={
+        "help": "end of the settle: 'speed' (mean bean speed below settle_speed_mm_s for 0.1 s) or 'shape' (that, "
+                "or earlier once the heap's shape holds: its particle angle within 0.1 deg and height within 0.2 mm "
+                "over 0.1 s)"})
     time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s"})
     contact_erp: float = field(default=0.2, metadata={
         "help": "contact error reduction; a pile needs > 0 or beans sink into each other"})
@@ -103,6 +118,12 @@ class ReposeRig(Rig):
         if self.lift_until not in ("clear", "fixed"):
             raise ValueError(f"repose.lift_until = {self.lift_until!r}: must be 'clear' or 'fixed'")
         in_range("repose", "fill_s", self.fill_s, 0.0, 10.0)
+        for key, allowed in (("fill_method", ("random", "deposit")), ("fill_until", ("time", "calm")),
+                             ("settle_until", ("speed", "shape"))):
+            if getattr(self, key) not in allowed:
+                raise ValueError(f"repose.{key} = {getattr(self, key)!r}: must be "
+                                 + " or ".join(repr(a) for a in allowed))
+        in_range("repose", "fill_calm_mm_s", self.fill_calm_mm_s, 0.01, 1000.0)
         in_range("repose", "settle_speed_mm_s", self.settle_speed_mm_s, 0.01, 100.0)
         in_range("repose", "max_settle_s", self.max_settle_s, 0.1, 60.0)
         in_range("repose", "contact_erp", self.contact_erp, 0.0, 1.0)
@@ -121,7 +142,8 @@ class ReposeRig(Rig):
     # -- filling ---------------------------------------------------------------------------------------
     def fill_positions(self, model, rng):
         """Non-overlapping (position, quaternion) pairs inside the cylinder, bottom up (rigs/packing.py)."""
-        return fill_cylinder(model, rng, self.n_seeds, self.cylinder_diameter_mm)
+        fill = deposit_cylinder if self.fill_method == "deposit" else fill_cylinder
+        return fill(model, rng, self.n_seeds, self.cylinder_diameter_mm)
 
     # -- simulation ------------------------------------------------------------------------------------
     def _simulate(self, params: ContactParams, seed: int):
@@ -142,13 +164,11 @@ class ReposeRig(Rig):
             phases["fill"] = self._fill(world, tube, world_box)
             phases["lift"] = self._lift(world, tube, beans, bound, world_box)
             tube.park()
-            phases["settle"] = self._settle(world, tube, world_box)
+            azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
+            phases["settle"], settle_trace = self._settle(world, tube, world_box, beans, model, azimuths)
             pos, _ = world.bean_states(*world_box)
             t0 = time.perf_counter()
-            orns = [world.client.getBasePositionAndOrientation(b)[1] for b in beans]
-            spheres = np.concatenate([p + model.centres_m @ rotation_matrix(q).T for p, q in zip(pos, orns)])
-            radii = np.tile(model.radii_m, len(beans))
-            azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
+            spheres, radii, orns = _sphere_positions(world.client, beans, model)
             if self.renderer == "tinyrenderer":
                 tube.remove_from_view()
                 images = [camera_side_view(world.client, beans, floor, spheres, radii, self.image_px_per_mm,
@@ -162,7 +182,10 @@ class ReposeRig(Rig):
                 # The settled heap itself, to look at or measure another way (`beancal run repose --heap`).
                 "heap": {"positions_mm": np.round(pos * 1e3, 4).tolist(),
                          "orientations_xyzw": np.round(np.asarray(orns), 7).tolist()},
-                "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3}
+                "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3,
+                # Every 0.05 s of the settle: [t s, particle angle deg (None: no heap yet), height mm, mean speed
+                # mm/s], to see when the heap stopped changing.
+                "settle_trace": settle_trace}
         return values, meta
 
     def _build(self, world, model, coeffs, fills, wall_height):
@@ -189,15 +212,26 @@ class ReposeRig(Rig):
         return floor, Tube(c, walls, world.settings.gravity_m_s2), beans
 
     def _fill(self, world, tube, world_box):
-        """Phase 1: the charge settles for ``fill_s`` inside the standing tube."""
+        """Phase 1: the charge settles inside the standing tube for ``fill_s`` or, with ``fill_until='calm'``,
+        until it has stopped falling (mean speed below ``fill_calm_mm_s`` for 0.05 s; at most ``fill_s``)."""
         t0 = time.perf_counter()
-        steps = int(self.fill_s / world.settings.time_step_s)
+        dt = world.settings.time_step_s
+        steps = int(self.fill_s / dt)
+        hold, calm = max(1, int(0.05 / dt)), 0
+        check = 10 if self.fill_until == "calm" else 200
+        done = 0
         for i in range(steps):
             tube.drive(0.0)
             world.step()
-            if i % 200 == 199:
-                world.bean_states(*world_box)  # fails the run on NaN or a bean outside the world
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * world.settings.time_step_s}
+            done = i + 1
+            if done % check == 0:
+                _, vel = world.bean_states(*world_box)  # fails the run on NaN or a bean outside the world
+                if self.fill_until == "calm":
+                    slow = float(np.sqrt((vel ** 2).sum(axis=1)).mean()) < self.fill_calm_mm_s * 1e-3
+                    calm = calm + check if slow else 0
+                    if calm >= hold:
+                        break
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": done * dt}
 
     def _lift(self, world, tube, beans, bound, world_box):
         """Phase 2: the tube rises at ``lift_speed_mm_s`` until its rim clears the heap (or a fixed height)."""
@@ -226,22 +260,35 @@ class ReposeRig(Rig):
                                         " the charge rode up with the tube (jammed)")
         return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
 
-    def _settle(self, world, tube, world_box):
-        """Phase 3: until the mean bean speed stays below ``settle_speed_mm_s`` for 0.1 s; a heap still
-        flowing after ``max_settle_s``, or one whose energy rises again without input, is a failed run."""
+    def _settle(self, world, tube, world_box, beans, model, azimuths):
+        """Phase 3: until the mean bean speed stays below ``settle_speed_mm_s`` for 0.1 s or, with
+        ``settle_until='shape'``, earlier once the heap's shape holds (its particle angle, mean of the views,
+        within 0.1 deg and its height within 0.2 mm over 0.1 s); a heap still flowing after ``max_settle_s``,
+        or one whose energy rises again without input, is a failed run. Returns the phase's times and the
+        trace of the heap's shape every 0.05 s."""
         dt = world.settings.time_step_s
         t0 = time.perf_counter()
         threshold = self.settle_speed_mm_s * 1e-3
         steps, calm, settled, min_speed = 0, 0, False, math.inf
         hold = max(1, int(0.1 / dt))
+        every = max(1, int(round(0.05 / dt)))  # shape checks, steps apart
+        trace = []
         while steps * dt < self.max_settle_s:
             tube.hold()
             world.step()
             steps += 1
-            if steps % 10:
+            if steps % 10 and steps % every:
                 continue
             _, vel = world.bean_states(*world_box)
             speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
+            if steps % every == 0:
+                trace.append([round(steps * dt, 6), *self._shape(world.client, beans, model, azimuths),
+                              round(speed * 1e3, 3)])
+                if self.settle_until == "shape" and _shape_holds(trace, int(round(0.1 / (every * dt)))):
+                    settled = True
+                    break
+            if steps % 10:
+                continue
             if speed > 10 * min_speed + 0.05 and min_speed < threshold:
                 raise SimulationFailure(f"kinetic energy rose without input (mean speed {speed:.3f} m/s after "
                                         f"{min_speed:.4f} m/s)")
@@ -253,7 +300,18 @@ class ReposeRig(Rig):
         if not settled:
             raise SimulationFailure(f"the heap was still moving after {self.max_settle_s} s of settling "
                                     f"(mean bean speed {speed * 1e3:.1f} mm/s)")
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace
+
+    @staticmethod
+    def _shape(client, beans, model, azimuths):
+        """(particle angle deg or None, heap height mm or None): the heap's shape now, mean over the views."""
+        spheres, radii, _ = _sphere_positions(client, beans, model)
+        try:
+            views = [particle_angle(view_coordinates(spheres, a), radii) for a in azimuths]
+        except ValueError:  # no heap with two flanks yet
+            return None, None
+        return (round(float(np.mean([v["repose_deg"] for v in views])), 4),
+                round(float(np.mean([v["height_mm"] for v in views])), 4))
 
     def _measure(self, images, spheres, radii, azimuths, pos):
         """The observables from the side images and the bean positions, averaged over the views."""
@@ -276,3 +334,22 @@ class ReposeRig(Rig):
                 f"pour more beans (n_seeds = {self.n_seeds})")
         return values, {"image_flanks_deg": [v["flanks_deg"] for v in views],
                         "particle_flanks_deg": [v["flanks_deg"] for v in particle_views]}
+
+
+def _sphere_positions(client, beans, model):
+    """(spheres (N*S, 3) m, radii (N*S,) m, orientations): every sphere of every bean where it is now."""
+    states = [client.getBasePositionAndOrientation(b) for b in beans]
+    pos = np.array([p for p, _ in states])
+    orns = [q for _, q in states]
+    rot = np.stack([rotation_matrix(q) for q in orns])                       # (N, 3, 3)
+    spheres = (pos[:, None, :] + np.einsum("nij,sj->nsi", rot, model.centres_m)).reshape(-1, 3)
+    return spheres, np.tile(model.radii_m, len(beans)), orns
+
+
+def _shape_holds(trace, span: int) -> bool:
+    """True once the last ``span`` + 1 shape checks (0.1 s) agree: angle within 0.1 deg, height within 0.2 mm."""
+    last = trace[-(span + 1):]
+    if len(last) < span + 1 or any(row[1] is None for row in last):
+        return False
+    angles, heights = [row[1] for row in last], [row[2] for row in last]
+    return max(angles) - min(angles) <= 0.1 and max(heights) - min(heights) <= 0.2

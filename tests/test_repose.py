@@ -48,9 +48,10 @@ def test_image_and_particle_angles_agree_within_two_degrees(small_heap):
     assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
 
 
-def test_fill_is_non_overlapping_and_inside_the_tube():
+@pytest.mark.parametrize("method", ["random", "deposit"])
+def test_fill_is_non_overlapping_and_inside_the_tube(method):
     from beans import build_bean_model
-    rig = ReposeRig(n_seeds=150)
+    rig = ReposeRig(n_seeds=150, fill_method=method)
     model = build_bean_model(rig.bean)
     fills = rig.fill_positions(model, np.random.default_rng(3))
     assert len(fills) == 150
@@ -68,6 +69,60 @@ def test_fill_is_non_overlapping_and_inside_the_tube():
     # Same seed, same fill.
     again = rig.fill_positions(model, np.random.default_rng(3))
     assert all(np.array_equal(a[0], b[0]) and a[1] == b[1] for a, b in zip(fills, again))
+    if method == "deposit":
+        # Each bean was lowered to its first contact: its closest approach to the floor or to a bean poured
+        # before it is the deposit's clearance (0.1 mm), to rounding.
+        from rigs.packing import DEPOSIT_GAP_M
+        per_bean = len(model.radii_m)
+        for k in range(1, len(fills)):
+            mine = slice(k * per_bean, (k + 1) * per_bean)
+            below = slice(0, k * per_bean)
+            gaps = np.linalg.norm(spheres[mine][:, None, :] - spheres[below][None, :, :], axis=2) \
+                - radii[mine][:, None] - radii[below][None, :]
+            floor_gap = float(np.min(spheres[mine][:, 2] - radii[mine]))
+            assert min(float(gaps.min()), floor_gap) == pytest.approx(DEPOSIT_GAP_M, abs=1e-9)
+
+
+def test_a_deposited_column_stands_lower_than_a_random_one():
+    """Beans lowered into the hollows pack denser than beans placed at random in the air: 1000 beans stand
+    474 mm against 593 (seed 0, BENCHMARKS.md); 150 must stand lower too."""
+    from beans import build_bean_model
+    tops = {}
+    for method in ("random", "deposit"):
+        rig = ReposeRig(n_seeds=150, fill_method=method)
+        model = build_bean_model(rig.bean)
+        tops[method] = max(float(p[2]) for p, _ in rig.fill_positions(model, np.random.default_rng(0)))
+    assert tops["deposit"] < 0.9 * tops["random"]
+
+
+def test_shape_rule_needs_a_tenth_of_a_second_of_a_steady_heap():
+    from rigs.repose import _shape_holds
+    steady = [[0.05, 30.0, 40.0, 9.0], [0.10, 30.05, 40.1, 5.0], [0.15, 29.98, 40.05, 3.0]]
+    assert _shape_holds(steady, 2)
+    assert not _shape_holds(steady[:2], 2)                           # only 0.05 s seen
+    assert not _shape_holds([*steady[:2], [0.15, 30.3, 40.05, 3.0]], 2)  # the angle still moves 0.3 deg
+    assert not _shape_holds([*steady[:2], [0.15, 30.0, 39.6, 3.0]], 2)   # the heap still sinks 0.5 mm
+    assert not _shape_holds([[0.05, None, None, 9.0], *steady[1:]], 2)   # no heap yet at the start
+
+
+def test_calm_fill_and_shape_settle_end_early_on_a_valid_heap():
+    """The quick protocol: deposited column, fill until it stops falling, settle until the shape holds. The
+    fill must end before its 0.6 s limit but not before the column could have fallen into place (the
+    deposited column's top sinks ~25 % of its height; a free fall of even 5 mm takes 0.03 s), and the
+    settle must have ended by one of its two rules."""
+    rig = ReposeRig(n_seeds=150, fill_method="deposit", fill_until="calm", settle_until="shape")
+    obs = rig.run(ContactParams(PAPER_BB, STEEL), seed=0)
+    assert obs.ok, obs.reason
+    phases = obs.metadata["phases"]
+    assert 0.03 < phases["fill"]["simulated_s"] < rig.fill_s
+    trace = obs.metadata["settle_trace"]
+    assert trace and trace[-1][0] <= phases["settle"]["simulated_s"] + 1e-9
+    by_shape = len(trace) >= 3 and trace[-1][0] == pytest.approx(phases["settle"]["simulated_s"]) and \
+        max(r[1] for r in trace[-3:]) - min(r[1] for r in trace[-3:]) <= 0.1
+    by_speed = trace[-1][3] < rig.settle_speed_mm_s * 5  # the speed rule fired within the last 0.05 s
+    assert by_shape or by_speed
+    assert 10.0 < obs.values["repose_deg"] < 45.0
+    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
 
 
 def test_silhouette_and_particle_fit_on_a_known_cone():
@@ -177,3 +232,7 @@ def test_bad_setup_names_the_field():
         ReposeRig(lift_speed_mm_s=-1.0)
     with pytest.raises(ValueError, match=r"image_views = 0: must be an integer in \[1, 36\]"):
         ReposeRig(image_views=0)
+    with pytest.raises(ValueError, match=r"repose.fill_method = 'pour': must be 'random' or 'deposit'"):
+        ReposeRig(fill_method="pour")
+    with pytest.raises(ValueError, match=r"repose.settle_until = 'time'"):
+        ReposeRig(settle_until="time")
