@@ -30,6 +30,7 @@ views; heap height and base radius (mm, mean over the views), beans that left th
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -161,11 +162,14 @@ class ReposeRig(Rig):
         with World(settings, effects=effects) as world:
             floor, tube, beans = self._build(world, model, coeffs, fills, wall_height)
             world_box = ([-2.0, -2.0, -0.02], [2.0, 2.0, wall_height + 0.5])
-            phases["fill"] = self._fill(world, tube, world_box)
-            phases["lift"] = self._lift(world, tube, beans, bound, world_box)
+            with _failing_phase("fill"):
+                phases["fill"] = self._fill(world, tube, world_box)
+            with _failing_phase("lift"):
+                phases["lift"] = self._lift(world, tube, beans, bound, world_box)
             tube.park()
             azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
-            phases["settle"], settle_trace = self._settle(world, tube, world_box, beans, model, azimuths)
+            with _failing_phase("settle"):
+                phases["settle"], settle_trace = self._settle(world, tube, world_box, beans, model, azimuths)
             pos, _ = world.bean_states(*world_box)
             t0 = time.perf_counter()
             spheres, radii, orns = _sphere_positions(world.client, beans, model)
@@ -334,6 +338,15 @@ class ReposeRig(Rig):
                 f"pour more beans (n_seeds = {self.n_seeds})")
         return values, {"image_flanks_deg": [v["flanks_deg"] for v in views],
                         "particle_flanks_deg": [v["flanks_deg"] for v in particle_views]}
+
+
+@contextlib.contextmanager
+def _failing_phase(name: str):
+    """A run that fails inside a phase says which ("during the lift: 3 beans left the world ...")."""
+    try:
+        yield
+    except SimulationFailure as exc:
+        raise SimulationFailure(f"during the {name}: {exc}") from exc
 
 
 def _sphere_positions(client, beans, model):

@@ -222,7 +222,7 @@ def test_a_blow_up_is_a_failed_run_with_its_reason(tmp_path):
 def test_a_heap_still_flowing_is_a_failed_run():
     rig = ReposeRig(n_seeds=30, fill_s=0.0, lift_speed_mm_s=200.0, max_settle_s=0.1, settle_speed_mm_s=0.01)
     obs = rig.run(ContactParams(PAPER_BB, STEEL), seed=0)
-    assert not obs.ok and "still moving" in obs.reason
+    assert not obs.ok and "during the settle: the heap was still moving" in obs.reason
 
 
 def test_bad_setup_names_the_field():
