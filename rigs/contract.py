@@ -62,6 +62,11 @@ class Rig(ABC):
 
     name: ClassVar[str]
     observables: ClassVar[tuple[str, ...]]
+    # What the bench reads directly is the first observable; the others are derived from it or extra (eq. 7's
+    # restitution from the rebound, the heap's height). Measurement files give these.
+    @classmethod
+    def measured_observables(cls) -> tuple[str, ...]:
+        return cls.observables[:1]
 
     def setup(self) -> dict:
         """The bench setup as plain data (nested dataclasses become dicts)."""

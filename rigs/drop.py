@@ -29,6 +29,9 @@ from rigs.parts import create_static_part
 from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
 
+FLIGHT_MM = 2.0  # a rebound counts as a flight once the lowest point has risen this far (chatter stays below)
+
+
 def _min_support_m(model) -> float:
     """Smallest distance from the centre of mass to the clump's lowest point over 4000 directions, m."""
     n = 4000
@@ -75,8 +78,23 @@ class DropRig(Rig):
         # Contacts must be found before the bean passes the surface: at least two steps' fall at impact speed.
         return max(0.002, 2.0 * math.sqrt(2 * 9.81 * self.drop_height_mm * 1e-3) * self.time_step_s)
 
+    bean_bean_contacts: ClassVar[bool] = False  # a single bean on steel: only the bean-steel pair is solved
+    first_rebound_only: ClassVar[bool] = False  # the bench's video: the highest point of every later bounce too
+
+    def _build_target(self, world, model, coeffs, rng) -> tuple[float, tuple[float, float]]:
+        """The surface the bean is dropped on: (its top's height m, the release point's x, y m). Here the
+        Q235 plate, top face at z = 0, released over its centre."""
+        side = self.plate_size_mm * 1e-3
+        plate_mesh = trimesh.creation.box([side, side, 0.01])
+        plate_mesh.apply_translation([0, 0, -0.005])  # top face at z = 0
+        plate = create_static_part(world.client, plate_mesh, friction=coeffs.steel_friction,
+                                   restitution=coeffs.steel_restitution,
+                                   rolling_friction_m=coeffs.steel_rolling_friction_m, name="Q235 plate")
+        world.register_steel(plate, coeffs)
+        return 0.0, (0.0, 0.0)
+
     def _simulate(self, params: ContactParams, seed: int):
-        model, coeffs, effects = self._prepare(params)
+        model, coeffs, effects = self._prepare(params, bean_bean_contacts=self.bean_bean_contacts)
         settings = WorldSettings(time_step_s=self.time_step_s, contact_breaking_threshold_m=self._breaking_threshold_m())
         g, dt = settings.gravity_m_s2, settings.time_step_s
         rng = np.random.default_rng(seed)
@@ -88,15 +106,10 @@ class DropRig(Rig):
         with World(settings, effects=effects) as world:
             c = world.client
             side = self.plate_size_mm * 1e-3
-            plate_mesh = trimesh.creation.box([side, side, 0.01])
-            plate_mesh.apply_translation([0, 0, -0.005])  # top face at z = 0
-            plate = create_static_part(c, plate_mesh, friction=coeffs.steel_friction,
-                                       restitution=coeffs.steel_restitution,
-                                       rolling_friction_m=coeffs.steel_rolling_friction_m, name="Q235 plate")
-            world.register_steel(plate, coeffs)
+            surface, (x0, y0) = self._build_target(world, model, coeffs, rng)
             rot0 = np.array(c.getMatrixFromQuaternion(q)).reshape(3, 3)
-            z0 = h1 + jitter - model.lowest_point_offset(rot0)
-            bean = create_bean_body(c, model, coeffs, position_m=(0.0, 0.0, z0), orientation_xyzw=q)
+            z0 = surface + h1 + jitter - model.lowest_point_offset(rot0)
+            bean = create_bean_body(c, model, coeffs, position_m=(x0, y0, z0), orientation_xyzw=q)
             world.register_bean(bean, model, coeffs)
             inertia = model.inertia_kg_m2
             mass = model.mass_kg
@@ -105,7 +118,7 @@ class DropRig(Rig):
                 pos, orn = c.getBasePositionAndOrientation(bean)
                 lin, ang = c.getBaseVelocity(bean)
                 rot = np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
-                low = pos[2] + model.lowest_point_offset(rot)
+                low = pos[2] + model.lowest_point_offset(rot) - surface  # above the surface
                 w_body = rot.T @ np.asarray(ang)
                 energy = mass * g * pos[2] + 0.5 * mass * float(np.dot(lin, lin)) + 0.5 * float(w_body @ (inertia * w_body))
                 return pos, low, energy
@@ -123,6 +136,7 @@ class DropRig(Rig):
             first_contact_step = None
             end_step = max_steps
             best = -math.inf
+            risen = False
             for step in range(1, max_steps + 1):
                 world.step()
                 if step % STATE_CHECK_STEPS == 0:  # NaN, off the plate or a blow-up: a failed run
@@ -132,7 +146,7 @@ class DropRig(Rig):
                     raise SimulationFailure(
                         f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
                 if first_contact_step is None:
-                    if any(cp[9] > 0 for cp in c.getContactPoints(bean, plate)):
+                    if any(cp[9] > 0 for cp in c.getContactPoints(bean)):  # the bean touches only the target
                         first_contact_step = step
                         # After the first impact the bean can rise at most back to H1: that flight time
                         # bounds the window in which its highest point is looked for.
@@ -141,7 +155,12 @@ class DropRig(Rig):
                 best = max(best, low)
                 if step >= end_step:
                     break
-                if check_energy and energy / (mass * g) - r_min < best:
+                if self.first_rebound_only:
+                    risen = risen or low > FLIGHT_MM * 1e-3
+                    touching = [cp[2] for cp in c.getContactPoints(bean) if cp[9] > 0]
+                    if (risen and touching) or any(b in world.steel_bodies for b in touching):
+                        break  # landed again, or reached the steel beyond the target: the first rebound is over
+                if check_energy and energy / (mass * g) - r_min - surface < best:
                     break
             world.bean_states(plate_box_min, plate_box_max)  # the state the rebound was read from
             if first_contact_step is None:
@@ -151,3 +170,45 @@ class DropRig(Rig):
         meta = {"first_impact_s": first_contact_step * dt, "simulated_s": step * dt,
                 "impact_speed_m_s": impact_speed, "release_jitter_mm": jitter * 1e3}
         return values, meta
+
+
+@dataclass(frozen=True)
+class BedDropRig(DropRig):
+    """The free-fall test onto a bed of beans glued flat to a Q235 plate (rigs/bed.py): the bean-bean
+    restitution's bench test. ``drop_height_mm`` and ``rebound_mm`` are counted from the bed's top (the highest
+    point of its flat-lying beans), ``rebound_mm`` is the first rebound's apex; the release point is seeded, uniform over one bed bean's footprint at the
+    bed's centre, so repeats sample where on a bean, or between beans, the impact falls."""
+
+    name: ClassVar[str] = "bed_drop"
+    bean_bean_contacts: ClassVar[bool] = True
+    # Off a rounded bed bean the bean flies sideways and may land beyond the bed, on steel: only the first
+    # rebound (until it lands again, having risen FLIGHT_MM, or touches the steel) is the bean-bean one.
+    first_rebound_only: ClassVar[bool] = True
+    # An impact on a rounded bean throws the bean sideways (up to ~0.9 m/s seen from 360 mm): within the
+    # ~0.6 s the rebound is watched it can travel up to the impact speed x that time, 1.6 m from the centre.
+    plate_size_mm: float = field(default=3400.0, metadata={
+        "help": "side of the square Q235 plate under the bed, mm (a bean bouncing off it is a failed run)"})
+    bed_size_mm: float = field(default=120.0, metadata={
+        "help": "side of the square bed of glued beans, mm (the plate around it is steel), 30-1000"})
+    aim: str = field(default="random", metadata={
+        "help": "release point: 'random' (seeded, uniform over the middle bed bean's footprint, as a hand "
+                "release) or 'centre' (over the middle bed bean's centre, for checks)"})
+
+    def __post_init__(self):
+        super().__post_init__()
+        from beans._validate import in_range
+        in_range("bed_drop", "bed_size_mm", self.bed_size_mm, 30.0, min(1000.0, self.plate_size_mm))
+        if self.aim not in ("random", "centre"):
+            raise ValueError(f"bed_drop.aim = {self.aim!r}: must be 'random' or 'centre'")
+
+    def _build_target(self, world, model, coeffs, rng):
+        from rigs.bed import bed_layout, bed_top_m, create_bean_bed
+        super()._build_target(world, model, coeffs, rng)  # the steel plate under the bed
+        # The bed's beans are not registered: effects act on the moving bean, and bed contacts are bean-bean
+        # contacts, not steel ones (an effect's steel contacts stay the plate's).
+        create_bean_bed(world.client, model, coeffs, bed_layout(model, rng, self.bed_size_mm))
+        spec = model.spec
+        u, v = rng.random(2)  # drawn for either aim, so a seed gives the same bed under both
+        if self.aim == "centre":
+            return bed_top_m(model), (0.0, 0.0)
+        return bed_top_m(model), ((u - 0.5) * (spec.length_mm + 1.0) * 1e-3, (v - 0.5) * (spec.width_mm + 1.0) * 1e-3)

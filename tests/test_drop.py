@@ -2,6 +2,7 @@
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
 import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
@@ -56,3 +57,42 @@ def test_failed_runs_carry_reason_and_no_number(drop_params):
     assert nan.status == "failed" and "non-finite" in nan.reason and nan.values == {}
     with pytest.raises(AssertionError, match="failed"):
         check_rig(_ExplodingRig(), drop_params)
+
+
+@pytest.mark.parametrize("e", [0.3, 0.6])
+def test_sphere_dropped_on_the_top_of_a_bed_sphere_rebounds_to_e_squared_h(e):
+    """A head-on impact on a glued bean of the bed: the bean-bean restitution alone sets the rebound, e^2 H
+    from the bed's top (the same 1 % as on the plate: exact restitution at ERP 0, sampling and phase jitter)."""
+    from rigs import BedDropRig
+    rig = BedDropRig(bean=SPHERE, aim="centre", bed_size_mm=40.0)
+    params = ContactParams(ContactPair(e, 0.0, 0.0), ContactPair(0.9, 0.0, 0.0))
+    obs = rig.run(params, seed=0)
+    assert obs.ok, obs.reason
+    assert obs.values["rebound_mm"] == pytest.approx(e * e * 360.0, rel=0.01)
+
+
+def test_bean_bed_drop_follows_bean_bean_restitution_not_the_plates():
+    """Default 12-sphere beans, released at random over the bed, 8 paired seeds. Raising the bean-bean
+    restitution 0.3 -> 0.6 must raise the mean rebound by more than 2x (head-on it would be 4x; spin and
+    oblique impacts on the rounded bed take a share), and the plate's restitution must not matter: with the
+    bed dense, the plate under it is never hit (the same seeds give the same rebounds to 1e-9)."""
+    from rigs import BedDropRig
+    rig = BedDropRig(bed_size_mm=60.0)
+
+    def rebounds(e_bb, e_bs):
+        runs = [rig.run(ContactParams(ContactPair(e_bb, 0.5, 0.05), ContactPair(e_bs, 0.45, 0.09)), seed=s)
+                for s in range(8)]
+        assert all(r.ok for r in runs), [r.reason for r in runs]
+        return np.array([r.values["rebound_mm"] for r in runs])
+
+    low, high = rebounds(0.3, 0.45), rebounds(0.6, 0.45)
+    assert high.mean() > 2.0 * low.mean()
+    assert np.allclose(rebounds(0.3, 0.7), low, rtol=0, atol=1e-9)
+
+
+def test_bed_drop_setup_names_the_field():
+    from rigs import BedDropRig
+    with pytest.raises(ValueError, match=r"bed_drop.aim = 'middle': must be 'random' or 'centre'"):
+        BedDropRig(aim="middle")
+    with pytest.raises(ValueError, match="bed_size_mm"):
+        BedDropRig(bed_size_mm=5.0)

@@ -21,8 +21,7 @@ from rigs import RIGS, Rig
 
 BASE_COLUMNS = ("rig", "observable", "value", "replicate")
 # The bench measures these; the other observables (restitution_eq7, ...) are derived from them.
-MEASURED_OBSERVABLES = {"drop": ("rebound_mm",), "slide": ("slide_angle_deg",), "roll": ("roll_distance_mm",),
-                        "repose": ("repose_deg",)}
+MEASURED_OBSERVABLES = {name: cls.measured_observables() for name, cls in RIGS.items()}
 
 
 def condition_columns(rig_name: str) -> dict[str, type]:
