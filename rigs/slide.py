@@ -67,7 +67,8 @@ class SlideRig(Rig):
         WorldSettings(time_step_s=self.time_step_s)
 
     def _create_slider(self, c, model, coeffs, position, orientation):
-        """The slider: beans glued under a carrier plate, one rigid maximal-coordinates body.
+        """The slider: beans glued under a carrier plate, one rigid maximal-coordinates body; returns (body,
+        its mass kg).
 
         PyBullet's createCollisionShapeArray keeps at most 16 children and silently drops the rest
         (tests/test_world.py), so the beans' full clumps cannot all be children. On a flat plate only each
@@ -84,7 +85,7 @@ class SlideRig(Rig):
                 c.GEOM_BOX, halfExtents=half), basePosition=position, baseOrientation=orientation,
                 useMaximalCoordinates=True)
             c.changeDynamics(body, -1, **dyn)
-            return body
+            return body, 0.01
         contact_spheres = self.contact_spheres(model)
         n = self.n_beans
         cols = math.ceil(math.sqrt(n))
@@ -115,7 +116,7 @@ class SlideRig(Rig):
         body = c.createMultiBody(baseMass=n * model.mass_kg + carrier_mass, baseCollisionShapeIndex=shape,
                                  basePosition=position, baseOrientation=orientation, useMaximalCoordinates=True)
         c.changeDynamics(body, -1, **dyn)
-        return body
+        return body, n * model.mass_kg + carrier_mass
 
     def contact_spheres(self, model) -> list[int]:
         """Indices of the clump spheres that can touch a flat plate when the bean lies flat."""
@@ -128,8 +129,16 @@ class SlideRig(Rig):
                 "compound limit")
         return chosen
 
+    bean_bean_contacts: ClassVar[bool] = False  # glued beans on steel: only the bean-steel pair is solved
+    settle_s: ClassVar[float] = 0.2  # the slider comes to rest on the plate before the tilt starts, s
+
+    def _surface_links(self, c, model, coeffs, rng) -> tuple[list[tuple[int, list, tuple]], float]:
+        """Bodies glued to the measuring plate, as (collision shape, position in the plate's frame, orientation)
+        links, and the height of the surface the slider stands on above the plate's top. Steel: none, 0."""
+        return [], 0.0
+
     def _simulate(self, params: ContactParams, seed: int):
-        model, coeffs, effects = self._prepare(params)
+        model, coeffs, effects = self._prepare(params, bean_bean_contacts=self.bean_bean_contacts)
         settings = WorldSettings(time_step_s=self.time_step_s)
         dt = settings.time_step_s
         rate = math.radians(self.tilt_rate_deg_s)
@@ -139,26 +148,35 @@ class SlideRig(Rig):
             c = world.client
             plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
                                                  collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
+            glued, surface = self._surface_links(c, model, coeffs, np.random.default_rng(seed))
             # Hinge at the plate's lower edge (x = 0, top surface z = 0); axis -y so a positive angle raises
-            # the far end.
+            # the far end. Whatever is glued to the plate (a bean bed) is links fixed to it: exactly rigid.
+            k = len(glued)
             plate = c.createMultiBody(
                 baseMass=0.0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
-                linkMasses=[50.0], linkCollisionShapeIndices=[plate_shape], linkVisualShapeIndices=[-1],
-                linkPositions=[[0, 0, 0]], linkOrientations=[[0, 0, 0, 1]],
-                linkInertialFramePositions=[[plate_len / 2, 0, -plate_t / 2]],
-                linkInertialFrameOrientations=[[0, 0, 0, 1]], linkParentIndices=[0],
-                linkJointTypes=[c.JOINT_REVOLUTE], linkJointAxis=[[0, -1, 0]])
+                linkMasses=[50.0] + [float(model.mass_kg)] * k,
+                linkCollisionShapeIndices=[plate_shape] + [g[0] for g in glued], linkVisualShapeIndices=[-1] * (k + 1),
+                linkPositions=[[0, 0, 0]] + [g[1] for g in glued],
+                linkOrientations=[[0, 0, 0, 1]] + [list(g[2]) for g in glued],
+                linkInertialFramePositions=[[plate_len / 2, 0, -plate_t / 2]] + [[0, 0, 0]] * k,
+                linkInertialFrameOrientations=[[0, 0, 0, 1]] * (k + 1), linkParentIndices=[0] + [1] * k,
+                linkJointTypes=[c.JOINT_REVOLUTE] + [c.JOINT_FIXED] * k, linkJointAxis=[[0, -1, 0]] * (k + 1))
             c.changeDynamics(plate, 0, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
                              rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
                              jointDamping=0.0, linearDamping=0.0, angularDamping=0.0)
+            for link in range(1, k + 1):
+                c.changeDynamics(plate, link, lateralFriction=coeffs.bean_friction,
+                                 restitution=coeffs.bean_restitution, rollingFriction=coeffs.bean_rolling_friction_m,
+                                 spinningFriction=0.0)
             c.resetJointState(plate, 0, start, 0.0)
-            # Slider placed 2/3 up the plate, its contact plane on the plate surface.
+            # Slider placed 2/3 up the plate, its contact plane on the surface.
             tilt = c.getQuaternionFromEuler([0, -start, 0])
             tilt_rot = np.array(c.getMatrixFromQuaternion(tilt)).reshape(3, 3)
-            lift = 0.003 if self.slider == "block" else 0.0  # the block's origin is its centre
-            slider = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(), tilt)
+            lift = surface + (0.003 if self.slider == "block" else 0.0)  # the block's origin is its centre
+            slider, slider_mass = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(),
+                                                      tilt)
             world.register_steel(plate, coeffs)
-            world.register_bean(slider, model, coeffs, mass_kg=c.getDynamicsInfo(slider, -1)[0])
+            world.register_bean(slider, model, coeffs, mass_kg=slider_mass)
             motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
 
             def relative_along_slope():
@@ -169,7 +187,7 @@ class SlideRig(Rig):
 
             # Settle with the plate held still, then tilt.
             c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
-            for _ in range(int(0.2 / dt)):
+            for _ in range(int(self.settle_s / dt)):
                 world.step()
             rel0 = relative_along_slope()
             c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
@@ -202,4 +220,83 @@ class SlideRig(Rig):
             world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])  # the state the onset was read from
         alpha = math.degrees(onset_angle)
         return ({"slide_angle_deg": alpha, "static_friction_tan": math.tan(onset_angle)},
-                {"simulated_s": 0.2 + steps * dt, "confirm_angle_deg": math.degrees(angle)})
+                {"simulated_s": self.settle_s + steps * dt, "confirm_angle_deg": math.degrees(angle)})
+
+
+@dataclass(frozen=True)
+class BedSlideRig(SlideRig):
+    """The tilting test on a bed of beans: a sled of ``n_beans`` beans glued under a carrier, on a bed of beans
+    glued flat to the measuring plate (rigs/bed.py), both the paper's 12-sphere clumps; the plate tilts at
+    ``tilt_rate_deg_s`` until the sled slides. The bean-bean static friction's bench test (the paper has none).
+
+    Both the bed and the sled are links fixed to their multibody (the plate's, the sled's carrier), so each
+    glued bean keeps its whole clump (a compound body keeps at most 16 spheres). The seed sets the bed (each
+    bean's end and turn) and where on it the sled stands (an offset of up to one bed bean), as two bench runs
+    differ. The onset reads as on steel; on a bed it includes the sled riding over the bed's bumps."""
+
+    name: ClassVar[str] = "bed_slide"
+    bean_bean_contacts: ClassVar[bool] = True
+    settle_s: ClassVar[float] = 0.5  # placed on the bumps' tops, the sled rocks into its seat first
+    n_beans: int = field(default=4, metadata={"help": "beans glued under the sled, integer 1-25"})
+    bed_size_mm: float = field(default=60.0, metadata={
+        "help": "side of the square bed of glued beans under the sled, mm, 30-200"})
+
+    def __post_init__(self):
+        super().__post_init__()
+        in_range("bed_slide", "bed_size_mm", self.bed_size_mm, 30.0, 200.0)
+        if self.slider != "beans":
+            raise ValueError(f"bed_slide.slider = {self.slider!r}: must be 'beans' (a sled of glued beans)")
+
+    def _bean_shape(self, c, model):
+        n = len(model.radii_m)
+        return c.createCollisionShapeArray(shapeTypes=[c.GEOM_SPHERE] * n, radii=[float(r) for r in model.radii_m],
+                                           collisionFramePositions=[list(map(float, x)) for x in model.centres_m])
+
+    def _surface_links(self, c, model, coeffs, rng):
+        from rigs.bed import bed_layout, bed_top_m
+        shape = self._bean_shape(c, model)
+        spec = model.spec
+        # Where on the bed the sled stands: up to one bed bean either way, seeded.
+        shift = np.array([(rng.random() - 0.5) * (spec.length_mm + 1.0), (rng.random() - 0.5) * (spec.width_mm + 1.0),
+                          0.0]) * 1e-3
+        links = [(shape, (pos + shift + np.array([0.2, 0.0, 0.0])).tolist(), q)
+                 for pos, q in bed_layout(model, rng, self.bed_size_mm)]
+        return links, bed_top_m(model)
+
+    def contact_spheres(self, model) -> list[int]:
+        return list(range(len(model.radii_m)))  # every sphere of a glued bean may touch a bumpy bed
+
+    def _create_slider(self, c, model, coeffs, position, orientation):
+        """The sled: a carrier (the multibody's base, 2 mm aluminium, never in contact) with the beans glued
+        under it as fixed links, lying flat with their long axis across the slope; returns (body, mass kg)."""
+        n = self.n_beans
+        cols = math.ceil(math.sqrt(n))
+        rows = math.ceil(n / cols)
+        length, width = model.spec.length_mm * 1e-3, model.spec.width_mm * 1e-3
+        lowest = float((model.centres_m[:, 2] - model.radii_m).min())
+        highest = float((model.centres_m[:, 2] + model.radii_m).max())
+        across = c.getQuaternionFromEuler([0, 0, math.pi / 2])  # body x -> world y
+        offsets = []
+        for k in range(n):
+            i, j = divmod(k, cols)
+            offsets.append([(i - (rows - 1) / 2) * (width + 0.003), (j - (cols - 1) / 2) * (length + 0.003), -lowest])
+        carrier_half = [rows * (width + 0.003) / 2, cols * (length + 0.003) / 2, 0.001]
+        carrier_mass = 2700.0 * 8 * carrier_half[0] * carrier_half[1] * carrier_half[2]
+        shape = self._bean_shape(c, model)
+        body = c.createMultiBody(
+            baseMass=carrier_mass, baseCollisionShapeIndex=-1, basePosition=position, baseOrientation=orientation,
+            baseInertialFramePosition=[0, 0, highest - lowest + carrier_half[2]],
+            linkMasses=[float(model.mass_kg)] * n, linkCollisionShapeIndices=[shape] * n,
+            linkVisualShapeIndices=[-1] * n, linkPositions=offsets, linkOrientations=[across] * n,
+            linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+            linkParentIndices=[0] * n, linkJointTypes=[c.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+        box_inertia = [carrier_mass / 3 * (carrier_half[1] ** 2 + carrier_half[2] ** 2),
+                       carrier_mass / 3 * (carrier_half[0] ** 2 + carrier_half[2] ** 2),
+                       carrier_mass / 3 * (carrier_half[0] ** 2 + carrier_half[1] ** 2)]
+        c.changeDynamics(body, -1, localInertiaDiagonal=box_inertia, linearDamping=0.0, angularDamping=0.0,
+                         activationState=c.ACTIVATION_STATE_DISABLE_SLEEPING)
+        for link in range(n):
+            c.changeDynamics(body, link, lateralFriction=coeffs.bean_friction, restitution=coeffs.bean_restitution,
+                             rollingFriction=coeffs.bean_rolling_friction_m, spinningFriction=0.0,
+                             localInertiaDiagonal=[float(v) for v in model.inertia_kg_m2])
+        return body, n * model.mass_kg + carrier_mass

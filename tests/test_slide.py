@@ -1,6 +1,7 @@
 """The tilting-plate rig."""
 import math
 
+import numpy as np
 import pytest
 
 from beans import ContactPair, ContactParams
@@ -49,3 +50,34 @@ def test_too_many_beans_for_the_compound_limit():
     assert obs is None
     with pytest.raises(ValueError, match="slider"):
         SlideRig(slider="puck")
+
+
+def test_a_sled_on_a_bean_bed_follows_bean_bean_friction_not_the_plates():
+    """A sled of 4 glued beans on a bed of glued beans (default 12-sphere clumps; a 40 mm bed and 10 deg/s to
+    keep it short), seeds 0-3 (each a different bed and seat). A sled at rest has settled into a seat, a
+    local minimum of its height, so it must be lifted or pushed up a facet to move: no onset below the friction
+    angle atan(mu) (0.5 deg allowed for the onset's speed threshold). The interlocking of the bumps adds a
+    lot (mean 34 deg at mu 0.2, seeds spread 12-46 deg; BENCHMARKS.md): a bed test measures friction and
+    geometry together, which is why it is simulated, not inverted with tan. Raising mu 0.2 -> 0.7 must raise
+    the mean by more than 5 deg, and the steel plate under the bed must not matter (never touched)."""
+    from rigs import BedSlideRig
+    rig = BedSlideRig(bed_size_mm=40.0, tilt_rate_deg_s=10.0)
+
+    def angles(mu_bb, mu_bs):
+        runs = [rig.run(ContactParams(ContactPair(0.39, mu_bb, 0.05), ContactPair(0.445, mu_bs, 0.09)), seed=s)
+                for s in range(4)]
+        assert all(r.ok for r in runs), [r.reason for r in runs]
+        return np.array([r.values["slide_angle_deg"] for r in runs])
+
+    low = angles(0.2, 0.45)
+    assert np.all(low >= math.degrees(math.atan(0.2)) - 0.5)
+    assert angles(0.7, 0.45).mean() > low.mean() + 5.0
+    assert np.array_equal(angles(0.2, 0.6), low)
+
+
+def test_bed_slide_setup_names_the_field():
+    from rigs import BedSlideRig
+    with pytest.raises(ValueError, match=r"bed_slide.slider = 'block'"):
+        BedSlideRig(slider="block")
+    with pytest.raises(ValueError, match="bed_size_mm"):
+        BedSlideRig(bed_size_mm=500.0)

@@ -16,7 +16,7 @@ from calibration.runner import Runner
 # Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s).
 CONDITION_SPANS = {"drop": {"drop_height_mm": (50.0, 1000.0)}, "bed_drop": {"drop_height_mm": (50.0, 1000.0)},
                    "roll": {"release_mm": (20.0, 200.0), "incline_deg": (15.0, 45.0)},
-                   "slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
+                   "slide": {"tilt_rate_deg_s": (0.5, 5.0)}, "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
 REPEATS = 2          # seeds per candidate condition and model
 SHOW = 3             # conditions recommended
 
