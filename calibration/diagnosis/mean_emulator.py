@@ -106,5 +106,10 @@ class ConditionEmulator:
         m, s = self.gp_.predict(self._unit(theta)[None, :], return_std=True)
         return float(m[0]) * self.scale_ + self.mu_, max((float(s[0]) * self.scale_) ** 2, self.common_var_)
 
+    def predict_many(self, thetas) -> tuple[np.ndarray, np.ndarray]:
+        """(means, variances of the means) at many parameter points (P, d), as ``predict`` at each."""
+        m, s = self.gp_.predict(self._unit(np.asarray(thetas, float)), return_std=True)
+        return m * self.scale_ + self.mu_, np.maximum((s * self.scale_) ** 2, self.common_var_)
+
     def natural(self, value: float) -> float:
         return math.exp(value) if self.log else value
