@@ -202,3 +202,41 @@ def diagnose_figure(result: dict, path) -> Path:
     axes[1].set_ylabel("held-out relative error, %")
     axes[1].legend(fontsize=8)
     return save_atomically(fig, path)
+
+
+def waves_pairs_figure(result, path) -> Path:
+    """Pairs plot of a waves calibration: the not-ruled-out set (grey), every heap run (coloured by wave) and the
+    point answer (red star), for each pair of the three bean-bean parameters; the diagonal shows each
+    parameter's plausible values against its box."""
+    names = ["restitution", "static friction", "rolling friction"]
+    keys = ["bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction"]
+    bounds = np.asarray(result.set["bounds"])
+    cloud = result.plausible
+    fig, axes = plt.subplots(3, 3, figsize=(8.5, 8.5))
+    colours = plt.cm.viridis(np.linspace(0, 0.85, max(1, len(result.waves))))
+    point = [result.params[k] for k in keys]
+    for i in range(3):
+        for j in range(3):
+            ax = axes[i, j]
+            if i == j:
+                ax.hist(cloud[:, i], bins=25, range=tuple(bounds[i]), color="0.6")
+                ax.axvline(point[i], color="crimson")
+                ax.set_yticks([])
+            else:
+                ax.scatter(cloud[:, j], cloud[:, i], s=2, color="0.75", rasterized=True, label="not ruled out")
+                for w in range(len(result.waves)):
+                    run = [d for d in result.design if d["wave"] == w + 1]
+                    ax.scatter([d["params"][keys[j]] for d in run], [d["params"][keys[i]] for d in run], s=16,
+                               color=colours[w], edgecolor="k", linewidth=0.3, label=f"wave {w + 1} heaps")
+                ax.plot(point[j], point[i], "*", color="crimson", markersize=13, label="point answer")
+                ax.set_xlim(*bounds[j])
+                ax.set_ylim(*bounds[i])
+            if i == 2:
+                ax.set_xlabel(names[j])
+            if j == 0 and i != 0:
+                ax.set_ylabel(names[i])
+    handles, labels = axes[0, 1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.suptitle(f"bean-bean parameters the {result.measured_deg:g} deg heap does not rule out: "
+                 f"{result.set['fraction']:.0%} of the box", y=0.99, fontsize=10)
+    return save_atomically(fig, path)

@@ -105,8 +105,13 @@ def maximin_subset(candidates: np.ndarray, n: int, bounds: np.ndarray, existing:
 
 def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: float, v_obs: float,
                    v_disc: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """(I, emulator sd) at each point: the emulator's mean and the variance of that mean against the target."""
+    """(I, emulator sd) at each point: the emulator's mean and the variance of that mean against the target.
+
+    The variance is at least run scatter^2 / runs: no emulator knows the mean anywhere better than the mean of
+    all its runs would (a GP fitted to noise alone turns flat, and takes its prior mean, the runs' average, as
+    exact: 0.12 deg where 9 runs of sd 8.5 deg say 2.8)."""
     mean, var = emulator.predict_many(points)
+    var = np.maximum(var, emulator.run_sd_ ** 2 / max(1, emulator.n_runs_))
     return np.abs(target - mean) / np.sqrt(v_obs + var + v_disc), np.sqrt(var)
 
 
@@ -148,7 +153,16 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
             raise ValueError(f"history matching: only {len(ok)} of {len(all_vals)} runs succeeded, too few to "
                              "emulate")
         thetas, groups = _grouped(all_pts[ok], [all_vals[i] for i in ok])
-        emulator = ConditionEmulator(names, bounds, transform_log=False, seed=rng_seed).fit(thetas, groups)
+        fallback = None
+        if not any(len(g) > 1 for g in groups):
+            # No replicate survived (failed runs): a linear fit's residual scatter stands in for one run's. It
+            # holds the linear model's misfit too, so it errs wide (a larger set), never narrow.
+            X = np.column_stack([np.ones(len(thetas)), (thetas - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])])
+            y = np.array([g[0] for g in groups])
+            resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
+            fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
+        emulator = ConditionEmulator(names, bounds, transform_log=False, seed=rng_seed).fit(thetas, groups,
+                                                                                            run_sd=fallback)
         run_sd = emulator.run_sd_
         v_obs = (obs_sd if obs_sd is not None else run_sd / math.sqrt(obs_repeats)) ** 2
         I, sd = implausibility(emulator, cloud, target, v_obs, discrepancy_sd ** 2)

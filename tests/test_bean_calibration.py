@@ -22,6 +22,7 @@ TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer"
                "min_heap_height_beans": 1.0}
 TINY = {"repose": TINY_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
 STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, "bean_steel.rolling_friction": 0.0715}
+STEEL_KEYS_ALL = tuple(STEEL)
 
 
 @pytest.fixture(scope="module")
@@ -195,3 +196,49 @@ def test_extrapolation_notes_flag_box_corners_not_axial_points():
     axial = centre + alpha * step * np.array([1, 0, 0])
     notes = extrapolation_notes({"delta surface": corner, "angle surface": axial}, centre, step, alpha)
     assert len(notes) == 1 and notes[0].startswith("the delta surface optimum") and "2.91 steps" in notes[0]
+
+
+def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(tmp_path, monkeypatch, capsys):
+    """`calibrate bean --method waves` end to end on 30-bean heaps (a structural test: such heaps stand ~14 deg,
+    so the bench angle is set to 14 deg in an experiment file; they pin nothing, and the report must say so)."""
+    import calibration.waves as waves
+    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
+    exp = tmp_path / "exp.toml"
+    import tomllib
+    from importlib import resources
+    text = resources.files("beancal_assets").joinpath("paper.toml").read_text()
+    exp.write_text(text.replace("repose_deg = 31.28", "repose_deg = 14.0"))
+    assert tomllib.loads(exp.read_text())["bench"]["repose"]["repose_deg"] == 14.0
+    out = tmp_path / "W"
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--out", str(out), "--jobs", "1",
+                 "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+    assert code == 0
+    j = json.loads(capsys.readouterr().out)
+    assert j["method"] == "waves"
+    assert set(j["params"]) == {*FACTORS, *STEEL_KEYS_ALL}
+    sizes = [w["runs"] for w in j["waves"]]
+    assert sizes[0] == 6 + 3 and sizes[1:] in ([], [4])            # wave 1 reruns 3 of its points
+    assert j["runs"] == sum(sizes) + 3
+    saved = json.loads((out / "bean-calibration.json").read_text())
+    assert saved["stop_reason"]                                    # why the waves ended is always said
+    v = j["verification"]
+    assert v["n"] <= 3 and v["ci95"][0] <= v["mean"] <= v["ci95"][1]
+    assert v["relative_error"] == pytest.approx(abs(v["mean"] - 14.0) / 14.0)
+    box = waves.ascent_box()
+    for i, k in enumerate(FACTORS):
+        lo, hi = j["set"]["ranges"][k]
+        assert box[i, 0] <= lo <= hi <= box[i, 1]
+        assert box[i, 0] <= j["params"][k] <= box[i, 1]
+    rows = Path(j["set"]["points_csv"]).read_text().splitlines()
+    assert rows[0] == ",".join([*FACTORS, "implausibility"])
+    assert len(rows) - 1 == round(j["set"]["fraction"] * 20000)
+    assert all(float(r.split(",")[-1]) <= 3.0 for r in rows[1:])
+    assert (out / "waves-pairs.png").stat().st_size > 10_000
+    assert saved["settings"]["wave_seed0"] == 5000 and saved["version"]
+    # 30-bean heaps pin nothing: every parameter is reported free, each with another test to measure it by.
+    assert j["identifiability"]["free"] and all("measure it another way" in t for t in j["identifiability"]["text"][1:])
+
+
+def test_waves_rejects_bad_input_with_exit_2(tmp_path):
+    assert main(["calibrate", "bean", "--method", "waves", "--bench-sd", "-1", "--out", str(tmp_path / "o")]) == 2
+    assert main(["calibrate", "bean", "--method", "waves", "--seed", "-3", "--out", str(tmp_path / "o")]) == 2

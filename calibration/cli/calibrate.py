@@ -47,6 +47,14 @@ def add_parsers(sub, cal_sub) -> None:
     bean.add_argument("--steel", metavar="STEEL.json",
                       help="bean-steel values: a `calibrate steel` result or a flat JSON of dotted keys "
                            "(default: the paper's calibrated 0.445 / 0.452 / 0.091)")
+    bean.add_argument("--method", choices=("paper", "waves"), default="paper",
+                      help="paper: steepest ascent, CCD and response surfaces (the paper's); waves: history "
+                           "matching in waves, the set of values the angle does not rule out and a verified point "
+                           "in it (default paper)")
+    bean.add_argument("--bench-sd", type=float, default=None, metavar="DEG",
+                      help="waves: standard error of the bench's mean angle, deg (default: the model's heap "
+                           "scatter / sqrt(10), as the paper gives no spread)")
+    bean.add_argument("--seed", type=int, default=0, help="waves: seed of the designs (default 0)")
     bean.add_argument("--preset", choices=sorted(PRESETS), default="fast", help="scale of the runs (default fast)")
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
     bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
@@ -137,6 +145,8 @@ def cmd_calibrate_bean(args) -> int:
         experiment = Experiment.load(args.experiment)
         experiment.check(("bench.repose.repose_deg",))
     out = output_dir(args.out, "--out")
+    if args.method == "waves":
+        return _calibrate_bean_waves(args, experiment, steel, runner, out, overrides)
     result = calibrate_bean(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides)
     public = {**result.to_dict(), "version": result.version, "figures": bean_figures(result, out),
               "experiment": experiment.source}
@@ -147,6 +157,27 @@ def cmd_calibrate_bean(args) -> int:
                     "out": str(out)})
     else:
         print(format_bean(public, out))
+    return 0
+
+
+def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> int:
+    from calibration.figures import waves_pairs_figure
+    from calibration.report import format_waves
+    from calibration.waves import calibrate_bean_waves
+    if args.bench_sd is not None and not 0 < args.bench_sd < 20:
+        raise UsageError(f"--bench-sd = {args.bench_sd}: must be a positive number of degrees below 20")
+    if args.seed < 0:
+        raise UsageError(f"--seed = {args.seed}: must be an integer >= 0")
+    result = calibrate_bean_waves(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides,
+                                  seed=args.seed, bench_sd_deg=args.bench_sd)
+    figure = waves_pairs_figure(result, out / "waves-pairs.png")
+    public = {**result.to_dict(), "figures": [str(figure)], "experiment": experiment.source}
+    write_atomically(out / "bean-calibration.json", dumps(public))
+    if args.json:
+        keys = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability", "version")
+        print_json({**{k: public[k] for k in keys}, "out": str(out)})
+    else:
+        print(format_waves(public, out))
     return 0
 
 

@@ -70,12 +70,15 @@ class ConditionEmulator:
     def _unit(self, theta):
         return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
 
-    def fit(self, thetas, groups):
+    def fit(self, thetas, groups, run_sd: float | None = None):
+        """run_sd: one run's scatter on the emulator's scale, known from elsewhere; used when no design point
+        has replicates (instead of the white-noise term, which can collapse when the points are few)."""
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
         keep = [i for i, g in enumerate(groups) if len(g)]
         X = self._unit(np.asarray(thetas, float)[keep])
         counts = np.array([len(groups[i]) for i in keep], float)
+        self.n_runs_ = int(counts.sum())
         y = np.array([mean_and_se(groups[i], self.log)[0] for i in keep])
         self.mu_, self.scale_ = float(y.mean()), float(y.std()) or 1.0
         yn = (y - self.mu_) / self.scale_
@@ -84,7 +87,9 @@ class ConditionEmulator:
         sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            if sd is None:
+            if sd is None and run_sd is not None:
+                sd = float(run_sd)
+            elif sd is None:
                 # No replicates: the white-noise term estimates one run's scatter, then leaves the kernel.
                 probe = GaussianProcessRegressor(mean_kernel + WhiteKernel(1e-2, (1e-10, 1.0)), n_restarts_optimizer=2,
                                                  random_state=self.seed).fit(X, yn)
