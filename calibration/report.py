@@ -163,6 +163,10 @@ def markdown_report(result: dict) -> str:
         lines.append(f"| {r['quantity']} | {_fmt(r['paper'])}{unit} | {_fmt(r['ours'])}{unit} | {dtxt} |")
     lines += ["", "## Calibrated parameters", "", "| key | value |", "| --- | ---: |"]
     lines += [f"| `{k}` | {v:.4f} |" for k, v in result["params"].items()]
+    if bean.get("method") == "waves":
+        lines += ["", "## Bean-bean set (history matching in waves)", "", "```",
+                  format_waves(bean, Path(result["out"])), "```"]
+        return _markdown_tail(lines, result, steel, bean)
     lines += ["", "## Bean-bean response surfaces", ""]
     for name, f in bean["fits"].items():
         a = f["anova"]
@@ -171,6 +175,11 @@ def markdown_report(result: dict) -> str:
                      f"{a['r2_pred']:.4f}; lack of fit p {_fmt(lof.get('p'))})")
     oa = bean["optimum_angle_surface"]
     lines += ["", target_set_sentence(oa, bean["measured_deg"])]
+    return _markdown_tail(lines, result, steel, bean)
+
+
+def _markdown_tail(lines: list, result: dict, steel: dict, bean: dict) -> str:
+    """Warnings, the paper check and the figures: the end of every reproduce report."""
     if bean["notes"] or any(s["status"] != "ok" for s in steel["steps"]):
         lines += ["", "## Warnings", ""]
         lines += [f"- {s['param']}: {s['message']}" for s in steel["steps"] if s["status"] != "ok"]

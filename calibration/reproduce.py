@@ -20,6 +20,7 @@ from calibration.paper import paper_data, paper_table2
 from calibration.paper_check import paper_checks
 from calibration.runner import Runner
 from calibration.single_factor import SteelCalibration, calibrate_steel
+from calibration.waves import WavesCalibration, calibrate_bean_waves
 from rigs.contract import package_version
 
 # Steel steps per preset: both run the paper's 7 levels x 10 repeats (about a minute with 2 jobs here), so the
@@ -36,7 +37,7 @@ class Reproduction:
     out: str
     jobs: int | None
     steel: SteelCalibration
-    bean: BeanCalibration
+    bean: BeanCalibration | WavesCalibration
     figures: list
     side_by_side: list
     paper_check: list
@@ -48,17 +49,26 @@ class Reproduction:
         return {**self.steel.params, **{k: self.bean.params[k] for k in FACTORS}}
 
     @property
+    def method(self) -> str:
+        return "waves" if isinstance(self.bean, WavesCalibration) else "paper"
+
+    @property
     def verification(self) -> dict:
         """Per rig: the bench value, the calibrated model's verification mean and the relative error."""
         out = {s.rig: {"observable": s.observable, "measured": s.measured, "simulated": s.verification_mean,
                        "relative_error": s.relative_error} for s in self.steel.steps}
+        if self.method == "waves":
+            v = self.bean.verification
+            out["repose"] = {"observable": "repose_deg", "measured": self.bean.measured_deg, "simulated": v["mean"],
+                             "relative_error": v["relative_error"], "ci95": v["ci95"], "n": v["n"]}
+            return out
         chosen = self.bean.chosen
         out["repose"] = {"observable": "repose_deg", "measured": chosen["measured_deg"], "simulated": chosen["mean_deg"],
                          "relative_error": chosen["relative_error"]}
         return out
 
     def to_dict(self) -> dict:
-        return {"preset": self.preset, "version": self.version, "experiment": self.experiment, "out": self.out,
+        return {"preset": self.preset, "method": self.method, "version": self.version, "experiment": self.experiment, "out": self.out,
                 "jobs": self.jobs, "params": self.params, "verification": self.verification,
                 "steel": {"params": dict(self.steel.params), "steps": [s.to_dict() for s in self.steel.steps]}, "bean": self.bean.to_dict(),
                 "figures": self.figures, "side_by_side": self.side_by_side, "paper_check": self.paper_check,
@@ -69,21 +79,11 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
     """Rows (quantity, paper, ours, difference) of every number the paper reports that we recompute."""
     ref = paper_data()["reference"]
     rows = []
+    if bean.get("method") == "waves":
+        return _side_by_side_waves(steel, bean, ref)
 
-    def row(what, paper, ours, unit="", rel=True):
-        diff = None
-        if isinstance(paper, (int, float)) and isinstance(ours, (int, float)) and math.isfinite(ours):
-            diff = (ours - paper) / paper if rel and paper else ours - paper
-        rows.append({"quantity": what, "paper": paper, "ours": ours, "unit": unit,
-                     "difference": diff, "difference_kind": "relative" if rel else "absolute"})
-
-    for s in steel["steps"]:
-        short = s["param"].split(".")[1]
-        p = ref["bean_steel"][short]
-        row(f"bean-steel {short.replace('_', ' ')}", p["value"], s["value"] if s["value"] is not None else s["value_used"])
-        row(f"  response curve R² ({s['rig']} test)", p["r2"], s["r2"], rel=False)
-        row(f"  verification error vs bench {s['measured']:g}", 100 * p["relative_error"], 100 * s["relative_error"], "%",
-            rel=False)
+    row = _row_adder(rows)
+    _steel_rows(row, steel, ref)
     t2 = paper_table2()
     for a, p in zip(bean["ascent"], t2):
         row(f"steepest ascent step {a['step']} angle", p["angle_deg"], a["angle_deg"], "deg", rel=False)
@@ -114,21 +114,72 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
     return rows
 
 
+def _row_adder(rows: list):
+    def row(what, paper, ours, unit="", rel=True):
+        diff = None
+        if isinstance(paper, (int, float)) and isinstance(ours, (int, float)) and math.isfinite(ours):
+            diff = (ours - paper) / paper if rel and paper else ours - paper
+        rows.append({"quantity": what, "paper": paper, "ours": ours, "unit": unit,
+                     "difference": diff, "difference_kind": "relative" if rel else "absolute"})
+    return row
+
+
+def _steel_rows(row, steel: dict, ref: dict) -> None:
+    for s in steel["steps"]:
+        short = s["param"].split(".")[1]
+        p = ref["bean_steel"][short]
+        row(f"bean-steel {short.replace('_', ' ')}", p["value"], s["value"] if s["value"] is not None else s["value_used"])
+        row(f"  response curve R² ({s['rig']} test)", p["r2"], s["r2"], rel=False)
+        row(f"  verification error vs bench {s['measured']:g}", 100 * p["relative_error"], 100 * s["relative_error"], "%",
+            rel=False)
+
+
+def _side_by_side_waves(steel: dict, bean: dict, ref: dict) -> list[dict]:
+    """The steel rows, then the waves' answer beside the paper's: the point, whether the paper's values lie in the
+    set's ranges, the verification; the heaps each method ran."""
+    rows = []
+    row = _row_adder(rows)
+    _steel_rows(row, steel, ref)
+    bb = ref["bean_bean"]
+    for key, name in zip(FACTORS, ("restitution", "static_friction", "rolling_friction")):
+        lo, hi = bean["set"]["ranges"].get(key, [None, None])
+        row(f"bean-bean {name.replace('_', ' ')} (waves: point in the set)", bb[name], bean["params"][key])
+        if lo is not None:
+            rows.append({"quantity": f"  not ruled out: {lo:.3g}-{hi:.3g}; the paper's value inside",
+                         "paper": bb[name], "ours": "yes" if lo <= bb[name] <= hi else "no", "unit": "",
+                         "difference": None, "difference_kind": "absolute"})
+    row("share of the ascent box not ruled out by the angle", None, bean["set"]["fraction"], rel=False)
+    v = bean["verification"]
+    row(f"verification angle (n {v['n']}, 95 % CI {v['ci95'][0]:.2f}-{v['ci95'][1]:.2f})", bb["simulated_repose_deg"],
+        v["mean"], "deg", rel=False)
+    row("verification error", 100 * bb["relative_error"], 100 * v["relative_error"], "%", rel=False)
+    row("heaps run (paper: 7 ascent + 23 CCD + 10 verification)", 40, bean["runs"], rel=False)
+    return rows
+
+
 def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str = "fast", bean_overrides=None,
-              steel_overrides=None, rig_overrides=None) -> Reproduction:
+              steel_overrides=None, rig_overrides=None, method: str = "paper") -> Reproduction:
     """Both calibrations on ``experiment``, then reproduce.json and report.md in ``out`` (finished runs are cached
     wherever ``runner`` keeps them; the CLI keeps them in OUT/cache)."""
     from calibration.figures import bean_figures, steel_figures
     from calibration.report import markdown_report
     if preset not in STEEL_PRESETS:
         raise InputError(f"preset = {preset!r}: must be one of {', '.join(STEEL_PRESETS)}")
+    if method not in ("paper", "waves"):
+        raise InputError(f"method = {method!r}: must be 'paper' or 'waves'")
     start = time.perf_counter()
     out = Path(out)
     steel = calibrate_steel(experiment, runner, out_dir=out, steps_override=steel_overrides or STEEL_PRESETS[preset],
                             rig_overrides=rig_overrides)
     figures = steel_figures(steel, out)
-    bean = calibrate_bean(experiment, steel.params, runner, preset=preset, out_dir=out, overrides=bean_overrides)
-    figures += bean_figures(bean, out)
+    if method == "waves":
+        from calibration.figures import waves_pairs_figure
+        bean = calibrate_bean_waves(experiment, steel.params, runner, preset=preset, out_dir=out,
+                                    overrides=bean_overrides)
+        figures.append(str(waves_pairs_figure(bean, out / "waves-pairs.png")))
+    else:
+        bean = calibrate_bean(experiment, steel.params, runner, preset=preset, out_dir=out, overrides=bean_overrides)
+        figures += bean_figures(bean, out)
     result = Reproduction(preset=preset, experiment=experiment.source, out=str(out), jobs=runner.jobs, steel=steel,
                           bean=bean, figures=figures, side_by_side=side_by_side(steel.to_dict(), bean.to_dict()),
                           paper_check=paper_checks(), wall_s=time.perf_counter() - start)

@@ -242,3 +242,27 @@ def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(t
 def test_waves_rejects_bad_input_with_exit_2(tmp_path):
     assert main(["calibrate", "bean", "--method", "waves", "--bench-sd", "-1", "--out", str(tmp_path / "o")]) == 2
     assert main(["calibrate", "bean", "--method", "waves", "--seed", "-3", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
+    """`reproduce --method waves` on tiny heaps and a 3-level steel: the side-by-side table has the waves' rows
+    (the point, whether the paper's values lie in the set's ranges, the verification, the heaps run)."""
+    small = {"levels": 3, "repeats": 1}
+    data = json.loads(json.dumps(Experiment.paper().data))
+    data["bench"]["repose"]["repose_deg"] = 14.0
+    result = reproduce(Experiment(data, "tiny"), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
+                       preset="fast", steel_overrides={k: small for k in STEEL}, method="waves",
+                       bean_overrides={"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 2}).to_dict()
+    assert result["method"] == "waves" and result["bean"]["method"] == "waves"
+    quantities = [r["quantity"] for r in result["side_by_side"]]
+    assert sum("(waves: point in the set)" in q for q in quantities) == 3
+    assert any(q.startswith("verification angle (n ") for q in quantities)
+    assert result["verification"]["repose"]["relative_error"] == pytest.approx(
+        result["bean"]["verification"]["relative_error"])
+    report = (tmp_path / "report.md").read_text()
+    assert "## Bean-bean set (history matching in waves)" in report and "waves-pairs.png" in report
+    from calibration.errors import InputError
+    with pytest.raises(InputError, match="method = .simplex.: must be .paper. or .waves."):
+        reproduce(Experiment.paper(), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
+                  preset="fast", steel_overrides={k: small for k in STEEL}, method="simplex",
+                  bean_overrides={"repose": TINY_REPOSE})

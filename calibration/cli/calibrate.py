@@ -14,6 +14,10 @@ from calibration.jsonio import dumps
 STEEL_KEYS = ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
 
 
+# What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
+WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
+
+
 def _add_experiment(parser) -> None:
     parser.add_argument("experiment", nargs="?", default=None, metavar="EXPERIMENT.toml",
                         help="bench measurements (schema of assets/paper.toml); default: the embedded paper data")
@@ -73,6 +77,9 @@ def add_reproduce_parser(sub) -> None:
     _add_experiment(rep)
     rep.add_argument("--preset", choices=sorted(PRESETS), default="fast",
                      help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
+    rep.add_argument("--method", choices=("paper", "waves"), default="paper",
+                     help="bean-bean calibration: the paper's (ascent, CCD, surfaces) or history matching in waves "
+                          "(the set the angle does not rule out, and a verified point in it); default paper")
     rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
     add_run_options(rep)
     add_json_option(rep, "params and verification")
@@ -174,8 +181,7 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
     public = {**result.to_dict(), "figures": [str(figure)], "experiment": experiment.source}
     write_atomically(out / "bean-calibration.json", dumps(public))
     if args.json:
-        keys = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability", "version")
-        print_json({**{k: public[k] for k in keys}, "out": str(out)})
+        print_json({**{k: public[k] for k in WAVES_JSON_KEYS}, "version": public["version"], "out": str(out)})
     else:
         print(format_waves(public, out))
     return 0
@@ -191,10 +197,14 @@ def cmd_reproduce(args) -> int:
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))
-    result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset).to_dict()
+    result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset,
+                       method=args.method).to_dict()
     if args.json:
-        print_json({"params": result["params"], "verification": result["verification"],
-                    "version": result["version"], "report": str(Path(args.out) / "report.md")})
+        extra = {}
+        if result["method"] == "waves":
+            extra["bean"] = {k: result["bean"][k] for k in WAVES_JSON_KEYS}
+        print_json({"method": result["method"], "params": result["params"], "verification": result["verification"],
+                    **extra, "version": result["version"], "report": str(Path(args.out) / "report.md")})
     else:
         print(format_summary(result))
     print(f"report: {Path(args.out) / 'report.md'}", file=sys.stderr)
