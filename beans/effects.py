@@ -47,6 +47,12 @@ class Effect:
     parameters: ClassVar[dict[str, EffectParameter]] = {}
     strength: ClassVar[str] = ""  # the parameter whose value 0 switches the effect off
     adds_energy: ClassVar[bool] = False  # True if it can do positive work (rigs then skip the energy-rise check)
+    # "physics" acts on the beans in the world; "measurement" changes how a bench reads a result (a reading
+    # offset): the same runs, other numbers. Measurement effects are look-alikes to rule out, not physics to add.
+    kind: ClassVar[str] = "physics"
+    # Tested by `diagnose` unless --effects names others. A candidate joins the default set once its rates are
+    # measured (BENCHMARKS.md): each candidate shares the family's significance level and changes every rate.
+    default_candidate: ClassVar[bool] = True
 
     def __init__(self, **values):
         unknown = set(values) - set(self.parameters)
@@ -64,12 +70,17 @@ class Effect:
     def active(self) -> bool:
         return self.values[self.strength] != 0.0
 
-    def before_step(self, world) -> None:  # pragma: no cover - every effect overrides it
+    def before_step(self, world) -> None:  # pragma: no cover - every physics effect overrides it
         raise NotImplementedError
+
+    def reads(self, rig: str, values: dict) -> dict:
+        """The observables as the bench would read them (measurement effects change them; physics ones do not)."""
+        return values
 
     @classmethod
     def describe(cls) -> dict:
-        return {"name": cls.name, "summary": cls.summary, "explanation": cls.explanation,
+        return {"name": cls.name, "kind": cls.kind, "default_candidate": cls.default_candidate,
+                "summary": cls.summary, "explanation": cls.explanation,
                 "reference": cls.reference, "strength_parameter": cls.strength,
                 "parameters": {k: {"unit": p.unit, "low": p.low, "high": p.high, "default": p.default,
                                    "help": p.help, "key": f"effects.{cls.name}.{k}"}
@@ -238,7 +249,41 @@ class LoadDependentFriction(Effect):
             c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
 
 
-BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction)
+class ReboundReadingOffset(Effect):
+    name = "rebound_reading_offset"
+    kind = "measurement"
+    default_candidate = False  # opt-in (--effects) until its rates are measured with the default bean
+    summary = "every rebound read offset_mm too high: H2 + offset (e.g. the bean's top read instead of its bottom)"
+    explanation = (
+        "Not physics: a way of reading the drop test's video. Reading the rebound at the bean's top (or its centre) "
+        "instead of its lowest point adds about a bean thickness (or half of one) to every rebound, the same at "
+        "every height; so the rebound ratio H2/H1 falls with the drop height where the model's stays flat, the "
+        "signature of speed-dependent restitution. Ranked beside the physical effects, it lets diagnose say when "
+        "the two cannot be told apart. Signature: a constant excess in mm at every height (largest relative to "
+        "low drops); slide, roll and heap tests unchanged.")
+    reference = "A measurement model, not a publication: check how the bench's rebound is read."
+    look_alikes = "velocity_dependent_restitution (a falling rebound ratio with height); drops below 100 mm separate them"
+    parameters = {
+        "offset_mm": EffectParameter("mm", 0.0, 30.0, 5.4, "added to every rebound read (0: off; one thickness 5.4)"),
+    }
+    strength = "offset_mm"
+
+    def before_step(self, world):
+        pass  # nothing happens to the bean
+
+    def reads(self, rig, values):
+        if "rebound_mm" not in values:
+            return values
+        out = dict(values)
+        out["rebound_mm"] = values["rebound_mm"] + self.values["offset_mm"]
+        if "restitution_eq7" in values and values["restitution_eq7"] > 0:
+            height = values["rebound_mm"] / values["restitution_eq7"] ** 2  # H1 back from eq. (7)
+            out["restitution_eq7"] = math.sqrt(out["rebound_mm"] / height)
+        return out
+
+
+BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,
+                   ReboundReadingOffset)
 
 
 BUILTIN_NAMES = frozenset(cls.name for cls in BUILTIN_EFFECTS)
@@ -253,6 +298,10 @@ class EffectRegistry:
 
     def names(self) -> list[str]:
         return list(self._classes)
+
+    def default_candidates(self) -> list[str]:
+        """The effects diagnose tests when not told which (see Effect.default_candidate)."""
+        return [n for n, cls in self._classes.items() if cls.default_candidate]
 
     def get(self, name: str) -> type[Effect]:
         if name not in self._classes:

@@ -99,6 +99,9 @@ class Rig(ABC):
         except UnrepresentableContact as limit:
             return Observation(values={}, status="failed", reason=f"not representable in PyBullet: {limit}",
                                metadata={"wall_s": time.perf_counter() - start}, **common)
+        from beans.effects import build_effects
+        for effect in build_effects(params.effect_values()):
+            values = effect.reads(self.name, values)  # measurement effects: the bench's reading of the result
         bad = [k for k, v in values.items() if not math.isfinite(v)]
         if bad:
             return Observation(values={}, status="failed", reason=f"non-finite observables: {', '.join(bad)}",

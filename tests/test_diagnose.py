@@ -156,3 +156,40 @@ def test_a_named_effect_comes_with_what_looks_like_it():
               "ranking": [row], "settings": {"calibrated": ["bean_steel.restitution"]}}
     text = diagnose_text(result)
     assert "rule out first: a constant offset in reading the rebound height" in text
+
+
+LOOK_ALIKES = ["velocity_dependent_restitution", "rebound_reading_offset"]
+
+
+def test_a_reading_offset_is_named_when_it_is_what_the_lab_did(cache):
+    """Every rebound read 8 mm high (a measurement model, not physics): with the offset among the candidates it
+    is named, and the look-alike it is confused with, speed-dependent restitution, is not."""
+    truth = BASE.with_values({"effects.rebound_reading_offset.offset_mm": 8.0})
+    result = diagnose(_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+                      candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    assert result.verdict == "effect" and result.best == "rebound_reading_offset"
+    assert result.ranking[0]["heldout_error"] < result.ranking[0]["heldout_error_base"]
+
+
+def test_speed_dependent_restitution_is_not_confidently_taken_for_a_reading_offset(cache):
+    """The other way round (hidden k 0.25, drops 100-700 mm): the two fit these heights about equally (measured:
+    chi2 0.8 for the offset, 3.7 for the true effect), so the honest verdict is `ambiguous`, or the true effect;
+    never the offset with confidence."""
+    truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    result = diagnose(_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+                      candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    assert not (result.verdict == "effect" and result.best == "rebound_reading_offset")
+    assert result.verdict in ("ambiguous", "effect")
+
+
+def test_measurement_effects_change_the_reading_not_the_run():
+    """The same seed with and without the offset: the same bounce, the reading 8 mm higher, eq. (7) from it."""
+    from calibration.setups import build
+    rig, params = build("drop", {"drop_height_mm": "200"})
+    plain = rig.run(params, seed=4)
+    read = rig.run(params.with_values({"effects.rebound_reading_offset.offset_mm": 8.0}), seed=4)
+    assert read.values["rebound_mm"] == pytest.approx(plain.values["rebound_mm"] + 8.0, abs=1e-9)
+    assert read.values["restitution_eq7"] == pytest.approx((read.values["rebound_mm"] / 200.0) ** 0.5)
+    from beans.effects import REGISTRY
+    assert "rebound_reading_offset" in REGISTRY.names()
+    assert "rebound_reading_offset" not in REGISTRY.default_candidates()  # opt-in until its rates are measured

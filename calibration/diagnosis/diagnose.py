@@ -94,7 +94,7 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     ``per_axis`` points per parameter."""
     from calibration.diagnosis.compare import compare
     from calibration.diagnosis.recommend import recommend_conditions
-    candidates = list(REGISTRY.names()) if candidates is None else list(candidates)
+    candidates = REGISTRY.default_candidates() if candidates is None else list(candidates)
     for name in candidates:
         try:
             REGISTRY.get(name)
