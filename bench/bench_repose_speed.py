@@ -35,10 +35,13 @@ CONFIGS = {
     "defaults, dt 0.5 ms": {"time_step_s": "0.0005"},
     "defaults, dt 2 ms": {"time_step_s": "0.002"},
     # Fewer bean-steps (issue 15): end the fill once the column has stopped falling; pour the beans in by
-    # deposition (a denser column); end the settle once the heap's shape holds.
-    "calm fill": {"fill_until": "calm"},
+    # deposition (a denser column); end the settle once the heap's shape holds. Measured 2026-12-16 against
+    # "defaults" as they were then (random fill for 0.6 s): the row now called "fill before 2026-12-16". Since
+    # then the defaults are a deposited fill until calm, and every row above without fill keys runs with them.
+    "fill before 2026-12-16": {"fill_method": "random", "fill_until": "time"},
+    "calm fill": {"fill_method": "random", "fill_until": "calm"},
     "deposit, calm fill, shape settle": {"fill_method": "deposit", "fill_until": "calm", "settle_until": "shape"},
-    "calm fill, shape settle": {"fill_until": "calm", "settle_until": "shape"},
+    "calm fill, shape settle": {"fill_method": "random", "fill_until": "calm", "settle_until": "shape"},
     "100 iterations": {"solver_iterations": "100"},
     "residual 0": {"solver_iterations": "20", "solver_residual_threshold": "0"},
     "residual 0, 100 iterations": {"solver_residual_threshold": "0", "solver_iterations": "100"},

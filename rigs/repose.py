@@ -5,9 +5,11 @@ Bench: a bottomless Q235 cylinder (inner diameter 36 mm, height 350 mm) stands o
 from the side; the image gives the angle.
 
 Protocol here:
-1. Fill: the beans are generated inside the cylinder (its wall extended upwards as far as the column needs, as a
-   filling funnel would) by random sequential addition: seeded random positions and orientations, each accepted
-   only if none of its spheres overlaps another bean's or the wall; then they settle for ``fill_s``.
+1. Fill: the beans are put inside the cylinder (its wall extended upwards as far as the column needs, as a
+   filling funnel would), poured one by one (``fill_method="deposit"``: each a seeded random orientation and
+   position lowered to its first contact, the lowest-topped of 64 tries) or placed at random in the air
+   (``"random"``); then they settle until the column has stopped falling (``fill_until="calm"``, at most
+   ``fill_s``) or for ``fill_s``.
 2. Lift: every wall segment is driven upwards at ``lift_speed_mm_s`` (a heavy body whose velocity is set each
    step and whose weight is cancelled, so wall friction acts on the beans as on the bench) until its lower rim
    clears the heap (``lift_until="clear"``, the default: the rim 1 mm above the bounding sphere of every bean
@@ -67,13 +69,14 @@ class ReposeRig(Rig):
         "help": "end of the lift: 'clear' (rim above the heap) or 'fixed' (lift_clearance diameters)"})
     fill_s: float = field(default=0.6, metadata={
         "help": "settling time after filling, s (with fill_until='calm': the longest)"})
-    fill_method: str = field(default="random", metadata={
-        "help": "how the beans are put in the tube: 'random' (random sequential addition in the air, packs ~0.3, "
-                "the column falls ~270 mm into place) or 'deposit' (each bean lowered to its first contact, the "
-                "lowest-topped of 64 tries; packs ~0.35)"})
-    fill_until: str = field(default="time", metadata={
-        "help": "end of the fill: 'time' (fill_s) or 'calm' (once the column has stopped falling: the mean bean "
-                "speed below fill_calm_mm_s for 0.05 s, at most fill_s)"})
+    fill_method: str = field(default="deposit", metadata={
+        "help": "how the beans are put in the tube: 'deposit' (each bean lowered to its first contact, the "
+                "lowest-topped of 64 tries; packs ~0.35, as poured beans) or 'random' (random sequential addition "
+                "in the air, packs ~0.3, the column falls ~270 mm into place; the default before 2026-12-16)"})
+    fill_until: str = field(default="calm", metadata={
+        "help": "end of the fill: 'calm' (once the column has stopped falling: the mean bean speed below "
+                "fill_calm_mm_s for 0.05 s, at most fill_s; 0.23-0.30 s at full scale) or 'time' (fill_s; the "
+                "default before 2026-12-16). Same angle within 0.5 deg (6 paired full-scale seeds, BENCHMARKS.md)"})
     fill_calm_mm_s: float = field(default=10.0, metadata={
         "help": "mean bean speed below which the column has stopped falling (fill_until='calm'), mm/s; a packed "
                 "column jitters at 2-5 mm/s and falls at ~500"})
@@ -82,7 +85,8 @@ class ReposeRig(Rig):
     settle_until: str = field(default="speed", metadata={
         "help": "end of the settle: 'speed' (mean bean speed below settle_speed_mm_s for 0.1 s) or 'shape' (that, "
                 "or earlier once the heap's shape holds: its particle angle within 0.1 deg and height within 0.2 mm "
-                "over 0.1 s)"})
+                "over 0.1 s; measured at full scale it ends 1 heap in 6 only 0.04 s early: the flanks' beans jostle "
+                "the angle by 0.1-0.5 deg a check until the speed rule ends the settle anyway)"})
     time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s"})
     contact_erp: float = field(default=0.2, metadata={
         "help": "contact error reduction; a pile needs > 0 or beans sink into each other"})
@@ -116,11 +120,10 @@ class ReposeRig(Rig):
         in_range("repose", "cylinder_height_mm", self.cylinder_height_mm, 20.0, 2000.0)
         in_range("repose", "lift_speed_mm_s", self.lift_speed_mm_s, 0.5, 500.0)
         in_range("repose", "lift_clearance", self.lift_clearance, 0.2, 20.0)
-        if self.lift_until not in ("clear", "fixed"):
-            raise ValueError(f"repose.lift_until = {self.lift_until!r}: must be 'clear' or 'fixed'")
         in_range("repose", "fill_s", self.fill_s, 0.0, 10.0)
-        for key, allowed in (("fill_method", ("random", "deposit")), ("fill_until", ("time", "calm")),
-                             ("settle_until", ("speed", "shape"))):
+        for key, allowed in (("lift_until", ("clear", "fixed")), ("fill_method", ("random", "deposit")),
+                             ("fill_until", ("time", "calm")), ("settle_until", ("speed", "shape")),
+                             ("renderer", ("tinyrenderer", "silhouette"))):
             if getattr(self, key) not in allowed:
                 raise ValueError(f"repose.{key} = {getattr(self, key)!r}: must be "
                                  + " or ".join(repr(a) for a in allowed))
@@ -137,8 +140,6 @@ class ReposeRig(Rig):
         if not isinstance(self.image_views, int) or not 1 <= self.image_views <= 36:
             raise ValueError(f"repose.image_views = {self.image_views!r}: must be an integer in [1, 36]")
         WorldSettings(time_step_s=self.time_step_s)
-        if self.renderer not in ("tinyrenderer", "silhouette"):
-            raise ValueError(f"repose.renderer = {self.renderer!r}: must be 'tinyrenderer' or 'silhouette'")
 
     # -- filling ---------------------------------------------------------------------------------------
     def fill_positions(self, model, rng):
