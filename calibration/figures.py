@@ -236,7 +236,10 @@ def waves_pairs_figure(result, path) -> Path:
             if j == 0 and i != 0:
                 ax.set_ylabel(names[i])
     handles, labels = axes[0, 1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.subplots_adjust(top=0.9)
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.945), ncol=len(labels), fontsize=8,
+               frameon=False)
     fig.suptitle(f"bean-bean parameters the {result.measured_deg:g} deg heap does not rule out: "
-                 f"{result.set['fraction']:.0%} of the box", y=0.99, fontsize=10)
+                 f"{result.set['fraction']:.0%} of the box ({result.setup['n_seeds']}-bean heaps)", y=0.975,
+                 fontsize=10)
     return save_atomically(fig, path)

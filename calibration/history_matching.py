@@ -198,18 +198,21 @@ def _grouped(points: np.ndarray, values: list) -> tuple[np.ndarray, list]:
 
 
 def point_answer(result: MatchResult) -> tuple[np.ndarray, str]:
-    """The point reported with the set: of the members with I <= 1, the one nearest their centroid (box-scaled),
-    so it sits inside the set rather than on its edge; the least implausible member when none has I <= 1."""
+    """The point reported with the set: of the members with I <= 1 (else <= 2, else all members), the one nearest
+    their centroid (box-scaled), so it sits inside the set rather than on its edge. Not the least implausible
+    point: with the measurement at the edge of the model's reach that lies in a corner of the box, where the
+    emulator extrapolates (a 250-bean calibration's did: verified 3 deg below the bench)."""
     if not len(result.plausible):
         raise ValueError("no plausible point: the set is empty")
-    core = result.plausible[result.implausibility <= 1.0]
-    if not len(core):
-        i = int(np.argmin(result.implausibility))
-        return result.plausible[i], "the least implausible point (no point has I <= 1)"
     width = result.bounds[:, 1] - result.bounds[:, 0]
+    for level in (1.0, 2.0, math.inf):
+        core = result.plausible[result.implausibility <= level]
+        if len(core):
+            break
     centre = core.mean(axis=0)
     i = int(np.argmin(np.linalg.norm((core - centre) / width, axis=1)))
-    return core[i], "the member with I <= 1 nearest the centroid of those members"
+    which = "members" if level == math.inf else f"members with I <= {level:g}"
+    return core[i], f"the member nearest the centroid of the {which}"
 
 
 def principal_axes(result: MatchResult) -> list[dict]:

@@ -39,7 +39,7 @@ def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):
     assert math.degrees(math.acos(min(cos, 1.0))) < 25.0
     x, how = point_answer(res)
     assert abs(float(mean(x[None, :])[0]) - target) < 3 * 0.5 + 1.0
-    assert "nearest the centroid" in how or "least implausible" in how
+    assert how.startswith("the member nearest the centroid of the members")
 
 
 def test_a_target_outside_the_models_reach_rules_out_everything():
