@@ -6,13 +6,17 @@ the simulator's *mean* output is fitted to the runs made so far, and a parameter
     I(x) = |z - E[f(x)]| / sqrt(V_obs + V_em(x) + V_disc) > cutoff      (3 by default; Pukelsheim's 3-sigma rule)
 
 with z the measurement, V_obs the variance of the measured mean, V_em(x) the emulator's variance of the model's
-mean at x (not one run's scatter: calibration/diagnosis/mean_emulator.py) and V_disc a model discrepancy.
+mean at x (not one run's scatter: calibration/mean_emulator.py) and V_disc a model discrepancy.
 Each wave runs new points only inside the region not yet ruled out, so the emulator becomes accurate where it
 matters; the waves stop when that region stops shrinking or the emulator there is already more certain than the
 measurement. The answer is the not-ruled-out set, not a point.
 
-Nothing here knows about rigs: ``simulate(points, wave)`` returns one value (or None for a failed run) per point,
-so the method is tested on functions whose answer is known (tests/test_history_matching.py).
+Several measurements (the heap's angle, a bed drop's rebound, a sled's onset angle) are matched jointly: each has
+its own emulator, and a point is ruled out when any of them rules it out (the largest I, Vernon et al.'s I_M),
+so a test that pins what the heap leaves free shrinks the set along that direction.
+
+Nothing here knows about rigs: ``simulate(points, wave)`` returns each point's runs, so the method is tested on
+functions whose answer is known (tests/test_history_matching.py).
 """
 from __future__ import annotations
 
@@ -23,47 +27,98 @@ from typing import Callable
 import numpy as np
 from scipy.stats import qmc
 
-from calibration.diagnosis.mean_emulator import ConditionEmulator
+from calibration.mean_emulator import ConditionEmulator
 
 CUTOFF = 3.0
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
 SHRINK_STOP = 0.10     # stop when a wave shrinks the region by less than this fraction of it
 
 
+@dataclass(frozen=True)
+class Target:
+    """One measured mean the model must reproduce: a heap's angle, a bed drop's rebound, a sled's onset angle.
+
+    sd : standard error of the measured mean, natural units; None: the model's run scatter / sqrt(repeats) (the
+        bench's repeatability taken as the model's, when the bench reports no spread).
+    log : emulate the log of the model's mean (heights and distances: their scatter grows with their size); the
+        measured mean and its sd then enter on that scale (sd / value).
+    discrepancy_sd : model discrepancy on the emulator's scale (deg, or relative for a log target).
+    """
+
+    name: str
+    value: float
+    sd: float | None = None
+    repeats: int = 10
+    log: bool = False
+    discrepancy_sd: float = 0.0
+
+    def __post_init__(self):
+        if self.log and not self.value > 0:
+            raise ValueError(f"target {self.name}: value = {self.value}: a log-scale target must be > 0")
+        if self.sd is not None and not self.sd >= 0:
+            raise ValueError(f"target {self.name}: sd = {self.sd}: must be >= 0")
+
+    @property
+    def z(self) -> float:
+        return math.log(self.value) if self.log else self.value
+
+    def v_obs(self, run_sd: float) -> float:
+        """Variance of the measured mean on the emulator's scale."""
+        if self.sd is None:
+            return run_sd ** 2 / self.repeats
+        return (self.sd / self.value if self.log else self.sd) ** 2
+
+
 @dataclass
 class Wave:
     points: np.ndarray               # (n, d) parameters run in this wave
-    values: list                     # one value per point (None: failed run)
-    fraction: float                  # of the box not ruled out after this wave's emulator
-    emulator_sd_max: float           # largest emulator sd over the not-ruled-out region
-    run_sd: float                    # one run's scatter as the emulator estimates it
-    emulator: ConditionEmulator = field(default=None, repr=False)
-    v_obs: float = 0.0
+    values: list                     # per point: {target: [run values]} (an empty list: the run failed)
+    fraction: float                  # of the box not ruled out after this wave's emulators
+    emulators: dict = field(repr=False)      # target name -> ConditionEmulator fitted after this wave
+    v_obs: dict                      # target name -> variance of the measured mean (emulator scale)
+    run_sd: dict                     # target name -> one run's scatter as its emulator estimates it
+    emulator_sd_max: dict            # target name -> largest emulator sd over the not-ruled-out region
 
     def as_dict(self) -> dict:
-        return {"runs": len(self.points), "failed": sum(v is None for v in self.values), "fraction": self.fraction,
-                "emulator_sd_max": self.emulator_sd_max, "run_sd": self.run_sd}
+        first = next(iter(self.emulators))
+        out = {"runs": len(self.points), "failed": sum(not v[first] for v in self.values), "fraction": self.fraction,
+               "emulator_sd_max": self.emulator_sd_max[first], "run_sd": self.run_sd[first]}
+        if len(self.emulators) > 1:
+            out["targets"] = {k: {"runs": sum(len(v[k]) for v in self.values), "run_sd": self.run_sd[k],
+                                  "emulator_sd_max": self.emulator_sd_max[k]} for k in self.emulators}
+        return out
 
 
 @dataclass
 class MatchResult:
     names: list
     bounds: np.ndarray
-    target: float
-    obs_sd: float
+    targets: list                    # [Target]; the first is the primary one (the heap's angle)
     waves: list
-    plausible: np.ndarray            # (m, d) candidate points not ruled out by the last emulator
-    implausibility: np.ndarray       # (m,) their I
-    emulator: ConditionEmulator = field(repr=False)
+    plausible: np.ndarray            # (m, d) candidate points not ruled out by any wave
+    implausibility: np.ndarray       # (m,) their joint I (the largest over the targets) by the last emulators
     stop_reason: str = ""
+    by_target: dict = field(default_factory=dict)  # target name -> (m,) I by that target alone
 
-    def contains(self, points, v_disc: float = 0.0, cutoff: float = CUTOFF) -> np.ndarray:
-        """Whether each point survives every wave (not ruled out by any wave's emulator)."""
+    @property
+    def target(self) -> float:
+        return self.targets[0].value
+
+    @property
+    def obs_sd(self) -> float:
+        """Standard error of the primary measured mean (natural units for a linear target)."""
+        return math.sqrt(self.waves[-1].v_obs[self.targets[0].name]) if self.waves else float("nan")
+
+    @property
+    def emulator(self) -> ConditionEmulator:
+        return self.waves[-1].emulators[self.targets[0].name]
+
+    def contains(self, points, cutoff: float = CUTOFF) -> np.ndarray:
+        """Whether each point survives every wave (not ruled out by any wave's emulators)."""
         points = np.atleast_2d(np.asarray(points, float))
         ok = np.ones(len(points), bool)
         for w in self.waves:
-            I, _ = implausibility(w.emulator, points, self.target, w.v_obs, v_disc)
-            ok &= I <= cutoff
+            ok &= joint_implausibility(w, self.targets, points)[0] <= cutoff
         return ok
 
     @property
@@ -105,7 +160,8 @@ def maximin_subset(candidates: np.ndarray, n: int, bounds: np.ndarray, existing:
 
 def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: float, v_obs: float,
                    v_disc: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """(I, emulator sd) at each point: the emulator's mean and the variance of that mean against the target.
+    """(I, emulator sd) at each point: the emulator's mean and the variance of that mean against the target
+    (on the emulator's scale).
 
     The variance is at least run scatter^2 / runs: no emulator knows the mean anywhere better than the mean of
     all its runs would (a GP fitted to noise alone turns flat, and takes its prior mean, the runs' average, as
@@ -115,26 +171,55 @@ def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: floa
     return np.abs(target - mean) / np.sqrt(v_obs + var + v_disc), np.sqrt(var)
 
 
-def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target: float, *,
+def joint_implausibility(wave: Wave, targets: list, points: np.ndarray) -> tuple[np.ndarray, dict, dict]:
+    """(joint I, {target: I}, {target: emulator sd}) at each point by one wave's emulators. The joint I is the
+    largest over the targets (Vernon et al.'s I_M): a point is ruled out when any measurement rules it out."""
+    by, sds = {}, {}
+    for t in targets:
+        by[t.name], sds[t.name] = implausibility(wave.emulators[t.name], points, t.z, wave.v_obs[t.name],
+                                                 t.discrepancy_sd ** 2)
+    return np.max(np.stack(list(by.values())), axis=0), by, sds
+
+
+def _as_runs(value, targets: list) -> dict:
+    """One point's result as {target: [run values]}: a bare number (or None, a failed run) belongs to the only
+    target; a dict may give one number or a list of replicate runs per target."""
+    if not isinstance(value, dict):
+        if len(targets) != 1:
+            raise ValueError("simulate must return {target name: values} per point when there are several targets")
+        value = {targets[0].name: value}
+    out = {}
+    for t in targets:
+        v = value.get(t.name)
+        runs = [] if v is None else [v] if np.isscalar(v) else list(v)
+        out[t.name] = [float(x) for x in runs if x is not None and math.isfinite(float(x))]
+    return out
+
+
+def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
                   seed: int = 0) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
-    simulate(points, wave) -> one value per point (None for a failed run); a point listed twice is two runs.
+    target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
+        Target, all matched jointly (a point must be plausible for every one).
+    simulate(points, wave) -> per point its result (a point listed twice is two runs): for one target a number
+        or None (a failed run); for several, {target name: a number, a list of replicate runs, or None}.
     wave_sizes : design points per wave; wave 1 also reruns its first ``replicated_points`` points
         ``replicate_runs`` more times, so one run's scatter is measured, not guessed.
-    obs_sd : standard error of the measured mean; None: the model's own run scatter / sqrt(obs_repeats) (the
-        measurement's repeatability taken as the model's, when the bench reports no spread).
     """
     bounds = np.asarray(bounds, float)
+    targets = list(target) if isinstance(target, (list, tuple)) else [
+        Target("value", float(target), obs_sd, obs_repeats, discrepancy_sd=discrepancy_sd)]
+    if not targets or len({t.name for t in targets}) != len(targets):
+        raise ValueError("history matching needs at least one target, each with its own name")
     rng_seed = int(seed)
     waves: list[Wave] = []
     cloud = space_filling(CLOUD, bounds, rng_seed + 1)
     region = cloud
     stop = f"ran the {len(wave_sizes)} waves allowed"
-    emulator = None
-    I = np.zeros(len(cloud))
+    I, by = np.zeros(len(cloud)), {}
     in_region = np.ones(len(cloud), bool)
     for w, size in enumerate(wave_sizes):
         if w == 0:
@@ -145,56 +230,69 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         else:
             done = np.concatenate([wv.points for wv in waves])
             points = maximin_subset(region, size, bounds, done)
-        values = simulate(points, w)
+        values = [_as_runs(v, targets) for v in simulate(points, w)]
         all_pts = np.concatenate([wv.points for wv in waves] + [points])
-        all_vals = [v for wv in waves for v in wv.values] + list(values)
-        ok = [i for i, v in enumerate(all_vals) if v is not None]
-        if len(ok) < len(names) + 2:
-            raise ValueError(f"history matching: only {len(ok)} of {len(all_vals)} runs succeeded, too few to "
-                             "emulate")
-        thetas, groups = _grouped(all_pts[ok], [all_vals[i] for i in ok])
-        fallback = None
-        if not any(len(g) > 1 for g in groups):
-            # No replicate survived (failed runs): a linear fit's residual scatter stands in for one run's. It
-            # holds the linear model's misfit too, so it errs wide (a larger set), never narrow.
-            X = np.column_stack([np.ones(len(thetas)), (thetas - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])])
-            y = np.array([g[0] for g in groups])
-            resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
-            fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
-        emulator = ConditionEmulator(names, bounds, transform_log=False, seed=rng_seed).fit(thetas, groups,
-                                                                                            run_sd=fallback)
-        run_sd = emulator.run_sd_
-        v_obs = (obs_sd if obs_sd is not None else run_sd / math.sqrt(obs_repeats)) ** 2
-        I, sd = implausibility(emulator, cloud, target, v_obs, discrepancy_sd ** 2)
-        # Nested waves: a point ruled out stays out (each wave's emulator was fitted for the region left by the
-        # last one; outside it, it has few runs to stand on).
+        all_vals = [v for wv in waves for v in wv.values] + values
+        emulators, run_sds, v_obs = {}, {}, {}
+        for t in targets:
+            emulators[t.name] = _fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals], rng_seed)
+            run_sds[t.name] = emulators[t.name].run_sd_
+            v_obs[t.name] = t.v_obs(run_sds[t.name])
+        wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {})
+        I, by, sds = joint_implausibility(wave, targets, cloud)
+        # Nested waves: a point ruled out stays out (each wave's emulators were fitted for the region left by the
+        # last one; outside it, they have few runs to stand on).
         keep = (I <= cutoff) & in_region
         in_region = keep
         previous = waves[-1].fraction if waves else 1.0
-        fraction = float(keep.mean())
+        wave.fraction = float(keep.mean())
+        wave.emulator_sd_max = {k: float(s[keep].max()) if keep.any() else 0.0 for k, s in sds.items()}
         region = cloud[keep]
-        waves.append(Wave(points, list(values), fraction, float(sd[keep].max()) if keep.any() else 0.0, run_sd,
-                          emulator, v_obs))
+        waves.append(wave)
         if not keep.any():
-            stop = "every point is ruled out: the model cannot reach the measurement inside the box"
+            stop = "every point is ruled out: the model cannot reach the measurements inside the box"
             break
-        if w > 0 and previous - fraction < SHRINK_STOP * previous:
+        if w > 0 and previous - wave.fraction < SHRINK_STOP * previous:
             stop = f"wave {w + 1} shrank the region by less than {SHRINK_STOP:.0%} of it"
             break
-        if waves[-1].emulator_sd_max < math.sqrt(v_obs):
-            stop = (f"the emulator's sd ({waves[-1].emulator_sd_max:.3g}) is below the measurement's "
-                    f"({math.sqrt(v_obs):.3g}) everywhere in the region")
+        if all(wave.emulator_sd_max[t.name] < math.sqrt(v_obs[t.name]) for t in targets):
+            first = targets[0].name
+            stop = (f"the emulator's sd ({wave.emulator_sd_max[first]:.3g}) is below the measurement's "
+                    f"({math.sqrt(v_obs[first]):.3g}) everywhere in the region"
+                    + (", and so for every other target" if len(targets) > 1 else ""))
             break
     keep = in_region
-    return MatchResult(list(names), bounds, float(target), math.sqrt(v_obs), waves, cloud[keep], I[keep],
-                       emulator, stop)
+    return MatchResult(list(names), bounds, targets, waves, cloud[keep], I[keep], stop,
+                       {k: v[keep] for k, v in by.items()})
 
 
-def _grouped(points: np.ndarray, values: list) -> tuple[np.ndarray, list]:
-    """Runs at the same point as one group of replicates (the emulator models each point's mean)."""
+def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> ConditionEmulator:
+    """The emulator of one target's mean over every run so far (the runs at one point are its replicates)."""
+    ok = [i for i, r in enumerate(runs) if r]
+    if len(ok) < len(names) + 2:
+        raise ValueError(f"history matching: {t.name}: runs succeeded at only {len(ok)} of {len(runs)} points, "
+                         "too few to emulate")
+    thetas, groups = _grouped(points[ok], [runs[i] for i in ok])
+    fallback = None
+    if not any(len(g) > 1 for g in groups):
+        # No replicate survived (failed runs): a linear fit's residual scatter stands in for one run's. It
+        # holds the linear model's misfit too, so it errs wide (a larger set), never narrow.
+        X = np.column_stack([np.ones(len(thetas)), (thetas - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])])
+        y = np.array([np.log(max(g[0], 1e-9)) if t.log else g[0] for g in groups])
+        resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
+        fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
+    return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(thetas, groups, run_sd=fallback)
+
+
+def _grouped(points: np.ndarray, runs: list) -> tuple[np.ndarray, list]:
+    """Runs at the same point (listed once with several runs, or several times) as one group of replicates (the
+    emulator models each point's mean)."""
     unique, which = np.unique(points, axis=0, return_inverse=True)
     which = np.asarray(which).ravel()
-    return unique, [np.array([v for v, k in zip(values, which) if k == j], float) for j in range(len(unique))]
+    groups = [[] for _ in range(len(unique))]
+    for r, k in zip(runs, which):
+        groups[k].extend(r)
+    return unique, [np.array(g, float) for g in groups]
 
 
 def point_answer(result: MatchResult) -> tuple[np.ndarray, str]:

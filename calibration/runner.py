@@ -111,14 +111,37 @@ def observation_row(spec: RunSpec, obs: Observation, observables: Iterable[str])
     return row
 
 
-def rows_to_csv(rows: list[dict]) -> str:
+def rows_to_csv(rows: list[dict], columns: list[str] | None = None) -> str:
+    """CSV text of the rows: every key of any row is a column (in the order first seen), empty where a row has
+    none (a batch of several rigs has each rig's setup keys)."""
     if not rows:
         return ""
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="", lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     return buf.getvalue()
+
+
+def batch_columns(specs: list[RunSpec]) -> list[str]:
+    """The results CSV's columns for a batch, known before any run: identity, every spec's parameters and
+    setup keys, then the rigs' observables (so rows appended as runs finish line up with the header)."""
+    cols = dict.fromkeys(("rig", "point", "seed", "status", "reason", "wall_s", "version"))
+    for s in specs:
+        cols.update(dict.fromkeys(s.params))
+    for s in specs:
+        cols.update(dict.fromkeys(flatten_setup(s.setup)))
+    cols.update(dict.fromkeys(batch_observables(specs)))
+    return list(cols)
+
+
+def batch_observables(specs: list[RunSpec]) -> tuple[str, ...]:
+    """Every observable of the rigs in a batch, in the order the rigs first appear."""
+    out: dict[str, None] = {}
+    for rig in dict.fromkeys(s.rig for s in specs):
+        out.update(dict.fromkeys(RIGS[rig].observables))
+    return tuple(out)
 
 
 @dataclass
@@ -155,8 +178,11 @@ class Runs:
                 for s, o in zip(self.specs, self.observations) if not o.ok]
 
     def rows(self) -> list[dict]:
-        observables = RIGS[self.specs[0].rig].observables if self.specs else ()
+        observables = batch_observables(self.specs)
         return [observation_row(s, o, observables) for s, o in zip(self.specs, self.observations)]
+
+    def csv_text(self) -> str:
+        return rows_to_csv(self.rows(), batch_columns(self.specs))
 
 
 @dataclass(frozen=True)
@@ -188,17 +214,17 @@ class Runner:
             on_result: Callable[[int, Observation], None] | None = None) -> Runs:
         """Run every spec (from the cache where possible) and return the observations in spec order.
 
-        specs : the runs, all of one rig.
+        specs : the runs (of one rig or several: a wave of a joint calibration runs heaps and bed tests together,
+            so the workers never wait between rigs); the CSV has every rig's observables, empty where not its own.
         out_csv : the tidy results file (one row a run); None for none.
         label : the progress bar's text (default "RIG runs").
         on_result : called with (index, observation) after each computed run is stored (tests use it).
         """
         if not specs:
             raise ValueError("the batch has no runs")
-        rigs = {s.rig for s in specs}
-        if len(rigs) != 1:
-            raise ValueError(f"a batch runs one rig, got {sorted(rigs)}")
-        observables = RIGS[specs[0].rig].observables
+        observables = batch_observables(specs)
+        columns = batch_columns(specs)
+        label = label or " + ".join(dict.fromkeys(s.rig for s in specs)) + " runs"
         version = package_version()
         keys = [s.key(version) for s in specs]
         observations: list[Observation | None] = [self.cache.get(k, s) for k, s in zip(keys, specs)]
@@ -210,7 +236,7 @@ class Runner:
             out_csv = Path(out_csv)
             done_rows = [observation_row(specs[i], o, observables) for i, o in enumerate(observations)
                          if o is not None]
-            write_atomically(out_csv, rows_to_csv(done_rows))
+            write_atomically(out_csv, rows_to_csv(done_rows, columns))
             header_needed = not done_rows
             append = open(out_csv, "a", newline="")
         computed = 0
@@ -218,10 +244,10 @@ class Runner:
             from tqdm import tqdm
             # A batch found whole in the cache gets one line, not a bar drawn twice.
             bar = tqdm(total=len(specs), initial=cached, disable=not self.progress or not pending, unit="run",
-                       desc=label or f"{specs[0].rig} runs", dynamic_ncols=True)
+                       desc=label, dynamic_ncols=True)
             if self.progress and not pending:
                 import sys
-                print(f"{label or specs[0].rig + ' runs'}: {len(specs)} runs, all from the cache", file=sys.stderr)
+                print(f"{label}: {len(specs)} runs, all from the cache", file=sys.stderr)
             if not pending:
                 results = iter(())  # everything cached: no workers, no cluster to reach
             elif self.scheduler:
@@ -233,7 +259,7 @@ class Runner:
                 observations[i] = obs
                 computed += 1
                 if append is not None:
-                    text = rows_to_csv([observation_row(specs[i], obs, observables)])
+                    text = rows_to_csv([observation_row(specs[i], obs, observables)], columns)
                     append.write(text if header_needed else text.split("\n", 1)[1])
                     append.flush()
                     header_needed = False
@@ -246,7 +272,7 @@ class Runner:
                 append.close()
         runs = Runs(specs=specs, observations=observations, computed=computed, cached=cached)
         if out_csv is not None:
-            write_atomically(out_csv, rows_to_csv(runs.rows()))
+            write_atomically(out_csv, runs.csv_text())
         return runs
 
 

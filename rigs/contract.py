@@ -62,6 +62,9 @@ class Rig(ABC):
 
     name: ClassVar[str]
     observables: ClassVar[tuple[str, ...]]
+    # Whether beans touch beans in this rig, so its observables depend on the bean-bean parameters (the ones
+    # `calibrate bean` fits); the bean-steel rigs leave them unused.
+    bean_bean_contacts: ClassVar[bool] = False
     # What the bench reads directly is the first observable; the others are derived from it or extra (eq. 7's
     # restitution from the rebound, the heap's height). Measurement files give these.
     @classmethod

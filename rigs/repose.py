@@ -56,6 +56,7 @@ FLOOR_HALF_M = 0.25
 @dataclass(frozen=True)
 class ReposeRig(Rig):
     name: ClassVar[str] = "repose"
+    bean_bean_contacts: ClassVar[bool] = True
     observables: ClassVar[tuple[str, ...]] = ("repose_deg", "repose_particles_deg", "heap_height_mm",
                                               "heap_radius_mm", "beans_off_floor")
 
@@ -150,7 +151,7 @@ class ReposeRig(Rig):
     # -- simulation ------------------------------------------------------------------------------------
     def _simulate(self, params: ContactParams, seed: int):
         wall_start = time.perf_counter()
-        model, coeffs, effects = self._prepare(params, bean_bean_contacts=True)
+        model, coeffs, effects = self._prepare(params, bean_bean_contacts=self.bean_bean_contacts)
         bound = float(np.max(np.linalg.norm(model.centres_m, axis=1) + model.radii_m))  # bounding-sphere radius, m
         settings = WorldSettings(time_step_s=self.time_step_s, contact_erp=self.contact_erp,
                                  contact_breaking_threshold_m=self.contact_breaking_mm * 1e-3,

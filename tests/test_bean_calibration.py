@@ -266,3 +266,51 @@ def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
         reproduce(Experiment.paper(), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
                   preset="fast", steel_overrides={k: small for k in STEEL}, method="simplex",
                   bean_overrides={"repose": TINY_REPOSE})
+
+
+def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(tmp_path, monkeypatch, capsys):
+    """Joint matching end to end: 30-bean heaps pin nothing (every parameter free, test above); a virtual-lab
+    bed drop (a bean from 360 mm on a 30 mm bed of glued 12-sphere beans, 20 replicates, made at bean-bean
+    restitution 0.45) added with --measurements must narrow restitution to at most 70 % of the box (the bed
+    drop's mean rises ~3x over the box's 0.3-0.6 while its se is ~10 %), keep 0.45 in its range, and be
+    verified at the point. A measurement of a rig without bean-bean contacts is refused with exit 2."""
+    import calibration.waves as waves
+    from calibration import Condition, Runner, fake_lab
+    from calibration.diagnosis.measurements import write_measurements
+    from beans import ContactPair, ContactParams
+    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
+    monkeypatch.setitem(waves.RUNS_PER_POINT, "bed_drop", 4)
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
+    cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
+    rows, failed = fake_lab(truth, [cond], runner, repeats=20, seed=3)
+    assert failed == 0 and len(rows) == 20
+    csv = tmp_path / "bed.csv"
+    write_measurements(rows, csv)
+    exp = tmp_path / "exp.toml"
+    from importlib import resources
+    exp.write_text(resources.files("beancal_assets").joinpath("paper.toml").read_text()
+                   .replace("repose_deg = 31.28", "repose_deg = 14.0"))
+    out = tmp_path / "J"
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out", str(out),
+                 "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+    assert code == 0
+    j = json.loads(capsys.readouterr().out)
+    saved = json.loads((out / "bean-calibration.json").read_text())
+    names = [t["rig"] for t in saved["targets"]]
+    assert names == ["repose", "bed_drop"] and saved["targets"][1]["runs_per_point"] == 4
+    lo, hi = j["set"]["ranges"]["bean_bean.restitution"]
+    assert lo <= 0.45 <= hi and hi - lo <= 0.7 * 0.3
+    bed = j["verification"]["tests"][saved["targets"][1]["name"]]
+    assert bed["n"] == 3 * 4                                        # verify_repeats x runs a point
+    sizes = [w["runs"] for w in j["waves"]]
+    assert j["runs"] == sum(sizes) * (1 + 4) + 3 + 12               # heaps + bed drops, waves and verification
+    import csv as csvmod
+    header = next(csvmod.reader(open(j["set"]["points_csv"])))
+    assert header[-2:] == [f"I {t['name']}" for t in saved["targets"]]
+    # A steel rig's measurement cannot inform bean-bean values: refused before any run.
+    bad = tmp_path / "bad.csv"
+    bad.write_text("rig,observable,value,replicate,drop_height_mm\ndrop,rebound_mm,20.0,1,360\n")
+    assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(bad), "--out",
+                 str(tmp_path / "B"), "--cache", str(tmp_path / "cache"), "--no-progress"]) == 2
+    assert "rig 'drop' has no bean-bean contacts" in capsys.readouterr().err

@@ -65,3 +65,44 @@ def test_waves_are_seeded_and_spread():
     d_first = np.min(np.linalg.norm(unit(pick[0])[None] - unit(a), axis=1))
     d_all = np.min(np.linalg.norm(unit(cloud)[:, None] - unit(a)[None], axis=2), axis=1)
     assert d_first == pytest.approx(d_all.max())
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_second_measurement_pins_what_the_first_leaves_free(seed):
+    """Two targets matched jointly: the angle (mostly b) and a bed-drop-like rebound that depends on a alone
+    (log scale, 40 % run scatter, 4 runs a point, its mean known to 5 %). Parameter a's plausible range shrinks
+    to at most half of what the angle alone leaves, the truth stays in the set, and the joint I is the larger
+    of the two targets' at every member."""
+    from calibration.history_matching import Target
+    mean, simulate_angle = noisy_angle(1.8, seed)
+    rng = np.random.default_rng(100 + seed)
+    truth = np.array([0.45, 0.47, 0.09])
+
+    def rebound(points):
+        return 10.0 * np.exp(2.0 * (np.asarray(points)[:, 0] - 0.3) / 0.3)  # 10 -> 74 mm over a's range
+
+    def simulate(points, wave):
+        angles = simulate_angle(points, wave)
+        return [{"angle": a, "rebound": list(r * np.exp(rng.normal(0, 0.4, 4)))}
+                for a, r in zip(angles, rebound(points))]
+
+    target = float(mean(truth[None, :])[0])
+    # What a bench would measure: the mean of log-normal runs, exp(s^2 / 2) above the median.
+    measured = float(rebound(truth[None, :])[0]) * math.exp(0.4 ** 2 / 2)
+    alone = history_match(simulate_angle, NAMES, BOUNDS, target, obs_sd=0.5, wave_sizes=(10, 8, 8), seed=seed)
+    joint = history_match(simulate, NAMES, BOUNDS,
+                          [Target("angle", target, 0.5), Target("rebound", measured, 0.05 * measured, log=True)],
+                          wave_sizes=(10, 8, 8), seed=seed)
+    width = lambda r: r.ranges()["a"][1] - r.ranges()["a"][0]
+    assert width(joint) <= 0.5 * width(alone)
+    assert joint.contains(truth)[0]
+    assert np.allclose(joint.implausibility, np.maximum(joint.by_target["angle"], joint.by_target["rebound"]))
+    assert joint.waves[0].as_dict()["targets"]["rebound"]["runs"] == 4 * 13  # 10 points + 3 replicated
+
+
+def test_targets_are_checked():
+    from calibration.history_matching import Target
+    with pytest.raises(ValueError, match="rebound.*must be > 0"):
+        Target("rebound", 0.0, log=True)
+    with pytest.raises(ValueError, match="own name"):
+        history_match(lambda p, w: [], NAMES, BOUNDS, [Target("a", 1.0), Target("a", 2.0)])

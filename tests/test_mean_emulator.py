@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.diagnosis.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
 
 THETA = np.linspace(0.3, 0.6, 7)[:, None]
 

@@ -59,6 +59,11 @@ def add_parsers(sub, cal_sub) -> None:
                       help="waves: standard error of the bench's mean angle, deg (default: the model's heap "
                            "scatter / sqrt(10), as the paper gives no spread)")
     bean.add_argument("--seed", type=int, default=0, help="waves: seed of the designs (default 0)")
+    bean.add_argument("--measurements", default=None, metavar="M.csv",
+                      help="waves: more bean-bean bench tests to match jointly with the angle (the tidy CSV of "
+                           "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
+                           "repose (repose_deg; these replace the experiment's angle)); each test's standard error is "
+                           "its replicates'")
     bean.add_argument("--preset", choices=sorted(PRESETS), default="fast", help="scale of the runs (default fast)")
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
     bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
@@ -154,6 +159,8 @@ def cmd_calibrate_bean(args) -> int:
     out = output_dir(args.out, "--out")
     if args.method == "waves":
         return _calibrate_bean_waves(args, experiment, steel, runner, out, overrides)
+    if args.measurements:
+        raise UsageError("--measurements: only with --method waves (the paper's method matches the angle alone)")
     result = calibrate_bean(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides)
     public = {**result.to_dict(), "version": result.version, "figures": bean_figures(result, out),
               "experiment": experiment.source}
@@ -175,8 +182,14 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
         raise UsageError(f"--bench-sd = {args.bench_sd}: must be a positive number of degrees below 20")
     if args.seed < 0:
         raise UsageError(f"--seed = {args.seed}: must be an integer >= 0")
+    measurements = None
+    if args.measurements:
+        from calibration.diagnosis.measurements import load_measurements
+        with input_errors():
+            measurements = load_measurements(args.measurements)
+    # Bad measurements (a rig without bean-bean contacts, ...) raise InputError before any run: exit 2.
     result = calibrate_bean_waves(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides,
-                                  seed=args.seed, bench_sd_deg=args.bench_sd)
+                                  seed=args.seed, bench_sd_deg=args.bench_sd, measurements=measurements)
     figure = waves_pairs_figure(result, out / "waves-pairs.png")
     public = {**result.to_dict(), "figures": [str(figure)], "experiment": experiment.source}
     write_atomically(out / "bean-calibration.json", dumps(public))

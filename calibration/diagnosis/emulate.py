@@ -3,7 +3,7 @@
 For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
 from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
 are recalibrated on the measurements. To keep that affordable each measured condition gets an emulator of its
-mean response (diagnosis/mean_emulator.py: a Gaussian process over the replicate means of a small grid over the
+mean response (calibration/mean_emulator.py: a Gaussian process over the replicate means of a small grid over the
 model's own parameters of that rig, 1-D for the base model, 2-D with an effect; its variance is that of the
 mean). Calibration then minimises the chi-square of the emulated means against the measured means (the measured
 mean's standard error, plus the emulated mean's variance, plus a 1 % floor for what neither captures).
@@ -21,7 +21,7 @@ from scipy import optimize
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.diagnosis.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
 from calibration.diagnosis.measurements import MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
