@@ -87,6 +87,7 @@ class WavesCalibration:
     targets: list = field(default_factory=list)
     plausible: np.ndarray = field(default=None, repr=False, compare=False)
     design: list = field(default_factory=list, repr=False, compare=False)
+    match: object = field(default=None, repr=False, compare=False)  # the MatchResult (its emulators, contains())
 
     def to_dict(self) -> dict:
         out = {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "params", "point_rule", "set",
@@ -322,7 +323,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
         stop_reason=match.stop_reason, failures=failures, notes=notes,
         settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,
                   "bench_repeats": bench_repeats, "wave_seed0": WAVE_SEED0, "verify_seed0": VERIFY_SEED0},
-        targets=[t.as_dict() for t in tests], plausible=match.plausible, design=design)
+        targets=[t.as_dict() for t in tests], plausible=match.plausible, design=design, match=match)
 
 
 def _summary(values: list, measured: float) -> dict:

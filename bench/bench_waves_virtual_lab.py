@@ -1,0 +1,86 @@
+"""Waves on virtual-lab data with known bean-bean values: is the truth kept, and do bean-bed tests shrink the set?
+
+The virtual lab (fake-lab) measures, at bean-bean (0.45, 0.50, 0.10) and the paper's steel values, a heap (the
+fast preset's 250 beans, so the model can reach its own data), a drop on a bean bed and a sled on a bean bed, with
+its default noise. Then `calibrate bean --method waves` twice on the same heap seeds: the heap alone, and the heap
+with the bed tests matched jointly. Reported per run: the set's share of the box, each parameter's range, whether
+the truth is in the set (not ruled out by any wave), the point and its verification, runs and wall time.
+
+Usage: python bench/bench_waves_virtual_lab.py [--lab-seed N] [--tests bed_drop,bed_slide] [--jobs 2]
+       [--cache DIR] [--out FILE.json]
+"""
+import argparse
+import time
+
+import numpy as np
+
+from beans import ContactPair, ContactParams
+from beans.atomic import write_atomically
+from calibration import Condition, MeasurementSet, Runner, fake_lab
+from calibration.experiment import Experiment
+from calibration.jsonio import dumps
+from calibration.waves import WAVE_PRESETS, ascent_box, calibrate_bean_waves
+
+TRUTH_BB = (0.45, 0.50, 0.10)
+STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
+FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+FAST = WAVE_PRESETS["fast"]["repose"]
+CONDITIONS = {  # rig -> (condition, lab replicates)
+    "repose": (Condition("repose", tuple(sorted(FAST.items()))), 10),
+    "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
+    # A 12-bean sled on a 60 mm bed: onset 41.8 +- 6.2 deg at bean-bean friction 0.3, 52.1 +- 4.5 at 0.6 (six
+    # seeds); a 4-bean sled on 40 mm moves only ~5 deg over the box with a 10 deg sd. Up to 75 deg: at 0.6 two of
+    # six 12-bean sleds had not slid by 60.
+    "bed_slide": (Condition("bed_slide", (("bed_size_mm", 60.0), ("max_angle_deg", 75.0), ("n_beans", 12),
+                                          ("tilt_rate_deg_s", 10.0))), 20),
+}
+
+parser = argparse.ArgumentParser()
+parser.add_argument("--lab-seed", type=int, default=1)
+parser.add_argument("--tests", default="bed_drop,bed_slide", help="bed tests to add to the heap")
+parser.add_argument("--jobs", type=int, default=2)
+parser.add_argument("--cache", default="/tmp/bench-waves-vlab-cache")
+parser.add_argument("--out", default=None, help="write the results here as JSON")
+args = parser.parse_args()
+
+runner = Runner(args.cache, jobs=args.jobs, progress=True)
+truth = ContactParams(ContactPair(*TRUTH_BB), ContactPair(*(STEEL[k] for k in STEEL)))
+extra = [t for t in args.tests.split(",") if t]
+groups, lab = {}, {}
+t0 = time.perf_counter()
+for rig in ["repose", *extra]:
+    cond, reps = CONDITIONS[rig]
+    rows, failed = fake_lab(truth, [cond], runner, repeats=reps, seed=args.lab_seed)
+    values = np.array([r["value"] for r in rows])
+    groups[(cond, rows[0]["observable"])] = values
+    lab[rig] = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))), "n": len(values),
+                "failed": failed}
+    print(f"lab {rig}: {values.mean():.3g} +- {lab[rig]['se']:.2g} (se, n {len(values)}, failed {failed})", flush=True)
+lab_s = time.perf_counter() - t0
+box = ascent_box()
+results = {"truth": dict(zip(FACTORS, TRUTH_BB)), "steel": STEEL, "lab_seed": args.lab_seed, "lab": lab,
+           "lab_wall_s": lab_s, "box": box.tolist(), "runs": {}}
+for label, keep in (("heap alone", ["repose"]), ("heap + " + " + ".join(extra), ["repose", *extra])):
+    if label != "heap alone" and not extra:
+        continue
+    meas = MeasurementSet({k: v for k, v in groups.items() if k[0].rig in keep}, f"virtual lab {args.lab_seed}")
+    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset="fast", measurements=meas, seed=0)
+    inside = bool(res.match.contains(np.array(TRUTH_BB))[0])
+    ranges = res.set["ranges"]
+    results["runs"][label] = {
+        "fraction": res.set["fraction"], "ranges": ranges, "truth_in_set": inside,
+        "range_share": {k: (ranges[k][1] - ranges[k][0]) / (box[i, 1] - box[i, 0]) for i, k in enumerate(FACTORS)},
+        "point": {k: res.params[k] for k in FACTORS}, "verification": res.verification, "waves": res.waves,
+        "runs": res.runs, "wall_s": res.wall_s, "stop_reason": res.stop_reason, "failures": len(res.failures),
+        "identifiability": res.identifiability["text"]}
+    r = results["runs"][label]
+    print(f"{label}: box left {r['fraction']:.1%}, truth in set: {inside}; ranges " + ", ".join(
+        f"{k.split('.')[1]} {lo:.3g}-{hi:.3g} ({r['range_share'][k]:.0%})" for k, (lo, hi) in ranges.items())
+        + f"; point {tuple(round(v, 3) for v in r['point'].values())}; {res.runs} runs in {res.wall_s / 60:.1f} min",
+        flush=True)
+    if args.out:
+        write_atomically(args.out, dumps(results))
+runs = list(results["runs"].values())
+if len(runs) == 2:
+    print("range shrink (joint / alone): " + ", ".join(
+        f"{k.split('.')[1]} {runs[1]['range_share'][k] / runs[0]['range_share'][k]:.2f}" for k in FACTORS))
