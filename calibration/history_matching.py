@@ -27,7 +27,7 @@ from typing import Callable
 import numpy as np
 from scipy.stats import qmc
 
-from calibration.mean_emulator import ConditionEmulator
+from calibration.mean_emulator import ConditionEmulator, QuadraticEmulator, heldout_check
 
 CUTOFF = 3.0
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
@@ -99,6 +99,9 @@ class MatchResult:
     implausibility: np.ndarray       # (m,) their joint I (the largest over the targets) by the last emulators
     stop_reason: str = ""
     by_target: dict = field(default_factory=dict)  # target name -> (m,) I by that target alone
+    # target name -> {"gp": ..., "quadratic": ...}: leave-one-point-out errors of the emulator used (a GP) and of
+    # a quadratic with its residual variance, on every run made (mean_emulator.heldout_check)
+    emulator_check: dict = field(default_factory=dict)
 
     @property
     def target(self) -> float:
@@ -199,7 +202,7 @@ def _as_runs(value, targets: list) -> dict:
 def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
-                  seed: int = 0) -> MatchResult:
+                  seed: int = 0, check_emulators: bool = False) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
     target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
@@ -208,6 +211,8 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         or None (a failed run); for several, {target name: a number, a list of replicate runs, or None}.
     wave_sizes : design points per wave; wave 1 also reruns its first ``replicated_points`` points
         ``replicate_runs`` more times, so one run's scatter is measured, not guessed.
+    check_emulators : after the last wave, compare the GP emulator with a quadratic by leave-one-point-out
+        errors on every run (``MatchResult.emulator_check``; one GP fit a design point, seconds).
     """
     bounds = np.asarray(bounds, float)
     targets = list(target) if isinstance(target, (list, tuple)) else [
@@ -262,8 +267,22 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
                     + (", and so for every other target" if len(targets) > 1 else ""))
             break
     keep = in_region
+    check = {t.name: emulator_comparison(t, names, bounds, all_pts, [v[t.name] for v in all_vals], rng_seed)
+             for t in targets} if check_emulators else {}
     return MatchResult(list(names), bounds, targets, waves, cloud[keep], I[keep], stop,
-                       {k: v[keep] for k, v in by.items()})
+                       {k: v[keep] for k, v in by.items()}, check)
+
+
+def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> dict:
+    """Held-out (leave-one-point-out) errors of the GP emulator and of a quadratic on the same runs: the issue's
+    "a quadratic where that fits as well". On the fast preset's 27 heaps: GP rmse 2.35 deg, quadratic 3.58 deg,
+    both covering 89 % of the points within 2 sd; one heap scatters 2.2 deg (BENCHMARKS.md)."""
+    thetas, groups = _grouped(points, runs)
+    out = {}
+    for kind, make in (("gp", lambda: ConditionEmulator(names, bounds, transform_log=t.log, seed=seed)),
+                       ("quadratic", lambda: QuadraticEmulator(names, bounds, transform_log=t.log))):
+        out[kind] = heldout_check(make, thetas, groups)
+    return out
 
 
 def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> ConditionEmulator:

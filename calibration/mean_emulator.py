@@ -118,3 +118,81 @@ class ConditionEmulator:
 
     def natural(self, value: float) -> float:
         return math.exp(value) if self.log else value
+
+
+class QuadraticEmulator:
+    """A full quadratic in the (unit-cube) parameters fitted by weighted least squares to the design points'
+    means (scikit-learn's PolynomialFeatures builds the terms), with the same interface as ConditionEmulator.
+
+    Its variance of the mean at x is s^2 f(x)' (F' W F)^-1 f(x), s^2 the residual variance of the fit per run
+    (which holds the run scatter and any lack of fit: a quadratic that misses the shape says so by a larger s),
+    never less than run scatter^2 / runs. With fewer distinct points than terms + 2 it cannot be fitted."""
+
+    def __init__(self, names, bounds, transform_log: bool, seed: int = 0):
+        self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
+
+    def _features(self, theta):
+        from sklearn.preprocessing import PolynomialFeatures
+        unit = (np.atleast_2d(np.asarray(theta, float)) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
+        return PolynomialFeatures(degree=2).fit_transform(unit - 0.5)
+
+    def fit(self, thetas, groups, run_sd: float | None = None):
+        keep = [i for i, g in enumerate(groups) if len(g)]
+        F = self._features(np.asarray(thetas, float)[keep])
+        if len(keep) < F.shape[1] + 2:
+            raise ValueError(f"a quadratic in {len(self.names)} parameters has {F.shape[1]} terms: it needs at least "
+                             f"{F.shape[1] + 2} design points, got {len(keep)}")
+        counts = np.array([len(groups[i]) for i in keep], float)
+        y = np.array([mean_and_se(groups[i], self.log)[0] for i in keep])
+        sw = np.sqrt(counts)
+        coef, *_ = np.linalg.lstsq(F * sw[:, None], y * sw, rcond=None)
+        resid = y - F @ coef
+        dof = len(y) - F.shape[1]
+        between = float((counts * resid ** 2).sum() / dof)       # per-run variance seen by the fit
+        sd, within_dof = pooled_run_scatter([groups[i] for i in keep], self.log)
+        if sd is None:
+            sd = float(run_sd) if run_sd is not None else math.sqrt(between)
+        self.coef_, self.run_sd_, self.run_dof_, self.n_runs_ = coef, float(sd), within_dof, int(counts.sum())
+        self.s2_ = max(between, float(sd) ** 2)                 # lack of fit widens, never narrows
+        self.cov_ = np.linalg.pinv((F * counts[:, None]).T @ F)
+        return self
+
+    def predict_many(self, thetas) -> tuple[np.ndarray, np.ndarray]:
+        F = self._features(thetas)
+        var = self.s2_ * np.einsum("ij,jk,ik->i", F, self.cov_, F)
+        return F @ self.coef_, np.maximum(var, self.run_sd_ ** 2 / max(1, self.n_runs_))
+
+    def predict(self, theta) -> tuple[float, float]:
+        m, v = self.predict_many(np.asarray(theta, float)[None, :])
+        return float(m[0]), float(v[0])
+
+    def natural(self, value: float) -> float:
+        return math.exp(value) if self.log else value
+
+
+def heldout_check(make, thetas, groups) -> dict:
+    """Leave-one-point-out errors of an emulator (``make()`` returns an unfitted one): each design point's mean
+    predicted from the others. Returns {rmse (of prediction minus the point's mean, emulator scale), coverage
+    (share of points within 2 sd, the sd holding the emulator's variance and the point mean's own), points,
+    failed (points where the fit failed)}."""
+    thetas = np.asarray(thetas, float)
+    errors, z, failed = [], [], 0
+    sd_all, _ = pooled_run_scatter(groups, make().log)
+    for j in range(len(groups)):
+        if not len(groups[j]):
+            continue
+        rest = [g if i != j else np.array([]) for i, g in enumerate(groups)]
+        try:
+            em = make().fit(thetas, rest, run_sd=sd_all)
+        except (ValueError, np.linalg.LinAlgError):
+            failed += 1
+            continue
+        m, v = em.predict_many(thetas[j][None, :])
+        y = mean_and_se(groups[j], em.log)[0]
+        own = (sd_all or em.run_sd_) ** 2 / len(groups[j])
+        errors.append(float(m[0]) - y)
+        z.append(abs(errors[-1]) / math.sqrt(float(v[0]) + own))
+    if not errors:
+        return {"rmse": None, "coverage": None, "points": 0, "failed": failed}
+    return {"rmse": float(np.sqrt(np.mean(np.square(errors)))), "coverage": float(np.mean(np.array(z) <= 2.0)),
+            "points": len(errors), "failed": failed}

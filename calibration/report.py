@@ -123,6 +123,13 @@ def format_waves(r: dict, out) -> str:
             check = "" if not at or "mean" not in at else (f"; at the point {at['mean']:.3g} (95 % CI {at['ci95'][0]:.3g}-"
                                                           f"{at['ci95'][1]:.3g}, n {at['n']})")
             lines.append(f"  {t['name']}: measured {t['measured']:.4g}{se}, {t['runs_per_point']} run(s) a point{check}")
+    for name, check in r.get("emulator_check", {}).items():
+        gp, quad = check["gp"], check["quadratic"]
+        if gp["rmse"] is not None:
+            q = "cannot be fitted (too few points)" if quad["rmse"] is None else \
+                f"a quadratic {quad['rmse']:.3g} ({quad['coverage']:.0%})"
+            lines.append(f"emulator check, {name}, each design point left out: GP rmse {gp['rmse']:.3g} "
+                         f"({gp['coverage']:.0%} within 2 sd), {q}")
     lines.append(f"not ruled out: {st['fraction']:.1%} of the box; ranges " + ", ".join(
         f"{k.split('.')[1].replace('_', ' ')} {lo:.3g}-{hi:.3g}" for k, (lo, hi) in st["ranges"].items()))
     lines += [f"  {t}" for t in r["identifiability"]["text"]]

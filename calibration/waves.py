@@ -85,6 +85,7 @@ class WavesCalibration:
     settings: dict
     version: str = field(default_factory=package_version)
     targets: list = field(default_factory=list)
+    emulator_check: dict = field(default_factory=dict)
     plausible: np.ndarray = field(default=None, repr=False, compare=False)
     design: list = field(default_factory=list, repr=False, compare=False)
     match: object = field(default=None, repr=False, compare=False)  # the MatchResult (its emulators, contains())
@@ -92,7 +93,8 @@ class WavesCalibration:
     def to_dict(self) -> dict:
         out = {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "params", "point_rule", "set",
                                               "identifiability", "verification", "waves", "runs", "wall_s",
-                                              "stop_reason", "failures", "notes", "settings", "targets", "version")}
+                                              "stop_reason", "failures", "notes", "settings", "targets", "emulator_check",
+                                              "version")}
         return {"method": "waves", **out}
 
 
@@ -271,7 +273,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
 
     try:
         match = history_match(simulate, FACTORS, bounds, [t.target for t in tests],
-                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed)
+                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True)
     except ValueError as exc:
         raise CalibrationFailure(f"waves: {exc}") from None
     notes: list[str] = []
@@ -323,7 +325,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
         stop_reason=match.stop_reason, failures=failures, notes=notes,
         settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,
                   "bench_repeats": bench_repeats, "wave_seed0": WAVE_SEED0, "verify_seed0": VERIFY_SEED0},
-        targets=[t.as_dict() for t in tests], plausible=match.plausible, design=design, match=match)
+        targets=[t.as_dict() for t in tests], emulator_check=match.emulator_check, plausible=match.plausible, design=design, match=match)
 
 
 def _summary(values: list, measured: float) -> dict:

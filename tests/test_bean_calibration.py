@@ -221,6 +221,9 @@ def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(t
     assert j["runs"] == sum(sizes) + 3
     saved = json.loads((out / "bean-calibration.json").read_text())
     assert saved["stop_reason"]                                    # why the waves ended is always said
+    check = saved["emulator_check"]["repose: repose_deg (bench)"]
+    # 10 distinct points (6 + 4): each left-out fit has 9; a quadratic in 3 parameters needs 12 and says so.
+    assert check["gp"]["points"] == sum(sizes) - 3 and check["gp"]["rmse"] > 0 and check["quadratic"]["rmse"] is None
     v = j["verification"]
     assert v["n"] <= 3 and v["ci95"][0] <= v["mean"] <= v["ci95"][1]
     assert v["relative_error"] == pytest.approx(abs(v["mean"] - 14.0) / 14.0)

@@ -31,8 +31,15 @@ def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):
     mean, simulate = noisy_angle(1.8, seed)
     truth = np.array([0.45, 0.47, 0.09])
     target = float(mean(truth[None, :])[0])
-    res = history_match(simulate, NAMES, BOUNDS, target, obs_sd=0.5, wave_sizes=(10, 8, 8), seed=seed)
+    res = history_match(simulate, NAMES, BOUNDS, target, obs_sd=0.5, wave_sizes=(10, 8, 8), seed=seed,
+                        check_emulators=seed == 0)
     assert res.contains(truth)[0]  # not ruled out by any wave
+    if seed == 0:
+        # The mean is linear: a quadratic fits it as well as the GP; both predict left-out points to about the
+        # run scatter (1.8) and cover most of them within 2 sd.
+        check = res.emulator_check["value"]
+        for kind in ("gp", "quadratic"):
+            assert 1.2 <= check[kind]["rmse"] <= 3.0 and check[kind]["coverage"] >= 0.75
     assert res.fraction < 0.5
     narrow = np.array([principal_axes(res)[0]["direction"][n] for n in NAMES])
     cos = abs(narrow @ SLOPE) / np.linalg.norm(SLOPE)
