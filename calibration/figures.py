@@ -239,7 +239,9 @@ def waves_pairs_figure(result, path) -> Path:
     fig.subplots_adjust(top=0.9)
     fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.945), ncol=len(labels), fontsize=8,
                frameon=False)
-    fig.suptitle(f"bean-bean parameters the {result.measured_deg:g} deg heap does not rule out: "
+    what = f"the {result.measured_deg:g} deg heap does" if len(result.targets) <= 1 else \
+        f"the {result.measured_deg:g} deg heap and {len(result.targets) - 1} more test(s) do"
+    fig.suptitle(f"bean-bean parameters {what} not rule out: "
                  f"{result.set['fraction']:.0%} of the box ({result.setup['n_seeds']}-bean heaps)", y=0.975,
                  fontsize=10)
     return save_atomically(fig, path)

@@ -49,6 +49,29 @@ def test_resume_after_interruption_recomputes_nothing(tmp_path):
     assert all(r["status"] == "ok" and r["bean_steel.restitution"] for r in rows)
 
 
+def test_a_batch_of_two_rigs_writes_one_table_whose_rows_line_up(tmp_path):
+    """A wave of a joint calibration runs heaps and bed tests as one batch: the results CSV has both rigs' setup
+    keys and observables as columns (empty where not a row's own), in the rows appended as runs finish and in the
+    file rewritten at the end."""
+    from calibration.runner import RunSpec
+    from calibration.setups import build_rig
+    bed = build_rig("bed_drop", {"bed_size_mm": 30.0, "drop_height_mm": 50.0})
+    specs = _specs()[:2] + [RunSpec.of(bed, PARAMS, 7, point=5)]
+    out = tmp_path / "runs.csv"
+
+    def check_partial(i, obs):
+        with open(out) as fh:
+            lines = fh.read().splitlines()
+        assert all(line.count(",") == lines[0].count(",") for line in lines)  # appended rows fit the header
+
+    runs = Runner(RunCache(tmp_path / "c"), jobs=1, progress=False).run(specs, out_csv=out, on_result=check_partial)
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["rig"] for r in rows] == ["drop", "drop", "bed_drop"]
+    assert rows[0]["bed_size_mm"] == "" and float(rows[2]["bed_size_mm"]) == 30.0
+    assert float(rows[2]["rebound_mm"]) == pytest.approx(runs.observations[2].values["rebound_mm"])
+
+
 def test_one_and_two_jobs_give_identical_results(tmp_path):
     specs = _specs()
     one = Runner(RunCache(tmp_path / "a"), jobs=1, progress=False).run(specs)
