@@ -1,0 +1,71 @@
+"""Small heaps against full-scale heaps at the same design points: can 250-bean heaps learn the surface's shape?
+
+The first wave of `calibrate bean --method waves` (seed 0: 8 Latin-hypercube points over the paper's ascent box,
+the first 3 run twice; seeds 5000 + i), run with the fast preset's heaps (250 beans, 20 solver iterations) and at
+full scale (1000 beans, the paper preset): exactly the runs the two presets' first waves make, so they are shared
+with those calibrations through the cache. Reported: both angles per run, the correlation of the point means, a
+line full = a + b small with its residual sd (what a multi-fidelity emulator would have to carry), and the offset.
+
+Usage: python bench/bench_multifidelity.py [--jobs 2] [--cache DIR] [--out FILE.json]
+"""
+import argparse
+import time
+
+import numpy as np
+
+from beans.atomic import write_atomically
+from calibration.cli.calibrate import load_steel
+from calibration.experiment import Experiment
+from calibration.history_matching import space_filling
+from calibration.jsonio import dumps
+from calibration.runner import Runner, RunSpec
+from calibration.waves import WAVE_PRESETS, WAVE_SEED0, ascent_box, matched_tests
+from beans import ContactPair, ContactParams
+
+FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+parser = argparse.ArgumentParser()
+parser.add_argument("--jobs", type=int, default=2)
+parser.add_argument("--cache", default="/tmp/bench-waves-vlab-cache")
+parser.add_argument("--out", default=None)
+args = parser.parse_args()
+
+experiment = Experiment.paper()
+steel = load_steel(None)
+base = ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(*(steel[f"bean_steel.{k}"] for k in
+                                                                  ("restitution", "static_friction", "rolling_friction"))))
+points = space_filling(WAVE_PRESETS["paper"]["wave_sizes"][0], ascent_box(), 0)
+points = np.concatenate([points, points[:3]])
+runner = Runner(args.cache, jobs=args.jobs)
+out = {"points": points.tolist(), "seeds": [WAVE_SEED0 + i for i in range(len(points))], "angles": {}, "wall_s": {}}
+for preset in ("fast", "paper"):
+    rig = matched_tests(experiment, WAVE_PRESETS[preset]["repose"])[0].rig
+    specs = [RunSpec.of(rig, base.with_values(dict(zip(FACTORS, map(float, p)))), WAVE_SEED0 + i, point=i)
+             for i, p in enumerate(points)]
+    t = time.perf_counter()
+    runs = runner.run(specs, label=f"{preset} heaps ({rig.n_seeds} beans)")
+    out["wall_s"][preset] = time.perf_counter() - t
+    out["angles"][preset] = [float(o.values["repose_deg"]) if o.ok else None for o in runs.observations]
+    if args.out:
+        write_atomically(args.out, dumps(out))
+small, full = (np.array([np.nan if v is None else v for v in out["angles"][k]]) for k in ("fast", "paper"))
+ok = np.isfinite(small) & np.isfinite(full)
+n = len(points) - 3
+# Point means (the replicated points have two runs at each fidelity).
+ms = np.array([np.nanmean([small[i], small[i + n]]) if i < 3 else small[i] for i in range(n)])
+mf = np.array([np.nanmean([full[i], full[i + n]]) if i < 3 else full[i] for i in range(n)])
+good = np.isfinite(ms) & np.isfinite(mf)
+r = float(np.corrcoef(ms[good], mf[good])[0, 1])
+b, a = np.polyfit(ms[good], mf[good], 1)
+resid = mf[good] - (a + b * ms[good])
+out.update({"correlation_of_point_means": r, "line": {"a": float(a), "b": float(b),
+            "residual_sd": float(np.sqrt((resid ** 2).sum() / max(1, good.sum() - 2)))},
+            "offset_mean": float(np.mean(mf[good] - ms[good])), "offset_sd": float(np.std(mf[good] - ms[good], ddof=1)),
+            # One heap's sd from the three replicated points: sqrt(mean(d^2) / 2) over their differences d.
+            "heap_sd": {k: float(np.sqrt(np.nanmean([(v[i] - v[i + n]) ** 2 for i in range(3)]) / 2))
+                        for k, v in (("fast", small), ("paper", full))}})
+if args.out:
+    write_atomically(args.out, dumps(out))
+for i, p in enumerate(points):
+    print(f"{i:>2} {np.round(p, 3)} small {small[i]:6.2f} full {full[i]:6.2f}")
+print(f"point means: correlation {r:+.2f}; full = {a:.2f} + {b:.2f} x small, residual sd {out['line']['residual_sd']:.2f} "
+      f"deg; full - small {out['offset_mean']:+.2f} +- {out['offset_sd']:.2f} deg; ok runs {int(ok.sum())}/{len(ok)}")
