@@ -32,6 +32,9 @@ from calibration.mean_emulator import ConditionEmulator, QuadraticEmulator, held
 CUTOFF = 3.0
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
 SHRINK_STOP = 0.10     # stop when a wave shrinks the region by less than this fraction of it
+# One run's scatter is taken at this upper confidence bound of what the replicates measure (few dof: wave 1 has
+# three replicate pairs), so a low draw of the scatter does not make the emulators overconfident.
+SD_UPPER = 0.8
 
 
 @dataclass(frozen=True)
@@ -300,7 +303,8 @@ def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: 
         y = np.array([np.log(max(g[0], 1e-9)) if t.log else g[0] for g in groups])
         resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
         fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
-    return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(thetas, groups, run_sd=fallback)
+    return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(thetas, groups, run_sd=fallback,
+                                                                                sd_upper=SD_UPPER)
 
 
 def _grouped(points: np.ndarray, runs: list) -> tuple[np.ndarray, list]:

@@ -26,7 +26,8 @@ def noisy_angle(noise_sd, seed):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):
     """A heap-like simulator (one run scatters 1.8 deg): the true point is never ruled out, the waves shrink
-    the set below half the box, and its narrowest axis is the gradient's direction (what the angle pins),
+    the set below 3/4 of the box (40 trials: median 0.41, 90th percentile 0.72, with the run scatter taken at its
+    80 % upper bound from wave 1's three replicate pairs), and its narrowest axis is the gradient's direction (what the angle pins),
     within 25 deg (the set is cut by the box's faces, which tilts its axes a little)."""
     mean, simulate = noisy_angle(1.8, seed)
     truth = np.array([0.45, 0.47, 0.09])
@@ -40,7 +41,7 @@ def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):
         check = res.emulator_check["value"]
         for kind in ("gp", "quadratic"):
             assert 1.2 <= check[kind]["rmse"] <= 3.0 and check[kind]["coverage"] >= 0.75
-    assert res.fraction < 0.5
+    assert res.fraction < 0.75
     narrow = np.array([principal_axes(res)[0]["direction"][n] for n in NAMES])
     cos = abs(narrow @ SLOPE) / np.linalg.norm(SLOPE)
     assert math.degrees(math.acos(min(cos, 1.0))) < 25.0

@@ -110,3 +110,18 @@ def test_quadratic_emulator_recovers_a_quadratic_and_its_heldout_check_is_honest
     assert gp["rmse"] >= 0.6
     with pytest.raises(ValueError, match="needs at least 8 design points"):
         QuadraticEmulator(["a", "b"], bounds, transform_log=False).fit(X[:5], groups[:5])
+
+
+def test_the_run_scatter_can_be_taken_at_its_upper_confidence_bound():
+    """Three replicate pairs (3 dof): the 80 % upper bound of one run's sd is s x sqrt(3 / chi2.ppf(0.2, 3)),
+    1.73 s; without sd_upper the emulator keeps s itself."""
+    from scipy.stats import chi2
+    X = np.array([[0.1, 0.2], [0.5, 0.5], [0.9, 0.7], [0.3, 0.9]])
+    groups = [np.array([10.0, 12.0]), np.array([20.0, 19.0]), np.array([30.0, 33.0]), np.array([15.0])]
+    bounds = np.array([[0.0, 1.0], [0.0, 1.0]])
+    plain = ConditionEmulator(["a", "b"], bounds, transform_log=False, seed=0).fit(X, groups)
+    upper = ConditionEmulator(["a", "b"], bounds, transform_log=False, seed=0).fit(X, groups, sd_upper=0.8)
+    s = math.sqrt((2.0 + 0.5 + 4.5) / 3)  # pooled over the three pairs
+    assert plain.run_sd_ == pytest.approx(s)
+    assert upper.run_sd_ == pytest.approx(s * math.sqrt(3 / chi2.ppf(0.2, 3)))
+    assert upper.run_sd_ / plain.run_sd_ == pytest.approx(1.73, abs=0.01)
