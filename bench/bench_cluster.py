@@ -22,41 +22,47 @@ from calibration.runner import Runner, RunSpec
 from calibration.setups import build_rig
 from calibration.waves import WAVE_PRESETS, ascent_box
 
-parser = argparse.ArgumentParser()
-parser.add_argument("--heaps", type=int, default=8)
-parser.add_argument("--workers", type=int, default=2)
-parser.add_argument("--beans", type=int, default=250)
-parser.add_argument("--heap-s", type=float, default=328.0, help="one full-scale heap on a quiet core, s")
-args = parser.parse_args()
 
-rig = build_rig("repose", {**WAVE_PRESETS["fast"]["repose"], "n_seeds": args.beans})
-base = ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(0.445, 0.452, 0.091))
-points = space_filling(args.heaps, ascent_box(), 0)
-keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
-specs = [RunSpec.of(rig, base.with_values(dict(zip(keys, map(float, p)))), 5000 + i, point=i)
-         for i, p in enumerate(points)]
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--heaps", type=int, default=8)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--beans", type=int, default=250)
+    parser.add_argument("--heap-s", type=float, default=328.0, help="one full-scale heap on a quiet core, s")
+    args = parser.parse_args()
 
-def timed(**runner_kw):
-    cache = tempfile.mkdtemp(prefix="bench-cluster-")
-    try:
-        t = time.perf_counter()
-        runs = Runner(cache, progress=False, **runner_kw).run(specs)
-        return time.perf_counter() - t, [o.values.get("repose_deg") for o in runs.observations]
-    finally:
-        shutil.rmtree(cache, ignore_errors=True)
+    rig = build_rig("repose", {**WAVE_PRESETS["fast"]["repose"], "n_seeds": args.beans})
+    base = ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(0.445, 0.452, 0.091))
+    points = space_filling(args.heaps, ascent_box(), 0)
+    keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+    specs = [RunSpec.of(rig, base.with_values(dict(zip(keys, map(float, p)))), 5000 + i, point=i)
+             for i, p in enumerate(points)]
 
-local_s, local = timed(jobs=args.workers)
-from distributed import LocalCluster  # noqa: E402  (only this part needs it)
-with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                  dashboard_address=None) as cluster:
-    dask_s, dask = timed(scheduler=cluster.scheduler_address)
-print(f"{args.heaps} heaps of {args.beans} beans on {args.workers} workers: joblib {local_s:.1f} s, "
-      f"LocalCluster {dask_s:.1f} s (ratio {dask_s / local_s:.3f}); same angles: {local == dask}")
-print("angles:", [None if a is None else round(a, 3) for a in local])
+    def timed(**runner_kw):
+        cache = tempfile.mkdtemp(prefix="bench-cluster-")
+        try:
+            t = time.perf_counter()
+            runs = Runner(cache, progress=False, **runner_kw).run(specs)
+            return time.perf_counter() - t, [o.values.get("repose_deg") for o in runs.observations]
+        finally:
+            shutil.rmtree(cache, ignore_errors=True)
 
-sizes = {"paper waves, heap alone": [8 + 3, 6, 6, 10]}
-for label, stages in sizes.items():
-    print(f"projection, {label} (stages {stages} heaps, {sum(stages)} in all, t_heap {args.heap_s:.0f} s):")
-    for w in (2, 8, 32, 128):
-        rounds = sum(math.ceil(n / w) for n in stages)
-        print(f"  {w:>4} workers: {rounds} heap-times, {rounds * args.heap_s / 60:.0f} min")
+    local_s, local = timed(jobs=args.workers)
+    from distributed import LocalCluster  # noqa: E402  (only this part needs it)
+    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        dask_s, dask = timed(scheduler=cluster.scheduler_address)
+    print(f"{args.heaps} heaps of {args.beans} beans on {args.workers} workers: joblib {local_s:.1f} s, "
+          f"LocalCluster {dask_s:.1f} s (ratio {dask_s / local_s:.3f}); same angles: {local == dask}")
+    print("angles:", [None if a is None else round(a, 3) for a in local])
+
+    sizes = {"paper waves, heap alone": [8 + 3, 6, 6, 10]}
+    for label, stages in sizes.items():
+        print(f"projection, {label} (stages {stages} heaps, {sum(stages)} in all, t_heap {args.heap_s:.0f} s):")
+        for w in (2, 8, 32, 128):
+            rounds = sum(math.ceil(n / w) for n in stages)
+            print(f"  {w:>4} workers: {rounds} heap-times, {rounds * args.heap_s / 60:.0f} min")
+
+
+if __name__ == "__main__":  # dask's worker processes re-import this file: nothing may run on import
+    main()
