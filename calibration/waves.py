@@ -157,8 +157,6 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
                                     rig, OBSERVABLE, per_point["repose"]))
     else:
         tests.sort(key=lambda t: t.rig.name != "repose")  # a heap first: the primary target
-    if tests[0].observable != OBSERVABLE:
-        raise InputError(f"measurements: the heap's observable must be {OBSERVABLE}, got {tests[0].observable!r}")
     return tests
 
 
