@@ -123,6 +123,10 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
     measurements : a MeasurementSet (calibration.diagnosis.measurements) or None.
     """
     per_point = {**RUNS_PER_POINT, **(runs_per_point or {})}
+    unknown = sorted(set(per_point) - set(RUNS_PER_POINT))
+    if unknown:
+        raise InputError(f"runs per point: rig {unknown[0]!r} is not a bean-bean test the waves match; "
+                         f"allowed: {', '.join(sorted(RUNS_PER_POINT))}")
     for rig_name, n in per_point.items():
         if not (isinstance(n, int) and 1 <= n <= MAX_RUNS_PER_POINT):
             raise InputError(f"runs per point for {rig_name} = {n!r}: must be an integer in 1-{MAX_RUNS_PER_POINT}")

@@ -282,7 +282,6 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     from calibration.diagnosis.measurements import write_measurements
     from beans import ContactPair, ContactParams
     monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
-    monkeypatch.setitem(waves.RUNS_PER_POINT, "bed_drop", 4)
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
     cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
@@ -296,7 +295,8 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
                    .replace("repose_deg = 31.28", "repose_deg = 14.0"))
     out = tmp_path / "J"
     code = main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out", str(out),
-                 "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+                 "--runs-per-point", "bed_drop=4", "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress",
+                 "--json"])
     assert code == 0
     j = json.loads(capsys.readouterr().out)
     saved = json.loads((out / "bean-calibration.json").read_text())
@@ -317,3 +317,10 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(bad), "--out",
                  str(tmp_path / "B"), "--cache", str(tmp_path / "cache"), "--no-progress"]) == 2
     assert "rig 'drop' has no bean-bean contacts" in capsys.readouterr().err
+    # Runs per point: a rig the waves do not match, a count out of range, not a number: exit 2, naming them.
+    for flag, words in (("drop=3", "rig 'drop' is not a bean-bean test"), ("bed_drop=11", "must be an integer in 1-10"),
+                        ("bed_drop=many", "must be RIG=N")):
+        assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out",
+                     str(tmp_path / "B"), "--runs-per-point", flag, "--cache", str(tmp_path / "cache"),
+                     "--no-progress"]) == 2
+        assert words in capsys.readouterr().err, flag

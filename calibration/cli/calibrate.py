@@ -59,6 +59,9 @@ def add_parsers(sub, cal_sub) -> None:
                       help="waves: standard error of the bench's mean angle, deg (default: the model's heap "
                            "scatter / sqrt(10), as the paper gives no spread)")
     bean.add_argument("--seed", type=int, default=0, help="waves: seed of the designs (default 0)")
+    bean.add_argument("--runs-per-point", action="append", default=None, metavar="RIG=N",
+                      help="waves: simulated runs per design point of a matched test, 1-10 (repeatable; default "
+                           "repose=1, bed_drop=8, bed_slide=4: a single bed drop scatters ~60 %%, a heap ~6 %%)")
     bean.add_argument("--measurements", default=None, metavar="M.csv",
                       help="waves: more bean-bean bench tests to match jointly with the angle (the tidy CSV of "
                            "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
@@ -182,6 +185,8 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
         raise UsageError(f"--bench-sd = {args.bench_sd}: must be a positive number of degrees below 20")
     if args.seed < 0:
         raise UsageError(f"--seed = {args.seed}: must be an integer >= 0")
+    if args.runs_per_point:
+        overrides["runs_per_point"] = _runs_per_point(args.runs_per_point)
     measurements = None
     if args.measurements:
         from calibration.diagnosis.measurements import load_measurements
@@ -198,6 +203,17 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
     else:
         print(format_waves(public, out))
     return 0
+
+
+def _runs_per_point(items: list[str]) -> dict[str, int]:
+    """--runs-per-point RIG=N (repeatable) -> {rig: n}; the rig names and ranges are checked by the waves."""
+    out = {}
+    for item in items:
+        rig, sep, n = item.partition("=")
+        if not sep or not n.strip().isdigit():
+            raise UsageError(f"--runs-per-point {item!r}: must be RIG=N with N a whole number (e.g. bed_drop=8)")
+        out[rig.strip()] = int(n)
+    return out
 
 
 def cmd_reproduce(args) -> int:
