@@ -178,3 +178,45 @@ def test_scatter_is_evidence_too(runner):
     assert scatter["simulated_cv"] > 0.1 and scatter["p_value"] < 0.01  # the clump's drop: 20-35 % (GUIDE)
     text = check.base.summary["where_it_fails"][0]["text"]
     assert "the model's bean varies more from run to run than yours do" in text
+
+
+def _trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, reps=10,
+                   heights=(120.0, 250.0, 400.0, 550.0, 700.0)):
+    """Records as compare makes them, drawn from a model whose runs share each seed's luck at every height (a
+    log-normal factor of sd ``seed_sd``, plus ``own_sd`` of their own) and a bench whose mean at height h is
+    ``ratio(h)`` x the model's, with independent replicates of sd ``meas_sd``."""
+    luck = rng.normal(0, seed_sd, runs)
+    recs = []
+    for h in heights:
+        sim = 0.2 * h * np.exp(luck + rng.normal(0, own_sd, runs))
+        meas = 0.2 * h * ratio(h) * np.exp(rng.normal(0, meas_sd, reps))
+        recs.append({"condition": {"drop_height_mm": h},
+                     "measured_mean": meas.mean(), "measured_se": meas.std(ddof=1) / np.sqrt(reps),
+                     "simulated_mean": sim.mean(), "simulated_se": sim.std(ddof=1) / np.sqrt(runs),
+                     "simulated_runs": [[seed, float(v)] for seed, v in enumerate(sim)]})
+    return recs
+
+
+def test_the_trend_test_pairs_the_models_common_seeds():
+    """Compare runs every condition with the same seeds; a seed's luck (how the clump lands) moves the model at
+    every height together. The trend test must take that covariance: a 12 % fall of measured/model over five
+    heights, with a 30 % seed luck on the model and tight bench data, is found (p < 0.05, compare's threshold) in
+    >= 70 % of 100 draws (measured 83 % over 200), while the same records with the seeds unpaired (the runs taken
+    as independent, as before) find it in <= 10 % (measured 0 %). With no real trend the test keeps about its
+    size: p < 0.05 in at most 10 % of 400 draws at 5 and at 7 heights (measured 1 % and 7 %: the covariance is
+    estimated from ten runs, so slightly over-sized; 10 % is ~4 binomial sd above 5 %)."""
+    from calibration.diagnosis.residuals import _trend
+    rng = np.random.default_rng(0)
+    falling = lambda h: 1.06 - 0.12 * (h - 120) / 580            # noqa: E731
+
+    def unpaired(recs):
+        return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]}
+                for i, r in enumerate(recs)]
+    draws = [_trend_records(rng, falling) for _ in range(100)]
+    found = np.mean([_trend(recs, "drop_height_mm")["p_value"] < 0.05 for recs in draws])
+    found_unpaired = np.mean([_trend(unpaired(recs), "drop_height_mm")["p_value"] < 0.05 for recs in draws])
+    assert found >= 0.7 and found_unpaired <= 0.1, (found, found_unpaired)
+    for heights in ((120.0, 250.0, 400.0, 550.0, 700.0), (120.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0)):
+        null = np.mean([_trend(_trend_records(rng, lambda h: 1.0, heights=heights), "drop_height_mm")["p_value"]
+                        < 0.05 for _ in range(400)])
+        assert null <= 0.1, (len(heights), null)

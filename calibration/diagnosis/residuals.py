@@ -38,6 +38,9 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
     for (cond, obs), values in measurements.groups.items():
         runs = simulated[cond]
         sim_values = [o.values[obs] for o in runs if o.ok]
+        # (seed, value) of every run: compare runs every condition with the same seeds (common random numbers), so
+        # the simulated means of two conditions share their seeds' luck; the trend test needs that covariance.
+        sim_runs = [[int(o.seed), float(o.values[obs])] for o in runs if o.ok]
         failures = [o.reason for o in runs if not o.ok]
         m_mean, m_se, m_ci, m_n = _mean_ci(values)
         s_mean, s_se, s_ci, s_n = _mean_ci(sim_values)
@@ -50,6 +53,7 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
             "rig": cond.rig, "condition": cond.as_dict(), "label": cond.label(), "observable": obs,
             "measured_mean": m_mean, "measured_ci95": list(m_ci), "measured_n": m_n, "measured_se": m_se,
             "simulated_mean": s_mean, "simulated_ci95": list(s_ci), "simulated_n": s_n, "simulated_se": s_se,
+            "simulated_runs": sim_runs,
             # One replicate's and one run's scatter, relative (sd / mean): the bench's and the model's.
             "measured_cv": _cv(m_se, m_n, m_mean), "simulated_cv": _cv(s_se, s_n, s_mean),
             "failed_runs": len(failures), "failure_reasons": sorted(set(failures)),
@@ -60,18 +64,49 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
     return records
 
 
+def simulated_mean_covariance(records) -> np.ndarray:
+    """Covariance of the records' simulated means. Runs with the same seed at two conditions are paired (the
+    Runner's seeds are the same at every condition of a comparison): cov(mean_i, mean_j) = n_ij c_ij / (n_i n_j),
+    c_ij the covariance of the n_ij paired runs; conditions with no common seeds (or fewer than 3) are taken as
+    independent. Made positive semi-definite (pairwise estimates need not be)."""
+    k = len(records)
+    runs = [dict((int(seed), v) for seed, v in r.get("simulated_runs", [])) for r in records]
+    cov = np.zeros((k, k))
+    for i in range(k):
+        se = records[i]["simulated_se"]
+        cov[i, i] = se ** 2 if math.isfinite(se) else 0.0
+        for j in range(i):
+            common = sorted(set(runs[i]) & set(runs[j]))
+            if len(common) < 3 or not (cov[i, i] and cov[j, j]):
+                continue
+            a = np.array([runs[i][s] for s in common])
+            b = np.array([runs[j][s] for s in common])
+            c = float(np.cov(a, b)[0, 1]) * len(common) / (len(runs[i]) * len(runs[j]))
+            cov[i, j] = cov[j, i] = c
+    w, v = np.linalg.eigh(cov)
+    return (v * np.clip(w, 0, None)) @ v.T
+
+
 def _trend(records, variable):
-    """Weighted LSQ slope of the relative residual (measured / simulated - 1) against a condition variable."""
+    """Generalised least-squares slope of the relative residual (measured / simulated - 1) against a condition
+    variable. The bench's replicates are independent between conditions, the model's runs are not (common seeds:
+    a seed that tumbles the bean high at one height tends to at all of them): the residuals' covariance is the
+    measured means' variances plus the simulated means' covariance, both through the ratio's first-order terms.
+    A shared luck of the seeds then moves every residual together and is taken up by the intercept, not
+    counted as noise against the slope."""
     x = np.array([r["condition"][variable] for r in records], float)
-    y = np.array([r["measured_mean"] / r["simulated_mean"] - 1 for r in records], float)
-    se = np.array([math.sqrt(sum(v ** 2 for v in ((r["measured_se"] / r["simulated_mean"]) if math.isfinite(r["measured_se"]) else 0.0,
-                                               (r["simulated_se"] / r["simulated_mean"]) if math.isfinite(r["simulated_se"]) else 0.0)))
-                   for r in records])
-    w = 1.0 / np.maximum(se, 1e-3) ** 2
     if len(np.unique(x)) < 3:
         return None
+    m = np.array([r["measured_mean"] for r in records], float)
+    s = np.array([r["simulated_mean"] for r in records], float)
+    y = m / s - 1
+    m_var = np.array([r["measured_se"] ** 2 if math.isfinite(r["measured_se"]) else 0.0 for r in records])
+    jac = -m / s ** 2                                   # d(m/s)/ds; d(m/s)/dm = 1/s
+    cov_y = np.diag(m_var / s ** 2) + np.outer(jac, jac) * simulated_mean_covariance(records)
+    # A floor (0.1 % of the ratio on the diagonal) so that noiseless stand-ins still give a finite test.
+    cov_y += np.diag(np.full(len(x), 1e-6))
     X = np.column_stack([np.ones_like(x), x])
-    W = np.diag(w)
+    W = np.linalg.inv(cov_y)
     cov = np.linalg.inv(X.T @ W @ X)
     beta = cov @ X.T @ W @ y
     resid = y - X @ beta
