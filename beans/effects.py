@@ -195,7 +195,7 @@ class Cohesion(Effect):
     explanation = (
         "Moist or waxy seed coats stick: a liquid bridge or surface energy pulls the seed towards a surface it "
         "touches. Modelled as a constant attraction, a multiple s of the bean's weight, along the contact normal "
-        "whenever the bean is within range_mm of steel. Signature: low drops rebound proportionally less (the "
+        "whenever the bean is within range_mm of steel, shared by its points within range. Signature: low drops rebound proportionally less (the "
         "attraction is a larger share of a small impact), the slide angle rises (extra normal load without extra "
         "weight along the slope), and rolls are shorter; the effect does not grow with speed.")
     reference = "K. L. Johnson, K. Kendall, A. D. Roberts (1971) Surface energy and the contact of elastic solids. Proc. R. Soc. A 324, 301-313."
@@ -215,10 +215,12 @@ class Cohesion(Effect):
                 points = c.getClosestPoints(bean.body, steel, reach)
                 if not points:
                     continue
-                p = min(points, key=lambda q: q[8])
-                normal = np.asarray(p[7])  # from steel (B) to bean (A)
-                f = -force * bean.mass_kg * normal
-                c.applyExternalForce(bean.body, -1, f.tolist(), p[5], c.WORLD_FRAME)
+                # Shared by every point within range (a compound's spheres each give one): adhesion acts over
+                # the whole contact, and one point load on a many-contact slider pivots it before it slides.
+                share = force * bean.beans_mass_kg / len(points)  # a multiple of the beans' weight, not a carrier's
+                for p in points:
+                    f = -share * np.asarray(p[7])  # p[7]: the normal from steel (B) to bean (A)
+                    c.applyExternalForce(bean.body, -1, f.tolist(), p[5], c.WORLD_FRAME)
 
 
 class LoadDependentFriction(Effect):
@@ -228,7 +230,7 @@ class LoadDependentFriction(Effect):
         "For elastic asperity contacts the real contact area grows as N^(2/3), so the friction coefficient of a "
         "soft seed on steel falls with the normal load per contact (mu ~ N^(-1/3) for Hertzian contacts). A "
         "constant-mu model then misses how a heavier sliding plate slips earlier. Signature: the slide angle "
-        "depends on the load per bean (the weight of the carrier over the number of glued beans); the drop and "
+        "depends on the load per bean (a weight laid on the slide test's carrier: `added_load_g`); the drop and "
         "roll tests, at a fixed bean weight, barely change. The bean's friction coefficient is rescaled before "
         "each step from the normal force of its contacts in the previous step.")
     reference = "J. F. Archard (1957) Elastic deformation and the laws of friction. Proc. R. Soc. A 243, 190-205."

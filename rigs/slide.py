@@ -49,6 +49,9 @@ class SlideRig(Rig):
     onset_speed_mm_s: float = field(default=1.0, metadata={
         "help": "sliding speed along the slope (over 10 ms) that marks the onset, mm/s"})
     confirm_mm: float = field(default=1.0, metadata={"help": "displacement that confirms sliding, mm"})
+    added_load_g: float = field(default=0.0, metadata={
+        "help": "weight laid on the carrier, g (0-2000; the bench's way to vary the load per bean: with Coulomb "
+                "friction the angle does not move with it, with load-dependent friction or cohesion it does)"})
     slider: str = field(default="beans", metadata={
         "help": "what slides: beans (glued beans, the bench) or block (a flat steel-faced block, for checks)"})
     time_step_s: float = field(default=1e-3, metadata={"help": "engine time step, s (quasi-static test)"})
@@ -62,6 +65,7 @@ class SlideRig(Rig):
         in_range("slide", "max_angle_deg", self.max_angle_deg, self.start_angle_deg + 0.1, 85.0)
         in_range("slide", "onset_speed_mm_s", self.onset_speed_mm_s, 0.01, 100.0)
         in_range("slide", "confirm_mm", self.confirm_mm, 0.01, 50.0)
+        in_range("slide", "added_load_g", self.added_load_g, 0.0, 2000.0)
         if self.slider not in SLIDERS:
             raise ValueError(f"slide.slider = {self.slider!r}: must be one of {', '.join(SLIDERS)}")
         WorldSettings(time_step_s=self.time_step_s)
@@ -112,11 +116,16 @@ class SlideRig(Rig):
         halves.append(carrier_half)
         shape = c.createCollisionShapeArray(shapeTypes=types, radii=radii, halfExtents=halves,
                                             collisionFramePositions=frames)
-        carrier_mass = 2700.0 * 8 * carrier_half[0] * carrier_half[1] * carrier_half[2]  # 2 mm aluminium
+        carrier_mass = self._carrier_mass_kg(carrier_half)
         body = c.createMultiBody(baseMass=n * model.mass_kg + carrier_mass, baseCollisionShapeIndex=shape,
                                  basePosition=position, baseOrientation=orientation, useMaximalCoordinates=True)
         c.changeDynamics(body, -1, **dyn)
         return body, n * model.mass_kg + carrier_mass
+
+    def _carrier_mass_kg(self, carrier_half) -> float:
+        """The carrier (2 mm aluminium over the beans' footprint, so its share of the load per bean is the same
+        for any number of beans) and the weight laid on it."""
+        return 2700.0 * 8 * carrier_half[0] * carrier_half[1] * carrier_half[2] + self.added_load_g * 1e-3
 
     def contact_spheres(self, model) -> list[int]:
         """Indices of the clump spheres that can touch a flat plate when the bean lies flat."""
@@ -176,7 +185,9 @@ class SlideRig(Rig):
             slider, slider_mass = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(),
                                                       tilt)
             world.register_steel(plate, coeffs)
-            world.register_bean(slider, model, coeffs, mass_kg=slider_mass)
+            # A per-bean force (cohesion) scales with the glued beans' weight, not the carrier's or the load's.
+            beans_mass = slider_mass if self.slider == "block" else self.n_beans * float(model.mass_kg)
+            world.register_bean(slider, model, coeffs, mass_kg=slider_mass, beans_mass_kg=beans_mass)
             motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
 
             def relative_along_slope():
@@ -281,7 +292,7 @@ class BedSlideRig(SlideRig):
             i, j = divmod(k, cols)
             offsets.append([(i - (rows - 1) / 2) * (width + 0.003), (j - (cols - 1) / 2) * (length + 0.003), -lowest])
         carrier_half = [rows * (width + 0.003) / 2, cols * (length + 0.003) / 2, 0.001]
-        carrier_mass = 2700.0 * 8 * carrier_half[0] * carrier_half[1] * carrier_half[2]
+        carrier_mass = self._carrier_mass_kg(carrier_half)
         shape = self._bean_shape(c, model)
         body = c.createMultiBody(
             baseMass=carrier_mass, baseCollisionShapeIndex=-1, basePosition=position, baseOrientation=orientation,

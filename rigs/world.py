@@ -113,6 +113,8 @@ class BeanHandle:
     equivalent_radius_m: float  # radius of the equal-volume sphere (drag area)
     restitution: float          # the body's base coefficients, which effects may modulate
     friction: float
+    beans_mass_kg: float        # the beans' own mass (a slider's glued beans without carrier and load): what
+    #                             per-bean forces (cohesion) scale with
 
 
 class World:
@@ -137,11 +139,16 @@ class World:
     def gravity_m_s2(self) -> float:
         return self.settings.gravity_m_s2
 
-    def register_bean(self, body: int, model, coefficients, *, mass_kg: float | None = None) -> BeanHandle:
-        handle = BeanHandle(body=body, mass_kg=float(mass_kg if mass_kg is not None else model.mass_kg),
+    def register_bean(self, body: int, model, coefficients, *, mass_kg: float | None = None,
+                      beans_mass_kg: float | None = None) -> BeanHandle:
+        """Make a body one of the world's beans (effects act on these). mass_kg: the body's mass (a slider's
+        beans, carrier and load); beans_mass_kg: the beans' own (default: the body's)."""
+        mass = float(mass_kg if mass_kg is not None else model.mass_kg)
+        handle = BeanHandle(body=body, mass_kg=mass,
                             radius_m=float(model.rolling_radius_m),
                             equivalent_radius_m=float(model.spec.dimensions.equivalent_diameter_mm * 5e-4),
-                            restitution=coefficients.bean_restitution, friction=coefficients.bean_friction)
+                            restitution=coefficients.bean_restitution, friction=coefficients.bean_friction,
+                            beans_mass_kg=float(beans_mass_kg if beans_mass_kg is not None else mass))
         self.beans.append(handle)
         return handle
 

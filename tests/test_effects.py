@@ -38,6 +38,46 @@ def test_effects_change_what_their_signature_says():
     assert slide.run(sticky, seed=0).values["slide_angle_deg"] > slide.run(BASE, seed=0).values["slide_angle_deg"] + 2
 
 
+def test_a_weight_on_the_slide_carrier_moves_the_angle_as_each_law_says():
+    """The slide rig's added_load_g (a weight laid on the carrier, the bench's way to vary the load per bean),
+    six glued 12-sphere beans, mu 0.452, from 5 deg at 2 deg/s. Coulomb: the angle does not move with the load
+    (within 0.1 deg: measured 0.002). Cohesion s (a multiple of the glued beans' weight m_b g, pulling the beans
+    to the plate): the normal load is M g cos(a) + s m_b g, so tan(a) = mu (1 + s m_b / (M cos a)), M the slider
+    with its load; within 0.3 deg (measured 0.05; before the attraction was shared over the contact points, one
+    point load pivoted the slider 3 deg early). Load-dependent friction mu0 (N / N_ref)^-n: between two loads
+    tan(a1) / tan(a0) = (M1 cos a1 / (M0 cos a0))^-n, whatever the number of contacts that carry the load;
+    within 2 % (measured 0.5-0.9 %)."""
+    import math
+    from scipy.optimize import brentq
+    from beans import build_bean_model
+    steel = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.445, 0.452, 0.0))
+    rigs = {load: SlideRig(start_angle_deg=5.0, tilt_rate_deg_s=2.0, added_load_g=load) for load in (0.0, 20.0, 100.0)}
+    rig0 = rigs[0.0]
+    model = build_bean_model(rig0.bean)
+    m_b = rig0.n_beans * model.mass_kg
+    cols = math.ceil(math.sqrt(rig0.n_beans))
+    rows = math.ceil(rig0.n_beans / cols)
+    half = [rows * (model.spec.width_mm * 1e-3 + 0.003) / 2, cols * (model.spec.length_mm * 1e-3 + 0.003) / 2, 0.001]
+    mass = {load: m_b + rig._carrier_mass_kg(half) for load, rig in rigs.items()}
+
+    def angle(load, p):
+        obs = rigs[load].run(p, seed=0)
+        assert obs.ok, obs.reason
+        return math.radians(obs.values["slide_angle_deg"])
+    coulomb = [angle(load, steel) for load in rigs]
+    assert max(coulomb) - min(coulomb) < math.radians(0.1)
+    sticky = steel.with_values({"effects.cohesion.strength": 1.0})
+    for load in (0.0, 20.0):
+        predicted = brentq(lambda a: math.tan(a) - 0.452 * (1 + m_b / (mass[load] * math.cos(a))), 0.01, 1.5)
+        assert math.degrees(angle(load, sticky)) == pytest.approx(math.degrees(predicted), abs=0.3)
+    n = 0.2
+    ldf = steel.with_values({"effects.load_dependent_friction.n": n})
+    a = {load: angle(load, ldf) for load in rigs}
+    for load in (20.0, 100.0):
+        expected = (mass[load] * math.cos(a[load]) / (mass[0.0] * math.cos(a[0.0]))) ** -n
+        assert math.tan(a[load]) / math.tan(a[0.0]) == pytest.approx(expected, rel=0.02)
+
+
 def test_bounds_and_names_are_checked():
     with pytest.raises(ValueError, match=r"effects.air_drag.cd = 9.0: must lie in \[0.0, 1.2\]"):
         BASE.with_values({"effects.air_drag.cd": 9.0})
