@@ -7,7 +7,9 @@ design and seeds), so after the first trial a trial costs its lab runs and the f
 
 Cases: vdr (velocity-dependent restitution k 0.25, drops 120-700 mm), none (drops), air_drag (cd 0.47, its
 physical size, drops), offset (outside the catalogue: every measured rebound +8 mm, a reading offset), vrr
-(viscous rolling resistance beta 1 /s, rolls at releases 25-100 mm and inclines 15-45 deg).
+(viscous rolling resistance beta 1 /s, rolls at releases 25-100 mm and inclines 15-45 deg), ldf (load-dependent
+friction n 0.1, slides with 0-300 g laid on the carrier), cohesion (strength 0.5 bean weights, those slides and
+drops at 50, 120, 360 mm).
 
 Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N];
 one JSON line a trial on stdout,
@@ -26,6 +28,10 @@ BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
 DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
 ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s))))
          for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]
+# Slides with weights laid on the carrier (0-300 g on a 5 g slider: load per contact x60), from 5 deg at 2 deg/s.
+SLIDES = [Condition("slide", (("added_load_g", float(g)), ("start_angle_deg", 5.0), ("tilt_rate_deg_s", 2.0)))
+          for g in (0, 10, 30, 100, 300)]
+LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 120, 360)]
 CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effect that should be named
     "vdr": (BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25}), DROPS, 0.0,
             "velocity_dependent_restitution"),
@@ -34,6 +40,8 @@ CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effe
     "offset": (BASE, DROPS, 8.0, None),
     "vrr": (BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0}), ROLLS, 0.0,
             "viscous_rolling_resistance"),
+    "ldf": (BASE.with_values({"effects.load_dependent_friction.n": 0.1}), SLIDES, 0.0, "load_dependent_friction"),
+    "cohesion": (BASE.with_values({"effects.cohesion.strength": 0.5}), SLIDES + LOW_DROPS, 0.0, "cohesion"),
 }
 
 
