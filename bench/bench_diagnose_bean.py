@@ -80,18 +80,20 @@ def earlier_rule(report) -> str | None:
 
 
 def summary(case: str, rows: list[dict]) -> dict:
-    expected = CASES[case][3]
+    """Verdict shares over a case's trials. Naming the measurement-model candidate on the offset case is right (it
+    is what was hidden), so a confident wrong effect is verdict `effect` with any other name."""
+    expected = CASES[case][3] or ("rebound_reading_offset" if case == "offset" else None)
     n = len(rows)
+    right = [r for r in rows if r["verdict"] == "effect" and r["best"] == expected]
+    out = {"case": case, "trials": n,
+           **{v: sum(r["verdict"] == v for r in rows) / n for v in ("none", "ambiguous", "unexplained")},
+           "confident_wrong_effect": sum(r["verdict"] == "effect" and r["best"] != expected for r in rows) / n,
+           "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
     if expected:
-        right = [r for r in rows if r["verdict"] == "effect" and r["best"] == expected]
-        return {"case": case, "trials": n, "named_with_verdict_effect": len(right) / n,
-                "named_by_earlier_rule": sum(r["earlier_rule"] == expected for r in rows) / n,
-                "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None,
-                "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
-    return {"case": case, "trials": n, "none": sum(r["verdict"] == "none" for r in rows) / n,
-            "confident_wrong_effect": sum(r["verdict"] == "effect" for r in rows) / n,
-            "earlier_rule_named_an_effect": sum(r["earlier_rule"] is not None for r in rows) / n,
-            "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
+        out.update({"named_with_verdict_effect": len(right) / n,
+                    "named_by_earlier_rule": sum(r["earlier_rule"] == expected for r in rows) / n,
+                    "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None})
+    return out
 
 
 if __name__ == "__main__":
