@@ -52,6 +52,7 @@ FREE_SHARE = 0.8  # a parameter whose plausible range spans this much of its box
 # ~60 % from one run to the next (where on a bed bean the impact falls), a bed slide (~5 s at 10 deg/s) by
 # ~10 deg: several runs a point make their emulators' means as sure as the heap's at little cost.
 RUNS_PER_POINT = {"repose": 1, "bed_drop": 8, "bed_slide": 4}
+ISOTROPIC_SPREAD_RATIO = 0.8  # narrowest / widest spread of the set above which no combination is pinned
 MAX_RUNS_PER_POINT = 10    # seeds 100 apart per replicate (module docstring)
 MAX_POINTS_PER_WAVE = 100
 # Heights and distances are emulated on the log scale (their scatter grows with their size).
@@ -176,14 +177,20 @@ def identifiability_text(axes: list[dict], ranges: dict, bounds: np.ndarray,
     """(sentences, free parameters): the pinned combination in natural units, and what the measurements leave
     free (with a test that would pin it, unless its rig is among ``used``)."""
     sentences, free = [], []
-    if axes:
+    what = "the angle" if len(used) <= 1 else "the measurements"
+    if axes and axes[0]["spread"] >= ISOTROPIC_SPREAD_RATIO * axes[-1]["spread"]:
+        # As wide across its narrowest axis as along its widest (a box-filling set is 0.29 every way): the
+        # narrowest axis is then noise in the sample's principal axes, not a combination that was pinned.
+        sentences.append(f"{what} pins no combination of the parameters: the set is about as wide every way "
+                         f"({axes[0]['spread']:.2f} of the box across its narrowest axis, {axes[-1]['spread']:.2f} "
+                         "along its widest; sd of the plausible points)")
+    elif axes:
         narrow = axes[0]
         # Box-scaled weights to natural units: sum v_i (x_i - lo_i) / w_i.
         coef = {k: v / (bounds[i, 1] - bounds[i, 0]) for i, (k, v) in enumerate(narrow["direction"].items())}
         lead = max(coef, key=lambda k: abs(coef[k]))
         terms = [f"{coef[k] / coef[lead]:+.2f} x {SHORT[k]}" for k in coef if k != lead]
-        what = "the angle pins" if len(used) <= 1 else "the measurements pin"
-        sentences.append(f"{what} roughly {SHORT[lead]} {' '.join(terms)} (the set is {narrow['spread']:.2f} "
+        sentences.append(f"{what} {'pins' if len(used) <= 1 else 'pin'} roughly {SHORT[lead]} {' '.join(terms)} (the set is {narrow['spread']:.2f} "
                          f"of the box wide across that direction, against {axes[-1]['spread']:.2f} along its widest)")
     for i, (k, (lo, hi)) in enumerate(ranges.items()):
         share = (hi - lo) / (bounds[i, 1] - bounds[i, 0])

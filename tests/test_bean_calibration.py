@@ -324,3 +324,20 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
                      str(tmp_path / "B"), "--runs-per-point", flag, "--cache", str(tmp_path / "cache"),
                      "--no-progress"]) == 2
         assert words in capsys.readouterr().err, flag
+
+
+def test_a_set_as_wide_every_way_pins_no_combination():
+    """The full-scale waves run over the paper's ascent box left the whole box (spreads 0.288, 0.289, 0.289:
+    the sd of a uniform box, 0.289): its 'narrowest axis' is sampling noise and must not be reported as what the
+    angle pins. A set three times narrower across one axis is."""
+    from calibration.waves import identifiability_text
+    bounds = np.array([[0.34, 0.52], [0.3, 0.6], [0.065, 0.125]])
+    keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+    ranges = {k: list(b) for k, b in zip(keys, bounds)}
+    axes = [{"direction": dict(zip(keys, d)), "spread": s} for d, s in
+            (((0.64, 0.52, 0.57), 0.288), ((-0.10, 0.79, -0.60), 0.289), ((0.76, -0.33, -0.56), 0.289))]
+    sentences, free = identifiability_text(axes, ranges, bounds, used={"repose"})
+    assert sentences[0].startswith("the angle pins no combination") and free == list(keys)
+    axes[0]["spread"] = 0.1
+    sentences, _ = identifiability_text(axes, ranges, bounds, used={"repose"})
+    assert sentences[0].startswith("the angle pins roughly rolling friction +0.37 x restitution")
