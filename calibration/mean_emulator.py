@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 
 TINY = 1e-9          # floor on a mean before its log (mm), and relative floor on a known noise variance
+EXACT_REPLICATES = 1e-6  # replicate scatter below this share of the design means' spread: deterministic runs
 
 
 def mean_and_se(values, log: bool) -> tuple[float, float]:
@@ -88,6 +89,13 @@ class ConditionEmulator:
         d = X.shape[1]
         mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
         sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
+        if sd is not None and dof > 0 and sd <= EXACT_REPLICATES * self.scale_:
+            # Replicates that agree exactly (a glued slider, a one-sphere bean) say the runs are deterministic, not
+            # that the mean is known exactly between design points: a noise-free GP bends its length scales to
+            # interpolate the engine's 0.01-deg wiggles and is then unsure by degrees between the points (a fit
+            # that minimises chi2 with the emulator's variance in it goes there). The white-noise term takes the
+            # wiggles, as without replicates.
+            sd, dof = None, 0
         if sd is not None and sd_upper is not None:
             from scipy.stats import chi2
             sd *= math.sqrt(dof / chi2.ppf(1.0 - sd_upper, dof))

@@ -125,3 +125,26 @@ def test_the_run_scatter_can_be_taken_at_its_upper_confidence_bound():
     assert plain.run_sd_ == pytest.approx(s)
     assert upper.run_sd_ == pytest.approx(s * math.sqrt(3 / chi2.ppf(0.2, 3)))
     assert upper.run_sd_ / plain.run_sd_ == pytest.approx(1.73, abs=0.01)
+
+
+def test_exactly_agreeing_replicates_do_not_make_a_wiggly_emulator():
+    """A glued slider's runs are deterministic: two seeds give the same angle. These are the slide angles (deg)
+    of a 4 x 4 design over (steel friction 0.27-0.72, viscous rolling resistance 0-10 /s, which does nothing
+    to a slide but 0.01-0.1 deg wiggles), 300 g on the carrier, 2 seeds each. Taken as a scatter of exactly zero,
+    the GP bent its length scales to interpolate the wiggles and was unsure by up to 2.9 deg between the points,
+    predicting 16.3 deg at (0.316, 1.2) where the slide reads ~17.6 (atan): a diagnose fit that minimises chi2
+    with the emulator's variance went there and the do-nothing effect "explained" load-dependent friction data
+    (chi2 17.6 against the base model's 679). The white-noise term now takes the wiggles: sd <= 0.05 deg
+    everywhere (measured 0.006), and the prediction within 0.1 deg of 17.63 (measured 17.627)."""
+    mu = np.linspace(0.27, 0.72, 4)
+    beta = 10 * np.linspace(0, 1, 4) ** 2
+    design = np.array([[m, b] for m in mu for b in beta])
+    angles = [15.21, 15.21, 15.22, 15.23, 22.84, 22.84, 22.85, 22.88, 29.7, 29.7, 29.73, 29.77,
+              35.74, 35.74, 35.76, 35.87]
+    emulator = ConditionEmulator(["mu", "beta"], [(0.27, 0.72), (0.0, 10.0)], False, 0,
+                                 common_seeds=True).fit(design, [np.full(2, a) for a in angles])
+    grid = np.array([[m, b] for m in np.linspace(0.27, 0.72, 31) for b in np.linspace(0.0, 10.0, 31)])
+    _, var = emulator.predict_many(grid)
+    assert np.sqrt(var).max() <= 0.05
+    mean, _ = emulator.predict(np.array([0.316, 1.2]))
+    assert mean == pytest.approx(17.63, abs=0.1)
