@@ -89,7 +89,8 @@ class ConditionEmulator:
         d = X.shape[1]
         mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
         sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
-        if sd is not None and dof > 0 and sd <= EXACT_REPLICATES * self.scale_:
+        deterministic = sd is not None and dof > 0 and sd <= EXACT_REPLICATES * self.scale_
+        if deterministic:
             # Replicates that agree exactly (a glued slider, a one-sphere bean) say the runs are deterministic, not
             # that the mean is known exactly between design points: a noise-free GP bends its length scales to
             # interpolate the engine's 0.01-deg wiggles and is then unsure by degrees between the points (a fit
@@ -113,6 +114,9 @@ class ConditionEmulator:
             # Only a scatter measured from replicates is the seeds' error; without replicates the white-noise term
             # also holds the GP's misfit (a deterministic stand-in's whole "scatter"), which is no common error.
             self.common_var_ = float(sd) ** 2 / float(np.median(counts)) if self.common_seeds and dof > 0 else 0.0
+            # Deterministic runs: the white-noise level is what the smooth mean misses at its own design points,
+            # so no prediction is surer than that (the error of an emulator of exact runs is its misfit).
+            self.misfit_var_ = float(sd) ** 2 if deterministic else 0.0
             alpha = np.maximum((sd / self.scale_) ** 2 / counts, TINY)
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
@@ -123,12 +127,13 @@ class ConditionEmulator:
         """(mean, variance of the mean) on the emulator's scale at one parameter point; the variance at least
         that of the mean of the common seeds (module docstring)."""
         m, s = self.gp_.predict(self._unit(theta)[None, :], return_std=True)
-        return float(m[0]) * self.scale_ + self.mu_, max((float(s[0]) * self.scale_) ** 2, self.common_var_)
+        return (float(m[0]) * self.scale_ + self.mu_,
+                max((float(s[0]) * self.scale_) ** 2, self.common_var_, self.misfit_var_))
 
     def predict_many(self, thetas) -> tuple[np.ndarray, np.ndarray]:
         """(means, variances of the means) at many parameter points (P, d), as ``predict`` at each."""
         m, s = self.gp_.predict(self._unit(np.asarray(thetas, float)), return_std=True)
-        return m * self.scale_ + self.mu_, np.maximum((s * self.scale_) ** 2, self.common_var_)
+        return m * self.scale_ + self.mu_, np.maximum((s * self.scale_) ** 2, max(self.common_var_, self.misfit_var_))
 
     def natural(self, value: float) -> float:
         return math.exp(value) if self.log else value
