@@ -21,7 +21,7 @@ from scipy import optimize
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.mean_emulator import EXACT_REPLICATES, ConditionEmulator, mean_and_se, pooled_run_scatter
 from calibration.diagnosis.measurements import MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
@@ -172,6 +172,8 @@ class Diagnosis:
                 runs.update(self._batch(conds, params, range(repeats, target)))
                 repeats = target
                 target = min(self.max_repeats, max(target, self._repeats_needed(keys, design, runs, repeats)))
+            if model.effect is not None and self._deterministic(keys, design, runs):
+                design, runs = self._refined(bounds, names, fixed, conds, design, runs)
             for key in keys:
                 cond, obs = key
                 groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
@@ -225,6 +227,35 @@ class Diagnosis:
                  for seed in seeds]
         done = self.runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
         return {key: done.at(i) for i, key in enumerate(index)}
+
+    def _deterministic(self, keys, design, runs) -> bool:
+        """Whether the seeds agree exactly at every design point and condition (a glued slider, a one-sphere
+        bean): more seeds then teach nothing, more points do."""
+        for cond, obs in keys:
+            groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
+            if sum(len(g) for g in groups) <= len(groups):
+                return False
+            values = [v for g in groups for v in g]
+            sd, dof = pooled_run_scatter(groups, obs in POSITIVE)
+            spread = float(np.std([np.log(max(v, 1e-9)) if obs in POSITIVE else v for v in values])) or 1.0
+            if sd is None or dof == 0 or sd > EXACT_REPLICATES * spread:
+                return False
+        return True
+
+    def _refined(self, bounds, names, fixed, conds, design, runs):
+        """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
+        them and keep their seeds, which tell the emulator the runs are exact), one seed at each new point. On a
+        4 x 4 grid the strength axis has 4 levels, too few for a sharply curved effect (load-dependent friction
+        failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition."""
+        fine = _design(bounds, 2 * self.per_axis - 1, strength_axis=1)
+        params = [self.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in fine]
+        fresh = self._batch(conds, params, range(1))
+        merged = {}
+        for j, theta in enumerate(fine):
+            coarse = [i for i, c in enumerate(design) if np.allclose(c, theta, rtol=1e-9, atol=1e-12)]
+            for cond in conds:
+                merged[(j, cond)] = runs[(coarse[0], cond)] if coarse else fresh[(j, cond)]
+        return fine, merged
 
     def _repeats_needed(self, keys, design, runs, repeats) -> int:
         """Seeds a point needs so that run sd / sqrt(seeds) <= measured se / 3 at every condition (on the
