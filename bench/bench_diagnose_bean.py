@@ -64,6 +64,8 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
             "reduction": top["reduction"], "p_value": top["p_value"], "base_p": report.base["p_value"],
             "base_heldout": report.base["heldout_error"], "base_misfit": report.base["heldout_misfit"],
             "heldout_error_drop": 1 - top["heldout_error"] / report.base["heldout_error"],
+            "heldout_error_drop_by_rig": {rig: 1 - top["heldout_error_by_rig"][rig] / e
+                                          for rig, e in report.base["heldout_error_by_rig"].items()},
             "ranking": [{k: r[k] for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit", "reduction",
                                            "heldout_error")} for r in report.ranking],
             "earlier_rule": earlier_rule(report),
@@ -92,7 +94,13 @@ def summary(case: str, rows: list[dict]) -> dict:
     if expected:
         out.update({"named_with_verdict_effect": len(right) / n,
                     "named_by_earlier_rule": sum(r["earlier_rule"] == expected for r in rows) / n,
-                    "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None})
+                    "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None,
+                    "median_heldout_error_drop_when_named": (float(np.median([r["heldout_error_drop"] for r in right]))
+                                                             if right else None)})
+        by_rig = [r["heldout_error_drop_by_rig"] for r in right if "heldout_error_drop_by_rig" in r]
+        if by_rig:
+            out["median_heldout_error_drop_by_rig_when_named"] = {
+                rig: float(np.median([d[rig] for d in by_rig])) for rig in by_rig[0]}
     return out
 
 

@@ -11,30 +11,23 @@ Usage: python bench/bench_trend_test.py [DRAWS]   (one JSON line a setting)
 """
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from calibration.diagnosis.residuals import _trend
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_compare import trend_records, unpaired  # noqa: E402  (the suite's generator: one definition)
+
+from calibration.diagnosis.residuals import _trend  # noqa: E402
 
 HEIGHTS = {5: (120.0, 250.0, 400.0, 550.0, 700.0), 7: (120.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0)}
 
 
-def records(rng, fall, heights, seed_sd, own_sd, meas_sd, runs=10, reps=10):
-    luck = rng.normal(0, seed_sd, runs)
-    out = []
-    for h in heights:
-        ratio = 1 + fall / 2 - fall * (h - heights[0]) / (heights[-1] - heights[0])
-        sim = 0.2 * h * np.exp(luck + rng.normal(0, own_sd, runs))
-        meas = 0.2 * h * ratio * np.exp(rng.normal(0, meas_sd, reps))
-        out.append({"condition": {"drop_height_mm": h}, "measured_mean": meas.mean(),
-                    "measured_se": meas.std(ddof=1) / np.sqrt(reps), "simulated_mean": sim.mean(),
-                    "simulated_se": sim.std(ddof=1) / np.sqrt(runs),
-                    "simulated_runs": [[s, float(v)] for s, v in enumerate(sim)]})
-    return out
-
-
-def unpaired(recs):
-    return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]} for i, r in enumerate(recs)]
+def records(rng, fall, heights, seed_sd, own_sd, meas_sd):
+    """Records whose measured/model ratio falls linearly by ``fall`` over the heights, centred on 1."""
+    def ratio(h):
+        return 1 + fall / 2 - fall * (h - heights[0]) / (heights[-1] - heights[0])
+    return trend_records(rng, ratio, seed_sd, own_sd, meas_sd, heights=heights)
 
 
 if __name__ == "__main__":

@@ -54,6 +54,18 @@ def pooled_run_scatter(groups: list[np.ndarray], log: bool) -> tuple[float | Non
     return (math.sqrt(ss / dof), dof) if dof else (None, 0)
 
 
+def replicates_agree_exactly(groups: list, log: bool) -> bool:
+    """Whether the replicates at every design point agree exactly (a glued slider, a one-sphere bean): their
+    pooled scatter is below ``EXACT_REPLICATES`` of the spread of the points' means, on the emulator's scale.
+    Such runs are deterministic: more seeds teach nothing, and the replicates' zero scatter is not the
+    uncertainty of the mean between design points. False when no point has two runs."""
+    sd, dof = pooled_run_scatter(groups, log)
+    if sd is None or dof == 0:
+        return False
+    means = [mean_and_se(g, log)[0] for g in groups if len(g)]
+    return sd <= EXACT_REPLICATES * (float(np.std(means)) or 1.0)
+
+
 class ConditionEmulator:
     """GP emulator of one condition's mean observable over the model's parameters for that rig (unit-cube inputs).
 
@@ -89,7 +101,7 @@ class ConditionEmulator:
         d = X.shape[1]
         mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
         sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
-        deterministic = sd is not None and dof > 0 and sd <= EXACT_REPLICATES * self.scale_
+        deterministic = replicates_agree_exactly([groups[i] for i in keep], self.log)
         if deterministic:
             # Replicates that agree exactly (a glued slider, a one-sphere bean) say the runs are deterministic, not
             # that the mean is known exactly between design points: a noise-free GP bends its length scales to

@@ -300,6 +300,10 @@ def diagnose_text(result: dict) -> str:
         lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
             f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
                   f"  {cls.explanation}", f"  reference: {cls.reference}"]
+        if len(b.get("heldout_error_by_rig", {})) > 1:
+            after = top["heldout_error_by_rig"]
+            lines += ["  held-out error by rig, base model -> with it: " + ", ".join(
+                f"{rig} {100 * e:.1f} % -> {100 * after[rig]:.1f} %" for rig, e in b["heldout_error_by_rig"].items())]
         if cls.look_alikes:
             lines += [f"  rule out first: {cls.look_alikes}"]
     if result.get("power"):

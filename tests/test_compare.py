@@ -180,11 +180,12 @@ def test_scatter_is_evidence_too(runner):
     assert "the model's bean varies more from run to run than yours do" in text
 
 
-def _trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, reps=10,
+def trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, reps=10,
                    heights=(120.0, 250.0, 400.0, 550.0, 700.0)):
     """Records as compare makes them, drawn from a model whose runs share each seed's luck at every height (a
     log-normal factor of sd ``seed_sd``, plus ``own_sd`` of their own) and a bench whose mean at height h is
-    ``ratio(h)`` x the model's, with independent replicates of sd ``meas_sd``."""
+    ``ratio(h)`` x the model's, with independent replicates of sd ``meas_sd``. bench/bench_trend_test.py draws
+    its records here too."""
     luck = rng.normal(0, seed_sd, runs)
     recs = []
     for h in heights:
@@ -195,6 +196,11 @@ def _trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, 
                      "simulated_mean": sim.mean(), "simulated_se": sim.std(ddof=1) / np.sqrt(runs),
                      "simulated_runs": [[seed, float(v)] for seed, v in enumerate(sim)]})
     return recs
+
+
+def unpaired(recs):
+    """The same records with every condition's runs under seeds of their own: the runs taken as independent."""
+    return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]} for i, r in enumerate(recs)]
 
 
 def test_the_trend_test_pairs_the_models_common_seeds():
@@ -208,15 +214,11 @@ def test_the_trend_test_pairs_the_models_common_seeds():
     from calibration.diagnosis.residuals import _trend
     rng = np.random.default_rng(0)
     falling = lambda h: 1.06 - 0.12 * (h - 120) / 580            # noqa: E731
-
-    def unpaired(recs):
-        return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]}
-                for i, r in enumerate(recs)]
-    draws = [_trend_records(rng, falling) for _ in range(100)]
+    draws = [trend_records(rng, falling) for _ in range(100)]
     found = np.mean([_trend(recs, "drop_height_mm")["p_value"] < 0.05 for recs in draws])
     found_unpaired = np.mean([_trend(unpaired(recs), "drop_height_mm")["p_value"] < 0.05 for recs in draws])
     assert found >= 0.7 and found_unpaired <= 0.1, (found, found_unpaired)
     for heights in ((120.0, 250.0, 400.0, 550.0, 700.0), (120.0, 200.0, 300.0, 400.0, 500.0, 600.0, 700.0)):
-        null = np.mean([_trend(_trend_records(rng, lambda h: 1.0, heights=heights), "drop_height_mm")["p_value"]
+        null = np.mean([_trend(trend_records(rng, lambda h: 1.0, heights=heights), "drop_height_mm")["p_value"]
                         < 0.05 for _ in range(400)])
         assert null <= 0.1, (len(heights), null)

@@ -5,6 +5,8 @@ base model's parameters. A one-sphere bean keeps the worlds small (the lab's sca
 model alone: log-normal 10 % for rebounds, 5 % for roll distances, 10 and 5 replicates). The statistical
 version over many trials is bench/bench_diagnose.py.
 """
+import math
+
 import pytest
 
 from beans import ContactPair, ContactParams
@@ -156,6 +158,28 @@ def test_a_named_effect_comes_with_what_looks_like_it():
               "ranking": [row], "settings": {"calibrated": ["bean_steel.restitution"]}}
     text = diagnose_text(result)
     assert "rule out first: a constant offset in reading the rebound height" in text
+
+
+def test_the_heldout_error_is_also_given_rig_by_rig():
+    """Cohesion shows on slides (measured means ~1 % uncertain) and hardly on drops (~10 %): pooled, the drops'
+    noise hides the slides' fall (BENCHMARKS.md: -5..53 %, median 24 %), so a named effect's report gives each
+    rig's RMS held-out error before and after."""
+    from calibration.diagnosis.emulate import heldout_error_by_rig
+    from calibration.report import diagnose_text
+    before = [{"rig": "slide", "relative_error": e} for e in (0.06, -0.08)] + [
+        {"rig": "drop", "relative_error": e} for e in (0.1, -0.1, 0.1)]
+    after = [{"rig": "slide", "relative_error": e} for e in (0.006, -0.008)] + [
+        {"rig": "drop", "relative_error": e} for e in (0.1, -0.11, 0.1)]
+    by_rig = heldout_error_by_rig(before)
+    assert by_rig == pytest.approx({"slide": math.sqrt((0.06 ** 2 + 0.08 ** 2) / 2), "drop": 0.1})
+    row = {"effect": "cohesion", "params": {"effects.cohesion.strength": 0.5}, "heldout_error": 0.082,
+           "heldout_error_by_rig": heldout_error_by_rig(after), "heldout_misfit": 0.0, "reduction": 1.0,
+           "delta_bic": -40.0, "p_value": 1e-14}
+    result = {"verdict": "effect", "best": "cohesion", "where_it_fails": [], "ranking": [row],
+              "base": {"chi2": 59.9, "dof": 6, "p_value": 1e-10, "heldout_error": 0.09, "heldout_misfit": 0.0,
+                       "heldout_error_by_rig": by_rig}, "settings": {"calibrated": []}}
+    assert "held-out error by rig, base model -> with it: slide 7.1 % -> 0.7 %, drop 10.0 % -> 10.3 %" \
+        in diagnose_text(result)
 
 
 LOOK_ALIKES = ["velocity_dependent_restitution", "rebound_reading_offset"]

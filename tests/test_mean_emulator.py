@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter, replicates_agree_exactly
 
 THETA = np.linspace(0.3, 0.6, 7)[:, None]
 
@@ -148,3 +148,40 @@ def test_exactly_agreeing_replicates_do_not_make_a_wiggly_emulator():
     assert np.sqrt(var).max() <= 0.05
     mean, _ = emulator.predict(np.array([0.316, 1.2]))
     assert mean == pytest.approx(17.63, abs=0.1)
+
+
+def test_which_replicates_count_as_exact():
+    """A glued slider's two seeds agree to the last digit; a 12-sphere drop's scatter 30 %; one run a point says
+    nothing either way. Both the emulator and diagnose's grid refinement take this one rule."""
+    assert replicates_agree_exactly([np.full(2, a) for a in (15.21, 22.84, 29.7)], log=False)
+    assert not replicates_agree_exactly(_runs(2, 0.3, 0), log=True)
+    assert not replicates_agree_exactly([np.array([a]) for a in (15.21, 22.84, 29.7)], log=False)
+    # a scatter of 1 % of the means' spread is small but real: not deterministic
+    assert not replicates_agree_exactly([np.array([a, a + 0.07]) for a in (15.21, 22.84, 29.7)], log=False)
+
+
+def test_deterministic_runs_are_never_predicted_surer_than_the_emulator_misses_its_own_points():
+    """Exact runs of a smooth response plus the engine's small jitter (a deterministic function of the
+    parameters, but no smooth one at a 4 x 4 design's resolution; sd 0.05 here). The white-noise level the GP
+    fits is what it misses at its design points, and it floors every prediction's variance: without that floor
+    the GP's own variance near its exact points covers the truth within 2 sd at only 23-70 % of off-design
+    points (median 0.40 over seeds 0-5), with it 49-100 % (median 0.79). Asserted: the median over the six
+    seeds >= 0.6, between the two; every sd at least the floor, and the floor within a factor 2.5 of the jitter
+    (measured 0.021-0.079 for 0.05: 16 points estimate it roughly)."""
+    coverage = []
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        design = np.array([[a, b] for a in np.linspace(0, 1, 4) for b in np.linspace(0, 1, 4)])
+
+        def smooth(x):
+            return 10 * x[:, 0] + 3 * x[:, 1] ** 2
+        values = smooth(design) + 0.05 * rng.standard_normal(len(design))
+        emulator = ConditionEmulator(["a", "b"], [(0, 1), (0, 1)], False, 0,
+                                     common_seeds=True).fit(design, [np.full(2, v) for v in values])
+        assert 0.05 / 2.5 <= math.sqrt(emulator.misfit_var_) <= 0.05 * 2.5
+        points = rng.uniform(size=(400, 2))
+        truth = smooth(points) + 0.05 * rng.standard_normal(len(points))
+        mean, var = emulator.predict_many(points)
+        assert var.min() >= emulator.misfit_var_
+        coverage.append(float(np.mean(np.abs(truth - mean) <= 2 * np.sqrt(var))))
+    assert np.median(coverage) >= 0.6

@@ -76,7 +76,8 @@ class DiagnosisReport:
         out = {"verdict": self.verdict, "best": self.best, "where_it_fails": self.where_it_fails,
                "version": self.version, "measurements": self.measurements,
                "ranking": [{k: r[k] for k in ("effect", "params", "heldout_error_base", "heldout_error",
-                                              "heldout_misfit", "reduction", "delta_bic", "p_value")}
+                                              "heldout_error_by_rig", "heldout_misfit", "reduction", "delta_bic",
+                                              "p_value")}
                            for r in self.ranking]}
         full = self.to_dict()
         out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "power", "base", "settings")
@@ -186,6 +187,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
             # and the extra parameter costs ln n in BIC. No emulator is needed.
             ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
                             "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
+                            "heldout_error_by_rig": base_score["heldout_error_by_rig"],
                             "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
                             "delta_bic": math.log(base_score["n"]),
                             "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
@@ -197,7 +199,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
         misfit = base_score["heldout_misfit"]
         ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
                         "heldout_error": s["heldout_error"], "heldout_misfit": s["heldout_misfit"],
-                        "heldout_misfit_base": misfit,
+                        "heldout_error_by_rig": s["heldout_error_by_rig"], "heldout_misfit_base": misfit,
                         "fit_p_value": float(stats.chi2.sf(s["chi2"], max(s["n"] - s["k"], 1))),
                         "delta_bic": s["bic"] - base_score["bic"], "p_value": p_value, "chi2": s["chi2"],
                         "heldout": s["heldout"],
@@ -214,7 +216,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
     return {"verdict": verdict, "best": best, "ranking": ranking,
             "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
                      "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
-                     "heldout": base_score["heldout"]},
+                     "heldout_error_by_rig": base_score["heldout_error_by_rig"], "heldout": base_score["heldout"]},
             "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
             "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},

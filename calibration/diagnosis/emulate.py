@@ -21,7 +21,7 @@ from scipy import optimize
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.mean_emulator import EXACT_REPLICATES, ConditionEmulator, mean_and_se, pooled_run_scatter
+from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter, replicates_agree_exactly
 from calibration.diagnosis.measurements import MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
@@ -84,6 +84,16 @@ def heldout_misfit(errors, noise_variances) -> float:
     a model is answerable for (an unbiased estimate of its mean squared discrepancy, clipped at 0)."""
     excess = float(np.mean(np.square(errors) - np.asarray(noise_variances)))
     return math.sqrt(max(excess, 0.0))
+
+
+def heldout_error_by_rig(per_condition: list[dict]) -> dict:
+    """{rig: RMS relative held-out error over its conditions}. The overall figure pools rigs whose noise differs
+    several-fold: a 12-sphere drop's measured mean is ~10 % uncertain, a slide's ~1 %, so an effect that shows on
+    the slides alone (cohesion) can cut their error by most of it and the overall error hardly at all."""
+    by_rig: dict = {}
+    for entry in per_condition:
+        by_rig.setdefault(entry["rig"], []).append(entry["relative_error"])
+    return {rig: float(np.sqrt(np.mean(np.square(e)))) for rig, e in by_rig.items()}
 
 
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
@@ -231,16 +241,9 @@ class Diagnosis:
     def _deterministic(self, keys, design, runs) -> bool:
         """Whether the seeds agree exactly at every design point and condition (a glued slider, a one-sphere
         bean): more seeds then teach nothing, more points do."""
-        for cond, obs in keys:
-            groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
-            if sum(len(g) for g in groups) <= len(groups):
-                return False
-            values = [v for g in groups for v in g]
-            sd, dof = pooled_run_scatter(groups, obs in POSITIVE)
-            spread = float(np.std([np.log(max(v, 1e-9)) if obs in POSITIVE else v for v in values])) or 1.0
-            if sd is None or dof == 0 or sd > EXACT_REPLICATES * spread:
-                return False
-        return True
+        return all(replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
+                                             for j in range(len(design))], obs in POSITIVE)
+                   for cond, obs in keys)
 
     def _refined(self, bounds, names, fixed, conds, design, runs):
         """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
@@ -395,7 +398,7 @@ class Diagnosis:
             _, se = self._measured[key]
             scale = 1.0 if emu.log else max(abs(mean), 1e-12)
             noise.append((se ** 2 + var) / scale ** 2)
-            per_condition.append({"condition": key[0].label(), "observable": key[1], "measured": mean,
+            per_condition.append({"rig": key[0].rig, "condition": key[0].label(), "observable": key[1], "measured": mean,
                                   "predicted_heldout": pred, "relative_error": (pred - mean) / mean,
                                   "noise_relative_sd": math.sqrt(noise[-1])})
         n, k = len(keys), len(theta)
@@ -404,4 +407,5 @@ class Diagnosis:
             params = params.with_values({f"effects.{model.effect}.{kk}": v for kk, v in model.effect_values.items()})
         return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2, "n": n, "k": k,
                 "bic": chi2 + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
-                "heldout_misfit": heldout_misfit(errors, noise), "heldout": per_condition}
+                "heldout_misfit": heldout_misfit(errors, noise), "heldout": per_condition,
+                "heldout_error_by_rig": heldout_error_by_rig(per_condition)}
