@@ -115,8 +115,8 @@ class VelocityDependentRestitution(Effect):
         "a constant offset in reading the rebound height (from the bean's top instead of its bottom adds about one "
         "bean thickness) also makes the rebound ratio fall with height relative to the model, and diagnose takes "
         "one for the other (BENCHMARKS.md: +8 mm named this effect in 2 of 10 labs at 5 heights x 10 replicates, "
-        "in most at 7 x 15); check how the rebound is read, or drop from below 100 mm as well, where an offset "
-        "changes the ratio most")
+        "in most at 7 x 15); check how the rebound is read, or drop from 20 mm as well and add the candidate "
+        "rebound_reading_offset: with a 20 mm drop diagnose told the two apart in 8 and 10 of 10 labs")
     parameters = {
         "k": EffectParameter("dimensionless", 0.0, 0.6, 0.25, "exponent of the speed law (0: off; 1/4 elastic-plastic)"),
         "v_ref_m_s": EffectParameter("m/s", 0.1, 10.0, 1.0, "speed at which e equals the base restitution"),
@@ -264,7 +264,8 @@ class ReboundReadingOffset(Effect):
         "the two cannot be told apart. Signature: a constant excess in mm at every height (largest relative to "
         "low drops); slide, roll and heap tests unchanged.")
     reference = "A measurement model, not a publication: check how the bench's rebound is read."
-    look_alikes = "velocity_dependent_restitution (a falling rebound ratio with height); drops below 100 mm separate them"
+    look_alikes = ("velocity_dependent_restitution (a falling rebound ratio with height); a 20 mm drop separates them "
+                   "(50 mm did not, BENCHMARKS.md)")
     parameters = {
         "offset_mm": EffectParameter("mm", 0.0, 30.0, 5.4, "added to every rebound read (0: off; one thickness 5.4)"),
     }

@@ -59,7 +59,8 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
         groups.setdefault((cond, r["observable"]), []).append(value)
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
     report = diagnose(meas, BASE, runner, repeats=2, per_axis=4, candidates=candidates)
-    top = report.ranking[0]
+    # The named effect's row (it may rank below a candidate that failed the held-out guard), else the top row.
+    top = next((r for r in report.ranking if r["effect"] == report.best), report.ranking[0])
     return {"case": case, "seed": seed, "verdict": report.verdict, "best": report.best, "top": top["effect"],
             "reduction": top["reduction"], "p_value": top["p_value"], "base_p": report.base["p_value"],
             "base_heldout": report.base["heldout_error"], "base_misfit": report.base["heldout_misfit"],

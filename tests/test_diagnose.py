@@ -7,6 +7,7 @@ version over many trials is bench/bench_diagnose.py.
 """
 import math
 
+import numpy as np
 import pytest
 
 from beans import ContactPair, ContactParams
@@ -25,7 +26,6 @@ ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s)))
 
 def _measurements(rows, source):
     """The virtual lab's tidy rows as a MeasurementSet, grouped by condition and observable."""
-    import numpy as np
     groups = {}
     for r in rows:
         cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
@@ -134,9 +134,9 @@ def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_pat
 def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(tmp_path):
     """The roll set with the 12-sphere bean: three roll conditions (releases 25 and 100 mm at 30 deg, 50 mm at
     45 deg), ten lab replicates, hidden viscous rolling resistance beta = 1 /s (the distance rolled grows less
-    than in proportion to the release). Its roll distances scatter ~6 % a run, so the scatter asks for few seeds;
-    a grid of 3 points per axis keeps this test at ~2 minutes. Lab seed 1; bench/bench_diagnose_bean.py case
-    vrr has the rate."""
+    than in proportion to the release). A roll is deterministic at most conditions (two seeds agree exactly), so
+    the scatter asks for no more seeds and the candidate's 3 x 3 grid is refined to 5 x 5 where its emulators miss
+    their own points. Lab seed 1; bench/bench_diagnose_bean.py case vrr has the rate (8/10 on six conditions)."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = TWELVE_BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
     conditions = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(r))))
@@ -144,6 +144,7 @@ def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(
     meas = _twelve_sphere_lab(truth, conditions, 10, 1, runner)
     result = diagnose(meas, TWELVE_BASE, runner, candidates=["viscous_rolling_resistance"], repeats=2, per_axis=3)
     _assert_named_beyond_noise(result, "viscous_rolling_resistance")
+    assert result.settings["design_points"]["viscous_rolling_resistance / roll"] == 25
 
 
 def test_a_named_effect_comes_with_what_looks_like_it():
@@ -217,3 +218,35 @@ def test_measurement_effects_change_the_reading_not_the_run():
     from beans.effects import REGISTRY
     assert "rebound_reading_offset" in REGISTRY.names()
     assert "rebound_reading_offset" not in REGISTRY.default_candidates()  # opt-in until its rates are measured
+
+
+class _Run:
+    def __init__(self, value):
+        self.values, self.ok = {"roll_distance_mm": value}, True
+
+
+class _Missing:
+    def __init__(self, misfit_sd):
+        self.misfit_var_ = misfit_sd ** 2
+
+
+def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path):
+    """A 12-sphere roll is deterministic at most conditions (two seeds agree exactly) but not at all; on a coarse
+    grid its emulators missed their own points by 8-13 % against measured means known to 1-2 %. More seeds teach
+    nothing there, more design points do: the grid is refined when a condition with exact runs is interpolated
+    worse than a third of its measured se (or when every condition is exact, as before)."""
+    from calibration.diagnosis.emulate import Diagnosis
+    conds = [Condition("roll", (("incline_deg", 30.0), ("release_mm", float(r)))) for r in (25, 50, 100)]
+    keys = [(c, "roll_distance_mm") for c in conds]
+    meas = MeasurementSet({k: 100.0 * (1 + 0.05 * np.array([-1.0, 1.0] * 5)) for k in keys}, "rolls")  # se ~1.7 %
+    d = Diagnosis(meas, ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05)),
+                  Runner(tmp_path, jobs=1, progress=False))
+    design = np.zeros((4, 2))
+    exact = {(j, c): [_Run(100.0 + j), _Run(100.0 + j)] for j in range(4) for c in conds}
+    mixed = {**exact, **{(j, conds[2]): [_Run(100.0 + j), _Run(100.3 + j)] for j in range(4)}}
+    se = d._measured[keys[0]][1]
+    poor = {k: _Missing(0.1) for k in keys}          # 10 % missed at its own points
+    good = {k: _Missing(se / 10) for k in keys}
+    assert d._points_limited(keys, design, exact, good)          # every condition exact: as before
+    assert d._points_limited(keys, design, mixed, poor)          # exact and poorly interpolated somewhere
+    assert not d._points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated

@@ -220,4 +220,6 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
             "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
             "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
+                         "design_points": {f"{effect or 'base'} / {rig}": n
+                                           for (effect, rig), n in d.design_points.items()},
                          "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

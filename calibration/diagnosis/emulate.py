@@ -139,6 +139,7 @@ class Diagnosis:
         self.repeats, self.per_axis, self.seed = repeats, per_axis, seed
         self.max_repeats = max(repeats, MAX_REPEATS if max_repeats is None else max_repeats)
         self.repeats_used: dict = {}  # (effect, rig) -> seeds a design point got
+        self.design_points: dict = {}  # (effect, rig) -> points of its emulators' grid (more when refined)
         self._emulator_memo: dict = {}
         self.setup_overrides = setup_overrides
         self.groups = list(measurements.groups.items())  # [((cond, obs), values)]
@@ -182,18 +183,15 @@ class Diagnosis:
                 runs.update(self._batch(conds, params, range(repeats, target)))
                 repeats = target
                 target = min(self.max_repeats, max(target, self._repeats_needed(keys, design, runs, repeats)))
-            if model.effect is not None and self._deterministic(keys, design, runs):
+            rig_emulators = self._fit_emulators(keys, names, bounds, design, runs)
+            if model.effect is not None and self._points_limited(keys, design, runs, rig_emulators):
                 design, runs = self._refined(bounds, names, fixed, conds, design, runs)
-            for key in keys:
-                cond, obs = key
-                groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
-                if sum(len(g) for g in groups) < 3:
-                    raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
-                emulators[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed,
-                                                   common_seeds=True).fit(design, groups)
+                rig_emulators = self._fit_emulators(keys, names, bounds, design, runs)
+            emulators.update(rig_emulators)
             for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
                 emulators[key].correlation_ = dict(zip(keys, row))
             self.repeats_used[(model.effect, rig)] = repeats
+            self.design_points[(model.effect, rig)] = len(design)
         return emulators
 
     def planned_runs(self, candidates: list[str]) -> tuple[int, int]:
@@ -238,12 +236,30 @@ class Diagnosis:
         done = self.runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
         return {key: done.at(i) for i, key in enumerate(index)}
 
-    def _deterministic(self, keys, design, runs) -> bool:
-        """Whether the seeds agree exactly at every design point and condition (a glued slider, a one-sphere
-        bean): more seeds then teach nothing, more points do."""
-        return all(replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
-                                             for j in range(len(design))], obs in POSITIVE)
-                   for cond, obs in keys)
+    def _fit_emulators(self, keys, names, bounds, design, runs) -> dict:
+        """{key: ConditionEmulator} of one rig's conditions from the runs at ``design``."""
+        out = {}
+        for key in keys:
+            cond, obs = key
+            groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
+            if sum(len(g) for g in groups) < 3:
+                raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
+            out[key] = ConditionEmulator(names, bounds, obs in POSITIVE, self.seed, common_seeds=True).fit(design, groups)
+        return out
+
+    def _points_limited(self, keys, design, runs, emulators) -> bool:
+        """Whether more design points, not more seeds, would make these emulators surer: the seeds agree exactly
+        at every condition (a glued slider, a one-sphere bean), or at some condition they agree exactly and the
+        emulator misses its own design points by more than a third of the measured se there (the accuracy the
+        seeds are chosen for). A 12-sphere bean's roll is deterministic at most conditions, and on a 4 x 4 grid
+        the viscous-rolling-resistance emulators missed their points by 8-13 % against a measured 1-2 %: the
+        roll case came out `ambiguous` in 8 of 10 labs."""
+        exact = [replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
+                                           for j in range(len(design))], obs in POSITIVE) for cond, obs in keys]
+        if all(exact):
+            return True
+        return any(is_exact and emulators[key].misfit_var_ > (self._measured[key][1] / 3) ** 2
+                   for key, is_exact in zip(keys, exact))
 
     def _refined(self, bounds, names, fixed, conds, design, runs):
         """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
