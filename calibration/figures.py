@@ -190,7 +190,7 @@ def diagnose_figure(result: dict, path) -> Path:
     axes[0].barh(names[::-1], 100 * np.array(errs[::-1]), color=["C0"] * (len(names) - 1) + ["C7"])
     axes[0].set_xlabel("held-out RMS relative error, %")
     axes[0].set_title(f"verdict: {result['verdict']}" + (f" ({result['best']})" if result["best"] else ""), fontsize=10)
-    top = result["ranking"][0]
+    top = next((r for r in result["ranking"] if r["effect"] == result["best"]), result["ranking"][0])  # named, else first
     base_h = {(h["condition"], h["observable"]): h for h in result["base"]["heldout"]}
     labels = [h["condition"] for h in top["heldout"]]
     x = np.arange(len(labels))

@@ -296,7 +296,8 @@ def diagnose_text(result: dict) -> str:
     if result["verdict"] == "effect":
         from beans.effects import REGISTRY
         cls = REGISTRY.get(result["best"])
-        top = result["ranking"][0]
+        # the named effect's row: a candidate with a lower chi2 that failed the held-out guard can rank above it
+        top = next(r for r in result["ranking"] if r["effect"] == result["best"])
         lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
             f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
                   f"  {cls.explanation}", f"  reference: {cls.reference}"]

@@ -176,11 +176,16 @@ def test_the_heldout_error_is_also_given_rig_by_rig():
     row = {"effect": "cohesion", "params": {"effects.cohesion.strength": 0.5}, "heldout_error": 0.082,
            "heldout_error_by_rig": heldout_error_by_rig(after), "heldout_misfit": 0.0, "reduction": 1.0,
            "delta_bic": -40.0, "p_value": 1e-14}
-    result = {"verdict": "effect", "best": "cohesion", "where_it_fails": [], "ranking": [row],
+    # ranked first by chi2 but failed the held-out guard: the report must still speak of the named effect
+    guard_failed = {**row, "effect": "rebound_reading_offset",
+                    "params": {"effects.rebound_reading_offset.offset_mm": 8.0},
+                    "heldout_error_by_rig": {"slide": 0.07, "drop": 1.6}}
+    result = {"verdict": "effect", "best": "cohesion", "where_it_fails": [], "ranking": [guard_failed, row],
               "base": {"chi2": 59.9, "dof": 6, "p_value": 1e-10, "heldout_error": 0.09, "heldout_misfit": 0.0,
                        "heldout_error_by_rig": by_rig}, "settings": {"calibrated": []}}
-    assert "held-out error by rig, base model -> with it: slide 7.1 % -> 0.7 %, drop 10.0 % -> 10.3 %" \
-        in diagnose_text(result)
+    text = diagnose_text(result)
+    assert "held-out error by rig, base model -> with it: slide 7.1 % -> 0.7 %, drop 10.0 % -> 10.3 %" in text
+    assert "calibrated: effects.cohesion.strength = 0.5" in text and "offset_mm = 8" not in text
 
 
 LOOK_ALIKES = ["velocity_dependent_restitution", "rebound_reading_offset"]
