@@ -14,8 +14,9 @@ from calibration.diagnosis.simulate import simulate_conditions
 from calibration.runner import Runner
 
 # Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s). Drops from 20 mm:
-# there a reading offset is most of the rebound, and a drop set with 20 mm told a +8 mm offset from speed-dependent
-# restitution in 8 of 10 labs each, where 50-700 mm could not (BENCHMARKS.md).
+# there a reading offset is most of the rebound, and with a 20 mm drop in the set diagnose named a +8 mm offset in
+# 10 of 10 labs and a speed-dependent restitution in 8 of 10, where 50-700 mm could not tell them apart
+# (BENCHMARKS.md).
 CONDITION_SPANS = {"drop": {"drop_height_mm": (20.0, 1000.0)}, "bed_drop": {"drop_height_mm": (50.0, 1000.0)},
                    "roll": {"release_mm": (20.0, 200.0), "incline_deg": (15.0, 45.0)},
                    "slide": {"tilt_rate_deg_s": (0.5, 5.0)}, "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
