@@ -181,7 +181,7 @@ def test_scatter_is_evidence_too(runner):
 
 
 def trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, reps=10,
-                   heights=(120.0, 250.0, 400.0, 550.0, 700.0)):
+                  heights=(120.0, 250.0, 400.0, 550.0, 700.0)):
     """Records as compare makes them, drawn from a model whose runs share each seed's luck at every height (a
     log-normal factor of sd ``seed_sd``, plus ``own_sd`` of their own) and a bench whose mean at height h is
     ``ratio(h)`` x the model's, with independent replicates of sd ``meas_sd``. bench/bench_trend_test.py draws

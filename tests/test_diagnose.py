@@ -163,8 +163,8 @@ def test_a_named_effect_comes_with_what_looks_like_it():
 
 def test_the_heldout_error_is_also_given_rig_by_rig():
     """Cohesion shows on slides (measured means ~1 % uncertain) and hardly on drops (~10 %): pooled, the drops'
-    noise hides the slides' fall (BENCHMARKS.md: -5..53 %, median 24 %), so a named effect's report gives each
-    rig's RMS held-out error before and after."""
+    noise hides the slides' fall (BENCHMARKS.md, 10 labs: pooled -4..53 %, median 17 %; the slides alone 65-92 %),
+    so a named effect's report gives each rig's RMS held-out error before and after."""
     from calibration.diagnosis.emulate import heldout_error_by_rig
     from calibration.report import diagnose_text
     before = [{"rig": "slide", "relative_error": e} for e in (0.06, -0.08)] + [
