@@ -49,7 +49,8 @@ class DropRig(Rig):
     """Free-fall rebound test.
 
     drop_height_mm : lowest point of the bean above the plate at release, mm.
-    plate_size_mm : side of the square Q235 plate, mm (a bean bouncing off it is a failed run).
+    plate_size_mm : side of the square Q235 plate, mm (a bean that bounces off its edge has its rebound read until
+        it falls past the plate's surface).
     time_step_s : engine step, s.
     phase_jitter : spread the impact phase within a step (see module docstring).
     bean : the simulated bean.
@@ -61,7 +62,7 @@ class DropRig(Rig):
     drop_height_mm: float = field(default=360.0, metadata={
         "help": "release height of the bean's lowest point above the plate, mm, 5-5000"})
     plate_size_mm: float = field(default=1000.0, metadata={
-        "help": "side of the square Q235 plate, mm (a bean bouncing off it is a failed run)"})
+        "help": "side of the square Q235 plate, mm (a bean bouncing off its edge is read until it falls past it)"})
     time_step_s: float = field(default=1e-4, metadata={
         "help": "engine time step, s; the mean rebound converges below about 1e-4 s (BENCHMARKS.md)"})
     phase_jitter: bool = field(default=True, metadata={
@@ -124,7 +125,12 @@ class DropRig(Rig):
                 return pos, low, energy
 
             _, _, energy0 = lowest_and_energy()
-            plate_box_min, plate_box_max = [-side / 2, -side / 2, -0.01], [side / 2, side / 2, z0 + 1.0]
+            # A bean may bounce off the plate's edge (a tumbling clump leaves a 1 m plate in ~2 of 10 drops from
+            # 1 m): that is still a rebound, in flight beside the plate until it falls past the plate's surface,
+            # not a failure. Sideways it cannot get further than its impact speed times the rebound window, ~4 H1.
+            reach = 4 * h1 + 0.1
+            half = side / 2 + reach
+            plate_box_min, plate_box_max = [-half, -half, -0.01], [half, half, z0 + 1.0]
             check_energy = not any(e.adds_energy for e in world.effects)
             # Early end: with energy not rising, the lowest point can never again rise above
             # E / (m g) - r_min (all energy as height of the centre of mass, minus the smallest distance from the
@@ -155,6 +161,8 @@ class DropRig(Rig):
                 best = max(best, low)
                 if step >= end_step:
                     break
+                if low < 0 and max(abs(pos[0]), abs(pos[1])) > side / 2:
+                    break  # off the plate's edge and fallen past its surface: the rebound is over
                 if self.first_rebound_only:
                     risen = risen or low > FLIGHT_MM * 1e-3
                     touching = [cp[2] for cp in c.getContactPoints(bean) if cp[9] > 0]

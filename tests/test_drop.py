@@ -33,6 +33,19 @@ def test_bean_drop_passes_the_rig_contract(drop_params):
     assert first.metadata["first_impact_s"] == pytest.approx((2 * 0.36 / 9.81) ** 0.5, abs=0.01)
 
 
+def test_a_bean_bouncing_off_the_plates_edge_is_a_rebound_not_a_failure():
+    """From 1 m with the paper's bean-steel values (friction makes it tumble) the 12-sphere bean leaves the 1 m
+    plate sideways in about 2 of 10 drops (seeds 2 and 3; before, those runs failed as "beans left the world").
+    Its rebound is read in flight beside the plate, so it is the rebound the same seed gives on a 5 m plate (the
+    same steps until it falls past the edge; the plate's size moves the contact arithmetic in the 15th digit)."""
+    paper = ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.445, 0.452, 0.091))
+    for seed in (2, 3):
+        small = DropRig(drop_height_mm=1000.0).run(paper, seed=seed)
+        large = DropRig(drop_height_mm=1000.0, plate_size_mm=5000.0).run(paper, seed=seed)
+        assert small.ok and large.ok, (small.reason, large.reason)
+        assert small.values["rebound_mm"] == pytest.approx(large.values["rebound_mm"], rel=1e-9)
+
+
 def test_drop_setup_validation():
     with pytest.raises(ValueError, match="drop_height_mm"):
         DropRig(drop_height_mm=-5)
