@@ -11,7 +11,8 @@ physical size, drops), offset (outside the catalogue: every measured rebound +8 
 friction n 0.1, slides with 0-300 g laid on the carrier), cohesion (strength 0.5 bean weights, those slides and
 drops at 50, 120, 360 mm).
 
-Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N];
+Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
+[--follow-up N];
 one JSON line a trial on stdout,
 then a summary line per case.
 """
@@ -45,11 +46,12 @@ CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effe
 }
 
 
-def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10) -> dict:
-    truth, conditions, offset, _ = CASES[case]
-    if heights and conditions is DROPS:
-        conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
-    start = time.perf_counter()
+FOLLOW_UP_SEED = 500   # a follow-up's lab seed is the trial's + this (disjoint from labs 1-499)
+
+
+def lab_groups(case: str, conditions: list, seed: int, runner: Runner, replicates: int) -> tuple[dict, int]:
+    """The virtual lab's measured values of ``case`` at ``conditions``: {(condition, observable): [values]}."""
+    truth, _, offset, _ = CASES[case]
     rows, failed = fake_lab(truth, conditions, runner, repeats=replicates, seed=seed)
     groups: dict = {}
     for r in rows:
@@ -57,11 +59,14 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
                                                 if k not in ("rig", "observable", "value", "replicate"))))
         value = r["value"] + (offset if r["observable"] == "rebound_mm" else 0.0)
         groups.setdefault((cond, r["observable"]), []).append(value)
-    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
-    report = diagnose(meas, BASE, runner, repeats=2, per_axis=4, candidates=candidates)
+    return groups, failed
+
+
+def outcome(report) -> dict:
+    """What a trial records of one diagnosis."""
     # The named effect's row (it may rank below a candidate that failed the held-out guard), else the top row.
     top = next((r for r in report.ranking if r["effect"] == report.best), report.ranking[0])
-    return {"case": case, "seed": seed, "verdict": report.verdict, "best": report.best, "top": top["effect"],
+    return {"verdict": report.verdict, "best": report.best, "top": top["effect"],
             "reduction": top["reduction"], "p_value": top["p_value"], "base_p": report.base["p_value"],
             "base_heldout": report.base["heldout_error"], "base_misfit": report.base["heldout_misfit"],
             "heldout_error_drop": 1 - top["heldout_error"] / report.base["heldout_error"],
@@ -69,9 +74,35 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
                                           for rig, e in report.base["heldout_error_by_rig"].items()},
             "ranking": [{k: r[k] for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit", "reduction",
                                            "heldout_error")} for r in report.ranking],
-            "earlier_rule": earlier_rule(report),
-            "repeats_used": report.settings["repeats_used"],
-            "lab_failed": failed, "wall_s": round(time.perf_counter() - start, 1)}
+            "ambiguous_between": report.ambiguous_between,
+            "recommendation": [{k: r.get(k) for k in ("condition", "relative_difference", "separation_se",
+                                                      "separation_after_refit_se", "separation_after_refit_by_model")}
+                               for r in report.recommendation or []],
+            "repeats_used": report.settings["repeats_used"]}
+
+
+def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
+          follow_up: int = 0) -> dict:
+    """One virtual lab diagnosed; with ``follow_up`` > 0 and an ambiguous verdict, the lab then measures the first
+    ``follow_up`` recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed
+    again, as a user would after reading the recommendation."""
+    _, conditions, _, _ = CASES[case]
+    if heights and conditions is DROPS:
+        conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
+    start = time.perf_counter()
+    groups, failed = lab_groups(case, conditions, seed, runner, replicates)
+    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
+    report = diagnose(meas, BASE, runner, repeats=2, per_axis=4, candidates=candidates)
+    out = {"case": case, "seed": seed, **outcome(report), "earlier_rule": earlier_rule(report), "lab_failed": failed}
+    if follow_up and report.verdict == "ambiguous" and report.recommendation:
+        extra = [Condition(r["rig"], tuple(sorted(r["setup"].items()))) for r in report.recommendation[:follow_up]]
+        more, more_failed = lab_groups(case, extra, seed + FOLLOW_UP_SEED, runner, replicates)
+        merged = MeasurementSet({k: np.array(v) for k, v in {**groups, **more}.items()},
+                                f"virtual lab {case} {seed} and its follow-up")
+        out["follow_up"] = {"conditions": [c.label() for c in extra], "lab_failed": more_failed,
+                            **outcome(diagnose(merged, BASE, runner, repeats=2, per_axis=4, candidates=candidates))}
+    out["wall_s"] = round(time.perf_counter() - start, 1)
+    return out
 
 
 def earlier_rule(report) -> str | None:
@@ -88,6 +119,7 @@ def summary(case: str, rows: list[dict]) -> dict:
     expected = CASES[case][3] or ("rebound_reading_offset" if case == "offset" else None)
     n = len(rows)
     right = [r for r in rows if r["verdict"] == "effect" and r["best"] == expected]
+    after = [r.get("follow_up", r) for r in rows]   # the verdicts once an ambiguous lab has followed its advice
     out = {"case": case, "trials": n,
            **{v: sum(r["verdict"] == v for r in rows) / n for v in ("none", "ambiguous", "unexplained")},
            "confident_wrong_effect": sum(r["verdict"] == "effect" and r["best"] != expected for r in rows) / n,
@@ -98,6 +130,11 @@ def summary(case: str, rows: list[dict]) -> dict:
                     "median_reduction_when_named": float(np.median([r["reduction"] for r in right])) if right else None,
                     "median_heldout_error_drop_when_named": (float(np.median([r["heldout_error_drop"] for r in right]))
                                                              if right else None)})
+        if any("follow_up" in r for r in rows):
+            out["followed_up"] = sum("follow_up" in r for r in rows)
+            out["named_after_follow_up"] = sum(r["verdict"] == "effect" and r["best"] == expected for r in after) / n
+            out["confident_wrong_after_follow_up"] = sum(r["verdict"] == "effect" and r["best"] != expected
+                                                         for r in after) / n
         by_rig = [r["heldout_error_drop_by_rig"] for r in right if "heldout_error_drop_by_rig" in r]
         if by_rig:
             out["median_heldout_error_drop_by_rig_when_named"] = {
@@ -116,12 +153,15 @@ if __name__ == "__main__":
                                           "(default 120,250,400,550,700)")
     parser.add_argument("--replicates", type=int, default=10, help="replicates a condition in the virtual lab")
     parser.add_argument("--candidates", help="comma-separated effects (default: the whole catalogue)")
+    parser.add_argument("--follow-up", type=int, default=0, metavar="N",
+                        help="after an ambiguous verdict, measure the first N recommended conditions and diagnose again")
     args = parser.parse_args()
     runner = Runner(args.cache, jobs=args.jobs, progress=False)
     for case in args.cases:
         rows = []
         for seed in range(args.first, args.first + args.trials):
             rows.append(trial(case, seed, runner, args.candidates.split(",") if args.candidates else None,
-                              [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates))
+                              [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates,
+                              args.follow_up))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from calibration.bean_bean import FACTORS
+from calibration.diagnosis.diagnose import CLEARLY_BETTER_CHI2
 from calibration.paper import paper_data
 
 
@@ -316,7 +317,23 @@ def diagnose_text(result: dict) -> str:
     if result.get("ambiguous_between"):
         lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
                   "measure next where they disagree most:"]
-        lines += [f"  {r['condition']}: {r['relative_difference'] * 100:.0f} % apart" for r in result.get("recommendation", [])]
+        a, b = result["ambiguous_between"][:2]
+        recommended = result.get("recommendation", [])
+        for r in recommended:
+            unit = r["observable"].rsplit("_", 1)[-1]
+            apart = f"{r['relative_difference'] * 100:.0f} % apart"
+            if r.get("separation_se") is not None:
+                apart += f"; {r['separation_se']:.1f} standard errors of a mean of your replicates"
+            if r.get("separation_after_refit_se") is not None:
+                apart += f", {r['separation_after_refit_se']:.1f} once both models are refitted to it"
+            lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b} "
+                         f"({apart})")
+        best = max((r["separation_after_refit_se"] for r in recommended
+                    if r.get("separation_after_refit_se") is not None), default=None)
+        if best is not None and best ** 2 < CLEARLY_BETTER_CHI2:
+            lines += [f"  by its fit alone no single condition in the spans separates them once refitted (the best by "
+                      f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one; the "
+                      "held-out check may still): measure several of these, with more replicates"]
     return "\n".join(lines)
 
 

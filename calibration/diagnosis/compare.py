@@ -112,6 +112,5 @@ def recalibrated_effect(measurements: MeasurementSet, params: ContactParams, run
         return with_effect(params, name, values), "as given"
     d = Diagnosis(measurements, params, runner, repeats=RECALIBRATION_REPEATS, per_axis=RECALIBRATION_GRID,
                   setup_overrides=setup_overrides)
-    fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
-    fixed.update(values)
-    return ContactParams.from_dict(d.score(ModelSpec(name, fixed))["params"]), "recalibrated on these measurements"
+    return (ContactParams.from_dict(d.score(ModelSpec.candidate(name, values))["params"]),
+            "recalibrated on these measurements")

@@ -121,7 +121,7 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     ranked = rank_candidates(d, candidates)
     recommendation = power = None
     if ranked["verdict"] == "ambiguous":
-        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides)
+        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides, diagnosis=d)
     if ranked["verdict"] == "none":
         power = detection_limits(d, ranked)
     return DiagnosisReport(**ranked, where_it_fails=[s["text"] for s in where.base.summary["where_it_fails"]],
@@ -146,8 +146,7 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
         if "note" in r:        # no influence on these conditions at all
             entry.update({"detectable": None, "note": r["note"]})
         else:
-            fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
-            limits = d.detectable_strength(ModelSpec(r["effect"], fixed), base_theta,
+            limits = d.detectable_strength(ModelSpec.candidate(r["effect"]), base_theta,
                                            alpha=ranked["settings"]["p_threshold"])
             entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
             now, most = limits[1], limits[4]
@@ -156,11 +155,14 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
     return out
 
 
+CLEARLY_BETTER_CHI2 = 4.6   # a likelihood ratio of 10
+
+
 def _clearly_better(first: dict, second: dict) -> bool:
     """Whether the best explaining candidate beats the runner-up clearly enough to be named alone: a chi-square
-    lower by at least 4.6, a likelihood ratio of 10 (held-out misfits are too noisy to separate two candidates
-    that both fit: 0.000 against 0.006 is no evidence)."""
-    return second["chi2"] - first["chi2"] >= 4.6
+    lower by at least CLEARLY_BETTER_CHI2 (held-out misfits are too noisy to separate two candidates that both
+    fit: 0.000 against 0.006 is no evidence)."""
+    return second["chi2"] - first["chi2"] >= CLEARLY_BETTER_CHI2
 
 
 FAMILY_ALPHA = 0.01   # the chance that noise alone names any effect
@@ -179,9 +181,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
     base_p = float(stats.chi2.sf(base_score["chi2"], dof))
     ranking = []
     for name in candidates:
-        cls = REGISTRY.get(name)
-        fixed = {k: p.default for k, p in cls.parameters.items() if k != cls.strength}
-        spec = ModelSpec(name, fixed)
+        spec = ModelSpec.candidate(name)
         if not d.influences(spec):
             # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
             # and the extra parameter costs ln n in BIC. No emulator is needed.

@@ -51,6 +51,14 @@ class ModelSpec:
     effect: str | None
     effect_values: dict  # the effect's fixed parameters (its strength is calibrated)
 
+    @classmethod
+    def candidate(cls, effect: str, values: dict | None = None) -> "ModelSpec":
+        """A catalogue effect as a candidate: its strength calibrated, its other parameters at their defaults
+        (or ``values``)."""
+        effect_cls = REGISTRY.get(effect)
+        fixed = {k: p.default for k, p in effect_cls.parameters.items() if k != effect_cls.strength}
+        return cls(effect, {**fixed, **(values or {})})
+
     @property
     def strength_key(self) -> str | None:
         return None if self.effect is None else f"effects.{self.effect}.{REGISTRY.get(self.effect).strength}"
@@ -290,6 +298,10 @@ class Diagnosis:
         return needed
 
     # -- calibration -----------------------------------------------------------------------------------
+    def parameter_space(self, model: ModelSpec) -> tuple[list[str], np.ndarray]:
+        """The parameters calibrated for ``model`` (the base keys, then the effect's strength) and their bounds."""
+        return self._names_bounds(model)
+
     def _names_bounds(self, model):
         names = list(self.base_keys)
         bounds = [self.base_bounds[k] for k in names]
@@ -305,6 +317,24 @@ class Diagnosis:
         conditions (common seeds: ``seed_correlation``). A run whose bean bounces high at one height tends to at
         every height (the orientation at impact), so much of an emulator's error is a common level that the
         base parameter absorbs; treating the errors as independent would count it against every shape."""
+        r, cov = self._residuals(theta_all, names, emulators, use, measured)
+        return float(r @ np.linalg.solve(cov, r))
+
+    def best_fit(self, model: ModelSpec, keys=None, values: dict | None = None) -> tuple[dict, float]:
+        """The model's best parameters and chi-square over ``keys`` (default: every measured condition), with the
+        measured (mean, se) of some keys given by ``values`` instead (on the emulators' scale: the log of the mean
+        and the relative se for heights and distances). What a model would make of a measurement not yet taken
+        (recommend.py)."""
+        use = set(keys) if keys is not None else {k for k, _ in self.groups}
+        return self._fit(model, self.emulators(model), use, {**self._measured, **(values or {})})
+
+    def emulated_mean(self, model: ModelSpec, theta: dict, key) -> tuple[float, float]:
+        """The emulated mean of condition ``key`` at parameters ``theta`` and its variance, on the emulators' scale."""
+        emu = self.emulators(model)[key]
+        return emu.predict(np.array([theta[n] for n in emu.names]))
+
+    def _residuals(self, theta_all, names, emulators, use, measured=None):
+        """(r, C) of ``_chi2``."""
         values = dict(zip(names, theta_all))
         keys = [key for key, _ in self.groups if key in use]
         r = np.empty(len(keys))
@@ -317,8 +347,7 @@ class Diagnosis:
             floor = FLOOR if emu.log else FLOOR * abs(y)
             r[i], sd_emu[i], diag[i] = m - y, math.sqrt(var), se ** 2 + floor ** 2
         corr = np.array([[emulators[a].correlation_.get(b, 0.0) for b in keys] for a in keys])
-        cov = np.diag(diag) + corr * np.outer(sd_emu, sd_emu)
-        return float(r @ np.linalg.solve(cov, r))
+        return r, np.diag(diag) + corr * np.outer(sd_emu, sd_emu)
 
     def _fit(self, model, emulators, use, measured=None, starts=None):
         names, bounds = self._names_bounds(model)

@@ -1,50 +1,183 @@
 """Where to measure next when two effects explain the data about equally well.
 
 Both leading candidates, each with its own recalibrated parameters, are simulated at the ends of the range of
-each condition variable a bench can set (``CONDITION_SPANS``: what a lab can plausibly run); the conditions where
-their predictions differ most are the ones that tell them apart.
+each condition variable a bench can set (``CONDITION_SPANS``: what a lab can plausibly run), one variable at a
+time and, where a rig has several, at every corner of their spans. The other setup values are the ones every
+measured condition of that rig shares (a lab changes one knob of the setup it has), else the rig's defaults.
+Conditions already measured are left out: measuring them again cannot tell the two apart any better than the
+data already did.
+
+The conditions are ranked by how many standard errors of a measured mean the two predictions differ, with the
+replicates and the scatter of the measurements on that rig (and the simulations' own error of the difference
+counted too): a 20 % difference between two drop predictions is nothing when one drop scatters 30 % and ten
+replicates leave its mean 10 % uncertain, and a 2 % difference between two rolls known to 1 % is a clear test.
+Without replicate scatter to go by (one value a condition) they are ranked by relative difference.
 """
 from __future__ import annotations
+
+import itertools
+import math
 
 import numpy as np
 
 from beans import ContactParams
-from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
+from calibration.diagnosis.emulate import POSITIVE
+from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
+from calibration.mean_emulator import TINY, pooled_run_scatter
 from calibration.runner import Runner
 
-# Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s). Drops from 20 mm:
-# there a reading offset is most of the rebound, and with a 20 mm drop in the set diagnose named a +8 mm offset in
-# 10 of 10 labs and a speed-dependent restitution in 8 of 10, where 50-700 mm could not tell them apart
-# (BENCHMARKS.md).
+# Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s, g). Drops from
+# 20 mm: there a reading offset is most of the rebound, and with a 20 mm drop in the set diagnose named a +8 mm
+# offset in 10 of 10 labs and a speed-dependent restitution in 8 of 10, where 50-700 mm could not tell them
+# apart (BENCHMARKS.md). Weights on a slide's carrier up to 300 g (60 times a 5 g slider's own weight) separate
+# a load-dependent friction from cohesion.
 CONDITION_SPANS = {"drop": {"drop_height_mm": (20.0, 1000.0)}, "bed_drop": {"drop_height_mm": (50.0, 1000.0)},
                    "roll": {"release_mm": (20.0, 200.0), "incline_deg": (15.0, 45.0)},
-                   "slide": {"tilt_rate_deg_s": (0.5, 5.0)}, "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
-REPEATS = 2          # seeds per candidate condition and model
+                   "slide": {"tilt_rate_deg_s": (0.5, 5.0), "added_load_g": (0.0, 300.0)},
+                   "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
+REPEATS = 4          # seeds per candidate condition and model (the same seeds for both: their difference is sharp)
 SHOW = 3             # conditions recommended
 
 
+def candidate_conditions(measurements: MeasurementSet, setup_overrides: dict | None = None) -> list[Condition]:
+    """The conditions worth simulating (module docstring): per measured rig, each spanned variable at either end
+    and every corner of the spans, on the setup values all its measured conditions share; none already measured."""
+    seen = {build_rig(c, setup_overrides) for c in measurements.conditions()}   # measured, then recommended
+    out: list[Condition] = []
+    for rig in sorted({c.rig for c in measurements.conditions()}):
+        spans = CONDITION_SPANS.get(rig, {})
+        names = sorted(spans)
+        shared = set.intersection(*(set(c.values) for c in measurements.conditions() if c.rig == rig))
+        base = dict(shared)
+        settings = [{var: v} for var in names for v in spans[var]]
+        if len(names) > 1:
+            settings += [dict(zip(names, corner)) for corner in itertools.product(*(spans[v] for v in names))]
+        for setting in settings:
+            cond = Condition(rig, tuple(sorted({**base, **setting}.items())))
+            built = build_rig(cond, setup_overrides)   # the same setup however its values were spelled
+            if built not in seen:
+                seen.add(built)
+                out.append(cond)
+    return out
+
+
+def _measured_se(measurements: MeasurementSet, rig: str, obs: str) -> float | None:
+    """The standard error of one measured mean on ``rig`` (relative for heights and distances), from the pooled
+    replicate scatter of its conditions and their median number of replicates; None without replicates."""
+    groups = [v for (c, o), v in measurements.groups.items() if c.rig == rig and o == obs]
+    sd, _ = pooled_run_scatter(groups, obs in POSITIVE)
+    if sd is None:
+        return None
+    return sd / math.sqrt(float(np.median([len(v) for v in groups])))
+
+
+def _paired_difference(va: list, vb: list, log: bool) -> tuple[float, float | None]:
+    """The mean difference of paired runs (same seeds; of logs for heights and distances) and its standard error
+    (None from a single pair: one pair says nothing of the scatter, e.g. when the other seeds' runs failed)."""
+    n = min(len(va), len(vb))
+    a, b = np.asarray(va[:n], float), np.asarray(vb[:n], float)
+    d = (np.log(np.maximum(a, TINY)) - np.log(np.maximum(b, TINY))) if log else a - b
+    return float(d.mean()), (float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else None)
+
+
+def _separation(difference: float, difference_se: float | None, se_measured: float | None) -> float | None:
+    """How many standard errors apart two predictions of a measured mean are: the paired difference over the
+    measured mean's se and the runs' own se of the difference together (None when either is unknown)."""
+    if se_measured is None or difference_se is None:
+        return None
+    se = math.hypot(se_measured, difference_se)
+    return abs(difference) / se if se > 0 else None
+
+
+def _placeholder(mean: float, se: float | None, n: int, log: bool) -> np.ndarray:
+    """n values with the given mean and standard error of the mean (relative on the log scale): a measurement
+    not yet taken, standing in for it where only its size and uncertainty matter."""
+    z = np.resize([-1.0, 1.0], n)
+    sd = (se or 0.0) * math.sqrt(n) / (z.std(ddof=1) if n > 1 else 1.0)
+    return mean * (1 + sd * z) if log else mean + sd * z
+
+
+def _refit_rises(measurements: MeasurementSet, rows: dict, candidates: list[Condition], guesses: dict,
+                 diagnosis, setup_overrides: dict | None) -> dict:
+    """{rival: {condition: the rise of the rival's best chi-square when the other model's emulated mean at that
+    condition is measured (with the rig's measured se)}}, every model refitted. One Diagnosis over the measured
+    and the candidate conditions builds both models' emulators there (the measured conditions' runs come from
+    the cache); ``guesses`` ({condition: a predicted mean}) only size the stand-in measurements."""
+    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+    keys = {c: (c, MEASURED_OBSERVABLES[c.rig][0]) for c in candidates}
+    se = {c: _measured_se(measurements, c.rig, key[1]) for c, key in keys.items()}
+    n = int(np.median([len(v) for v in measurements.groups.values()]))
+    groups = dict(measurements.groups)
+    groups.update({key: _placeholder(guesses[c], se[c], n, key[1] in POSITIVE) for c, key in keys.items()})
+    d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), diagnosis.base,
+                  diagnosis.runner, repeats=diagnosis.repeats, per_axis=diagnosis.per_axis, seed=diagnosis.seed,
+                  max_repeats=diagnosis.max_repeats, setup_overrides=setup_overrides)
+    measured = [k for k in measurements.groups]
+    a, b = list(rows)
+    rises = {}
+    for rival, truth in ((b, a), (a, b)):
+        spec_r, spec_t = ModelSpec.candidate(rival), ModelSpec.candidate(truth)
+        theta_t, _ = d.best_fit(spec_t, measured)
+        _, chi_before = d.best_fit(spec_r, measured)
+        rises[rival] = {}
+        for c, key in keys.items():
+            mean_t, _ = d.emulated_mean(spec_t, theta_t, key)
+            _, chi_after = d.best_fit(spec_r, measured + [key], {key: (mean_t, se[c] or 0.0)})
+            rises[rival][c] = max(chi_after - chi_before, 0.0)
+    return rises
+
+
 def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Runner, *,
-                         setup_overrides: dict | None = None) -> list[dict]:
-    """The ``SHOW`` conditions where the two leading candidates of ``ranked`` (``rank_candidates``'s result with
-    ``ambiguous_between``) differ most, with both predictions and their relative difference."""
+                         setup_overrides: dict | None = None, diagnosis=None) -> list[dict]:
+    """The ``SHOW`` conditions that tell the two leading candidates of ``ranked`` (``rank_candidates``'s result
+    with ``ambiguous_between``) apart best, with both predictions, their relative difference and (with replicated
+    measurements) their separation in standard errors of a measured mean.
+
+    With ``diagnosis`` (the emulate.Diagnosis that ranked them) the separation is also given *after refitting*,
+    and it ranks the conditions: a new measurement is fitted by both models, and a model that can move its
+    prediction there by retuning its parameters, at little cost on the conditions already measured, is not told
+    apart by it. Each model in turn is taken as the truth (its emulated mean at the condition, measured with the
+    rig's se) and the other refitted to everything; the rise of the rival's best chi-square is the evidence that
+    one more measurement there would add, and ``separation_after_refit_se`` is the square root of the smaller
+    rise (the condition must work whichever model is true). Lab 8 of the roll benchmark: the 200 mm release
+    was 12.9 se apart before refitting, and measured, it left a chi-square gap of 3.2. A linearised version
+    (the parameters' covariance from the fit, and the prediction's gradient) was tried: it predicted a rise of 34
+    where refitting gave 0.7 (BENCHMARKS.md).
+    """
     a, b = ranked["ambiguous_between"][:2]
-    pa = ContactParams.from_dict(next(r for r in ranked["ranking"] if r["effect"] == a)["params"])
-    pb = ContactParams.from_dict(next(r for r in ranked["ranking"] if r["effect"] == b)["params"])
-    candidates = [Condition(rig, ((var, v),))
-                  for rig in sorted({c.rig for c in measurements.conditions()})
-                  for var, (lo, hi) in CONDITION_SPANS.get(rig, {}).items() for v in (lo, hi)]
+    rows = {name: next(r for r in ranked["ranking"] if r["effect"] == name) for name in (a, b)}
+    pa, pb = (ContactParams.from_dict(rows[name]["params"]) for name in (a, b))
+    candidates = candidate_conditions(measurements, setup_overrides)
+    if not candidates:
+        return []
     quiet = runner.quiet()
     ra = simulate_conditions(candidates, pa, quiet, repeats=REPEATS, setup_overrides=setup_overrides)
     rb = simulate_conditions(candidates, pb, quiet, repeats=REPEATS, setup_overrides=setup_overrides)
-    out = []
+    out, kept = [], []
     for c in candidates:
         obs = MEASURED_OBSERVABLES[c.rig][0]
-        va = [o.values[obs] for o in ra[c] if o.ok]
-        vb = [o.values[obs] for o in rb[c] if o.ok]
-        if va and vb:
-            ma, mb = float(np.mean(va)), float(np.mean(vb))
-            out.append({"condition": c.label(), "observable": obs, a: ma, b: mb,
-                        "relative_difference": abs(ma - mb) / max(abs(ma), abs(mb), 1e-12)})
-    out.sort(key=lambda r: -r["relative_difference"])
+        pairs = [(x.values[obs], y.values[obs]) for x, y in zip(ra[c], rb[c]) if x.ok and y.ok]   # same seed
+        if not pairs:
+            continue
+        va, vb = [p[0] for p in pairs], [p[1] for p in pairs]
+        ma, mb = float(np.mean(va)), float(np.mean(vb))
+        diff, diff_se = _paired_difference(va, vb, obs in POSITIVE)
+        se = _measured_se(measurements, c.rig, obs)
+        row = {"condition": c.label(), "rig": c.rig, "setup": c.as_dict(), "observable": obs, a: ma, b: mb,
+               "relative_difference": abs(ma - mb) / max(abs(ma), abs(mb), 1e-12),
+               "paired_difference": diff, "paired_difference_se": diff_se,   # log scale for POSITIVE
+               "separation_se": _separation(diff, diff_se, se), "runs": len(pairs)}
+        out.append(row)
+        kept.append(c)
+    refit = diagnosis is not None and any(r["separation_se"] is not None for r in out)
+    if refit:
+        rises = _refit_rises(measurements, rows, kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
+                             setup_overrides)
+        for c, r in zip(kept, out):
+            # each model refitted with the other's emulated mean there as a new measurement: how far apart it stays
+            r["separation_after_refit_by_model"] = {name: math.sqrt(rises[name][c]) for name in (a, b)}
+            r["separation_after_refit_se"] = min(r["separation_after_refit_by_model"].values())
+    key = "separation_after_refit_se" if refit else "separation_se"
+    out.sort(key=lambda r: (-(r[key] if r[key] is not None else -1.0), -r["relative_difference"]))
     return out[:SHOW]

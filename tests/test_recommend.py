@@ -1,0 +1,127 @@
+"""Where diagnose tells a user to measure next when two effects explain the data alike (diagnosis/recommend.py)."""
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from beans import ContactPair, ContactParams
+from calibration.diagnosis import Condition, MeasurementSet
+from calibration.diagnosis.measurements import build_rig
+from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
+from calibration.runner import Runner
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_diagnose_bean import ROLLS, SLIDES  # noqa: E402  (the benchmark's lab designs)
+
+SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
+          "time_step_s": 2.5e-4}
+BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
+DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (100, 250, 400, 550, 700)]
+
+
+def _replicated(conditions, observable, rel_sd=0.1, n=10, seed=0):
+    """Measured values whose only use here is their scatter: n replicates of rel_sd around 100."""
+    rng = np.random.default_rng(seed)
+    return MeasurementSet({(c, observable): 100.0 * np.exp(rng.normal(0, rel_sd, n)) for c in conditions}, "lab")
+
+
+def test_recommended_setups_are_new_and_keep_the_labs_own_settings():
+    """Nothing already measured is recommended (the same setup however its values are spelled: the rolls at 15 and
+    45 deg from 50 mm are the spans' ends at the default release), and a slide lab's fixed start angle and tilt
+    rate stay where only the load is varied."""
+    for conds, obs in ((ROLLS, "roll_distance_mm"), (SLIDES, "slide_angle_deg"), (DROPS, "rebound_mm")):
+        meas = _replicated(conds, obs)
+        recommended = candidate_conditions(meas)
+        measured = {build_rig(c) for c in conds}
+        assert recommended and not {build_rig(c) for c in recommended} & measured
+        assert len({build_rig(c) for c in recommended}) == len(recommended)     # no setup twice
+    rolls = {c.label() for c in candidate_conditions(_replicated(ROLLS, "roll_distance_mm"))}
+    assert "roll incline_deg=45, release_mm=200" in rolls and "roll incline_deg=45" not in rolls
+    slides = candidate_conditions(_replicated(SLIDES, "slide_angle_deg"))
+    assert all(c.as_dict()["start_angle_deg"] == 5.0 for c in slides)
+    assert {c.as_dict().get("tilt_rate_deg_s") for c in slides} == {0.5, 5.0}    # 2 deg/s with loads is measured
+    assert {c.as_dict().get("added_load_g", 0.0) for c in slides} == {0.0, 300.0}
+
+
+def _ranked(pa, pb):
+    return {"ambiguous_between": ["offset", "plain"],
+            "ranking": [{"effect": "offset", "params": pa.as_dict()}, {"effect": "plain", "params": pb.as_dict()}]}
+
+
+def _pooled_se(meas):
+    """The standard error of a measured mean, computed here the plain way: pooled relative sd over sqrt(n)."""
+    dev = np.concatenate([v / v.mean() - 1 for v in meas.groups.values()])
+    dof = sum(len(v) - 1 for v in meas.groups.values())
+    return math.sqrt(float((dev ** 2).sum()) / dof) / math.sqrt(10)
+
+
+def test_a_reading_offset_is_told_apart_lowest_where_it_is_most_of_the_rebound(tmp_path):
+    """Two models that differ only by an 8 mm reading offset on the same bounce (one-sphere bean, deterministic):
+    the prediction differs by exactly 8 mm at every height, which is ln(1 + 8/H2) on the log scale, largest at the
+    lowest drop. Recommended first: the 20 mm drop; its separation is that log ratio over the measured mean's se
+    (no simulation error: the runs are exact), to 1e-9."""
+    meas = _replicated(DROPS, "rebound_mm")
+    offset = BASE.with_values({"effects.rebound_reading_offset.offset_mm": 8.0})
+    rec = recommend_conditions(meas, _ranked(offset, BASE), Runner(tmp_path, jobs=2, progress=False),
+                               setup_overrides=SPHERE)
+    assert [r["condition"] for r in rec] == ["drop drop_height_mm=20", "drop drop_height_mm=1000"]
+    se = _pooled_se(meas)
+    for r in rec:
+        assert r["offset"] - r["plain"] == pytest.approx(8.0, abs=1e-6)
+        assert r["paired_difference_se"] < 0.1 * se           # a sphere's seeds differ only by its release spin
+        assert r["separation_se"] == pytest.approx(math.log(r["offset"] / r["plain"]) / se, rel=0.01)
+    assert rec[0]["separation_se"] > 5 * rec[1]["separation_se"]
+
+
+def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
+    """The same two models with the default 12-sphere bean, whose drops scatter 20-35 % from seed to seed: the
+    offset is still a constant 8 mm on each seed's reading, but its log ratio varies with each seed's rebound; that
+    error of the difference is counted beside the measured mean's, and the 20 mm drop still comes first."""
+    meas = _replicated(DROPS, "rebound_mm")
+    offset = BASE.with_values({"effects.rebound_reading_offset.offset_mm": 8.0})
+    rec = recommend_conditions(meas, _ranked(offset, BASE), Runner(tmp_path, jobs=2, progress=False))
+    assert rec[0]["condition"] == "drop drop_height_mm=20"
+    se = _pooled_se(meas)
+    low = rec[0]
+    assert low["offset"] - low["plain"] == pytest.approx(8.0, abs=1e-6) and low["runs"] == 4
+    assert low["paired_difference_se"] > 0.1 * se     # the 1-sphere bean's was below 0.1 se
+    assert low["separation_se"] == pytest.approx(low["paired_difference"] / math.hypot(se, low["paired_difference_se"]),
+                                                 rel=1e-9)
+    # From 1000 mm some 12-sphere beans bounce off the 1 m plate (failed runs, 2 of 10 seeds at the defaults); a
+    # single surviving pair gives no error of the difference, and no separation is claimed from it.
+    from calibration.diagnosis.recommend import _paired_difference, _separation
+    diff, diff_se = _paired_difference([12.0], [4.0], log=True)
+    assert diff == pytest.approx(math.log(3.0)) and diff_se is None and _separation(diff, diff_se, se) is None
+
+
+def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp_path):
+    """One-sphere drops 100-700 mm with a hidden speed-dependent restitution (the suite's look-alike set): the
+    restitution law and a reading offset fit them alike. Before refitting, the 20 mm drop has them >10 se apart
+    (15 mm against 7 mm); but if the restitution law is true, the offset model measured there retunes offset and
+    restitution and fits it too (its chi-square rises < 4, measured 0.7), so the honest separation is under 2 se,
+    whichever way is the smaller. The rise recommend predicts is the one a diagnosis of the data with that
+    measurement added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
+    from test_diagnose import _lab
+    from calibration.diagnosis.diagnose import rank_candidates
+    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+    runner = Runner(tmp_path, jobs=2, progress=False)
+    truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    meas = _lab(truth, DROPS, 10, 3, tmp_path)
+    law, offset = "velocity_dependent_restitution", "rebound_reading_offset"
+    d = Diagnosis(meas, BASE, runner, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    ranked = {**rank_candidates(d, [law, offset]), "ambiguous_between": [law, offset]}
+    rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
+    low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
+    assert low["separation_se"] > 10
+    assert low["separation_after_refit_by_model"][offset] < 2 and low["separation_after_refit_se"] < 2
+    # the same measurement given to a diagnosis: the offset model's chi-square with and without it
+    c, se = Condition("drop", (("drop_height_mm", 20.0),)), _pooled_se(meas)
+    z = np.resize([-1.0, 1.0], 10)
+    values = low[law] * (1 + se * math.sqrt(10) * z / z.std(ddof=1))
+    with_it = Diagnosis(MeasurementSet({**meas.groups, (c, "rebound_mm"): values}, "lab + 20 mm"), BASE, runner,
+                        repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    rise = with_it.score(ModelSpec.candidate(offset))["chi2"] - d.score(ModelSpec.candidate(offset))["chi2"]
+    assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, abs=1.0)
