@@ -331,9 +331,10 @@ def diagnose_text(result: dict) -> str:
         best = max((r["separation_after_refit_se"] for r in recommended
                     if r.get("separation_after_refit_se") is not None), default=None)
         if best is not None and best ** 2 < CLEARLY_BETTER_CHI2:
-            lines += [f"  by its fit alone no single condition in the spans separates them once refitted (the best by "
-                      f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one; the "
-                      "held-out check may still): measure several of these, with more replicates"]
+            lines += [f"  no single condition in the spans separates them by fit once both are refitted (the best by "
+                      f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one); "
+                      "these are ranked by how far apart the two predict them before refitting, which the held-out "
+                      "check tests"]
     return "\n".join(lines)
 
 

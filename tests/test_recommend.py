@@ -46,6 +46,21 @@ def test_recommended_setups_are_new_and_keep_the_labs_own_settings():
     assert {c.as_dict().get("added_load_g", 0.0) for c in slides} == {0.0, 300.0}
 
 
+def test_conditions_that_separate_by_fit_come_first_then_by_heldout_prediction():
+    """A chi-square gap of 4.6 names an effect, so a condition that leaves one (separation after refitting >= 2.14
+    se) beats any that does not, however far apart the latter are before refitting; among those that do not, the
+    separation before refitting (the held-out test's) ranks them."""
+    from calibration.diagnosis.recommend import _rank
+    rows = [{"condition": "far before, absorbed by refitting", "separation_se": 22.0, "separation_after_refit_se": 0.8,
+             "relative_difference": 0.5},
+            {"condition": "separates by fit", "separation_se": 3.0, "separation_after_refit_se": 2.5,
+             "relative_difference": 0.1},
+            {"condition": "near either way", "separation_se": 0.9, "separation_after_refit_se": 0.9,
+             "relative_difference": 0.2}]
+    assert [r["condition"] for r in sorted(rows, key=_rank)] == [
+        "separates by fit", "far before, absorbed by refitting", "near either way"]
+
+
 def _ranked(pa, pb):
     return {"ambiguous_between": ["offset", "plain"],
             "ranking": [{"effect": "offset", "params": pa.as_dict()}, {"effect": "plain", "params": pb.as_dict()}]}

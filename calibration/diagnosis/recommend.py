@@ -135,7 +135,7 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
     measurements) their separation in standard errors of a measured mean.
 
     With ``diagnosis`` (the emulate.Diagnosis that ranked them) the separation is also given *after refitting*,
-    and it ranks the conditions: a new measurement is fitted by both models, and a model that can move its
+    and it ranks the conditions (``_rank``): a new measurement is fitted by both models, and a model that can move its
     prediction there by retuning its parameters, at little cost on the conditions already measured, is not told
     apart by it. Each model in turn is taken as the truth (its emulated mean at the condition, measured with the
     rig's se) and the other refitted to everything; the rise of the rival's best chi-square is the evidence that
@@ -178,6 +178,18 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
             # each model refitted with the other's emulated mean there as a new measurement: how far apart it stays
             r["separation_after_refit_by_model"] = {name: math.sqrt(rises[name][c]) for name in (a, b)}
             r["separation_after_refit_se"] = min(r["separation_after_refit_by_model"].values())
-    key = "separation_after_refit_se" if refit else "separation_se"
-    out.sort(key=lambda r: (-(r[key] if r[key] is not None else -1.0), -r["relative_difference"]))
+    out.sort(key=_rank)
     return out[:SHOW]
+
+
+def _rank(row: dict) -> tuple:
+    """Sort key: first the conditions that separate the two by fit once both are refitted (a chi-square gap of
+    CLEARLY_BETTER_CHI2, the one that names an effect), by that separation; then the rest by their separation
+    before refitting, which is the held-out test's: a model that must bend to fit the new condition mispredicts
+    it when it is left out, and diagnose's held-out guard rules it out (drops from 20 mm: a reading offset refits to
+    a restitution law's 20 mm rebound, chi-square rise 0.7, yet predicts it 100 % off held out; BENCHMARKS.md);
+    without replicate scatter, by relative difference."""
+    from calibration.diagnosis.diagnose import CLEARLY_BETTER_CHI2
+    refit, before = row.get("separation_after_refit_se"), row["separation_se"]
+    by_fit = refit is not None and refit ** 2 >= CLEARLY_BETTER_CHI2
+    return (not by_fit, -(refit if by_fit else before if before is not None else -1.0), -row["relative_difference"])
