@@ -298,10 +298,6 @@ class Diagnosis:
         return needed
 
     # -- calibration -----------------------------------------------------------------------------------
-    def parameter_space(self, model: ModelSpec) -> tuple[list[str], np.ndarray]:
-        """The parameters calibrated for ``model`` (the base keys, then the effect's strength) and their bounds."""
-        return self._names_bounds(model)
-
     def _names_bounds(self, model):
         names = list(self.base_keys)
         bounds = [self.base_bounds[k] for k in names]

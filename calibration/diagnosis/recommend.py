@@ -7,11 +7,13 @@ measured condition of that rig shares (a lab changes one knob of the setup it ha
 Conditions already measured are left out: measuring them again cannot tell the two apart any better than the
 data already did.
 
-The conditions are ranked by how many standard errors of a measured mean the two predictions differ, with the
-replicates and the scatter of the measurements on that rig (and the simulations' own error of the difference
-counted too): a 20 % difference between two drop predictions is nothing when one drop scatters 30 % and ten
-replicates leave its mean 10 % uncertain, and a 2 % difference between two rolls known to 1 % is a clear test.
-Without replicate scatter to go by (one value a condition) they are ranked by relative difference.
+Separations are in standard errors of a measured mean, with the replicates and the scatter of the measurements on
+that rig (and the simulations' own error of the difference counted too): a 20 % difference between two drop
+predictions is nothing when one drop scatters 30 % and ten replicates leave its mean 10 % uncertain, and a 2 %
+difference between two rolls known to 1 % is a clear test. Two of them: before refitting (the models as fitted
+now: what a held-out check of the new condition sees) and after both are refitted to it (what the fit sees);
+``_rank`` orders the conditions by them. Without replicate scatter to go by (one value a condition) the
+conditions are ranked by relative difference.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ import math
 import numpy as np
 
 from beans import ContactParams
-from calibration.diagnosis.emulate import POSITIVE
+from calibration.diagnosis.emulate import POSITIVE, Diagnosis, ModelSpec
 from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.mean_emulator import TINY, pooled_run_scatter
@@ -98,13 +100,12 @@ def _placeholder(mean: float, se: float | None, n: int, log: bool) -> np.ndarray
     return mean * (1 + sd * z) if log else mean + sd * z
 
 
-def _refit_rises(measurements: MeasurementSet, rows: dict, candidates: list[Condition], guesses: dict,
+def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidates: list[Condition], guesses: dict,
                  diagnosis, setup_overrides: dict | None) -> dict:
     """{rival: {condition: the rise of the rival's best chi-square when the other model's emulated mean at that
     condition is measured (with the rig's measured se)}}, every model refitted. One Diagnosis over the measured
     and the candidate conditions builds both models' emulators there (the measured conditions' runs come from
     the cache); ``guesses`` ({condition: a predicted mean}) only size the stand-in measurements."""
-    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
     keys = {c: (c, MEASURED_OBSERVABLES[c.rig][0]) for c in candidates}
     se = {c: _measured_se(measurements, c.rig, key[1]) for c, key in keys.items()}
     n = int(np.median([len(v) for v in measurements.groups.values()]))
@@ -113,8 +114,8 @@ def _refit_rises(measurements: MeasurementSet, rows: dict, candidates: list[Cond
     d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), diagnosis.base,
                   diagnosis.runner, repeats=diagnosis.repeats, per_axis=diagnosis.per_axis, seed=diagnosis.seed,
                   max_repeats=diagnosis.max_repeats, setup_overrides=setup_overrides)
-    measured = [k for k in measurements.groups]
-    a, b = list(rows)
+    measured = list(measurements.groups)
+    a, b = models
     rises = {}
     for rival, truth in ((b, a), (a, b)):
         spec_r, spec_t = ModelSpec.candidate(rival), ModelSpec.candidate(truth)
@@ -129,7 +130,7 @@ def _refit_rises(measurements: MeasurementSet, rows: dict, candidates: list[Cond
 
 
 def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Runner, *,
-                         setup_overrides: dict | None = None, diagnosis=None) -> list[dict]:
+                         setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None) -> list[dict]:
     """The ``SHOW`` conditions that tell the two leading candidates of ``ranked`` (``rank_candidates``'s result
     with ``ambiguous_between``) apart best, with both predictions, their relative difference and (with replicated
     measurements) their separation in standard errors of a measured mean.
@@ -172,7 +173,7 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
         kept.append(c)
     refit = diagnosis is not None and any(r["separation_se"] is not None for r in out)
     if refit:
-        rises = _refit_rises(measurements, rows, kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
+        rises = _refit_rises(measurements, (a, b), kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
                              setup_overrides)
         for c, r in zip(kept, out):
             # each model refitted with the other's emulated mean there as a new measurement: how far apart it stays
