@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from beans import ContactPair, ContactParams
 from calibration.diagnosis import Condition, MeasurementSet
 from calibration.diagnosis.measurements import build_rig
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
@@ -15,11 +14,7 @@ from calibration.runner import Runner
 sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_diagnose_bean import ROLLS, SLIDES  # noqa: E402  (the benchmark's lab designs)
-
-SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
-          "time_step_s": 2.5e-4}
-BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
-DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (100, 250, 400, 550, 700)]
+from test_diagnose import BASE, DROPS, SPHERE, _lab  # noqa: E402  (the suite's one-sphere look-alike set)
 
 
 def _replicated(conditions, observable, rel_sd=0.1, n=10, seed=0):
@@ -119,7 +114,6 @@ def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp
     restitution and fits it too (its chi-square rises < 4, measured 0.7), so the honest separation is under 2 se,
     whichever way is the smaller. The rise recommend predicts is the one a diagnosis of the data with that
     measurement added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
-    from test_diagnose import _lab
     from calibration.diagnosis.diagnose import rank_candidates
     from calibration.diagnosis.emulate import Diagnosis, ModelSpec
     runner = Runner(tmp_path, jobs=2, progress=False)

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from beans import ContactParams
+from calibration.diagnosis.diagnose import CLEARLY_BETTER_CHI2
 from calibration.diagnosis.emulate import POSITIVE, Diagnosis, ModelSpec
 from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet, build_rig
 from calibration.diagnosis.simulate import simulate_conditions
@@ -190,7 +191,6 @@ def _rank(row: dict) -> tuple:
     it when it is left out, and diagnose's held-out guard rules it out (drops from 20 mm: a reading offset refits to
     a restitution law's 20 mm rebound, chi-square rise 0.7, yet predicts it 100 % off held out; BENCHMARKS.md);
     without replicate scatter, by relative difference."""
-    from calibration.diagnosis.diagnose import CLEARLY_BETTER_CHI2
     refit, before = row.get("separation_after_refit_se"), row["separation_se"]
     by_fit = refit is not None and refit ** 2 >= CLEARLY_BETTER_CHI2
     return (not by_fit, -(refit if by_fit else before if before is not None else -1.0), -row["relative_difference"])
