@@ -17,10 +17,10 @@ import tempfile
 import time
 
 from beans import ContactPair, ContactParams
-from calibration.history_matching import space_filling
-from calibration.runner import Runner, RunSpec
-from calibration.setups import build_rig
-from calibration.waves import WAVE_PRESETS, ascent_box
+from calibration.stats.history_matching import space_filling
+from calibration.run.runner import Runner, RunSpec
+from calibration.data.setups import build_rig
+from calibration.waves.calibrate import WAVE_PRESETS, ascent_box
 
 
 def main():

@@ -52,14 +52,10 @@ FOLLOW_UP_SEED = 500   # a follow-up's lab seed is the trial's + this (disjoint 
 def lab_groups(case: str, conditions: list, seed: int, runner: Runner, replicates: int) -> tuple[dict, int]:
     """The virtual lab's measured values of ``case`` at ``conditions``: {(condition, observable): [values]}."""
     truth, _, offset, _ = CASES[case]
-    rows, failed = fake_lab(truth, conditions, runner, repeats=replicates, seed=seed)
-    groups: dict = {}
-    for r in rows:
-        cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
-                                                if k not in ("rig", "observable", "value", "replicate"))))
-        value = r["value"] + (offset if r["observable"] == "rebound_mm" else 0.0)
-        groups.setdefault((cond, r["observable"]), []).append(value)
-    return groups, failed
+    measured = fake_lab(truth, conditions, runner, repeats=replicates, seed=seed)
+    groups = {(cond, obs): list(values + (offset if obs == "rebound_mm" else 0.0))
+              for (cond, obs), values in measured.groups.items()}
+    return groups, measured.failed_runs
 
 
 def outcome(report) -> dict:

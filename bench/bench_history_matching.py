@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_history_matching import BOUNDS, NAMES, noisy_angle  # noqa: E402
 
-from calibration.history_matching import Target, history_match  # noqa: E402
+from calibration.stats.history_matching import Target, history_match  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--trials", type=int, default=40)

@@ -14,12 +14,12 @@ import time
 import numpy as np
 
 from beans.atomic import write_atomically
-from calibration.cli.calibrate import load_steel
-from calibration.experiment import Experiment
-from calibration.history_matching import space_filling
-from calibration.jsonio import dumps
-from calibration.runner import Runner, RunSpec
-from calibration.waves import WAVE_PRESETS, WAVE_SEED0, ascent_box, matched_tests
+from calibration.data.params import load_steel
+from calibration.data.experiment import Experiment
+from calibration.stats.history_matching import space_filling
+from calibration.data.jsonio import dumps
+from calibration.run.runner import Runner, RunSpec
+from calibration.waves.calibrate import WAVE_PRESETS, WAVE_SEED0, ascent_box, matched_tests
 from beans import ContactPair, ContactParams
 
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")

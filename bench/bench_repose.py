@@ -10,7 +10,7 @@ import argparse
 import statistics
 import time
 
-from calibration.setups import build
+from calibration.data.setups import build
 
 STEEL_CALIBRATED = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.4490",
                     "bean_steel.rolling_friction": "0.0715"}

@@ -20,7 +20,7 @@ KEYS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling
 
 
 def one(name, point, n, seed):
-    from calibration.setups import build
+    from calibration.data.setups import build
     rig, params = build("repose", {**STEEL, "n_seeds": str(n), **{k: str(v) for k, v in zip(KEYS, point)}})
     obs = rig.run(params, seed=seed)
     return {"point": name, "seed": seed, "ok": obs.ok, "reason": obs.reason, "angle": obs.values.get("repose_deg"),

@@ -52,7 +52,7 @@ STEEL = {"bean_steel.restitution": "0.4826", "bean_steel.static_friction": "0.44
 
 
 def one(name, overrides, n, seed):
-    from calibration.setups import build
+    from calibration.data.setups import build
     rig, params = build("repose", {**STEEL, "n_seeds": str(n), **overrides})
     obs = rig.run(params, seed=seed)
     phases = {k: v for k, v in obs.metadata.get("phases", {}).items()}

@@ -17,9 +17,9 @@ import numpy as np
 from beans import ContactPair, ContactParams
 from beans.atomic import write_atomically
 from calibration import Condition, MeasurementSet, Runner, fake_lab
-from calibration.experiment import Experiment
-from calibration.jsonio import dumps
-from calibration.waves import WAVE_PRESETS, ascent_box, calibrate_bean_waves
+from calibration.data.experiment import Experiment
+from calibration.data.jsonio import dumps
+from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean_waves
 
 TRUTH_BB = (0.45, 0.50, 0.10)
 STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
@@ -50,9 +50,10 @@ groups, lab = {}, {}
 t0 = time.perf_counter()
 for rig in ["repose", *extra]:
     cond, reps = CONDITIONS[rig]
-    rows, failed = fake_lab(truth, [cond], runner, repeats=reps, seed=args.lab_seed)
-    values = np.array([r["value"] for r in rows])
-    groups[(cond, rows[0]["observable"])] = values
+    measured = fake_lab(truth, [cond], runner, repeats=reps, seed=args.lab_seed)
+    failed = measured.failed_runs
+    (key, values), = measured.groups.items()
+    groups[key] = values
     lab[rig] = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))), "n": len(values),
                 "failed": failed}
     print(f"lab {rig}: {values.mean():.3g} +- {lab[rig]['se']:.2g} (se, n {len(values)}, failed {failed})", flush=True)

@@ -12,16 +12,28 @@ Stages: runner (RunSpec, RunCache, Runner), setups (rigs from dotted keys), expe
 single_factor (bean-steel), bean_bean (bean-bean), reproduce (both, with the report), diagnosis/ (compare,
 diagnose, recommend, the virtual lab), figures and report (every rendering), cli/ (the ``beancal`` command).
 """
-from calibration.bean_bean import BeanCalibration, calibrate_bean
-from calibration.diagnosis import (Condition, DiagnosisReport, MeasurementSet, ModelCheck, compare, diagnose, fake_lab,
-                                   load_conditions, load_measurements, load_params, parse_effect, with_effect)
+from calibration.data.experiment import Experiment
+from calibration.data.setups import build, build_rig
+from calibration.diagnosis import (
+                                   Condition,
+                                   DiagnosisReport,
+                                   MeasurementSet,
+                                   ModelCheck,
+                                   compare,
+                                   diagnose,
+                                   fake_lab,
+                                   load_conditions,
+                                   load_measurements,
+                                   load_params,
+                                   parse_effect,
+                                   with_effect,
+)
 from calibration.errors import CalibrationFailure, InputError
-from calibration.experiment import Experiment
-from calibration.reproduce import Reproduction, reproduce
-from calibration.runner import RunCache, Runner, Runs, RunSpec, grid_specs
-from calibration.setups import build, build_rig
-from calibration.single_factor import SteelCalibration, SteelStep, calibrate_steel
-from calibration.sweep import repeat, sweep
+from calibration.paper.bean import BeanCalibration, calibrate_bean
+from calibration.paper.reproduce import Reproduction, reproduce
+from calibration.paper.steel import SteelCalibration, SteelStep, calibrate_steel
+from calibration.run.runner import RunCache, Runner, Runs, RunSpec, grid_specs
+from calibration.run.sweep import repeat, sweep
 
 __all__ = ["BeanCalibration", "calibrate_bean", "Condition", "DiagnosisReport", "MeasurementSet", "ModelCheck",
            "compare", "diagnose", "fake_lab", "load_conditions", "load_measurements", "load_params", "parse_effect",

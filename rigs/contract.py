@@ -62,6 +62,9 @@ class Rig(ABC):
 
     name: ClassVar[str]
     observables: ClassVar[tuple[str, ...]]
+    # Observables that are positive and scatter in proportion to their size (heights, distances): every mean, its
+    # standard error, emulator and lab noise treats them on a log scale (relative errors). Angles are additive.
+    log_scale_observables: ClassVar[frozenset[str]] = frozenset()
     # Whether beans touch beans in this rig, so its observables depend on the bean-bean parameters (the ones
     # `calibrate bean` fits); the bean-steel rigs leave them unused.
     bean_bean_contacts: ClassVar[bool] = False

@@ -58,6 +58,7 @@ class DropRig(Rig):
 
     name: ClassVar[str] = "drop"
     observables: ClassVar[tuple[str, ...]] = ("rebound_mm", "restitution_eq7")
+    log_scale_observables: ClassVar[frozenset[str]] = frozenset({"rebound_mm"})
 
     drop_height_mm: float = field(default=360.0, metadata={
         "help": "release height of the bean's lowest point above the plate, mm, 5-5000"})

@@ -59,6 +59,7 @@ class ReposeRig(Rig):
     bean_bean_contacts: ClassVar[bool] = True
     observables: ClassVar[tuple[str, ...]] = ("repose_deg", "repose_particles_deg", "heap_height_mm",
                                               "heap_radius_mm", "beans_off_floor")
+    log_scale_observables: ClassVar[frozenset[str]] = frozenset({"heap_height_mm"})
 
     n_seeds: int = field(default=1000, metadata={"help": "beans poured into the cylinder, integer 10-5000"})
     cylinder_diameter_mm: float = field(default=36.0, metadata={"help": "inner diameter of the cylinder, mm"})

@@ -38,6 +38,7 @@ STOP_HOLD_S = 0.1
 class RollRig(Rig):
     name: ClassVar[str] = "roll"
     observables: ClassVar[tuple[str, ...]] = ("roll_distance_mm", "rolling_friction_eq10")
+    log_scale_observables: ClassVar[frozenset[str]] = frozenset({"roll_distance_mm"})
 
     incline_deg: float = field(default=30.0, metadata={"help": "incline angle beta, deg, 5-60"})
     release_mm: float = field(default=50.0, metadata={

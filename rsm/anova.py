@@ -27,7 +27,7 @@ class AnovaTable:
     press: float = float("nan")
     notes: list = field(default_factory=list)
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"anova": self.rows, "r2": self.r2, "r2_adj": self.r2_adj, "r2_pred": self.r2_pred,
                 "cv_pct": self.cv_pct, "adequate_precision": self.adequate_precision, "press": self.press,
                 "notes": self.notes}

@@ -1,7 +1,7 @@
 """Response-surface figures: surfaces and contours per factor pair, predicted vs actual, residuals.
 
 Each function returns matplotlib figures keyed by a file name (no file is written here: the statistics package
-does no I/O; calibration.figures saves them atomically)."""
+does no I/O; calibration.plotting saves them atomically)."""
 from __future__ import annotations
 
 import itertools

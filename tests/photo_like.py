@@ -8,7 +8,6 @@ so the angle an image method should read is the one given.
 """
 from __future__ import annotations
 
-import math
 
 import cv2
 import numpy as np

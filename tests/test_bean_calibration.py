@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration.bean_bean import CCD_SEED0, FACTORS, calibrate_bean
+from calibration.paper.bean import CCD_SEED0, FACTORS, calibrate_bean
 from calibration.cli import main
-from calibration.reproduce import reproduce
-from calibration.experiment import Experiment
-from calibration.runner import Runner
+from calibration.paper.reproduce import reproduce
+from calibration.data.experiment import Experiment
+from calibration.run.runner import Runner
 
 # 30 beans make a monolayer, not a heap: one photo usually finds two flanks to fit, four photos from around it
 # usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one. Such a
@@ -96,11 +96,11 @@ def test_report_and_json(tiny_reproduction):
         assert pe_rows == []
     # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares (printed to two
     # decimals, hence ±0.005).
-    from calibration.paper import paper_table
-    from calibration.reproduce import side_by_side
+    from calibration.data.paper import paper_table
+    from calibration.paper.reproduce import side_by_side
     from rsm import anova
     t4 = np.array(paper_table("table4_ccd.csv", ["run", "A", "B", "C", "delta_pct"]))
-    bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).as_dict()}}}
+    bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).to_dict()}}}
     paper_rows = {r["quantity"]: r for r in side_by_side(result["steel"], bean)}
     assert paper_rows["CCD delta model SS (9 df)"]["ours"] == pytest.approx(204.90, abs=0.005)
     assert paper_rows["CCD delta pure-error SS (centre points)"]["ours"] == pytest.approx(1.89, abs=0.005)
@@ -149,7 +149,7 @@ def test_cli_errors(tmp_path, capsys):
 
 def test_target_set_sentence_matches_its_count():
     """The report must not call an unreached target 'not unique' (it did, for the 2026-12-15 fast run)."""
-    from calibration.report import target_set_sentence
+    from calibration.paper.render import target_set_sentence
     none = target_set_sentence({"target_set_size": 0, "tolerance_deg": 0.25, "value": 28.45}, 31.28)
     assert "does not reach" in none and "28.45" in none and "not unique" not in none
     one = target_set_sentence({"target_set_size": 1, "tolerance_deg": 0.25, "value": 31.3}, 31.28)
@@ -190,7 +190,7 @@ def test_repeats_for_significance_scales_f_as_averaging_does():
 def test_extrapolation_notes_flag_box_corners_not_axial_points():
     """The paper-preset run's delta optimum sat at a corner of eq. 14's box, coded (+1.68, -1.68, +1.68):
     2.91 steps out, where no run lies. An axial point (1.682, 0, 0) is a run and must not be flagged."""
-    from calibration.bean_bean import extrapolation_notes
+    from calibration.paper.bean import extrapolation_notes
     centre, step, alpha = np.array([0.52, 0.60, 0.125]), np.array([0.03, 0.05, 0.01]), 1.682
     corner = centre + alpha * step * np.array([1, -1, 1])
     axial = centre + alpha * step * np.array([1, 0, 0])
@@ -201,7 +201,7 @@ def test_extrapolation_notes_flag_box_corners_not_axial_points():
 def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(tmp_path, monkeypatch, capsys):
     """`calibrate bean --method waves` end to end on 30-bean heaps (a structural test: such heaps stand ~14 deg,
     so the bench angle is set to 14 deg in an experiment file; they pin nothing, and the report must say so)."""
-    import calibration.waves as waves
+    import calibration.waves.calibrate as waves
     monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
     exp = tmp_path / "exp.toml"
     import tomllib
@@ -277,18 +277,18 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     restitution 0.45) added with --measurements must narrow restitution to at most 70 % of the box (the bed
     drop's mean rises ~3x over the box's 0.3-0.6 while its se is ~10 %), keep 0.45 in its range, and be
     verified at the point. A measurement of a rig without bean-bean contacts is refused with exit 2."""
-    import calibration.waves as waves
+    import calibration.waves.calibrate as waves
     from calibration import Condition, Runner, fake_lab
-    from calibration.diagnosis.measurements import write_measurements
+    from calibration.data.measurements import write_measurements
     from beans import ContactPair, ContactParams
     monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
     cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
-    rows, failed = fake_lab(truth, [cond], runner, repeats=20, seed=3)
-    assert failed == 0 and len(rows) == 20
+    lab = fake_lab(truth, [cond], runner, repeats=20, seed=3)
+    assert lab.failed_runs == 0 and len(lab.rows()) == 20
     csv = tmp_path / "bed.csv"
-    write_measurements(rows, csv)
+    write_measurements(lab.rows(), csv)
     exp = tmp_path / "exp.toml"
     from importlib import resources
     exp.write_text(resources.files("beancal_assets").joinpath("paper.toml").read_text()
@@ -330,7 +330,7 @@ def test_a_set_as_wide_every_way_pins_no_combination():
     """The full-scale waves run over the paper's ascent box left the whole box (spreads 0.288, 0.289, 0.289:
     the sd of a uniform box, 0.289): its 'narrowest axis' is sampling noise and must not be reported as what the
     angle pins. A set three times narrower across one axis is."""
-    from calibration.waves import identifiability_text
+    from calibration.waves.calibrate import identifiability_text
     bounds = np.array([[0.34, 0.52], [0.3, 0.6], [0.065, 0.125]])
     keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
     ranges = {k: list(b) for k, b in zip(keys, bounds)}

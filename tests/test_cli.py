@@ -5,7 +5,7 @@ import sys
 import pytest
 
 from calibration.cli import main
-from calibration.paper import paper_data
+from calibration.data.paper import paper_data
 from rigs import DropRig
 from beans import BeanSpec
 

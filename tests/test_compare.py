@@ -62,13 +62,8 @@ def test_compare_with_the_hidden_effect_cuts_the_error(runner):
     same effect at the true strength, given to compare, brings the error down (the lab's noise is off)."""
     truth = PARAMS.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     conditions = [Condition("drop", (("drop_height_mm", h),)) for h in HEIGHTS]
-    rows, failed = fake_lab(truth, conditions, runner, repeats=2, noise={"rebound_mm": 0.0}, seed=1,
-                            setup_overrides=SPHERE)
-    assert failed == 0
-    groups = {}
-    for r in rows:
-        groups.setdefault((Condition("drop", (("drop_height_mm", r["drop_height_mm"]),)), r["observable"]), []).append(r["value"])
-    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, "lab")
+    meas = fake_lab(truth, conditions, runner, repeats=2, noise={"rebound_mm": 0.0}, seed=1, setup_overrides=SPHERE)
+    assert meas.failed_runs == 0 and len(meas.groups) == len(HEIGHTS)
     check = compare(meas, PARAMS, runner, repeats=2, setup_overrides=SPHERE,
                     effect=("velocity_dependent_restitution", {"k": 0.25}))
     table = check.error_before_after()
@@ -104,11 +99,7 @@ def test_diagnose_library_and_command_agree(tmp_path, capsys):
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = PARAMS.with_values({"effects.velocity_dependent_restitution.k": 0.3})
     conditions = [Condition("drop", (("drop_height_mm", h),)) for h in (100.0, 250.0, 400.0, 550.0, 700.0)]
-    rows, _ = fake_lab(truth, conditions, runner, repeats=4, seed=2, setup_overrides=SPHERE)
-    groups = {}
-    for r in rows:
-        groups.setdefault((Condition("drop", (("drop_height_mm", r["drop_height_mm"]),)), r["observable"]), []).append(r["value"])
-    meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, "lab")
+    meas = fake_lab(truth, conditions, runner, repeats=4, seed=2, setup_overrides=SPHERE)
     report = diagnose(meas, PARAMS, runner, candidates=["velocity_dependent_restitution"], repeats=1, per_axis=4,
                       setup_overrides=SPHERE)
     assert report.verdict == "effect" and report.best == "velocity_dependent_restitution"
@@ -138,7 +129,7 @@ def test_compare_command_bad_input_exits_2(tmp_path, capsys, args, needle):
 
 def test_the_same_value_means_the_same_everywhere():
     """--set split_impulse=yes is True for run (build) and for compare/diagnose (overrides): one parser."""
-    from calibration.setups import build, parse_setup_overrides
+    from calibration.data.setups import build, parse_setup_overrides
     rig, _ = build("repose", {"split_impulse": "yes", "n_seeds": "50"})
     assert rig.split_impulse is True
     assert parse_setup_overrides(["split_impulse=yes"]) == {"split_impulse": True}
@@ -149,7 +140,7 @@ def test_the_same_value_means_the_same_everywhere():
 def test_failures_after_the_input_are_not_bad_input(monkeypatch, tmp_path, capsys):
     """A method that cannot go on exits 1 with its message; an unexpected error exits 1 in one line, not as a
     traceback and not as exit 2."""
-    import calibration.single_factor as sf
+    import calibration.paper.steel as sf
 
     def give_up(*a, **k):
         raise CalibrationFailure("bean_steel.restitution: only 2 of 7 levels gave a result")

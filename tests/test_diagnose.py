@@ -12,7 +12,7 @@ import pytest
 
 from beans import ContactPair, ContactParams
 from calibration.diagnosis import DEFAULT_NOISE, Condition, MeasurementSet, diagnose, fake_lab
-from calibration.runner import Runner
+from calibration.run.runner import Runner
 
 SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
           "time_step_s": 2.5e-4}
@@ -24,21 +24,11 @@ ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s)))
          for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]
 
 
-def _measurements(rows, source):
-    """The virtual lab's tidy rows as a MeasurementSet, grouped by condition and observable."""
-    groups = {}
-    for r in rows:
-        cond = Condition(r["rig"], tuple(sorted((k, v) for k, v in r.items()
-                                                if k not in ("rig", "observable", "value", "replicate"))))
-        groups.setdefault((cond, r["observable"]), []).append(r["value"])
-    return MeasurementSet({k: np.array(v) for k, v in groups.items()}, source)
-
-
 def _lab(truth, conditions, repeats, seed, cache):
-    rows, failed = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
-                            noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
-    assert failed == 0
-    return _measurements(rows, "virtual lab")
+    meas = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
+                    noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
+    assert meas.failed_runs == 0
+    return meas
 
 
 def _diagnose(meas, cache):
@@ -86,7 +76,7 @@ def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
     assert vdr["4x replicates"] < vdr["2x replicates"] < vdr["1x replicates"]
     assert vdr["4x replicates"] / vdr["1x replicates"] == pytest.approx(0.5, rel=0.2)
     assert power["load_dependent_friction"]["detectable"] is None      # no influence on a drop
-    from calibration.report import diagnose_text
+    from calibration.diagnosis.render import diagnose_text
     assert "what these data would have detected" in diagnose_text(result.to_dict())
 
 
@@ -96,8 +86,7 @@ def test_physical_air_drag_is_below_what_the_bench_sees(cache):
 
 
 def _twelve_sphere_lab(truth, conditions, repeats, seed, runner):
-    rows, _ = fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
-    return _measurements(rows, "virtual lab, 12-sphere bean")
+    return fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
 
 
 TWELVE_BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
@@ -150,7 +139,7 @@ def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(
 def test_a_named_effect_comes_with_what_looks_like_it():
     """The report under a named speed-dependent restitution says what else makes its signature (a reading offset
     on the rebound: BENCHMARKS.md measures how often diagnose takes one for the other)."""
-    from calibration.report import diagnose_text
+    from calibration.diagnosis.render import diagnose_text
     row = {"effect": "velocity_dependent_restitution", "params": {"bean_steel.restitution": 0.5,
            "effects.velocity_dependent_restitution.k": 0.25}, "heldout_error": 0.06, "heldout_misfit": 0.0,
            "reduction": 1.0, "delta_bic": -13.0, "p_value": 6e-5}
@@ -165,8 +154,8 @@ def test_the_heldout_error_is_also_given_rig_by_rig():
     """Cohesion shows on slides (measured means ~1 % uncertain) and hardly on drops (~10 %): pooled, the drops'
     noise hides the slides' fall (BENCHMARKS.md, 10 labs: pooled -4..53 %, median 17 %; the slides alone 65-92 %),
     so a named effect's report gives each rig's RMS held-out error before and after."""
-    from calibration.diagnosis.emulate import heldout_error_by_rig
-    from calibration.report import diagnose_text
+    from calibration.diagnosis.fit import heldout_error_by_rig
+    from calibration.diagnosis.render import diagnose_text
     before = [{"rig": "slide", "relative_error": e} for e in (0.06, -0.08)] + [
         {"rig": "drop", "relative_error": e} for e in (0.1, -0.1, 0.1)]
     after = [{"rig": "slide", "relative_error": e} for e in (0.006, -0.008)] + [
@@ -214,7 +203,7 @@ def test_speed_dependent_restitution_is_not_confidently_taken_for_a_reading_offs
 
 def test_measurement_effects_change_the_reading_not_the_run():
     """The same seed with and without the offset: the same bounce, the reading 8 mm higher, eq. (7) from it."""
-    from calibration.setups import build
+    from calibration.data.setups import build
     rig, params = build("drop", {"drop_height_mm": "200"})
     plain = rig.run(params, seed=4)
     read = rig.run(params.with_values({"effects.rebound_reading_offset.offset_mm": 8.0}), seed=4)
@@ -249,9 +238,9 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     design = np.zeros((4, 2))
     exact = {(j, c): [_Run(100.0 + j), _Run(100.0 + j)] for j in range(4) for c in conds}
     mixed = {**exact, **{(j, conds[2]): [_Run(100.0 + j), _Run(100.3 + j)] for j in range(4)}}
-    se = d._measured[keys[0]][1]
+    se = d.measured[keys[0]][1]
     poor = {k: _Missing(0.1) for k in keys}          # 10 % missed at its own points
     good = {k: _Missing(se / 10) for k in keys}
-    assert d._points_limited(keys, design, exact, good)          # every condition exact: as before
-    assert d._points_limited(keys, design, mixed, poor)          # exact and poorly interpolated somewhere
-    assert not d._points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated
+    assert d.points_limited(keys, design, exact, good)          # every condition exact: as before
+    assert d.points_limited(keys, design, mixed, poor)          # exact and poorly interpolated somewhere
+    assert not d.points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.history_matching import history_match, maximin_subset, point_answer, principal_axes, space_filling
+from calibration.stats.history_matching import history_match, maximin_subset, point_answer, principal_axes, space_filling
 
 NAMES = ("a", "b", "c")
 BOUNDS = np.array([[0.3, 0.6], [0.3, 0.6], [0.05, 0.13]])
@@ -81,7 +81,7 @@ def test_a_second_measurement_pins_what_the_first_leaves_free(seed):
     (log scale, 40 % run scatter, 4 runs a point, its mean known to 5 %). Parameter a's plausible range shrinks
     to at most half of what the angle alone leaves, the truth stays in the set, and the joint I is the larger
     of the two targets' at every member."""
-    from calibration.history_matching import Target
+    from calibration.stats.history_matching import Target
     mean, simulate_angle = noisy_angle(1.8, seed)
     rng = np.random.default_rng(100 + seed)
     truth = np.array([0.45, 0.47, 0.09])
@@ -105,11 +105,11 @@ def test_a_second_measurement_pins_what_the_first_leaves_free(seed):
     assert width(joint) <= 0.5 * width(alone)
     assert joint.contains(truth)[0]
     assert np.allclose(joint.implausibility, np.maximum(joint.by_target["angle"], joint.by_target["rebound"]))
-    assert joint.waves[0].as_dict()["targets"]["rebound"]["runs"] == 4 * 13  # 10 points + 3 replicated
+    assert joint.waves[0].to_dict()["targets"]["rebound"]["runs"] == 4 * 13  # 10 points + 3 replicated
 
 
 def test_targets_are_checked():
-    from calibration.history_matching import Target
+    from calibration.stats.history_matching import Target
     with pytest.raises(ValueError, match="rebound.*must be > 0"):
         Target("rebound", 0.0, log=True)
     with pytest.raises(ValueError, match="own name"):

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter, replicates_agree_exactly
+from calibration.stats.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter, replicates_agree_exactly
 
 THETA = np.linspace(0.3, 0.6, 7)[:, None]
 
@@ -93,7 +93,7 @@ def test_quadratic_emulator_recovers_a_quadratic_and_its_heldout_check_is_honest
     """A quadratic mean with run noise (sd 1): the quadratic emulator's mean is within 3 of its own sd of the truth
     at new points, leave-one-out coverage within 2 sd is near 95 % (>= 80 % over 30 points), and its held-out rmse
     is near the run noise (one run a point: rmse >= 1 and <= 2); a GP on the same data does no better than 1."""
-    from calibration.mean_emulator import QuadraticEmulator, heldout_check
+    from calibration.stats.mean_emulator import QuadraticEmulator, heldout_check
     rng = np.random.default_rng(0)
     bounds = np.array([[0.0, 1.0], [0.0, 2.0]])
     f = lambda x: 3.0 + 2.0 * x[:, 0] - 1.5 * x[:, 0] ** 2 + 0.8 * x[:, 0] * x[:, 1] + 0.5 * x[:, 1] ** 2

@@ -1,7 +1,7 @@
 """Measurement files: validated whole, every error naming the row and the column."""
 import pytest
 
-from calibration.diagnosis.measurements import load_conditions, load_measurements, paper_measurements
+from calibration.data.measurements import load_conditions, load_measurements, paper_measurements
 
 GOOD = "rig,observable,value,replicate,drop_height_mm,incline_deg\n" \
        "drop,rebound_mm,70.1,1,360,\ndrop,rebound_mm,72.3,2,360,\nroll,roll_distance_mm,230,1,,30\n"

@@ -1,6 +1,6 @@
 """The paper check recomputes the paper's derived numbers; the ones it flags must be exactly the errata that
 docs/paper-notes.md lists (found there by hand), and the ones it passes must be those the paper got right."""
-from calibration.paper_check import format_checks, paper_checks
+from calibration.paper.checks import format_checks, paper_checks
 
 
 def test_flags_are_the_known_errata():

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from calibration.diagnosis import Condition, MeasurementSet
-from calibration.diagnosis.measurements import build_rig
+from calibration.data.measurements import build_rig
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
-from calibration.runner import Runner
+from calibration.run.runner import Runner
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
 sys.path.insert(0, str(Path(__file__).parent))

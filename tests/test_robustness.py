@@ -8,8 +8,8 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams, build_bean_model
 from calibration.cli import main
-from calibration.jsonio import dumps
-from calibration.runner import RunCache, Runner, RunSpec, grid_specs
+from calibration.data.jsonio import dumps
+from calibration.run.runner import RunCache, Runner, RunSpec, grid_specs
 from rigs import DropRig, SimulationFailure
 
 SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
@@ -27,9 +27,9 @@ def test_the_key_follows_effect_module_content_and_the_code(tmp_path, monkeypatc
     before = spec.key()
     module.write_text("X = 2  # an edited effect must not be served the old runs\n")
     assert spec.key() != before
-    import calibration.runner as runner
+    import calibration.run.spec as spec_module
     plain = _spec().key()
-    monkeypatch.setattr(runner, "code_fingerprint", lambda: "other code")
+    monkeypatch.setattr(spec_module, "code_fingerprint", lambda: "other code")
     assert _spec().key() != plain  # a cache made by other code of beans/ or rigs/ is not served
 
 
@@ -48,7 +48,7 @@ def test_an_untrustworthy_cache_entry_is_recomputed(tmp_path, tamper):
     elif tamper == "another_run":  # a consistent entry, but of another seed
         other = Runner(RunCache(tmp_path / "other"), jobs=1, progress=False).run(
             [RunSpec(**{**spec.__dict__, "seed": 5})]).observations[0]
-        from calibration.cache import _payload_digest
+        from calibration.run.cache import _payload_digest
         obs = other.as_dict()
         path.write_text(json.dumps({"key": spec.key(), "sha256": _payload_digest(obs), "observation": obs}))
     else:
@@ -155,7 +155,7 @@ def test_anova_of_many_runs_needs_no_n_by_n_matrix():
     ('[calibration.bean_steel.restitution]\nrange = [0.6, 1.2]', "must satisfy 0 < low < high <= 1"),
 ])
 def test_calibrate_steel_rejects_a_bad_experiment_before_any_run(tmp_path, capsys, edit, needle, monkeypatch):
-    import calibration.single_factor as sf
+    import calibration.paper.steel as sf
     base = ("[bench.drop]\ndrop_height_mm = 360\nrebound_mm = 71.0\n[bench.slide]\nslide_angle_deg = 24.15\n"
             "[bench.roll]\nincline_deg = 30\nrelease_mm = 50\nroll_distance_mm = 237.2\n")
     text = base.replace("rebound_mm = 71.0", edit) if edit.startswith("rebound_mm") else base + edit + "\n"
@@ -184,8 +184,8 @@ def test_unwritable_outputs_exit_2_before_computing(tmp_path, capsys):
 
 # -- item 10: a rig-specific --set on mixed measurements applies where the rig has the key -------------------------
 def test_rig_specific_set_on_mixed_measurements(tmp_path):
-    from calibration.diagnosis.measurements import Condition, build_rig
-    from calibration.setups import parse_setup_overrides
+    from calibration.data.measurements import Condition, build_rig
+    from calibration.data.setups import parse_setup_overrides
     overrides = parse_setup_overrides(["drop_height_mm=200", "time_step_s=2.5e-4"])
     drop = build_rig(Condition("drop", ()), overrides)
     roll = build_rig(Condition("roll", (("release_mm", 25.0),)), overrides)  # a TypeError from RollRig before
@@ -275,7 +275,7 @@ def test_a_large_bean_is_checked_on_a_grid_scaled_to_its_size():
 WORKERS_THEN_KILLED = """
 import os, signal, sys, time
 from joblib import Parallel, delayed, parallel_config
-from calibration import runner
+from calibration.run import runner
 
 def pid(_):
     time.sleep(0.3)            # long enough that both workers take tasks

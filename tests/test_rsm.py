@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from calibration.cli import main
-from calibration.rsm_table import read_table
+from calibration.paper.rsm_fit import read_table
 from rsm.anova import anova
 from rsm.designs import box_behnken, central_composite, rotatable_alpha, steepest_ascent_path, to_coded, to_natural
 from rsm.model import QuadraticRSM

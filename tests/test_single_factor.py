@@ -6,9 +6,9 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
-from calibration.single_factor import calibrate_steel, fit_quadratic, invert_quadratic
-from calibration.experiment import Experiment
-from calibration.runner import Runner
+from calibration.paper.steel import calibrate_steel, fit_quadratic, invert_quadratic
+from calibration.data.experiment import Experiment
+from calibration.run.runner import Runner
 from rigs import DropRig, RollRig, SlideRig
 
 

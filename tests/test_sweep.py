@@ -6,8 +6,8 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
-from calibration.runner import RunCache, Runner, grid_specs
-from calibration.sweep import parse_vary
+from calibration.run.runner import RunCache, Runner, grid_specs
+from calibration.run.sweep import parse_vary
 from rigs import DropRig
 
 SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
@@ -53,8 +53,8 @@ def test_a_batch_of_two_rigs_writes_one_table_whose_rows_line_up(tmp_path):
     """A wave of a joint calibration runs heaps and bed tests as one batch: the results CSV has both rigs' setup
     keys and observables as columns (empty where not a row's own), in the rows appended as runs finish and in the
     file rewritten at the end."""
-    from calibration.runner import RunSpec
-    from calibration.setups import build_rig
+    from calibration.run.runner import RunSpec
+    from calibration.data.setups import build_rig
     bed = build_rig("bed_drop", {"bed_size_mm": 30.0, "drop_height_mm": 50.0})
     specs = _specs()[:2] + [RunSpec.of(bed, PARAMS, 7, point=5)]
     out = tmp_path / "runs.csv"

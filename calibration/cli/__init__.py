@@ -13,6 +13,7 @@ import traceback
 from calibration.cli import calibrate, lab, rsm, run
 from calibration.cli.common import UsageError, keys_epilog
 from calibration.errors import CalibrationFailure, InputError
+from calibration.log import to_stderr
 from rigs.contract import package_version
 
 __all__ = ["build_parser", "main", "UsageError"]
@@ -38,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run one command; the one place errors become exit codes (set BEANCAL_DEBUG=1 for tracebacks)."""
     args = build_parser().parse_args(argv)
+    to_stderr()
     try:
         return args.handler(args)
     except InputError as exc:  # UsageError included

@@ -1,18 +1,20 @@
 """`beancal calibrate steel`, `beancal calibrate bean` and `beancal reproduce`."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from beans.atomic import write_atomically
-from calibration.bean_bean import PRESETS
-from calibration.cli.common import (add_json_option, add_run_options, input_errors, output_dir, print_json,
-                                    runner_from, UsageError)
-from calibration.jsonio import dumps
-
-STEEL_KEYS = ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
-
+from calibration.cli.common import (
+    UsageError,
+    add_json_option,
+    add_run_options,
+    input_errors,
+    output_dir,
+    print_json,
+    runner_from,
+)
+from calibration.data.params import load_steel
+from calibration.paper.bean import PRESETS
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
 WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
@@ -95,26 +97,22 @@ def add_reproduce_parser(sub) -> None:
 
 
 def cmd_calibrate_steel(args) -> int:
-    from calibration.diagnosis.params import load_effect_modules, parse_effect
-    from calibration.experiment import Experiment
-    from calibration.figures import steel_figures
-    from calibration.report import format_steel
-    from calibration.single_factor import calibrate_steel, paper_steps
+    from calibration.data.experiment import Experiment
+    from calibration.data.params import effect_values as full_effect_values
+    from calibration.data.params import load_effect_modules, parse_effect
+    from calibration.paper.render import format_steel
+    from calibration.paper.steel import calibrate_steel, paper_steps
     runner = runner_from(args)
     with input_errors():
         load_effect_modules(args.effect_module)
         effect_values = None
         if args.with_effect:
-            from beans.effects import REGISTRY
-            name, values = parse_effect(args.with_effect)
-            cls = REGISTRY.get(name)
-            effect_values = {f"effects.{name}.{k}": values.get(k, p.default) for k, p in cls.parameters.items()}
+            effect_values = full_effect_values(*parse_effect(args.with_effect))
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)  # every bench value the steps need, checked before any run
     out = output_dir(args.out, "--out")
     result = calibrate_steel(experiment, runner, out_dir=out, effect_values=effect_values)
-    public = {**result.to_dict(), "figures": steel_figures(result, out)}
-    write_atomically(out / "steel-calibration.json", dumps(public))
+    public = result.save(out)
     if args.json:
         print_json({"params": public["params"], "steps": [_public_step(s) for s in public["steps"]],
                     "version": public["version"], "out": str(out)})
@@ -129,28 +127,13 @@ def _public_step(step: dict) -> dict:
     return {k: step[k] for k in keys}
 
 
-def load_steel(path) -> dict:
-    """Bean-steel values (and effects) from a `calibrate steel` result or a flat JSON; the paper's by default."""
-    from calibration.paper import paper_params
-    if path is None:
-        return {k: v for k, v in paper_params().as_dict().items() if k.startswith("bean_steel.")}
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise UsageError(f"--steel {path!r}: cannot read JSON ({exc})") from None
-    params = data.get("params", data) if isinstance(data, dict) else None
-    if not isinstance(params, dict) or any(k not in params for k in STEEL_KEYS):
-        raise UsageError(f"--steel {path!r}: needs the keys {', '.join(STEEL_KEYS)} (at top level or under 'params')")
-    return {k: float(v) for k, v in params.items() if k.startswith("bean_steel.") or k.startswith("effects.")}
-
-
 def cmd_calibrate_bean(args) -> int:
-    from calibration.bean_bean import calibrate_bean
-    from calibration.experiment import Experiment
-    from calibration.figures import bean_figures
-    from calibration.report import format_bean
+    from calibration.data.experiment import Experiment
+    from calibration.paper.bean import calibrate_bean
+    from calibration.paper.render import format_bean
     runner = runner_from(args)
-    steel = load_steel(args.steel)
+    with input_errors():
+        steel = load_steel(args.steel)
     overrides = {}
     if args.beans is not None:
         if not 10 <= args.beans <= 5000:
@@ -165,9 +148,7 @@ def cmd_calibrate_bean(args) -> int:
     if args.measurements:
         raise UsageError("--measurements: only with --method waves (the paper's method matches the angle alone)")
     result = calibrate_bean(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides)
-    public = {**result.to_dict(), "version": result.version, "figures": bean_figures(result, out),
-              "experiment": experiment.source}
-    write_atomically(out / "bean-calibration.json", dumps(public))
+    public = result.save(out, experiment.source)
     if args.json:
         print_json({"params": public["params"], "verification": public["verification"],
                     "best_step": public["best_step"], "notes": public["notes"], "version": public["version"],
@@ -178,9 +159,8 @@ def cmd_calibrate_bean(args) -> int:
 
 
 def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> int:
-    from calibration.figures import waves_pairs_figure
-    from calibration.report import format_waves
-    from calibration.waves import calibrate_bean_waves
+    from calibration.waves.calibrate import calibrate_bean_waves
+    from calibration.waves.render import format_waves
     if args.bench_sd is not None and not 0 < args.bench_sd < 20:
         raise UsageError(f"--bench-sd = {args.bench_sd}: must be a positive number of degrees below 20")
     if args.seed < 0:
@@ -189,15 +169,13 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
         overrides["runs_per_point"] = _runs_per_point(args.runs_per_point)
     measurements = None
     if args.measurements:
-        from calibration.diagnosis.measurements import load_measurements
+        from calibration.data.measurements import load_measurements
         with input_errors():
             measurements = load_measurements(args.measurements)
     # Bad measurements (a rig without bean-bean contacts, ...) raise InputError before any run: exit 2.
     result = calibrate_bean_waves(experiment, steel, runner, preset=args.preset, out_dir=out, overrides=overrides,
                                   seed=args.seed, bench_sd_deg=args.bench_sd, measurements=measurements)
-    figure = waves_pairs_figure(result, out / "waves-pairs.png")
-    public = {**result.to_dict(), "figures": [str(figure)], "experiment": experiment.source}
-    write_atomically(out / "bean-calibration.json", dumps(public))
+    public = result.save(out, experiment.source)
     if args.json:
         print_json({**{k: public[k] for k in WAVES_JSON_KEYS}, "version": public["version"], "out": str(out)})
     else:
@@ -217,10 +195,10 @@ def _runs_per_point(items: list[str]) -> dict[str, int]:
 
 
 def cmd_reproduce(args) -> int:
-    from calibration.experiment import Experiment
-    from calibration.report import format_summary
-    from calibration.reproduce import reproduce
-    from calibration.single_factor import paper_steps
+    from calibration.data.experiment import Experiment
+    from calibration.paper.render import format_summary
+    from calibration.paper.reproduce import reproduce
+    from calibration.paper.steel import paper_steps
     runner = runner_from(args)
     with input_errors():
         experiment = Experiment.load(args.experiment)

@@ -11,9 +11,9 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from calibration.data.jsonio import dumps
 from calibration.errors import InputError
-from calibration.jsonio import dumps
-from calibration.runner import CACHE_HELP, Runner, default_cache_dir
+from calibration.run.runner import CACHE_HELP, Runner, default_cache_dir
 from rigs import RIGS
 
 
@@ -33,7 +33,7 @@ def input_errors(prefix: str = ""):
 
 
 def keys_epilog() -> str:
-    from calibration.setups import key_help
+    from calibration.data.setups import key_help
     lines = ["keys for --set (dotted; defaults from the embedded paper data):"]
     for rig_name in sorted(RIGS):
         lines.append(f"  rig {rig_name}:")

@@ -2,12 +2,18 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from beans.atomic import write_atomically
-from calibration.cli.common import (add_json_option, add_run_options, check_positive, input_errors, output_dir,
-                                    output_file, print_json, runner_from)
-from calibration.jsonio import dumps
+from calibration.cli.common import (
+    add_json_option,
+    add_run_options,
+    check_positive,
+    input_errors,
+    output_dir,
+    output_file,
+    print_json,
+    runner_from,
+)
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from rigs.contract import package_version
 
 
@@ -48,7 +54,7 @@ def add_parsers(sub) -> None:
 
     cmp_ = sub.add_parser("compare", parents=[common], help="compare the model with measurements",
                           description="Simulate every measured condition and report, per condition, rig and "
-                                      "overall, where the model fails (implausibility > 3, trends of residuals).")
+                                      f"overall, where the model fails (implausibility > {IMPLAUSIBILITY_CUTOFF:g}, trends of residuals).")
     cmp_.add_argument("measurements", metavar="MEAS.csv")
     cmp_.add_argument("--params", required=True, metavar="PARAMS.json")
     cmp_.add_argument("--with-effect", default=None, metavar="NAME[:KEY=VALUE,...]",
@@ -78,8 +84,8 @@ def add_parsers(sub) -> None:
 
 def _prepare(args):
     """The runner, the user's effect modules and the --set overrides (the input every lab command shares)."""
-    from calibration.diagnosis.params import load_effect_modules
-    from calibration.setups import parse_setup_overrides
+    from calibration.data.params import load_effect_modules
+    from calibration.data.setups import parse_setup_overrides
     runner = runner_from(args)
     with input_errors():
         load_effect_modules(args.effect_module)
@@ -89,8 +95,8 @@ def _prepare(args):
 
 def cmd_effects(args) -> int:
     from beans.effects import REGISTRY
-    from calibration.diagnosis.params import load_effect_modules
-    from calibration.report import format_effects
+    from calibration.data.params import load_effect_modules
+    from calibration.diagnosis.render import format_effects
     with input_errors():
         load_effect_modules(args.effect_module)
     catalogue = [REGISTRY.get(n).describe() for n in REGISTRY.names()]
@@ -99,8 +105,15 @@ def cmd_effects(args) -> int:
 
 
 def cmd_fake_lab(args) -> int:
-    from calibration.diagnosis import fake_lab, load_conditions, load_params, parse_effect, parse_noise, with_effect
-    from calibration.diagnosis.measurements import write_measurements
+    from calibration.data.measurements import write_measurements
+    from calibration.diagnosis import (
+        fake_lab,
+        load_conditions,
+        load_params,
+        parse_effect,
+        parse_noise,
+        with_effect,
+    )
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats)
     with input_errors():
@@ -110,8 +123,9 @@ def cmd_fake_lab(args) -> int:
         conditions = load_conditions(args.conditions)
         noise = parse_noise(args.noise)
     output_file(args.out, "--out", (".csv",))
-    rows, failed = fake_lab(params, conditions, runner, repeats=args.repeats, noise=noise, seed=args.seed,
-                            setup_overrides=overrides)
+    lab = fake_lab(params, conditions, runner, repeats=args.repeats, noise=noise, seed=args.seed,
+                   setup_overrides=overrides)
+    rows, failed = lab.rows(), lab.failed_runs
     write_measurements(rows, args.out)
     print(f"wrote {len(rows)} measurements of {len(conditions)} conditions to {args.out}"
           + (f" ({failed} failed runs left out)" if failed else ""))
@@ -119,9 +133,13 @@ def cmd_fake_lab(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from calibration.diagnosis import compare, load_measurements, load_params, parse_effect
-    from calibration.figures import before_after_figure, comparison_figures
-    from calibration.report import compare_markdown, compare_text
+    from calibration.diagnosis import (
+        compare,
+        load_measurements,
+        load_params,
+        parse_effect,
+    )
+    from calibration.diagnosis.render import compare_text
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats, 2)
     with input_errors():
@@ -131,23 +149,14 @@ def cmd_compare(args) -> int:
     if args.report:
         output_dir(args.report, "--report")
     check = compare(meas, params, runner, repeats=args.repeats, effect=effect, setup_overrides=overrides)
-    out = check.to_dict()
-    if args.report:
-        report = Path(args.report)
-        figs = comparison_figures(check.comparisons(), report)
-        if check.with_effect is not None:
-            figs.append(before_after_figure(out["error_before_after"], report / "error-before-after.png"))
-        out["figures"] = [str(f) for f in figs]
-        write_atomically(report / "compare.json", dumps(out))
-        write_atomically(report / "compare.md", compare_markdown(out))
+    out = check.save(args.report) if args.report else check.to_dict()
     print_json(out) if args.json else print(compare_text(out))
     return 0
 
 
 def cmd_diagnose(args) -> int:
     from calibration.diagnosis import diagnose, load_measurements, load_params
-    from calibration.figures import diagnose_figure
-    from calibration.report import diagnose_markdown, diagnose_text
+    from calibration.diagnosis.render import diagnose_text
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats)
     check_positive("--grid", args.grid, 3)
@@ -159,11 +168,6 @@ def cmd_diagnose(args) -> int:
         output_dir(args.report, "--report")
     report = diagnose(meas, params, runner, candidates=candidates, repeats=args.repeats, per_axis=args.grid,
                       seed=args.seed, setup_overrides=overrides, max_repeats=args.max_repeats)
-    result = report.to_dict()
-    if args.report:
-        folder = Path(args.report)
-        result["figures"] = [str(diagnose_figure(result, folder / "diagnose.png"))]
-        write_atomically(folder / "diagnose.json", dumps(result))
-        write_atomically(folder / "diagnose.md", diagnose_markdown(result))
-    print_json(report.public()) if args.json else print(diagnose_text(result))
+    result = report.save(args.report) if args.report else report.to_dict()
+    print_json(report.to_dict(short=True)) if args.json else print(diagnose_text(result))
     return 0

@@ -20,12 +20,15 @@ def add_parsers(sub) -> None:
 
 
 def cmd_rsm_fit(args) -> int:
-    from calibration.report import format_fit
-    from calibration.rsm_table import rsm_fit
+    from calibration.paper.render import format_fit
+    from calibration.paper.rsm_fit import rsm_fit
     if args.plots:
         output_dir(args.plots, "--plots")
     with input_errors():
         factors = [f.strip() for f in args.factors.split(",") if f.strip()]
-        fit = rsm_fit(args.table, factors, args.response, args.plots)
+        fit = rsm_fit(args.table, factors, args.response)
+    if args.plots:
+        from calibration.paper.figures import rsm_fit_figures
+        fit = rsm_fit_figures(fit, args.plots)
     print_json(fit.to_dict()) if args.json else print(format_fit(fit))
     return 0

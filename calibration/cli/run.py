@@ -4,8 +4,18 @@ from __future__ import annotations
 import argparse
 import sys
 
-from calibration.cli.common import (IMAGE_SUFFIXES, add_json_option, add_run_options, check_positive, input_errors,
-                                    keys_epilog, output_file, print_json, runner_from, UsageError)
+from calibration.cli.common import (
+    IMAGE_SUFFIXES,
+    UsageError,
+    add_json_option,
+    add_run_options,
+    check_positive,
+    input_errors,
+    keys_epilog,
+    output_file,
+    print_json,
+    runner_from,
+)
 from rigs import RIGS
 from rigs.contract import package_version
 
@@ -64,9 +74,9 @@ def add_parsers(sub) -> None:
 
 
 def cmd_run(args) -> int:
-    from calibration.report import format_run_table
-    from calibration.setups import build, parse_assignment
-    from calibration.sweep import repeat
+    from calibration.data.setups import build, parse_assignment
+    from calibration.run.render import format_run_table
+    from calibration.run.sweep import repeat
     check_positive("--repeats", args.repeats)
     check_positive("--seed", args.seed, 0)
     with input_errors():
@@ -79,7 +89,8 @@ def cmd_run(args) -> int:
         output_file(args.image, "--image", IMAGE_SUFFIXES)
     if args.heap:
         output_file(args.heap, "--heap", (".csv",))
-    summary, observations = repeat(rig, params, list(range(args.seed, args.seed + args.repeats)), runner)
+    done = repeat(rig, params, list(range(args.seed, args.seed + args.repeats)), runner)
+    summary, observations = done.to_dict(), done.observations
     if args.image:
         _save_repose_image(observations, args.image)
     if args.heap:
@@ -99,7 +110,7 @@ def _save_repose_image(observations, path) -> None:
 
 def _save_heap(observations, path) -> None:
     from beans.atomic import write_atomically
-    from calibration.runner import rows_to_csv
+    from calibration.run.runner import rows_to_csv
     first = next((o for o in observations if o.ok and o.metadata.get("heap")), None)
     if first is None:
         print("beancal: no successful repose run to save", file=sys.stderr)
@@ -136,9 +147,9 @@ def cmd_repose_image(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from calibration.report import format_sweep
-    from calibration.setups import parse_assignment
-    from calibration.sweep import parse_vary, sweep
+    from calibration.data.setups import parse_assignment
+    from calibration.run.render import format_sweep
+    from calibration.run.sweep import parse_vary, sweep
     check_positive("--repeats", args.repeats)
     check_positive("--seed", args.seed, 0)
     runner = runner_from(args)
@@ -146,31 +157,18 @@ def cmd_sweep(args) -> int:
         fixed = dict(parse_assignment(a) for a in args.assignments)
         varies = [parse_vary(v) for v in args.vary]
     out = output_file(args.out or f"beancal-sweep-{args.rig}.csv", "--out", (".csv",))
-    summary = sweep(args.rig, varies, fixed, runner, repeats=args.repeats, first_seed=args.seed, out_csv=out)
+    summary = sweep(args.rig, varies, fixed, runner, repeats=args.repeats, first_seed=args.seed, out_csv=out).to_dict()
     print_json(summary) if args.json else print(format_sweep(summary, RIGS[args.rig].observables))
     return 0 if summary["failed"] < summary["runs"] else 1
 
 
 def cmd_bean(args) -> int:
-    from beans import build_bean_model
-    from calibration.report import format_bean_model
-    from calibration.setups import build, parse_assignment
-    with input_errors():
-        assignments = dict(parse_assignment(a) for a in args.assignments)
-        bad = [k for k in assignments if not k.startswith("bean.")]
-        if bad:
-            raise ValueError(f"unknown key {bad[0]!r} for beancal bean; only bean.* keys are allowed")
-        rig, _ = build("drop", assignments)
+    from calibration.clump import bean_report
+    from calibration.clump.render import format_bean_model
+    from calibration.data.setups import parse_assignment
     if args.figure:
         output_file(args.figure, "--figure", IMAGE_SUFFIXES)
-    model = build_bean_model(rig.bean)
-    report = {"bean": rig.bean.as_dict(), "clump_fit": model.fit.quality(), "mass": model.mass_report(),
-              "spheres": {"centres_mm": [list(c) for c in model.fit.clump.centres_mm],
-                          "radii_mm": list(model.fit.clump.radii_mm)},
-              "version": package_version()}
-    if args.figure:
-        from calibration.figures import clump_figure
-        clump_figure(model, args.figure)
-        report["figure"] = args.figure
+    with input_errors():
+        report = bean_report(dict(parse_assignment(a) for a in args.assignments), figure=args.figure).to_dict()
     print_json(report) if args.json else print(format_bean_model(report))
     return 0

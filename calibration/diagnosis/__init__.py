@@ -10,12 +10,18 @@ recommend    : where to measure next when two effects fit about equally
 fakelab      : the virtual lab, synthetic measurements with a hidden effect
 params       : parameter files and effect specifications
 """
+from calibration.data.measurements import (
+                                                Condition,
+                                                MeasurementSet,
+                                                load_conditions,
+                                                load_measurements,
+                                                paper_measurements,
+                                                write_measurements,
+)
+from calibration.data.params import load_params, parse_effect, with_effect
 from calibration.diagnosis.compare import ModelCheck, compare
 from calibration.diagnosis.diagnose import DiagnosisReport, diagnose
 from calibration.diagnosis.fakelab import DEFAULT_NOISE, fake_lab, parse_noise
-from calibration.diagnosis.measurements import (Condition, MeasurementSet, load_conditions, load_measurements,
-                                                paper_measurements, write_measurements)
-from calibration.diagnosis.params import load_params, parse_effect, with_effect
 
 __all__ = ["ModelCheck", "compare", "DiagnosisReport", "diagnose", "DEFAULT_NOISE", "fake_lab", "parse_noise",
            "Condition", "MeasurementSet", "load_conditions", "load_measurements", "paper_measurements",

@@ -7,16 +7,17 @@ inform, through diagnosis/emulate.py); the report then has the error per rig bef
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path, field
 
 from beans import ContactParams
 from beans.effects import REGISTRY
-from calibration.diagnosis.measurements import MeasurementSet
-from calibration.diagnosis.params import with_effect
+from calibration.data.measurements import MeasurementSet
+from calibration.data.params import with_effect
 from calibration.diagnosis.residuals import Comparison, compare_runs
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import InputError
-from calibration.runner import Runner
+from calibration.run.runner import Runner
 from rigs.contract import package_version
 
 # Emulator design used to recalibrate an effect whose strength is not given (diagnose's defaults).
@@ -69,12 +70,32 @@ class ModelCheck:
                            f"simulated values are missing (null); reasons: {'; '.join(reasons)[:300]}")
         return out
 
+    def save(self, folder) -> dict:
+        """compare.json, compare.md and the figures (per rig; before and after an effect) in ``folder``; returns
+        what the JSON holds."""
+        from beans.atomic import write_atomically
+        from calibration.data.jsonio import write_json
+        from calibration.diagnosis.figures import (
+            before_after_figure,
+            comparison_figures,
+        )
+        from calibration.diagnosis.render import compare_markdown
+        folder = Path(folder)
+        out = self.to_dict()
+        figs = comparison_figures(self.comparisons(), folder)
+        if self.with_effect is not None:
+            figs.append(before_after_figure(out["error_before_after"], folder / "error-before-after.png"))
+        out["figures"] = [str(f) for f in figs]
+        write_json(folder / "compare.json", out)
+        write_atomically(folder / "compare.md", compare_markdown(out))
+        return out
+
     def to_dict(self) -> dict:
         out = {"measurements": self.measurements, "params": self.params, "repeats": self.repeats,
-               "version": self.version, **self.base.as_dict(), "notes": self.notes()}
+               "version": self.version, **self.base.to_dict(), "notes": self.notes()}
         if self.with_effect is not None:
             out["with_effect"] = {"effect": self.effect, "how": self.how, "params": self.effect_params,
-                                  **self.with_effect.as_dict()}
+                                  **self.with_effect.to_dict()}
             out["error_before_after"] = self.error_before_after()
         return out
 

@@ -11,7 +11,7 @@ likelihood-ratio statistic LR = chi2_base - chi2_effect is referred to the mixtu
 
 Held-out errors are against measured means that are themselves uncertain (8-12 % with 10 replicates of a
 12-sphere bean's drop), so even the true model's held-out error is about that large. What a model answers for is
-the *held-out misfit*, the held-out error beyond that noise (emulate.heldout_misfit).
+the *held-out misfit*, the held-out error beyond that noise (fit.heldout_misfit).
 
 A candidate *explains* the data when (1) its likelihood-ratio test against the base model has p < 0.01 / m, m
 the number of candidates tested (Bonferroni: the chance that any of them passes by noise alone stays below 1 %;
@@ -37,10 +37,12 @@ from scipy import stats
 
 from beans import ContactParams
 from beans.effects import REGISTRY
+from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-from calibration.diagnosis.measurements import MeasurementSet
 from calibration.errors import InputError
-from calibration.runner import Runner
+from calibration.log import logger
+from calibration.run.runner import Runner
+from calibration.stats.rules import CLEARLY_BETTER_CHI2
 from rigs.contract import package_version
 
 
@@ -61,7 +63,25 @@ class DiagnosisReport:
     power: list | None = None    # for a verdict "none": the smallest strength of each candidate these data detect
     version: str = field(default_factory=package_version)
 
-    def to_dict(self) -> dict:
+    def save(self, folder) -> dict:
+        """diagnose.json, diagnose.md and diagnose.png in ``folder``; returns what the JSON holds."""
+        from pathlib import Path
+
+        from beans.atomic import write_atomically
+        from calibration.data.jsonio import write_json
+        from calibration.diagnosis.figures import diagnose_figure
+        from calibration.diagnosis.render import diagnose_markdown
+        folder = Path(folder)
+        result = self.to_dict()
+        result["figures"] = [str(diagnose_figure(result, folder / "diagnose.png"))]
+        write_json(folder / "diagnose.json", result)
+        write_atomically(folder / "diagnose.md", diagnose_markdown(result))
+        return result
+
+    def to_dict(self, short: bool = False) -> dict:
+        """The whole report; with ``short``, the form ``diagnose --json`` prints (the ranking's main columns)."""
+        if short:
+            return self._short()
         out = {"verdict": self.verdict, "best": self.best, "ranking": self.ranking, "base": self.base,
                "ambiguous_between": self.ambiguous_between, "settings": self.settings,
                "where_it_fails": self.where_it_fails, "version": self.version, "measurements": self.measurements}
@@ -71,8 +91,7 @@ class DiagnosisReport:
             out["power"] = self.power
         return out
 
-    def public(self) -> dict:
-        """The short form ``diagnose --json`` prints."""
+    def _short(self) -> dict:
         out = {"verdict": self.verdict, "best": self.best, "where_it_fails": self.where_it_fails,
                "version": self.version, "measurements": self.measurements,
                "ranking": [{k: r[k] for k in ("effect", "params", "heldout_error_base", "heldout_error",
@@ -91,7 +110,7 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     """Recalibrate the base model and each candidate effect on ``measurements``, rank them by held-out error and
     give a verdict (module docstring). ``params`` are the starting values (their effects are dropped);
     ``candidates`` default to every known effect; ``repeats`` seeds at first (then up to ``max_repeats``, default
-    emulate.MAX_REPEATS, while the emulated means are less sure than a third of the data's) per emulator design point on a grid of
+    plan.MAX_REPEATS, while the emulated means are less sure than a third of the data's) per emulator design point on a grid of
     ``per_axis`` points per parameter."""
     from calibration.diagnosis.compare import compare
     from calibration.diagnosis.recommend import recommend_conditions
@@ -107,14 +126,13 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
                   setup_overrides=setup_overrides)
     if runner.progress:  # the cost before the work (the cache may hold part of it)
         import os
-        import sys
         first, most = d.planned_runs(candidates)
         first_s, most_s = d.planned_seconds(candidates, workers=1 if runner.scheduler else None)
         where_runs = ("of one core's time, shared by the cluster's workers" if runner.scheduler
                       else f"on {runner.jobs or os.cpu_count() or 1} local worker(s)")
-        print(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point "
+        logger.info(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design point "
               f"(~{_duration(first_s)} {where_runs}), up to {most} if the scatter asks for {d.max_repeats} "
-              f"(~{_duration(most_s)}); runs already in the cache cost nothing", file=sys.stderr)
+              f"(~{_duration(most_s)}); runs already in the cache cost nothing")
     # Where the starting model fails, with as many seeds as `compare` takes by default (2 seeds leave every
     # simulated mean so uncertain that nothing looks implausible).
     where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
@@ -135,7 +153,7 @@ def _duration(seconds: float) -> str:
 def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
     """For each candidate: the smallest strength these conditions and replicates would have detected (80 % of
     the time at the verdict's p threshold), and with 2 and 4 times the replicates
-    (emulate.Diagnosis.detectable_strength)."""
+    (fit.detectable_strength)."""
     base_theta = {k: float(ranked["base"]["params"][k]) for k in d.base_keys}
     out = []
     for r in ranked["ranking"]:
@@ -155,7 +173,6 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
     return out
 
 
-CLEARLY_BETTER_CHI2 = 4.6   # a likelihood ratio of 10
 
 
 def _clearly_better(first: dict, second: dict) -> bool:

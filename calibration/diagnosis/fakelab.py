@@ -14,13 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
-from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition
+from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import InputError
-from calibration.runner import Runner
+from calibration.run.runner import Runner
+from rigs import log_scale
 
 DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5}
-MULTIPLICATIVE = {"rebound_mm", "roll_distance_mm"}
 
 
 def parse_noise(text: str | None) -> dict[str, float]:
@@ -44,8 +44,9 @@ def parse_noise(text: str | None) -> dict[str, float]:
 
 
 def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner, *, repeats: int,
-             noise: dict | None = None, seed: int = 0, setup_overrides=None) -> tuple[list[dict], int]:
-    """Measurement rows (tidy format, no mention of the effect) and the number of failed runs left out.
+             noise: dict | None = None, seed: int = 0, setup_overrides=None) -> MeasurementSet:
+    """The lab's measurements (no mention of the effect), as ``compare`` and ``diagnose`` take them; its
+    ``failed_runs`` counts the runs that failed and were left out, ``rows()`` gives the tidy CSV rows.
 
     params : the truth, with the hidden effect in it (``effects.NAME.KEY``) or none.
     noise : per observable, as ``parse_noise`` gives it (default DEFAULT_NOISE).
@@ -59,18 +60,18 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
     simulated = simulate_conditions(conditions, params, runner, repeats=repeats, first_seed=100_000 + 1000 * seed,
                                     setup_overrides=setup_overrides, seed_stride=len(conditions))
     rng = np.random.default_rng(seed)
-    rows, failed = [], 0
+    groups, failed = {}, 0
     for cond in conditions:
         for obs_name in MEASURED_OBSERVABLES[cond.rig]:
-            replicate = 0
+            values = []
             for run in simulated[cond]:
                 if not run.ok:
                     failed += 1
                     continue
                 value = run.values[obs_name]
                 s = noise[obs_name]
-                value = value * float(np.exp(rng.normal(0, s))) if obs_name in MULTIPLICATIVE else value + float(rng.normal(0, s))
-                replicate += 1
-                rows.append({"rig": cond.rig, "observable": obs_name, "value": round(value, 4),
-                             "replicate": replicate, **cond.as_dict()})
-    return rows, failed
+                value = value * float(np.exp(rng.normal(0, s))) if log_scale(obs_name) else value + float(rng.normal(0, s))
+                values.append(round(value, 4))
+            if values:
+                groups[(cond, obs_name)] = np.asarray(values, float)
+    return MeasurementSet(groups, source=f"virtual lab (seed {seed})", failed_runs=failed)

@@ -23,12 +23,18 @@ import math
 import numpy as np
 
 from beans import ContactParams
-from calibration.diagnosis.diagnose import CLEARLY_BETTER_CHI2
-from calibration.diagnosis.emulate import POSITIVE, Diagnosis, ModelSpec
-from calibration.diagnosis.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet, build_rig
+from calibration.data.measurements import (
+    MEASURED_OBSERVABLES,
+    Condition,
+    MeasurementSet,
+    build_rig,
+)
+from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.simulate import simulate_conditions
-from calibration.mean_emulator import TINY, pooled_run_scatter
-from calibration.runner import Runner
+from calibration.run.runner import Runner
+from calibration.stats.mean_emulator import TINY, pooled_run_scatter
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, standard_error
+from rigs import log_scale
 
 # Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s, g). Drops from
 # 20 mm: there a reading offset is most of the rebound, and with a 20 mm drop in the set diagnose named a +8 mm
@@ -69,7 +75,7 @@ def _measured_se(measurements: MeasurementSet, rig: str, obs: str) -> float | No
     """The standard error of one measured mean on ``rig`` (relative for heights and distances), from the pooled
     replicate scatter of its conditions and their median number of replicates; None without replicates."""
     groups = [v for (c, o), v in measurements.groups.items() if c.rig == rig and o == obs]
-    sd, _ = pooled_run_scatter(groups, obs in POSITIVE)
+    sd, _ = pooled_run_scatter(groups, log_scale(obs))
     if sd is None:
         return None
     return sd / math.sqrt(float(np.median([len(v) for v in groups])))
@@ -81,7 +87,7 @@ def _paired_difference(va: list, vb: list, log: bool) -> tuple[float, float | No
     n = min(len(va), len(vb))
     a, b = np.asarray(va[:n], float), np.asarray(vb[:n], float)
     d = (np.log(np.maximum(a, TINY)) - np.log(np.maximum(b, TINY))) if log else a - b
-    return float(d.mean()), (float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else None)
+    return float(d.mean()), standard_error(d)
 
 
 def _separation(difference: float, difference_se: float | None, se_measured: float | None) -> float | None:
@@ -111,7 +117,7 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
     se = {c: _measured_se(measurements, c.rig, key[1]) for c, key in keys.items()}
     n = int(np.median([len(v) for v in measurements.groups.values()]))
     groups = dict(measurements.groups)
-    groups.update({key: _placeholder(guesses[c], se[c], n, key[1] in POSITIVE) for c, key in keys.items()})
+    groups.update({key: _placeholder(guesses[c], se[c], n, log_scale(key[1])) for c, key in keys.items()})
     d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), diagnosis.base,
                   diagnosis.runner, repeats=diagnosis.repeats, per_axis=diagnosis.per_axis, seed=diagnosis.seed,
                   max_repeats=diagnosis.max_repeats, setup_overrides=setup_overrides)
@@ -164,11 +170,11 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
             continue
         va, vb = [p[0] for p in pairs], [p[1] for p in pairs]
         ma, mb = float(np.mean(va)), float(np.mean(vb))
-        diff, diff_se = _paired_difference(va, vb, obs in POSITIVE)
+        diff, diff_se = _paired_difference(va, vb, log_scale(obs))
         se = _measured_se(measurements, c.rig, obs)
         row = {"condition": c.label(), "rig": c.rig, "setup": c.as_dict(), "observable": obs, a: ma, b: mb,
                "relative_difference": abs(ma - mb) / max(abs(ma), abs(mb), 1e-12),
-               "paired_difference": diff, "paired_difference_se": diff_se,   # log scale for POSITIVE
+               "paired_difference": diff, "paired_difference_se": diff_se,   # log scale for log_scale observables
                "separation_se": _separation(diff, diff_se, se), "runs": len(pairs)}
         out.append(row)
         kept.append(c)

@@ -2,7 +2,7 @@
 
 Per condition: measured mean and 95 % CI (Student t over the replicates), simulated mean and 95 % CI over the
 seeds, residual (measured - simulated), standardised residual (residual over the combined standard error) and
-implausibility (|residual| over the combined standard error; flagged above 3, Pukelsheim's three-sigma rule as
+implausibility (|residual| over the combined standard error; flagged above the cutoff 3, Pukelsheim's three-sigma rule as
 used in history matching). Per rig and observable: RMS relative error and, for each condition variable that
 varies, a weighted least-squares test of the relative residual's trend against it. Overall: RMS relative error.
 """
@@ -14,22 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from calibration.diagnosis.measurements import MeasurementSet
-
-IMPLAUSIBLE = 3.0
+from calibration.data.measurements import MeasurementSet
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF, summarize
 
 
 def _mean_ci(values):
-    v = np.asarray(values, float)
-    n = len(v)
-    if n == 0:
-        return float("nan"), float("nan"), (float("nan"), float("nan")), 0
-    mean = float(v.mean())
-    if n < 2:
-        return mean, float("nan"), (float("nan"), float("nan")), n
-    se = float(v.std(ddof=1) / math.sqrt(n))
-    half = float(stats.t.ppf(0.975, n - 1)) * se
-    return mean, se, (mean - half, mean + half), n
+    """(mean, se, ci95 pair, n) of a sample by the shared rule; NaN where one replicate leaves them unknown (the
+    records' arithmetic and JSON take NaN as missing: jsonio writes it as null)."""
+    s = summarize(values)
+    nan = float("nan")
+    return (nan if s.mean is None else s.mean, nan if s.se is None else s.se,
+            (nan, nan) if s.ci95 is None else s.ci95, s.n)
 
 
 def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]:
@@ -59,7 +54,7 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
             "failed_runs": len(failures), "failure_reasons": sorted(set(failures)),
             "residual": residual, "relative_error": residual / m_mean if m_mean else float("nan"),
             "standardised_residual": z, "implausibility": abs(z) if math.isfinite(z) else float("nan"),
-            "implausible": bool(math.isfinite(z) and abs(z) > IMPLAUSIBLE),
+            "implausible": bool(math.isfinite(z) and abs(z) > IMPLAUSIBILITY_CUTOFF),
         })
     return records
 
@@ -204,7 +199,7 @@ def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
                "which the model does not have)")
         parts.append(f"your {obs} scatter {100 * scatter['measured_cv']:.0f} % a replicate, the model's "
                      f"{100 * scatter['simulated_cv']:.0f} % a run (F test p = {scatter['p_value']:.2g}): {who}")
-    text = f"{rig}: " + "; ".join(parts) + f"; {n_imp} of {len(recs)} conditions implausible (|I| > {IMPLAUSIBLE:g})"
+    text = f"{rig}: " + "; ".join(parts) + f"; {n_imp} of {len(recs)} conditions implausible (|I| > {IMPLAUSIBILITY_CUTOFF:g})"
     return {"text": text, "fails": bool(n_imp or significant or scatter_differs)}
 
 
@@ -213,7 +208,7 @@ class Comparison:
     records: list
     summary: dict
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"conditions": self.records, **self.summary}
 
 

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from beans import ContactParams
-from calibration.diagnosis.measurements import Condition, build_rig
-from calibration.runner import Runner, RunSpec
+from calibration.data.measurements import Condition, build_rig
+from calibration.run.runner import Runner, RunSpec
 from rigs import Observation
 
 

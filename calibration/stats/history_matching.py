@@ -27,9 +27,13 @@ from typing import Callable
 import numpy as np
 from scipy.stats import qmc
 
-from calibration.mean_emulator import ConditionEmulator, QuadraticEmulator, heldout_check
+from calibration.stats.mean_emulator import (
+    ConditionEmulator,
+    QuadraticEmulator,
+    heldout_check,
+)
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 
-CUTOFF = 3.0
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
 SHRINK_STOP = 0.10     # stop when a wave shrinks the region by less than this fraction of it
 # One run's scatter is taken at this upper confidence bound of what the replicates measure (few dof: wave 1 has
@@ -82,7 +86,7 @@ class Wave:
     run_sd: dict                     # target name -> one run's scatter as its emulator estimates it
     emulator_sd_max: dict            # target name -> largest emulator sd over the not-ruled-out region
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         first = next(iter(self.emulators))
         out = {"runs": len(self.points), "failed": sum(not v[first] for v in self.values), "fraction": self.fraction,
                "emulator_sd_max": self.emulator_sd_max[first], "run_sd": self.run_sd[first]}
@@ -119,7 +123,7 @@ class MatchResult:
     def emulator(self) -> ConditionEmulator:
         return self.waves[-1].emulators[self.targets[0].name]
 
-    def contains(self, points, cutoff: float = CUTOFF) -> np.ndarray:
+    def contains(self, points, cutoff: float = IMPLAUSIBILITY_CUTOFF) -> np.ndarray:
         """Whether each point survives every wave (not ruled out by any wave's emulators)."""
         points = np.atleast_2d(np.asarray(points, float))
         ok = np.ones(len(points), bool)
@@ -203,7 +207,7 @@ def _as_runs(value, targets: list) -> dict:
 
 
 def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
-                  obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = CUTOFF,
+                  obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
                   seed: int = 0, check_emulators: bool = False) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.

@@ -17,22 +17,19 @@ runs happen.
 """
 from __future__ import annotations
 
-import csv
-import hashlib
-import io
-import json
 import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
-from beans import ContactParams
 from beans.atomic import write_atomically
-from beans.effects import REGISTRY
-from calibration.cache import RunCache, code_fingerprint, file_digest
+from calibration.data.tables import rows_to_csv
 from calibration.errors import InputError
-from rigs import RIGS, Observation, Rig
+from calibration.log import logger
+from calibration.run.cache import RunCache
+from calibration.run.spec import RunSpec, execute, grid_specs  # noqa: F401  (grid_specs: re-exported)
+from rigs import RIGS, Observation
 from rigs.contract import package_version
 
 CACHE_ENV = "BEANCAL_CACHE"
@@ -44,49 +41,6 @@ CACHE_HELP = (f"run cache directory (default: ${CACHE_ENV} if set, else .beancal
 def default_cache_dir() -> Path:
     """Where runs are cached unless told otherwise: $BEANCAL_CACHE, else .beancal-cache in the working directory."""
     return Path(os.environ.get(CACHE_ENV) or ".beancal-cache")
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run: a rig's setup, the parameters (dotted keys), a seed, and its point in a batch."""
-
-    rig: str
-    setup: dict
-    params: dict
-    seed: int
-    point: int = 0
-    effect_modules: tuple = ()  # user effect files the worker must load first (--effect-module)
-
-    @classmethod
-    def of(cls, rig: Rig, params: ContactParams, seed: int, point: int = 0) -> "RunSpec":
-        """The run of ``rig`` with ``params`` and ``seed``; records the user effect modules loaded now, which a
-        worker process must load before it can build the effects."""
-        return cls(rig=rig.name, setup=rig.setup(), params=params.as_dict(), seed=int(seed), point=point,
-                   effect_modules=tuple(REGISTRY.modules))
-
-    def key(self, version: str | None = None) -> str:
-        payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
-                              "version": version or package_version(), "code": code_fingerprint(),
-                              "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
-                             sort_keys=True, default=str)
-        return hashlib.sha256(payload.encode()).hexdigest()
-
-
-def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
-               first_seed: int = 0) -> list[RunSpec]:
-    """Specs for ``points`` (each a dict of dotted parameter values) x ``repeats`` seeds on one rig."""
-    return [RunSpec.of(rig, params.with_values(point), first_seed + r, point=p_index)
-            for p_index, point in enumerate(points) for r in range(repeats)]
-
-
-def execute(spec: RunSpec) -> Observation:
-    """Run one spec (in whatever process or worker)."""
-    from calibration.setups import rig_from_setup
-    for module in spec.effect_modules:
-        if module not in REGISTRY.modules:
-            REGISTRY.load_module(module)
-    rig = rig_from_setup(spec.rig, spec.setup)
-    return rig.run(ContactParams.from_dict(spec.params), seed=spec.seed)
 
 
 def flatten_setup(setup: dict, prefix: str = "") -> dict:
@@ -109,19 +63,6 @@ def observation_row(spec: RunSpec, obs: Observation, observables: Iterable[str])
     for name in observables:
         row[name] = obs.values.get(name, "")
     return row
-
-
-def rows_to_csv(rows: list[dict], columns: list[str] | None = None) -> str:
-    """CSV text of the rows: every key of any row is a column (in the order first seen), empty where a row has
-    none (a batch of several rigs has each rig's setup keys)."""
-    if not rows:
-        return ""
-    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=columns, restval="", lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
 
 
 def batch_columns(specs: list[RunSpec]) -> list[str]:
@@ -246,8 +187,7 @@ class Runner:
             bar = tqdm(total=len(specs), initial=cached, disable=not self.progress or not pending, unit="run",
                        desc=label, dynamic_ncols=True)
             if self.progress and not pending:
-                import sys
-                print(f"{label}: {len(specs)} runs, all from the cache", file=sys.stderr)
+                logger.info(f"{label}: {len(specs)} runs, all from the cache")
             if not pending:
                 results = iter(())  # everything cached: no workers, no cluster to reach
             elif self.scheduler:

@@ -11,7 +11,7 @@ import math
 from dataclasses import fields, replace
 
 from beans import BeanSpec, ContactParams
-from calibration.paper import paper_bean_spec, paper_params, paper_rig_setup
+from calibration.data.paper import paper_bean_spec, paper_params, paper_rig_setup
 from rigs import RIGS, Rig
 
 PARAM_HELP = {

@@ -21,18 +21,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from beans import ContactPair, ContactParams
+from beans import ContactParams
+from calibration.data.experiment import Experiment
+from calibration.data.paper import paper_data
+from calibration.data.params import bean_bean_base
+from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.experiment import Experiment
-from calibration.paper import paper_data
-from calibration.runner import Runner, RunSpec
-from calibration.setups import build_rig
+from calibration.run.runner import Runner, RunSpec
 from rigs.contract import package_version
-from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repeats_for_significance,
-                 steepest_ascent_path, target_set, to_natural)
+from rsm import (
+    QuadraticRSM,
+    anova,
+    central_composite,
+    optimize_surface,
+    repeats_for_significance,
+    steepest_ascent_path,
+    target_set,
+    to_natural,
+)
 
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 FACTOR_NAMES = ("A", "B", "C")
@@ -85,7 +95,15 @@ class BeanCalibration:
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "ascent", "best_step", "ccd",
                                               "fits", "optimum_delta_surface", "optimum_angle_surface",
-                                              "verification", "params", "failures", "notes")}
+                                              "verification", "params", "failures", "notes", "version")}
+
+    def save(self, folder, experiment: str = "") -> dict:
+        """bean-calibration.json, the ascent and the surface figures in ``folder``; returns what the JSON holds."""
+        from calibration.data.jsonio import write_json
+        from calibration.paper.figures import bean_figures
+        public = {**self.to_dict(), "figures": bean_figures(self, Path(folder)), "experiment": experiment}
+        write_json(Path(folder) / "bean-calibration.json", public)
+        return public
 
 
 def _specs(rig, base: ContactParams, points, seeds) -> list[RunSpec]:
@@ -143,14 +161,7 @@ def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, prese
     sa = {**paper_data()["reference"]["steepest_ascent"], **experiment.calibration_settings("bean_bean").get(
         "steepest_ascent", {})}
     rig = build_rig("repose", {**experiment.repose_setup(), **cfg["repose"]}, bean=experiment.bean)
-    missing = [k for k in ("bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction")
-               if k not in steel]
-    if missing:
-        raise InputError(f"steel values: missing {', '.join(missing)}")
-    steel_pair = ContactPair(float(steel["bean_steel.restitution"]), float(steel["bean_steel.static_friction"]),
-                             float(steel["bean_steel.rolling_friction"]))
-    base = ContactParams(bean_bean=ContactPair(0.5, 0.5, 0.05), bean_steel=steel_pair).with_values(
-        {k: v for k, v in steel.items() if k.startswith("effects.")})
+    base = bean_bean_base(steel)
 
     def run(specs, name):
         return runner.run(specs, out_csv=None if out_dir is None else out_dir / f"runs-{name}.csv",
@@ -178,7 +189,7 @@ def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, prese
                        "delta_pct": delta_pct(values[i][0], measured) if values[i] else None}
                       for i in range(len(natural))]},
         fits={name: {"coefficients": f["model"].coef_, "coefficients_coded": f["model"].coef_coded_,
-                     "equation": f["model"].equation(), "anova": f["anova"].as_dict()} for name, f in fits.items()},
+                     "equation": f["model"].equation(), "anova": f["anova"].to_dict()} for name, f in fits.items()},
         optimum_delta_surface={"x": opt_delta["x"], "predicted_delta_pct": opt_delta["value"]},
         optimum_angle_surface={**opt_angle, "tolerance_deg": TARGET_TOLERANCE_DEG,
                                "target_set_size": len(tset["points"]), "target_set": tset["points"][:2000]},

@@ -7,13 +7,13 @@ cached, parallel and resumable like every other batch.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
+from calibration.data.setups import build
 from calibration.errors import InputError
-from calibration.runner import Runner, RunSpec, Runs
-from calibration.setups import build
+from calibration.run.runner import Runner, Runs, RunSpec
+from calibration.stats.rules import summarize
 from rigs import RIGS, Rig
 from rigs.contract import package_version
 
@@ -43,11 +43,33 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
 
 
 def _observable_stats(values: list) -> dict:
-    ok = np.array([v for v in values if v is not None], float)
-    return {"mean": float(ok.mean()) if len(ok) else None, "std": float(ok.std(ddof=1)) if len(ok) > 1 else None}
+    s = summarize([v for v in values if v is not None])
+    return {"mean": s.mean, "std": s.sd}
 
 
-def repeat(rig: Rig, params, seeds: list[int], runner: Runner | None = None) -> tuple[dict, list]:
+@dataclass(frozen=True)
+class Repeats:
+    """One rig run once per seed: the summary ``beancal run --json`` prints, and the observations themselves."""
+
+    summary: dict
+    observations: list = field(repr=False)
+
+    def to_dict(self) -> dict:
+        return self.summary
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A grid of runs: the per-point summary ``beancal sweep`` prints, and the runs."""
+
+    summary: dict
+    runs: Runs = field(repr=False)
+
+    def to_dict(self) -> dict:
+        return self.summary
+
+
+def repeat(rig: Rig, params, seeds: list[int], runner: Runner | None = None) -> Repeats:
     """Run ``rig`` once per seed (in this process without a runner) and summarise: the JSON form of
     ``beancal run`` (rig, setup, params, seeds, observables with values, mean and sd, failures, version) and the
     observations themselves (for images and heaps)."""
@@ -68,11 +90,11 @@ def repeat(rig: Rig, params, seeds: list[int], runner: Runner | None = None) -> 
            if any("phases" in o.metadata for o in observations) else {}),
         "version": package_version(),
     }
-    return summary, observations
+    return Repeats(summary, observations)
 
 
 def sweep(rig_name: str, varies: list[tuple[str, list[float]]], fixed: dict[str, str], runner: Runner, *,
-          repeats: int, first_seed: int = 0, out_csv: str | Path | None = None) -> dict:
+          repeats: int, first_seed: int = 0, out_csv: str | Path | None = None) -> Sweep:
     """A full grid of ``varies`` ((key, levels) pairs) x ``repeats`` seeds, the other keys as ``fixed`` (raw text
     values, as --set gives them). Returns the per-point summary (mean and sd of every observable) with the run
     counts; every run is in ``out_csv``."""
@@ -98,7 +120,7 @@ def sweep(rig_name: str, varies: list[tuple[str, list[float]]], fixed: dict[str,
     summary.update(out=None if out_csv is None else str(out_csv), runs=len(specs), computed=runs.computed,
                    cached=runs.cached, failed=runs.failed, failure_reasons=runs.failure_reasons(),
                    version=package_version())
-    return summary
+    return Sweep(summary, runs)
 
 
 def _point_summaries(rig_name: str, points: list[dict], runs: Runs) -> list[dict]:

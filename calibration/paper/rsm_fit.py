@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from calibration.data.tables import read_csv
 from calibration.errors import InputError
-from calibration.tables import read_csv
 from rsm.anova import AnovaTable, anova
 from rsm.model import QuadraticRSM
 
@@ -42,22 +42,24 @@ class RsmFit:
     runs: int
     model: QuadraticRSM = field(repr=False)
     anova: AnovaTable = field(repr=False)
-    plots: list | None = None
+    X: np.ndarray = field(repr=False, compare=False, default=None)  # the design (runs x factors), for the plots
+    y: np.ndarray = field(repr=False, compare=False, default=None)
+    plots: list | None = None                                       # PNGs drawn by paper.figures.rsm_fit_figures
 
     def to_dict(self) -> dict:
         out = {"table": self.table, "factors": self.factors, "response": self.response,
                "runs": self.runs,
                "coefficients": self.model.coef_, "coefficients_coded": self.model.coef_coded_,
                "coding": {"center": self.model.center_.tolist(), "step": self.model.step_.tolist()},
-               "equation": self.model.equation(), **self.anova.as_dict()}
+               "equation": self.model.equation(), **self.anova.to_dict()}
         if self.plots is not None:
             out["plots"] = self.plots
         return out
 
 
-def rsm_fit(table: str, factors: list[str], response: str, plots_dir: str | None = None) -> RsmFit:
-    """Fit a full quadratic of ``response`` on ``factors`` (columns of the CSV ``table``), with its ANOVA; with
-    ``plots_dir``, surface/contour and diagnostic PNGs there."""
+def rsm_fit(table: str, factors: list[str], response: str) -> RsmFit:
+    """Fit a full quadratic of ``response`` on ``factors`` (columns of the CSV ``table``), with its ANOVA (its
+    figures: ``calibration.paper.figures.rsm_fit_figures``)."""
     if len(factors) < 1 or len(set(factors)) != len(factors):
         raise InputError(f"factors {','.join(factors)!r}: need distinct column names")
     if response in factors:
@@ -71,13 +73,5 @@ def rsm_fit(table: str, factors: list[str], response: str, plots_dir: str | None
     except ValueError as exc:  # too few runs for the terms: the table's fault
         raise InputError(f"table {str(table)!r}: {exc}") from None
     model = QuadraticRSM(factor_names=names).fit(X, y)
-    plots = None
-    if plots_dir:
-        from calibration.figures import save_all
-        from rsm.plots import diagnostic_figures, surface_figures
-        bounds = np.column_stack([X.min(axis=0), X.max(axis=0)])
-        figs = {**surface_figures(model, bounds, names=factors, response=response),
-                **diagnostic_figures(model, X, y, response=response)}
-        plots = [str(p) for p in save_all(figs, plots_dir)]
     return RsmFit(table=str(table), factors=dict(zip(names, factors)), response=response, runs=int(len(y)), model=model,
-                  anova=table_anova, plots=plots)
+                  anova=table_anova, X=X, y=y)

@@ -34,3 +34,9 @@ def _refuse(o):
 def dumps(obj) -> str:
     """Indented, strictly valid JSON text of a result."""
     return json.dumps(_plain(obj), indent=2, allow_nan=False, default=_refuse)
+
+
+def write_json(path, obj) -> None:
+    """A result as JSON at ``path``, whole or not at all (temporary file, then rename)."""
+    from beans.atomic import write_atomically
+    write_atomically(path, dumps(obj))

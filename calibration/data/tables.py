@@ -1,9 +1,10 @@
-"""The one reader of the CSV files users write (measurements, conditions, design tables), as spreadsheets write
+"""The one reader and the one writer of CSV. The reader takes the files users write (measurements, conditions, design tables), as spreadsheets write
 them: a UTF-8 byte-order mark is skipped, and a header without commas but with semicolons or tabs sets the
 delimiter (with semicolons, a decimal comma in a number, 1,5, reads as 1.5: unambiguous there)."""
 from __future__ import annotations
 
 import csv
+import io
 import re
 from pathlib import Path
 
@@ -47,3 +48,16 @@ def read_csv(path: str | Path, what: str) -> tuple[list[str], list[tuple[int, di
             values = [v.replace(",", ".") if isinstance(v, str) and _DECIMAL_COMMA.match(v) else v for v in values]
         rows.append((numbered[i][0], dict(zip(header, values))))
     return header, rows
+
+
+def rows_to_csv(rows: list[dict], columns: list[str] | None = None) -> str:
+    """CSV text of the rows: every key of any row is a column (in the order first seen), empty where a row has
+    none (a batch of several rigs has each rig's setup keys)."""
+    if not rows:
+        return ""
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()

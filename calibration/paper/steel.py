@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from beans import ContactPair, ContactParams
+from calibration.data.experiment import Experiment
+from calibration.data.paper import paper_data
+from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.experiment import Experiment
-from calibration.paper import paper_data
-from calibration.runner import Runner, grid_specs
-from calibration.setups import build_rig
+from calibration.run.runner import Runner, grid_specs
 from rigs.contract import package_version
 
 VERIFY_SEED0 = 1000  # verification seeds are disjoint from the sweep's 0..repeats-1
@@ -143,6 +144,14 @@ class SteelCalibration:
     def to_dict(self) -> dict:
         return {"params": dict(self.params), "steps": [s.to_dict() for s in self.steps],
                 "experiment": self.experiment, "version": self.version}
+
+    def save(self, folder) -> dict:
+        """steel-calibration.json and a calibration curve per step in ``folder``; returns what the JSON holds."""
+        from calibration.data.jsonio import write_json
+        from calibration.paper.figures import steel_figures
+        public = {**self.to_dict(), "figures": steel_figures(self, folder)}
+        write_json(Path(folder) / "steel-calibration.json", public)
+        return public
 
 
 def paper_steps(experiment: Experiment, steps_override: dict | None = None,

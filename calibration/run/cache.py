@@ -1,54 +1,20 @@
 """The run cache: finished runs as JSON files named by their content address, never served when in doubt.
 
 The address (``RunSpec.key``) covers everything that decides a run's numbers, including the source of the code
-that computes it (``code_fingerprint``) and the content of user effect modules (``file_digest``). Each entry carries
+that computes it and the content of user effect modules (``calibration.run.spec``). Each entry carries
 the SHA-256 of its own payload and the run it answers; an edited, truncated or misfiled entry is recomputed.
 """
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from beans.atomic import write_atomically
+from calibration.run.spec import RunSpec
 from rigs import RIGS, Observation
 
-if TYPE_CHECKING:
-    from calibration.runner import RunSpec
-
-
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
-    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
-    be shown without running them)."""
-    import beans
-    import pybullet
-    import rigs
-    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
-    for package in (beans, rigs):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*.py")):
-            h.update(str(path.relative_to(root.parent)).encode())
-            h.update(path.read_bytes())
-    return h.hexdigest()
-
-
-def file_digest(path: str) -> str:
-    """SHA-256 of a user effect module's content (an edited file makes new runs)."""
-    try:
-        stat = Path(path).stat()
-    except FileNotFoundError:  # loaded earlier in this process, deleted since: its content is unknown now
-        return "missing"
-    return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
-
-
-@functools.lru_cache(maxsize=64)
-def _file_digest(path: str, mtime_ns: int, size: int) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 def _payload_digest(observation: dict) -> str:
     return hashlib.sha256(json.dumps(observation, sort_keys=True).encode()).hexdigest()

@@ -12,11 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from beans.atomic import write_atomically
+from calibration.data.paper import paper_data
+from calibration.data.setups import build_rig as build_rig_from_keys
+from calibration.data.setups import parse_value, setup_kinds
+from calibration.data.tables import read_csv
 from calibration.errors import InputError
-from calibration.paper import paper_data
-from calibration.runner import rows_to_csv
-from calibration.setups import build_rig as build_rig_from_keys, parse_value, setup_kinds
-from calibration.tables import read_csv
+from calibration.run.runner import rows_to_csv
 from rigs import RIGS, Rig
 
 BASE_COLUMNS = ("rig", "observable", "value", "replicate")
@@ -50,6 +51,7 @@ class MeasurementSet:
 
     groups: dict  # (Condition, observable) -> np.ndarray of values
     source: str
+    failed_runs: int = 0  # a virtual lab's runs that failed and were left out (none in a bench's file)
 
     def conditions(self) -> list[Condition]:
         seen = []

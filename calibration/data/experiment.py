@@ -7,15 +7,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from beans import BeanSpec
+from calibration.data.paper import paper_bean_spec, paper_data
 from calibration.errors import InputError
-from calibration.paper import paper_bean_spec, paper_data
 
 PAPER_SOURCE = "embedded paper data (assets/paper.toml)"
 
-# What each calibration reads from an experiment, checked whole before any run starts.
-STEEL_KEYS = ("bench.drop.drop_height_mm", "bench.drop.rebound_mm", "bench.slide.slide_angle_deg",
-              "bench.roll.incline_deg", "bench.roll.release_mm", "bench.roll.roll_distance_mm")
-BEAN_KEYS = ("bench.repose.repose_deg",)
 REPOSE_SETUP_KEYS = ("n_seeds", "cylinder_diameter_mm", "cylinder_height_mm", "lift_speed_mm_s")
 
 

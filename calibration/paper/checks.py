@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from calibration.paper import paper_data, paper_table
+from calibration.data.paper import paper_data, paper_table
 
 
 def _check(what, formula, stated, recomputed, *, rel_tol=None, abs_tol=None, note=""):

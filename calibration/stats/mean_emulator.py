@@ -23,6 +23,8 @@ import warnings
 
 import numpy as np
 
+from calibration.stats.rules import summarize
+
 TINY = 1e-9          # floor on a mean before its log (mm), and relative floor on a known noise variance
 EXACT_REPLICATES = 1e-6  # replicate scatter below this share of the design means' spread: deterministic runs
 
@@ -30,9 +32,10 @@ EXACT_REPLICATES = 1e-6  # replicate scatter below this share of the design mean
 def mean_and_se(values, log: bool) -> tuple[float, float]:
     """A sample's mean and the standard error of that mean, on the emulator's scale (log of the mean, with the
     delta-method standard error se / mean, for heights and distances). One value has standard error 0."""
-    v = np.asarray(values, float)
-    mean = float(v.mean())
-    se = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else 0.0
+    s = summarize(values)
+    # One value's se is unknown (None by the shared rule); here it counts as 0: it asks no seeds and leaves only
+    # the emulator's variance and the floor in a chi-square.
+    mean, se = s.mean, s.se or 0.0
     if not log:
         return mean, se
     m = max(mean, TINY)

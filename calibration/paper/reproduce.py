@@ -2,7 +2,7 @@
 
 steel calibration (drop, slide, roll; single factor) -> bean-bean calibration (repose: steepest ascent, CCD,
 quadratic surfaces, optimum, verification) -> a report folder: result JSON, CSV of every run, PNG figures and a
-Markdown report (calibration.report) with the side-by-side table (paper / ours / difference) and the paper check.
+Markdown report (calibration.paper.render) with the side-by-side table (paper / ours / difference) and the paper check.
 """
 from __future__ import annotations
 
@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from beans.atomic import write_atomically
-from calibration.bean_bean import FACTORS, BeanCalibration, calibrate_bean
+from calibration.data.experiment import Experiment
+from calibration.data.jsonio import dumps
+from calibration.data.paper import paper_data, paper_table2
 from calibration.errors import InputError
-from calibration.experiment import Experiment
-from calibration.jsonio import dumps
-from calibration.paper import paper_data, paper_table2
-from calibration.paper_check import paper_checks
-from calibration.runner import Runner
-from calibration.single_factor import SteelCalibration, calibrate_steel
-from calibration.waves import WavesCalibration, calibrate_bean_waves
+from calibration.paper.bean import FACTORS, BeanCalibration, calibrate_bean
+from calibration.paper.checks import paper_checks
+from calibration.paper.steel import SteelCalibration, calibrate_steel
+from calibration.run.runner import Runner
+from calibration.waves.calibrate import WavesCalibration, calibrate_bean_waves
 from rigs.contract import package_version
 
 # Steel steps per preset: both run the paper's 7 levels x 10 repeats (about a minute with 2 jobs here), so the
@@ -161,8 +161,8 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str 
               steel_overrides=None, rig_overrides=None, method: str = "paper") -> Reproduction:
     """Both calibrations on ``experiment``, then reproduce.json and report.md in ``out`` (finished runs are cached
     wherever ``runner`` keeps them; the CLI keeps them in OUT/cache)."""
-    from calibration.figures import bean_figures, steel_figures
-    from calibration.report import markdown_report
+    from calibration.paper.figures import bean_figures, steel_figures
+    from calibration.paper.render import markdown_report
     if preset not in STEEL_PRESETS:
         raise InputError(f"preset = {preset!r}: must be one of {', '.join(STEEL_PRESETS)}")
     if method not in ("paper", "waves"):
@@ -173,7 +173,7 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str 
                             rig_overrides=rig_overrides)
     figures = steel_figures(steel, out)
     if method == "waves":
-        from calibration.figures import waves_pairs_figure
+        from calibration.waves.figures import waves_pairs_figure
         bean = calibrate_bean_waves(experiment, steel.params, runner, preset=preset, out_dir=out,
                                     overrides=bean_overrides)
         figures.append(str(waves_pairs_figure(bean, out / "waves-pairs.png")))

@@ -1,0 +1,117 @@
+"""Parameter files (the one reader of params JSON) and effect specifications, as every command takes them.
+
+A params file is a calibration result (its ``params`` object is used) or a flat object of dotted keys.
+``load_params`` gives the full ``ContactParams`` (compare, diagnose, the lab); ``load_steel`` the bean-steel values a
+bean-bean calibration starts from; ``bean_bean_base`` turns those into the base parameters of its runs.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from beans import ContactPair, ContactParams
+from beans.effects import REGISTRY
+from calibration.data.paper import paper_params
+from calibration.errors import InputError
+
+BEAN_STEEL_KEYS = tuple(k for k in ContactParams.keys() if k.startswith("bean_steel."))
+# The bean-bean values a bean-bean calibration's runs start from before its design sets them (they never decide a
+# result: every run of the calibration sets all three).
+_BEAN_BEAN_START = ContactPair(0.5, 0.5, 0.05)
+
+
+def read_params_json(path: str | Path, what: str = "params file") -> dict[str, float]:
+    """The dotted-key numbers of a params JSON file (a result's ``params`` object, or the top level); InputError
+    names ``what``, the file and the problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{what} {str(path)!r}: no such file")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{what} {str(path)!r}: not valid JSON ({exc})") from None
+    if isinstance(data, dict) and isinstance(data.get("params"), dict):
+        data = data["params"]
+    if not isinstance(data, dict):
+        raise InputError(f"{what} {str(path)!r}: expected a JSON object of dotted keys")
+    values = {}
+    for key, value in data.items():
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise InputError(f"{what} {str(path)!r}: {key} = {value!r} is not a number")
+        values[key] = float(value)
+    return values
+
+
+def load_params(path: str | Path) -> ContactParams:
+    """A params file over the paper's calibrated values for any key it does not give."""
+    values = read_params_json(path)
+    base = {k: v for k, v in values.items() if not k.startswith("effects.")}
+    try:
+        return paper_params().with_values(base).with_values({k: v for k, v in values.items() if k.startswith("effects.")})
+    except ValueError as exc:
+        raise InputError(f"params file {str(path)!r}: {exc}") from None
+
+
+def parse_effect(text: str) -> tuple[str, dict[str, float]]:
+    """``NAME[:KEY=VALUE,...]`` -> (name, values given). Unknown names and keys raise ValueError."""
+    name, _, rest = text.partition(":")
+    name = name.strip()
+    try:
+        cls = REGISTRY.get(name)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    values = {}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or key.strip() not in cls.parameters:
+            raise InputError(f"effect {text!r}: {item!r} is not KEY=VALUE with KEY one of {', '.join(cls.parameters)}")
+        try:
+            values[key.strip()] = float(value)
+        except ValueError:
+            raise InputError(f"effect {text!r}: {key.strip()} = {value!r} is not a number") from None
+    try:
+        cls(**values)  # bounds check, naming the key
+    except ValueError as exc:
+        raise InputError(f"effect {text!r}: {exc}") from None
+    return name, values
+
+
+def effect_values(name: str, values: dict) -> dict[str, float]:
+    """Every parameter of effect ``name`` as dotted keys: ``values`` where given, the catalogue's defaults else."""
+    cls = REGISTRY.get(name)
+    return {f"effects.{name}.{k}": values.get(k, p.default) for k, p in cls.parameters.items()}
+
+
+def with_effect(params: ContactParams, name: str, values: dict) -> ContactParams:
+    """``params`` with effect ``name`` switched on (``effect_values``)."""
+    return params.with_values(effect_values(name, values))
+
+
+def load_effect_modules(paths) -> None:
+    """Register the effects defined in user files (each a Python file with Effect subclasses)."""
+    for path in paths or []:
+        try:
+            REGISTRY.load_module(path)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+
+
+def load_steel(path: str | Path | None, what: str = "--steel") -> dict[str, float]:
+    """Bean-steel values (and effects) from a `calibrate steel` result or a flat JSON; the paper's when None."""
+    if path is None:
+        return {k: v for k, v in paper_params().as_dict().items() if k.startswith("bean_steel.")}
+    values = read_params_json(path, what)
+    if any(k not in values for k in BEAN_STEEL_KEYS):
+        raise InputError(f"{what} {str(path)!r}: needs the keys {', '.join(BEAN_STEEL_KEYS)} (at top level or under "
+                         "'params')")
+    return {k: v for k, v in values.items() if k.startswith("bean_steel.") or k.startswith("effects.")}
+
+
+def bean_bean_base(steel: dict) -> ContactParams:
+    """The base parameters of a bean-bean calibration's runs: the bean-steel values (and effects) given."""
+    missing = [k for k in BEAN_STEEL_KEYS if k not in steel]
+    if missing:
+        raise InputError(f"steel values: missing {', '.join(missing)}")
+    steel_pair = ContactPair(*(float(steel[k]) for k in BEAN_STEEL_KEYS))
+    return ContactParams(bean_bean=_BEAN_BEAN_START, bean_steel=steel_pair).with_values(
+        {k: v for k, v in steel.items() if k.startswith("effects.")})

@@ -1,0 +1,182 @@
+"""The runs and emulators of a diagnosis: each measured condition's mean response over the model's own parameters.
+
+Each condition gets an emulator of its mean (calibration/stats/mean_emulator.py: a Gaussian process over the
+replicate means at a grid of design points; its variance is that of the mean). One batch of runs per rig: every
+design point x condition x seed, the same seeds everywhere (common random numbers). Seeds are added while the
+emulated means are less sure than the measurements; deterministic runs get a finer grid instead.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from calibration.data.measurements import build_rig
+from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_grid
+from calibration.diagnosis.simulate import simulate_conditions
+from calibration.errors import CalibrationFailure
+from calibration.run.runner import Runner, RunSpec
+from calibration.stats.mean_emulator import (
+    TINY,
+    ConditionEmulator,
+    pooled_run_scatter,
+    replicates_agree_exactly,
+)
+from rigs import log_scale
+
+
+@dataclass
+class RigEmulators:
+    """One rig's emulators of one model and how they were made."""
+
+    emulators: dict              # (condition, observable) -> ConditionEmulator (with .correlation_)
+    repeats: int                 # seeds each design point got
+    design_points: int           # points of the grid (more when refined)
+    runs: dict = field(default_factory=dict, repr=False)
+
+
+def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
+    """Correlation across conditions of the runs' deviations from their design point's mean, pooled over the
+    design points, pairing runs by seed (every condition and point has the same seeds): how much an emulator's
+    error at one condition goes with its error at another. Complete seeds only, so the matrix is a correlation
+    matrix (positive semi-definite); the identity when fewer than three seeds pair up."""
+    deviations = []
+    for j in range(n_points):
+        by_seed = [{o.seed: o.values[obs] for o in runs[(j, cond)] if o.ok} for cond, obs in keys]
+        seeds = sorted(set.intersection(*(set(d) for d in by_seed)))
+        if len(seeds) < 2:
+            continue
+        block = np.array([[math.log(max(d[s], TINY)) if log_scale(obs) else d[s] for s in seeds]
+                          for d, (_, obs) in zip(by_seed, keys)])
+        deviations.append(block - block.mean(axis=1, keepdims=True))
+    if not deviations or sum(b.shape[1] for b in deviations) < 3:
+        return np.eye(len(keys))
+    d = np.concatenate(deviations, axis=1)
+    ss = np.sqrt((d ** 2).sum(axis=1))
+    ss[ss == 0] = 1.0
+    corr = (d @ d.T) / np.outer(ss, ss)
+    np.fill_diagonal(corr, 1.0)
+    return corr
+
+
+def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> RigEmulators:
+    """The emulators of every condition of ``rig`` for ``model``. Seeds are added, up to ``plan.max_repeats`` a
+    point, until the emulated mean is three times as sure as the measurement (run sd / sqrt(repeats) <= measured
+    se / 3) at every condition of the rig."""
+    names, bounds = [RIG_PARAMETER[rig]], [plan.base_bounds[RIG_PARAMETER[rig]]]
+    if model.effect is not None:
+        names.append(model.strength_key)
+        bounds.append(model.strength_bounds())
+    design = design_grid(bounds, plan.per_axis if len(names) > 1 else 2 * plan.per_axis - 1,
+                         strength_axis=1 if model.effect is not None else None)
+    keys = plan.rig_keys(rig)
+    conds = list(dict.fromkeys(c for c, _ in keys))
+    fixed = model.fixed_values()
+    params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in design]
+    runs, repeats = {}, 0
+    target = plan.repeats
+    while repeats < target:
+        runs.update(_batch(plan, runner, conds, params, range(repeats, target)))
+        repeats = target
+        target = min(plan.max_repeats, max(target, repeats_needed(plan, keys, design, runs, repeats)))
+    emulators = fit_emulators(plan, keys, names, bounds, design, runs)
+    if model.effect is not None and points_limited(plan, keys, design, runs, emulators):
+        design, runs = _refined(plan, runner, bounds, names, fixed, conds, design, runs)
+        emulators = fit_emulators(plan, keys, names, bounds, design, runs)
+    for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
+        emulators[key].correlation_ = dict(zip(keys, row))
+    return RigEmulators(emulators, repeats, len(design), runs)
+
+
+def _batch(plan: Plan, runner: Runner, conds, params, seeds) -> dict:
+    """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
+    index = [(j, cond) for j in range(len(params)) for cond in conds]
+    rigs = {cond: build_rig(cond, plan.setup_overrides) for cond in conds}
+    specs = [RunSpec.of(rigs[cond], params[j], seed, point=i) for i, (j, cond) in enumerate(index)
+             for seed in seeds]
+    done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
+    return {key: done.at(i) for i, key in enumerate(index)}
+
+
+def fit_emulators(plan: Plan, keys, names, bounds, design, runs) -> dict:
+    """{key: ConditionEmulator} of one rig's conditions from the runs at ``design``."""
+    out = {}
+    for key in keys:
+        cond, obs = key
+        groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
+        if sum(len(g) for g in groups) < 3:
+            raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
+        out[key] = ConditionEmulator(names, bounds, log_scale(obs), plan.seed, common_seeds=True).fit(design, groups)
+    return out
+
+
+def points_limited(plan: Plan, keys, design, runs, emulators) -> bool:
+    """Whether more design points, not more seeds, would make these emulators surer: the seeds agree exactly
+    at every condition (a glued slider, a one-sphere bean), or at some condition they agree exactly and the
+    emulator misses its own design points by more than a third of the measured se there (the accuracy the
+    seeds are chosen for). A 12-sphere bean's roll is deterministic at most conditions, and on a 4 x 4 grid
+    the viscous-rolling-resistance emulators missed their points by 8-13 % against a measured 1-2 %: the
+    roll case came out `ambiguous` in 8 of 10 labs."""
+    exact = [replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
+                                       for j in range(len(design))], log_scale(obs)) for cond, obs in keys]
+    if all(exact):
+        return True
+    return any(is_exact and emulators[key].misfit_var_ > (plan.measured[key][1] / 3) ** 2
+               for key, is_exact in zip(keys, exact))
+
+
+def _refined(plan: Plan, runner: Runner, bounds, names, fixed, conds, design, runs):
+    """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
+    them and keep their seeds, which tell the emulator the runs are exact), one seed at each new point. On a
+    4 x 4 grid the strength axis has 4 levels, too few for a sharply curved effect (load-dependent friction
+    failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition."""
+    fine = design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1)
+    params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in fine]
+    fresh = _batch(plan, runner, conds, params, range(1))
+    merged = {}
+    for j, theta in enumerate(fine):
+        coarse = [i for i, c in enumerate(design) if np.allclose(c, theta, rtol=1e-9, atol=1e-12)]
+        for cond in conds:
+            merged[(j, cond)] = runs[(coarse[0], cond)] if coarse else fresh[(j, cond)]
+    return fine, merged
+
+
+def repeats_needed(plan: Plan, keys, design, runs, repeats) -> int:
+    """Seeds a point needs so that run sd / sqrt(seeds) <= measured se / 3 at every condition (on the
+    emulator's scale); the measured se of a single replicate is unknown, so such a condition asks nothing."""
+    needed = repeats
+    for cond, obs in keys:
+        groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
+        sd, _ = pooled_run_scatter(groups, log_scale(obs))
+        _, se = plan.measured[(cond, obs)]
+        if sd and se > 0:
+            needed = max(needed, math.ceil((3 * sd / se) ** 2))
+    return needed
+
+
+def planned_seconds(plan: Plan, runner: Runner, candidates: list, workers: int | None = None) -> tuple[float, float]:
+    """(wall seconds at the first seeds, at most) for the runs ``Plan.planned_runs`` counts, on ``workers``
+    processes (default the Runner's local workers), from one run of each measured condition at the base
+    parameters (made now, or its time as recorded in the cache when it was made) -- an estimate before any
+    emulator run; cached runs cost nothing, so a rerun takes less."""
+    pilot = simulate_conditions(plan.meas.conditions(), plan.base, runner.quiet(), repeats=1,
+                                setup_overrides=plan.setup_overrides)
+    per_run = {}
+    for rig in plan.rigs:
+        times = [o.metadata.get("wall_s", 0.0) for c, obs in pilot.items() if c.rig == rig for o in obs]
+        per_run[rig] = float(np.median(times)) if times else 0.0
+    workers = workers or runner.jobs or os.cpu_count() or 1
+    first, most = plan.planned_by_rig(candidates)
+    return (sum(first[r] * per_run[r] for r in plan.rigs) / workers,
+            sum(most[r] * per_run[r] for r in plan.rigs) / workers)
+
+
+def influences(plan: Plan, runner: Runner, model: ModelSpec) -> bool:
+    """Whether the effect at full strength changes any measured condition at all (at the base values)."""
+    conds = list(plan.meas.conditions())
+    off = simulate_conditions(conds, plan.base, runner, repeats=1, setup_overrides=plan.setup_overrides)
+    full = plan.base.with_values({**model.fixed_values(), model.strength_key: model.strength_bounds()[1]})
+    on = simulate_conditions(conds, full, runner, repeats=1, setup_overrides=plan.setup_overrides)
+    return any(a.values != b.values for c in conds for a, b in zip(off[c], on[c]))

@@ -1,0 +1,149 @@
+"""Text and Markdown renderings of the model checks: compare, diagnose and the effect catalogue.
+
+Functions take results' JSON forms (dicts) and return text; nothing here computes a number that is not in the
+result."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from calibration.stats.rules import CLEARLY_BETTER_CHI2
+
+
+def compare_text(out: dict) -> str:
+    """A ModelCheck's JSON form as a table per condition, RMS errors and sentences; with an effect, before/after."""
+    lines = [f"compare: {out['measurements']} ({len(out['conditions'])} conditions, {out['repeats']} simulated seeds each)",
+             f"{'condition':44} {'observable':>16} {'measured (95% CI)':>26} {'simulated (95% CI)':>26} {'z':>7} {'I>3':>4}"]
+    for r in out["conditions"]:
+        m = f"{r['measured_mean']:.3g} ({r['measured_ci95'][0]:.3g}-{r['measured_ci95'][1]:.3g})"
+        s = f"{r['simulated_mean']:.3g} ({r['simulated_ci95'][0]:.3g}-{r['simulated_ci95'][1]:.3g})"
+        lines.append(f"{r['label'][:44]:44} {r['observable']:>16} {m:>26} {s:>26} {r['standardised_residual']:>7.2f} "
+                     f"{'yes' if r['implausible'] else '':>4}")
+    for g in out["per_rig"]:
+        lines.append(f"{g['rig']} {g['observable']}: RMS relative error {100 * g['rms_relative_error']:.1f} %")
+    lines.append(f"overall RMS relative error {100 * out['rms_relative_error']:.1f} %")
+    lines += ["", *out["sentences"]]
+    if "error_before_after" in out:
+        t = out["error_before_after"]
+        lines.append(f"\nwith {out['with_effect']['effect']} ({out['with_effect']['how']}): overall RMS relative error "
+                     f"{_pct(t['overall_before'])} -> {_pct(t['overall_after'])}")
+        for r in t["per_rig"]:
+            lines.append(f"  {r['rig']} {r['observable']}: {_pct(r['rms_relative_error_before'])} -> "
+                         f"{_pct(r['rms_relative_error_after'])}, implausible {r['implausible_before']} -> {r['implausible_after']}")
+    lines += [f"note: {n}" for n in out.get("notes", [])]
+    return "\n".join(lines)
+
+def _pct(fraction) -> str:
+    """A relative error as a percentage; "n/a" where there is none (every run failed: see the notes)."""
+    return f"{100 * fraction:.1f} %" if fraction is not None and math.isfinite(fraction) else "n/a"
+
+def compare_markdown(out: dict) -> str:
+    lines = ["# Model vs measurements", "", f"Measurements: `{out['measurements']}`; beancal {out['version']}.", "",
+             "## Where the model fails", ""] + [f"- {s}" for s in out["sentences"]] + [
+             "", "## Per condition", "", "| condition | observable | measured (95 % CI) | simulated (95 % CI) | z | implausible |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for r in out["conditions"]:
+        lines.append(f"| {r['label']} | {r['observable']} | {r['measured_mean']:.4g} ({r['measured_ci95'][0]:.4g}–{r['measured_ci95'][1]:.4g}) "
+                     f"| {r['simulated_mean']:.4g} ({r['simulated_ci95'][0]:.4g}–{r['simulated_ci95'][1]:.4g}) "
+                     f"| {r['standardised_residual']:.2f} | {'yes' if r['implausible'] else ''} |")
+    lines += ["", f"Overall RMS relative error: {_pct(out['rms_relative_error'])}."]
+    lines += [f"Note: {n}" for n in out.get("notes", [])]
+    if "error_before_after" in out:
+        t = out["error_before_after"]
+        lines += ["", f"## With {out['with_effect']['effect']} ({out['with_effect']['how']})", "",
+                  "| rig | observable | RMS rel. error before | after | implausible before | after |", "| --- | --- | --- | --- | --- | --- |"]
+        for r in t["per_rig"]:
+            lines.append(f"| {r['rig']} | {r['observable']} | {_pct(r['rms_relative_error_before'])} | "
+                         f"{_pct(r['rms_relative_error_after'])} | {r['implausible_before']} | {r['implausible_after']} |")
+        lines.append(f"| overall | | {_pct(t['overall_before'])} | {_pct(t['overall_after'])} | | |")
+    lines += ["", *[f"![]({Path(f).name})" for f in out.get("figures", [])]]
+    return "\n".join(lines) + "\n"
+
+def diagnose_text(result: dict) -> str:
+    """A DiagnosisReport's JSON form: the verdict, where the base model fails, the ranking, what to do next."""
+    lines = [f"verdict: {result['verdict']}" + (f" -- {result['best']}" if result["best"] else ""), ""]
+    lines += ["where the base model fails:"] + [f"  {s}" for s in result["where_it_fails"] or ["nowhere beyond the scatter"]]
+    b = result["base"]
+    lines += ["", f"base model recalibrated: chi2 {b['chi2']:.1f} on {b['dof']} dof (p = {b['p_value']:.3g}), "
+                  f"held-out error {100 * b['heldout_error']:.1f} %, beyond noise {100 * b['heldout_misfit']:.1f} %", "",
+              "held-out error: leave one condition out, predict it; beyond noise: the part the measured means' and",
+              "the emulators' uncertainty do not account for (what a model answers for); reduction: of that part.", "",
+              f"{'candidate':32} {'held-out error':>15} {'beyond noise':>13} {'reduction':>10} {'delta BIC':>10} "
+              f"{'p':>10}"]
+    for r in result["ranking"]:
+        lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
+                     f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
+    if result["verdict"] == "effect":
+        from beans.effects import REGISTRY
+        cls = REGISTRY.get(result["best"])
+        # the named effect's row: a candidate with a lower chi2 that failed the held-out guard can rank above it
+        top = next(r for r in result["ranking"] if r["effect"] == result["best"])
+        lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
+            f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
+                  f"  {cls.explanation}", f"  reference: {cls.reference}"]
+        if len(b.get("heldout_error_by_rig", {})) > 1:
+            after = top["heldout_error_by_rig"]
+            lines += ["  held-out error by rig, base model -> with it: " + ", ".join(
+                f"{rig} {100 * e:.1f} % -> {100 * after[rig]:.1f} %" for rig, e in b["heldout_error_by_rig"].items())]
+        if cls.look_alikes:
+            lines += [f"  rule out first: {cls.look_alikes}"]
+    if result.get("power"):
+        lines += ["", "what these data would have detected (80 % of the time at the verdict's p < "
+                      f"{result['settings'].get('p_threshold', 0.01):.2g}), the smallest strength:"]
+        lines += [f"  {_detection_text(entry)}" for entry in result["power"]]
+        lines += ["  (a wider range of the condition, e.g. drop heights to 1000 mm, also sharpens the test: an effect",
+                  "  that grows with speed or distance shows most at the ends)"]
+    if result.get("ambiguous_between"):
+        lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
+                  "measure next where they disagree most:"]
+        a, b = result["ambiguous_between"][:2]
+        recommended = result.get("recommendation", [])
+        for r in recommended:
+            unit = r["observable"].rsplit("_", 1)[-1]
+            apart = f"{r['relative_difference'] * 100:.0f} % apart"
+            if r.get("separation_se") is not None:
+                apart += f"; {r['separation_se']:.1f} standard errors of a mean of your replicates"
+            if r.get("separation_after_refit_se") is not None:
+                apart += f", {r['separation_after_refit_se']:.1f} once both models are refitted to it"
+            lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b} "
+                         f"({apart})")
+        best = max((r["separation_after_refit_se"] for r in recommended
+                    if r.get("separation_after_refit_se") is not None), default=None)
+        if best is not None and best ** 2 < CLEARLY_BETTER_CHI2:
+            lines += [f"  no single condition in the spans separates them by fit once both are refitted (the best by "
+                      f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one); "
+                      "these are ranked by how far apart the two predict them before refitting, which the held-out "
+                      "check tests"]
+    return "\n".join(lines)
+
+def _detection_text(entry: dict) -> str:
+    """One candidate's detection limit in words (diagnose.detection_limits)."""
+    name, unit = entry["strength"].split(".")[-1], entry["unit"]
+    low, high = entry["range"]
+    if entry["detectable"] is None:
+        return f"{entry['effect']}: {entry.get('note', 'not testable here')}"
+
+    def at(v):
+        return f"not even at {high:g} {unit} (the top of its range)" if v is None else f"{name} >= {v:.3g} {unit}"
+    limits = entry["detectable"]
+    text = (f"{entry['effect']}: {at(limits['1x replicates'])}; with 2x the replicates {at(limits['2x replicates'])},"
+            f" 4x {at(limits['4x replicates'])} (range {low:g}-{high:g} {unit})")
+    if entry.get("emulator_limited"):
+        text += "; the emulators' uncertainty limits this: raise --max-repeats"
+    return text
+
+def diagnose_markdown(result: dict) -> str:
+    text = diagnose_text(result)
+    figs = "".join(f"\n![]({Path(f).name})\n" for f in result.get("figures", []))
+    return "# Diagnosis\n\n```\n" + text + "\n```\n" + figs
+
+def format_effects(catalogue: list[dict]) -> str:
+    """The effect catalogue: each effect's parameters with bounds and units, its physics and a reference."""
+    lines = []
+    for e in catalogue:
+        lines.append(f"{e['name']}: {e['summary']}")
+        for key, p in e["parameters"].items():
+            lines.append(f"    {p['key']:52s} [{p['low']:g}, {p['high']:g}] {p['unit']}, default {p['default']:g}: {p['help']}")
+        lines.append(f"  {e['explanation']}")
+        lines.append(f"  reference: {e['reference']}\n")
+    return "\n".join(lines)

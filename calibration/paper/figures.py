@@ -1,0 +1,91 @@
+"""Figures of the paper's method: the bean-steel calibration curves (the paper's Fig. 5), the steepest
+ascent against the paper's Table 2, and the bean-bean response surfaces."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from calibration.data.paper import paper_table2
+from calibration.plotting import plt, save_all, save_atomically
+
+
+def calibration_curve_figure(step: dict, path) -> Path:
+    """Like the paper's Fig. 5: repeats as points, the fitted quadratic, the measurement and the solution."""
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    ax.plot(step["points"]["x"], step["points"]["y"], "o", ms=3, alpha=0.5, color="tab:blue", label="simulated runs")
+    ax.plot(step["level_values"], step["level_means"], "s", ms=5, color="tab:blue", label="level means")
+    lo, hi = step["range"]
+    grid = np.linspace(lo, hi, 200)
+    a, b, c = step["curve"]
+    ax.plot(grid, np.polyval(step["curve"], grid), "-", color="tab:orange",
+            label=f"fit {a:.4g}x² {b:+.4g}x {c:+.4g} (R² {step['r2']:.4f})")
+    ax.axhline(step["measured"], color="k", ls="--", lw=1, label=f"measured {step['measured']:g}")
+    used = step["value_used"]
+    marker = "*" if step["status"] == "ok" else "x"
+    ax.plot([used], [np.polyval(step["curve"], used)], marker, ms=12, color="tab:red",
+            label=(f"solution {used:.4g}" if step["status"] == "ok" else f"not calibrated ({step['status']})"))
+    ax.errorbar([used], [step["verification_mean"]], yerr=[step["verification_std"]], fmt="D", color="tab:green",
+                ms=5, capsize=3, label=f"verification {step['verification_mean']:.4g} ({100 * step['relative_error']:.1f} %)")
+    paper_value = step["paper"].get("value")
+    if paper_value is not None:
+        ax.axvline(paper_value, color="grey", ls=":", lw=1, label=f"paper's value {paper_value:g}")
+    ax.set_xlabel(step["param"])
+    ax.set_ylabel(step["observable"])
+    ax.set_title(f"{step['rig']} test: {step['param']}", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
+    return save_atomically(fig, path)
+
+def steel_figures(steel, out_dir) -> list[str]:
+    """One calibration curve per bean-steel step (a SteelCalibration)."""
+    return [str(calibration_curve_figure(s.to_dict(), Path(out_dir) / f"curve-{s.param}.png")) for s in steel.steps]
+
+def bean_figures(bean, out: Path) -> list[str]:
+    """The steepest ascent and both response surfaces of a BeanCalibration."""
+    from rsm.plots import surface_figures
+    paths = [str(ascent_figure(bean.to_dict(), Path(out) / "ascent.png"))]
+    for name, model in bean.models.items():
+        figs = surface_figures(model, bean.ccd["bounds"], names=["restitution", "static friction", "rolling friction"],
+                               response=name)
+        paths += [str(p) for p in save_all(figs, Path(out) / f"surface-{name}")]
+    return paths
+
+def ascent_figure(result: dict, path) -> Path:
+    ref = paper_table2()
+    fig, ax = plt.subplots(figsize=(8.4, 3.8))
+    steps = [a["step"] for a in result["ascent"]]
+    for a in result["ascent"]:
+        ax.plot([a["step"]] * len(a["angles_deg"]), a["angles_deg"], "o", ms=3, color="tab:blue", alpha=0.5)
+    means = [a["angle_deg"] for a in result["ascent"]]
+    ax.plot(steps, means, "s-", color="tab:blue", label="ours (mean of repeats)")
+    # The CCD's replicated centre (the best step) is the run-to-run scatter: drawn at that step, and as a 95 %
+    # bar on every step's mean, so that one reads which steps differ by more than the noise.
+    centre = [r["angle_deg"] for r in result.get("ccd", {}).get("runs", [])
+              if r["angle_deg"] is not None and not any(r["coded"])]
+    if len(centre) >= 2:
+        sd = float(np.std(centre, ddof=1))
+        reps = [max(1, len(a["angles_deg"])) for a in result["ascent"]]
+        ax.errorbar(steps, means, yerr=[1.96 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
+                    capsize=3, lw=1, label=f"95 % of the mean (CCD centre-point sd {sd:.2f} deg)")
+        ax.plot([result["best_step"]] * len(centre), centre, "x", ms=5, color="tab:red",
+                label=f"CCD centre runs ({len(centre)}, at step {result['best_step']})")
+    if len(ref) == len(steps):
+        ax.plot(steps, [r["angle_deg"] for r in ref], "^--", color="grey", label="paper, Table 2 (EDEM)")
+    ax.axhline(result["measured_deg"], color="k", ls="--", lw=1, label=f"bench {result['measured_deg']:g} deg")
+    ax.set_xlabel("steepest-ascent step (restitution, static, rolling friction rising)")
+    ax.set_ylabel("angle of repose, deg")
+    ax.set_title(f"steepest ascent, {result['setup']['n_seeds']} beans", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside the axes: it hid the data
+    return save_atomically(fig, path)
+
+
+def rsm_fit_figures(fit, out_dir):
+    """The surface/contour and diagnostic PNGs of an ``RsmFit`` in ``out_dir``; returns the fit with their paths."""
+    import dataclasses
+
+    from rsm.plots import diagnostic_figures, surface_figures
+    bounds = np.column_stack([fit.X.min(axis=0), fit.X.max(axis=0)])
+    factors = list(fit.factors.values())
+    figs = {**surface_figures(fit.model, bounds, names=factors, response=fit.response),
+            **diagnostic_figures(fit.model, fit.X, fit.y, response=fit.response)}
+    return dataclasses.replace(fit, plots=[str(p) for p in save_all(figs, out_dir)])

@@ -1,0 +1,92 @@
+"""One run described: a rig's setup, the parameters, a seed. Its content address is the cache's key.
+
+``RunSpec.of(rig, params, seed)`` is the one place a run is described; ``execute(spec)`` runs one in whatever
+process or worker it lands.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from beans import ContactParams
+from beans.effects import REGISTRY
+from calibration.data.setups import rig_from_setup
+from rigs import Observation, Rig
+from rigs.contract import package_version
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
+    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
+    be shown without running them)."""
+    import pybullet
+
+    import beans
+    import rigs
+    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
+    for package in (beans, rigs):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root.parent)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def file_digest(path: str) -> str:
+    """SHA-256 of a user effect module's content (an edited file makes new runs)."""
+    try:
+        stat = Path(path).stat()
+    except FileNotFoundError:  # loaded earlier in this process, deleted since: its content is unknown now
+        return "missing"
+    return _file_digest(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a rig's setup, the parameters (dotted keys), a seed, and its point in a batch."""
+
+    rig: str
+    setup: dict
+    params: dict
+    seed: int
+    point: int = 0
+    effect_modules: tuple = ()  # user effect files the worker must load first (--effect-module)
+
+    @classmethod
+    def of(cls, rig: Rig, params: ContactParams, seed: int, point: int = 0) -> "RunSpec":
+        """The run of ``rig`` with ``params`` and ``seed``; records the user effect modules loaded now, which a
+        worker process must load before it can build the effects."""
+        return cls(rig=rig.name, setup=rig.setup(), params=params.as_dict(), seed=int(seed), point=point,
+                   effect_modules=tuple(REGISTRY.modules))
+
+    def key(self, version: str | None = None) -> str:
+        payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
+                              "version": version or package_version(), "code": code_fingerprint(),
+                              "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
+                             sort_keys=True, default=str)
+        return hashlib.sha256(payload.encode()).hexdigest()
+
+
+def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
+               first_seed: int = 0) -> list[RunSpec]:
+    """Specs for ``points`` (each a dict of dotted parameter values) x ``repeats`` seeds on one rig."""
+    return [RunSpec.of(rig, params.with_values(point), first_seed + r, point=p_index)
+            for p_index, point in enumerate(points) for r in range(repeats)]
+
+
+def execute(spec: RunSpec) -> Observation:
+    """Run one spec (in whatever process or worker)."""
+    for module in spec.effect_modules:
+        if module not in REGISTRY.modules:
+            REGISTRY.load_module(module)
+    rig = rig_from_setup(spec.rig, spec.setup)
+    return rig.run(ContactParams.from_dict(spec.params), seed=spec.seed)

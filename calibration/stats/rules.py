@@ -1,0 +1,63 @@
+"""Every rule a result is judged by, defined once: cutoffs, thresholds and how a sample's mean is summarised.
+
+Import these; never restate them. Which observables are handled on a log scale is the rigs' to declare
+(``rigs.log_scale``, next to each observable), not a rule of calibration.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+# Implausibility |z - E f| / sqrt(V_obs + V_emulator + V_run) above this rules a parameter point out (history
+# matching: Vernon, Goldstein & Bower 2010; hmer's sequential_imp) and marks a compared condition as a failure.
+IMPLAUSIBILITY_CUTOFF = 3.0
+
+# A chi-square gap this wide between two candidates' fits of the same measurements (a likelihood ratio of 10,
+# exp(4.6 / 2)): one explains them clearly better (diagnose's verdict, recommend's ranking).
+CLEARLY_BETTER_CHI2 = 4.6
+
+# Every confidence interval reported is two-sided 95 %: the Student-t quantile 0.975.
+CI_QUANTILE = 0.975
+
+
+@dataclass(frozen=True)
+class SampleSummary:
+    """A sample's mean and its uncertainty. One answer for one value: ``sd``, ``se`` and ``ci95`` are None (one
+    replicate says nothing of the scatter), never NaN or 0; an empty sample has ``mean`` None too."""
+
+    mean: float | None
+    sd: float | None
+    se: float | None
+    n: int
+    ci95: tuple[float, float] | None
+
+    def relative_error(self, reference: float) -> float | None:
+        """|mean - reference| / |reference| (None without a mean)."""
+        return None if self.mean is None else abs(self.mean - reference) / abs(reference)
+
+    def to_dict(self) -> dict:
+        return {"mean": self.mean, "sd": self.sd, "se": self.se, "n": self.n,
+                "ci95": None if self.ci95 is None else list(self.ci95)}
+
+
+def summarize(values) -> SampleSummary:
+    """Mean, sample sd (ddof 1), standard error of the mean and the 95 % Student-t interval of the mean."""
+    v = np.asarray(values, float).ravel()
+    n = len(v)
+    if n == 0:
+        return SampleSummary(None, None, None, 0, None)
+    mean = float(v.mean())
+    if n < 2:
+        return SampleSummary(mean, None, None, 1, None)
+    sd = float(v.std(ddof=1))
+    se = sd / math.sqrt(n)
+    half = float(stats.t.ppf(CI_QUANTILE, n - 1)) * se
+    return SampleSummary(mean, sd, se, n, (mean - half, mean + half))
+
+
+def standard_error(values) -> float | None:
+    """The standard error of a sample's mean (sd / sqrt(n)); None for fewer than two values."""
+    return summarize(values).se

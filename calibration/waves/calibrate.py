@@ -1,0 +1,260 @@
+"""Bean-bean calibration by history matching on the repose rig (``calibrate bean --method waves``).
+
+Where the paper's method (calibration/bean_bean.py) spends most of its heaps on replicates of a few design points
+and reports one optimum, this uses every heap it runs for one emulator of the mean angle over (restitution,
+static friction, rolling friction) and reports what the angle can tell: the set of parameter combinations it
+does not rule out (calibration/history_matching.py), the combinations the angle pins and the ones it leaves
+free, and a point inside the set, verified with fresh seeds.
+
+With bench measurements of other bean-bean tests (``measurements``: a drop on a bean bed, a sled on a bean bed,
+another heap), each is a target of its own, matched jointly with the heap's angle: a point stays in the set only
+if it reproduces every one of them. A bed test pins what the heap leaves free (restitution, mostly).
+
+Each wave is one batch through the Runner, heaps and bed tests together (parallel, cached, resumable; on a dask
+cluster with --scheduler). Seeds: wave w (0-based), point i, replicate r of a target uses seed
+5000 + 1000 w + 100 r + i (a heap target has one replicate: 5000 + 1000 w + i); verification run r 9000 + r.
+Every run of a target has its own seed (no common random numbers: at a design step apart two heaps with the same
+fill seed correlate only +0.49, BENCHMARKS.md, and the emulator takes the runs as independent).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from beans import ContactParams
+from beans.atomic import write_atomically
+from calibration.data.experiment import Experiment
+from calibration.data.paper import paper_data
+from calibration.data.params import bean_bean_base
+from calibration.data.tables import rows_to_csv
+from calibration.errors import CalibrationFailure, InputError
+from calibration.paper.bean import FACTORS
+from calibration.run.runner import Runner, RunSpec
+from calibration.stats.history_matching import (
+    history_match,
+    point_answer,
+    principal_axes,
+)
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF, summarize
+from calibration.waves.identifiability import identifiability_text
+from calibration.waves.targets import MatchedTest, matched_tests  # noqa: F401  (MatchedTest: re-exported)
+from rigs.contract import package_version
+
+WAVE_SEED0 = 5000
+VERIFY_SEED0 = 9000
+MAX_POINTS_PER_WAVE = 100
+
+WAVE_PRESETS = {
+    # Full scale: 8 + 3 replicates, then 6 and 6 points, and 10 verification heaps: ~33 heaps, ~2 h on 2 cores.
+    "paper": {"repose": {}, "wave_sizes": (8, 6, 6), "verify_repeats": 10},
+    # 250-bean heaps: a demonstration of the method (these heaps stand ~5 deg flatter than full scale).
+    "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "wave_sizes": (8, 6, 6), "verify_repeats": 4},
+}
+
+
+@dataclass(frozen=True)
+class WavesCalibration:
+    preset: str
+    measured_deg: float
+    setup: dict
+    steel: dict
+    params: dict
+    point_rule: str
+    set: dict
+    identifiability: dict
+    verification: dict
+    waves: list
+    runs: int
+    wall_s: float
+    stop_reason: str
+    failures: list
+    notes: list
+    settings: dict
+    version: str = field(default_factory=package_version)
+    targets: list = field(default_factory=list)
+    emulator_check: dict = field(default_factory=dict)
+    plausible: np.ndarray = field(default=None, repr=False, compare=False)
+    design: list = field(default_factory=list, repr=False, compare=False)
+    match: object = field(default=None, repr=False, compare=False)  # the MatchResult (its emulators, contains())
+
+    def to_dict(self) -> dict:
+        out = {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "params", "point_rule", "set",
+                                              "identifiability", "verification", "waves", "runs", "wall_s",
+                                              "stop_reason", "failures", "notes", "settings", "targets", "emulator_check",
+                                              "version")}
+        return {"method": "waves", **out}
+
+    def save(self, folder, experiment: str = "") -> dict:
+        """bean-calibration.json and waves-pairs.png in ``folder`` (the run CSVs and plausible-points.csv are
+        written as the calibration runs); returns what the JSON holds."""
+        from calibration.data.jsonio import write_json
+        from calibration.waves.figures import waves_pairs_figure
+        figure = waves_pairs_figure(self, Path(folder) / "waves-pairs.png")
+        public = {**self.to_dict(), "figures": [str(figure)], "experiment": experiment}
+        write_json(Path(folder) / "bean-calibration.json", public)
+        return public
+
+
+def ascent_box() -> np.ndarray:
+    """The default bounds: the box spanned by the paper's steepest-ascent path (Table 2)."""
+    sa = paper_data()["reference"]["steepest_ascent"]
+    lo, hi = np.minimum(sa["start"], sa["end"]), np.maximum(sa["start"], sa["end"])
+    return np.column_stack([lo, hi]).astype(float)
+
+
+class _Batches:
+    """The runs of one waves calibration: every target's runs at a set of points as one batch through the Runner,
+    with the failures, the design table and the run count kept as they come."""
+
+    def __init__(self, tests: list, base: ContactParams, runner: Runner, out_dir):
+        self.tests, self.base, self.runner, self.out_dir = tests, base, runner, out_dir
+        self.failures: list[dict] = []
+        self.design: list[dict] = []
+        self.runs = 0  # every run made, failed ones included
+
+    def run(self, points, seed0, stage, csv_name, runs_for=lambda t: t.runs_per_point, stride=100) -> dict:
+        """{(target index, point index): [values]}. Run r at point i has seed seed0 + stride r + i."""
+        specs, where = [], []
+        for k, t in enumerate(self.tests):
+            for i, p in enumerate(points):
+                values = self.base.with_values(dict(zip(FACTORS, map(float, p))))
+                for r in range(runs_for(t)):
+                    specs.append(RunSpec.of(t.rig, values, seed0 + stride * r + i, point=i))
+                    where.append((k, i))
+        self.runs += len(specs)
+        label = f"repose {stage}" if len(self.tests) == 1 else f"{stage} ({len(self.tests)} tests)"
+        runs = self.runner.run(specs, out_csv=None if self.out_dir is None else self.out_dir / csv_name, label=label)
+        out: dict = {}
+        for (k, i), spec, obs in zip(where, runs.specs, runs.observations):
+            out.setdefault((k, i), [])
+            if obs.ok:
+                out[(k, i)].append(float(obs.values[self.tests[k].observable]))
+            else:
+                self.failures.append({"stage": stage, "test": self.tests[k].target.name, "point": i,
+                                      "seed": spec.seed, "reason": obs.reason})
+        return out
+
+    def simulate(self, points, wave) -> list[dict]:
+        """One wave (history_match's simulator): {target name: [values]} a point, the design table extended."""
+        seed0 = WAVE_SEED0 + 1000 * wave
+        got = self.run(points, seed0, f"wave {wave + 1}", f"runs-wave{wave + 1}.csv")
+        results = []
+        for i, p in enumerate(points):
+            by_test = {t.target.name: got[(k, i)] for k, t in enumerate(self.tests)}
+            results.append(by_test)
+            heap = got[(0, i)]
+            self.design.append({"wave": wave + 1, "params": dict(zip(FACTORS, map(float, p))), "seed": seed0 + i,
+                                "angle_deg": heap[0] if heap else None,
+                                **({"tests": dict(by_test)} if len(self.tests) > 1 else {})})
+        return results
+
+
+def _config(preset: str, overrides: dict | None) -> dict:
+    if preset not in WAVE_PRESETS:
+        raise InputError(f"preset = {preset!r}: must be one of {', '.join(WAVE_PRESETS)}")
+    cfg = {**WAVE_PRESETS[preset], **(overrides or {})}
+    cfg["repose"] = {**WAVE_PRESETS[preset]["repose"], **(overrides or {}).get("repose", {})}
+    if any(n >= MAX_POINTS_PER_WAVE for n in cfg["wave_sizes"]):
+        raise InputError(f"wave_sizes = {tuple(cfg['wave_sizes'])}: each must be below {MAX_POINTS_PER_WAVE}")
+    return cfg
+
+
+def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *, preset: str = "fast", out_dir=None,
+                         overrides: dict | None = None, seed: int = 0, bench_sd_deg: float | None = None,
+                         bench_repeats: int = 10, measurements=None) -> WavesCalibration:
+    """History-match the bean-bean parameters to the bench angle (and any other bean-bean measurements), then
+    verify a point of the set.
+
+    bench_sd_deg : standard error of the bench's mean angle; None: the model's run scatter / sqrt(bench_repeats)
+        (the paper states no spread for its 31.28 deg).
+    measurements : a MeasurementSet of bean-bean tests to match jointly (bed_drop, bed_slide, repose rows; heap
+        rows replace the experiment's angle); each group's standard error is its replicates' (one value: as the
+        model's scatter).
+    overrides : {"repose": {...}, "wave_sizes": (...), "verify_repeats": n, "bounds": [[lo, hi]] * 3,
+        "runs_per_point": {rig: n}}.
+    """
+    started = time.perf_counter()
+    cfg = _config(preset, overrides)
+    bounds = np.asarray(cfg.get("bounds", ascent_box()), float)
+    tests = matched_tests(experiment, cfg["repose"], measurements, cfg.get("runs_per_point"), bench_sd_deg,
+                          bench_repeats)
+    primary = tests[0]
+    measured = primary.target.value
+    batches = _Batches(tests, bean_bean_base(steel), runner, out_dir)
+    try:
+        match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
+                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True)
+    except ValueError as exc:
+        raise CalibrationFailure(f"waves: {exc}") from None
+    if not len(match.plausible):
+        raise CalibrationFailure(f"waves: {match.stop_reason}; the measurements (the bench angle {measured} deg"
+                                 f"{' and the other tests' if len(tests) > 1 else ''}) are out of the model's reach "
+                                 "inside the bounds (widen them, or the model lacks an effect)")
+    point, rule = point_answer(match)
+    params = {**{k: float(v) for k, v in steel.items()}, **dict(zip(FACTORS, map(float, point)))}
+    n_verify = int(cfg["verify_repeats"])
+    notes: list[str] = []
+    verification = _verify_point(batches, point, n_verify, measured, notes)
+    ranges = match.ranges()
+    axes = principal_axes(match)
+    sentences, free = identifiability_text(axes, ranges, bounds, used={t.rig.name for t in tests})
+    points_csv = None if out_dir is None else _write_plausible_points(match, tests, out_dir)
+    return WavesCalibration(
+        preset=preset, measured_deg=measured, setup=primary.rig.setup(), steel=dict(steel), params=params,
+        point_rule=rule,
+        set={"fraction": match.fraction, "ranges": ranges, "points_csv": points_csv, "cutoff": IMPLAUSIBILITY_CUTOFF,
+             "bench_sd_deg": match.obs_sd, "bounds": bounds.tolist()},
+        identifiability={"axes": axes, "text": sentences, "free": free},
+        verification=verification, waves=[w.to_dict() for w in match.waves],
+        runs=batches.runs, wall_s=time.perf_counter() - started,
+        stop_reason=match.stop_reason, failures=batches.failures, notes=notes,
+        settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,
+                  "bench_repeats": bench_repeats, "wave_seed0": WAVE_SEED0, "verify_seed0": VERIFY_SEED0},
+        targets=[t.to_dict() for t in tests], emulator_check=match.emulator_check, plausible=match.plausible,
+        design=batches.design, match=match)
+
+
+def _verify_point(batches: _Batches, point, n_verify: int, measured: float, notes: list) -> dict:
+    """The heap verified with ``n_verify`` fresh heaps at the point; each other test with n_verify x its runs a
+    point. A 95 % interval that misses the bench is a note."""
+    tests, primary = batches.tests, batches.tests[0]
+    got = batches.run([point], VERIFY_SEED0, "verification", "runs-verification.csv",
+                      runs_for=lambda t: n_verify * (1 if t is primary else t.runs_per_point), stride=1)
+    angles = got[(0, 0)]
+    if len(angles) < 2:
+        raise CalibrationFailure(f"waves: only {len(angles)} of {n_verify} verification heaps succeeded")
+    verification = _summary(angles, measured)
+    verification["angles_deg"] = verification.pop("values")
+    verification["seeds"] = list(range(VERIFY_SEED0, VERIFY_SEED0 + n_verify))
+    if not verification["ci95"][0] <= measured <= verification["ci95"][1]:
+        notes.append(f"the verification's 95 % interval {verification['ci95'][0]:.2f}-{verification['ci95'][1]:.2f} "
+                     f"deg misses the bench's {measured} deg: the emulator was wrong at the point (more waves, or a "
+                     "discrepancy term)")
+    if len(tests) > 1:
+        verification["tests"] = {t.target.name: _summary(got[(k, 0)], t.target.value) if len(got[(k, 0)]) > 1 else
+                                 {"n": len(got[(k, 0)])} for k, t in enumerate(tests) if k}
+    return verification
+
+
+def _write_plausible_points(match, tests: list, out_dir) -> str:
+    """plausible-points.csv: every not-ruled-out point of the cloud with its implausibility (and each target's,
+    when several are matched)."""
+    extra = [f"I {t.target.name}" for t in tests] if len(tests) > 1 else []
+    header = [*FACTORS, "implausibility", *extra]
+    rows = []
+    for j, (p, i) in enumerate(zip(match.plausible, match.implausibility)):
+        by = [match.by_target[t.target.name][j] for t in tests] if extra else []
+        rows.append(dict(zip(header, (f"{v:.6g}" for v in (*p, i, *by)))))
+    path = Path(out_dir) / "plausible-points.csv"
+    write_atomically(path, rows_to_csv(rows, header) or ",".join(header) + "\n")
+    return str(path)
+
+
+def _summary(values: list, measured: float) -> dict:
+    """Mean, sd, n, 95 % t-interval of the mean and the relative error against the measured value."""
+    s = summarize(values)
+    return {"mean": s.mean, "sd": s.sd, "n": s.n, "ci95": None if s.ci95 is None else list(s.ci95),
+            "relative_error": s.relative_error(measured), "values": list(values)}
