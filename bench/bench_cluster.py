@@ -8,7 +8,7 @@ same seeds: the angles must agree to the last digit. The projection: waves run o
 for its slowest heap, so a calibration of wave sizes n_1..n_k (+ verification v) on W workers takes about
 sum_w ceil(n_w / W) x t_heap, with t_heap the measured full-scale heap cost (BENCHMARKS.md: 328 s on a quiet core).
 
-Usage: python bench/bench_cluster.py [--heaps 8] [--workers 2] [--beans 250] [--heap-s 328]
+Usage: python -m bench.bench_cluster [--heaps 8] [--workers 2] [--beans 250] [--heap-s 328]
 """
 import argparse
 import math

@@ -4,17 +4,16 @@ Cases (one-sphere bean, as in tests/test_diagnose.py, so a trial takes ~30-60 s)
 velocity_dependent_restitution (k = 0.25, drops 100-700 mm), hidden viscous_rolling_resistance (beta = 1/s,
 releases 25-100 mm and inclines 15-45 deg), no effect, and air drag at its physical size (cd = 0.47). For each
 case and trial (lab seed = trial): the verdict, whether the right effect ranks first, and the held-out error
-reduction of the best candidate. Usage: python bench/bench_diagnose.py TRIALS [CASE ...]
+reduction of the best candidate. Usage: python -m bench.bench_diagnose TRIALS [CASE ...]
 """
 import json
 import statistics
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_diagnose import BASE, DROPS, ROLLS, _diagnose, _lab  # noqa: E402  (same set-up as the tests)
+from tests.helpers import BASE, DROPS, ROLLS  # noqa: E402  (same set-up as the tests)
+from tests.helpers import diagnose_one_sphere as _diagnose, one_sphere_lab as _lab  # noqa: E402
 
 
 CASES = {

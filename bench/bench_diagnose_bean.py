@@ -11,7 +11,7 @@ physical size, drops), offset (outside the catalogue: every measured rebound +8 
 friction n 0.1, slides with 0-300 g laid on the carrier), cohesion (strength 0.5 bean weights, those slides and
 drops at 50, 120, 360 mm).
 
-Usage: python bench/bench_diagnose_bean.py TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
+Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
 [--follow-up N];
 one JSON line a trial on stdout,
 then a summary line per case.
@@ -22,16 +22,9 @@ import time
 
 import numpy as np
 
-from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
 
-BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
-DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
-ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s))))
-         for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]
-# Slides with weights laid on the carrier (0-300 g on a 5 g slider: load per contact x60), from 5 deg at 2 deg/s.
-SLIDES = [Condition("slide", (("added_load_g", float(g)), ("start_angle_deg", 5.0), ("tilt_rate_deg_s", 2.0)))
-          for g in (0, 10, 30, 100, 300)]
+from tests.helpers import TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
 LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 120, 360)]
 CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effect that should be named
     "vdr": (BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25}), DROPS, 0.0,

@@ -2,7 +2,7 @@
 
 For dt in (5e-4, 2.5e-4, 1e-4, 5e-5) s: mean rebound over N seeds (e = 0.445, other bean-steel parameters 0) with
 its standard error, and the wall time per run relative to dt = 1e-4 s (the default) measured in the same run.
-Usage: python bench/bench_drop.py [N]
+Usage: python -m bench.bench_drop [N]
 """
 import statistics
 import subprocess

@@ -7,16 +7,13 @@ depends on the first parameter alone (10 -> 74 mm over its range, one run scatte
 point, its measured mean known to 5 %); reported as well: how much narrower the first parameter's range is than
 with the angle alone, trial by trial (the same seeds).
 
-Usage: python bench/bench_history_matching.py [--trials 40] [--noise-sd 1.8] [--obs-sd 0.5] [--joint]
+Usage: python -m bench.bench_history_matching [--trials 40] [--noise-sd 1.8] [--obs-sd 0.5] [--joint]
 """
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_history_matching import BOUNDS, NAMES, noisy_angle  # noqa: E402
+from tests.helpers import BOUNDS, NAMES, noisy_angle  # noqa: E402
 
 from calibration.stats.history_matching import Target, history_match  # noqa: E402
 

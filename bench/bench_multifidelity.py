@@ -6,7 +6,7 @@ full scale (1000 beans, the paper preset): exactly the runs the two presets' fir
 with those calibrations through the cache. Reported: both angles per run, the correlation of the point means, a
 line full = a + b small with its residual sd (what a multi-fidelity emulator would have to carry), and the offset.
 
-Usage: python bench/bench_multifidelity.py [--jobs 2] [--cache DIR] [--out FILE.json]
+Usage: python -m bench.bench_multifidelity [--jobs 2] [--cache DIR] [--out FILE.json]
 """
 import argparse
 import time

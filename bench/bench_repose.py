@@ -3,7 +3,7 @@
 Parameters: the paper's bean-bean values (0.39, 0.53, 0.092) with the bean-steel values of our own steel
 calibration (0.4826, 0.4490, 0.0715; BENCHMARKS.md), unless --paper-steel is given.
 
-Usage: python bench/bench_repose.py [--n N] [--diameter-mm D] [--dt S] [--seeds 0,1,2] [--set KEY=VALUE ...]
+Usage: python -m bench.bench_repose [--n N] [--diameter-mm D] [--dt S] [--seeds 0,1,2] [--set KEY=VALUE ...]
 Each seed is one run; the table gives per-run numbers and the medians.
 """
 import argparse

@@ -5,7 +5,7 @@ Two parameter points one steepest-ascent step apart (the paper's steps 4 and 5: 
 points are sharper with common seeds than with independent ones by a factor sqrt(1 - r) in sd. Prints the
 paired differences, their sd, the heap sd at each point and the correlation; writes every run to --out as it lands.
 
-Usage: python bench/bench_repose_crn.py [--n 1000] [--seeds 6] [--jobs 2] [--out FILE.json]
+Usage: python -m bench.bench_repose_crn [--n 1000] [--seeds 6] [--jobs 2] [--out FILE.json]
 """
 import argparse
 import json

@@ -5,7 +5,7 @@ particle angle with their standard errors, the median wall time per run and its 
 configuration (the baseline), all measured in this run. Runs go to `--jobs` worker processes (each run is
 single-threaded), so wall times include whatever the other worker costs the machine: compare ratios.
 
-Usage: python bench/bench_repose_speed.py [--n 300] [--seeds 4] [--jobs 2] [--configs NAME ...]
+Usage: python -m bench.bench_repose_speed [--n 300] [--seeds 4] [--jobs 2] [--configs NAME ...]
 """
 import argparse
 import statistics

@@ -6,7 +6,7 @@ single photo gives (view 0, the paper's method), of the mean of 2 views (0 and 9
 spread of the views about their own heap's mean (what averaging removes); and the repeats a 95 % confidence
 interval of +-0.5 deg on the mean angle needs with each, (1.96 sd / 0.5)^2.
 
-Usage: python bench/bench_repose_views.py [--n 300] [--seeds 12] [--jobs 2] [--set KEY=VALUE ...]
+Usage: python -m bench.bench_repose_views [--n 300] [--seeds 12] [--jobs 2] [--set KEY=VALUE ...]
 """
 import argparse
 import math

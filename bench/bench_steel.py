@@ -1,7 +1,7 @@
 """Benchmark: wall time of `beancal calibrate steel` at full size (3 x 7 x 10 runs + 3 x 10 verifications).
 
 Runs the command with --jobs 1 and --jobs 2, each with a fresh cache, REPEATS times, and prints the medians and
-the 2-job speed-up against the 1-job baseline measured in the same run. Usage: python bench/bench_steel.py [REPEATS]
+the 2-job speed-up against the 1-job baseline measured in the same run. Usage: python -m bench.bench_steel [REPEATS]
 """
 import json
 import os

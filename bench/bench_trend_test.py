@@ -7,16 +7,14 @@ ratio(h) x the model's with independent replicates (MEAS_SD). It counts how ofte
 for a fall of measured/model over the heights (0 = no trend: the test's size), with the runs paired by seed (the
 test as built) and unpaired (each condition's runs taken as independent, the test before 2026-12-16).
 
-Usage: python bench/bench_trend_test.py [DRAWS]   (one JSON line a setting)
+Usage: python -m bench.bench_trend_test [DRAWS]   (one JSON line a setting)
 """
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_compare import trend_records, unpaired  # noqa: E402  (the suite's generator: one definition)
+from tests.helpers import trend_records, unpaired  # noqa: E402  (the suite's generator: one definition)
 
 from calibration.diagnosis.residuals import _trend  # noqa: E402
 

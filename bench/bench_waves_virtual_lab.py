@@ -6,7 +6,7 @@ its default noise. Then `calibrate bean --method waves` twice on the same heap s
 with the bed tests matched jointly. Reported per run: the set's share of the box, each parameter's range, whether
 the truth is in the set (not ruled out by any wave), the point and its verification, runs and wall time.
 
-Usage: python bench/bench_waves_virtual_lab.py [--lab-seed N] [--tests bed_drop,bed_slide] [--jobs 2]
+Usage: python -m bench.bench_waves_virtual_lab [--lab-seed N] [--tests bed_drop,bed_slide] [--jobs 2]
        [--cache DIR] [--out FILE.json]
 """
 import argparse

@@ -4,7 +4,7 @@ Joins the side-by-side tables of two report folders (their reproduce.json) by qu
 the paper's value, each run's value and their difference (second minus first; relative for the calibrated
 parameters, as the reports give them), then both runs' wall times.
 
-Usage: python bench/compare_presets.py FAST_DIR PAPER_DIR
+Usage: python -m bench.compare_presets FAST_DIR PAPER_DIR
 """
 import json
 import sys

@@ -7,7 +7,7 @@ every step measured around ``World.step``. Writes the Chrome traces (open in chr
 prints per window: ms a step in total, in ``stepSimulation`` and its main children (Bullet's names), and
 outside it (Python: the effects loop, the state checks, the tube's drive).
 
-Usage: python bench/profile_repose.py [--seed 0] [--out DIR] [--window 10]
+Usage: python -m bench.profile_repose [--seed 0] [--out DIR] [--window 10]
 """
 import argparse
 import json

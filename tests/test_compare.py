@@ -14,6 +14,7 @@ from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, compare, diagnose, fake_lab
 from calibration.cli import main
 from calibration.errors import CalibrationFailure
+from tests.helpers import trend_records, unpaired
 
 SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
           "time_step_s": 2.5e-4}
@@ -94,6 +95,7 @@ def test_compare_command_json_and_report(tmp_path, capsys):
     assert all((report / p.split("/")[-1]).is_file() for p in out["figures"])
 
 
+@pytest.mark.slow  # a diagnosis / 12-sphere drops
 def test_diagnose_library_and_command_agree(tmp_path, capsys):
     """A strong hidden effect on a sphere, one candidate: found by the library and by the command alike."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
@@ -156,6 +158,7 @@ def test_failures_after_the_input_are_not_bad_input(monkeypatch, tmp_path, capsy
     assert "failed unexpectedly: ValueError" in err and "Traceback" not in err and "error:" not in err
 
 
+@pytest.mark.slow  # a diagnosis / 12-sphere drops
 def test_scatter_is_evidence_too(runner):
     """The default 12-sphere bean's drops scatter ~30 % (its orientation at impact); bench data that scatter 2 %
     around the same mean are told apart by the F test on the two scatters, and compare says which is wider."""
@@ -169,29 +172,6 @@ def test_scatter_is_evidence_too(runner):
     assert scatter["simulated_cv"] > 0.1 and scatter["p_value"] < 0.01  # the clump's drop: 20-35 % (GUIDE)
     text = check.base.summary["where_it_fails"][0]["text"]
     assert "the model's bean varies more from run to run than yours do" in text
-
-
-def trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, reps=10,
-                  heights=(120.0, 250.0, 400.0, 550.0, 700.0)):
-    """Records as compare makes them, drawn from a model whose runs share each seed's luck at every height (a
-    log-normal factor of sd ``seed_sd``, plus ``own_sd`` of their own) and a bench whose mean at height h is
-    ``ratio(h)`` x the model's, with independent replicates of sd ``meas_sd``. bench/bench_trend_test.py draws
-    its records here too."""
-    luck = rng.normal(0, seed_sd, runs)
-    recs = []
-    for h in heights:
-        sim = 0.2 * h * np.exp(luck + rng.normal(0, own_sd, runs))
-        meas = 0.2 * h * ratio(h) * np.exp(rng.normal(0, meas_sd, reps))
-        recs.append({"condition": {"drop_height_mm": h},
-                     "measured_mean": meas.mean(), "measured_se": meas.std(ddof=1) / np.sqrt(reps),
-                     "simulated_mean": sim.mean(), "simulated_se": sim.std(ddof=1) / np.sqrt(runs),
-                     "simulated_runs": [[seed, float(v)] for seed, v in enumerate(sim)]})
-    return recs
-
-
-def unpaired(recs):
-    """The same records with every condition's runs under seeds of their own: the runs taken as independent."""
-    return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]} for i, r in enumerate(recs)]
 
 
 def test_the_trend_test_pairs_the_models_common_seeds():

@@ -11,30 +11,11 @@ import numpy as np
 import pytest
 
 from beans import ContactPair, ContactParams
-from calibration.diagnosis import DEFAULT_NOISE, Condition, MeasurementSet, diagnose, fake_lab
+from calibration.diagnosis import Condition, MeasurementSet, diagnose, fake_lab
 from calibration.run.runner import Runner
+from tests.helpers import BASE, CANDIDATES, DROPS, ROLLS, SPHERE, TWELVE_BASE, diagnose_one_sphere, one_sphere_lab
 
-SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
-          "time_step_s": 2.5e-4}
-BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
-CANDIDATES = ["velocity_dependent_restitution", "viscous_rolling_resistance", "air_drag", "cohesion",
-              "load_dependent_friction"]
-DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (100, 250, 400, 550, 700)]
-ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s))))
-         for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]
-
-
-def _lab(truth, conditions, repeats, seed, cache):
-    meas = fake_lab(truth, conditions, Runner(cache, jobs=2, progress=False), repeats=repeats,
-                    noise=DEFAULT_NOISE, seed=seed, setup_overrides=SPHERE)
-    assert meas.failed_runs == 0
-    return meas
-
-
-def _diagnose(meas, cache):
-    return diagnose(meas, BASE, Runner(cache, jobs=2, progress=False), candidates=CANDIDATES, repeats=1, per_axis=4,
-                    seed=0, setup_overrides=SPHERE)
-
+pytestmark = pytest.mark.slow  # diagnoses with emulators over many runs: see tests/helpers.py
 
 def _assert_found(result, name):
     assert result.verdict == "effect" and result.best == name
@@ -52,12 +33,12 @@ def cache(tmp_path_factory):
 
 def test_hidden_velocity_dependent_restitution_is_found(cache):
     truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
-    _assert_found(_diagnose(_lab(truth, DROPS, 10, 3, cache), cache), "velocity_dependent_restitution")
+    _assert_found(diagnose_one_sphere(one_sphere_lab(truth, DROPS, 10, 3, cache), cache), "velocity_dependent_restitution")
 
 
 def test_hidden_viscous_rolling_resistance_is_found(cache):
     truth = BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
-    _assert_found(_diagnose(_lab(truth, ROLLS, 5, 4, cache), cache), "viscous_rolling_resistance")
+    _assert_found(diagnose_one_sphere(one_sphere_lab(truth, ROLLS, 5, 4, cache), cache), "viscous_rolling_resistance")
 
 
 def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
@@ -67,7 +48,7 @@ def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
     strength (0.5, within 20 % for the curvature of the response and the strength grid's interpolation). The
     velocity-dependent restitution's k = 0.25 (what test_hidden_velocity_dependent_restitution_is_found finds at
     these conditions) must lie above the limit; a candidate without influence on drops has no limit."""
-    result = _diagnose(_lab(BASE, DROPS, 10, 5, cache), cache)
+    result = diagnose_one_sphere(one_sphere_lab(BASE, DROPS, 10, 5, cache), cache)
     assert result.verdict == "none"
     power = {entry["effect"]: entry for entry in result.power}
     assert set(power) == set(CANDIDATES)
@@ -82,14 +63,13 @@ def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
 
 def test_physical_air_drag_is_below_what_the_bench_sees(cache):
     truth = BASE.with_values({"effects.air_drag.cd": 0.47})  # a 6 mm seed in still air
-    assert _diagnose(_lab(truth, DROPS, 10, 6, cache), cache).verdict == "none"
+    assert diagnose_one_sphere(one_sphere_lab(truth, DROPS, 10, 6, cache), cache).verdict == "none"
 
 
 def _twelve_sphere_lab(truth, conditions, repeats, seed, runner):
     return fake_lab(truth, conditions, runner, repeats=repeats, seed=seed)
 
 
-TWELVE_BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
 
 
 def _assert_named_beyond_noise(result, name):
@@ -184,7 +164,7 @@ def test_a_reading_offset_is_named_when_it_is_what_the_lab_did(cache):
     """Every rebound read 8 mm high (a measurement model, not physics): with the offset among the candidates it
     is named, and the look-alike it is confused with, speed-dependent restitution, is not."""
     truth = BASE.with_values({"effects.rebound_reading_offset.offset_mm": 8.0})
-    result = diagnose(_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+    result = diagnose(one_sphere_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
                       candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     assert result.verdict == "effect" and result.best == "rebound_reading_offset"
     assert result.ranking[0]["heldout_error"] < result.ranking[0]["heldout_error_base"]
@@ -195,7 +175,7 @@ def test_speed_dependent_restitution_is_not_confidently_taken_for_a_reading_offs
     chi2 0.8 for the offset, 3.7 for the true effect), so the honest verdict is `ambiguous`, or the true effect;
     never the offset with confidence."""
     truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
-    result = diagnose(_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+    result = diagnose(one_sphere_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
                       candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     assert not (result.verdict == "effect" and result.best == "rebound_reading_offset")
     assert result.verdict in ("ambiguous", "effect")

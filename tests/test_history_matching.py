@@ -4,24 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from tests.helpers import BOUNDS, NAMES, SLOPE, noisy_angle
 from calibration.stats.history_matching import history_match, maximin_subset, point_answer, principal_axes, space_filling
-
-NAMES = ("a", "b", "c")
-BOUNDS = np.array([[0.3, 0.6], [0.3, 0.6], [0.05, 0.13]])
-SLOPE = np.array([10.0, 15.0, 5.0])  # deg per box width: b matters most, c least
-
-
-def noisy_angle(noise_sd, seed):
-    rng = np.random.default_rng(seed)
-
-    def mean(points):
-        unit = (np.asarray(points) - BOUNDS[:, 0]) / (BOUNDS[:, 1] - BOUNDS[:, 0])
-        return 20.0 + unit @ SLOPE
-
-    def simulate(points, wave):
-        return list(mean(points) + rng.normal(0, noise_sd, len(points)))
-    return mean, simulate
-
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):

@@ -118,11 +118,8 @@ def test_cli_repose_image(tmp_path, capsys):
 # tolerance is the 1 deg on each flank: the outline is ragged by bean-sized ellipses (~6 px) along
 # flanks of ~250 px, which moves a least-squares slope by a few tenths of a degree (0.56 deg worst over 40
 # seeded images when this was written).
-import sys                                    # noqa: E402
-from pathlib import Path                      # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).parent))
-from photo_like import bench_photo            # noqa: E402
+from tests.photo_like import bench_photo      # noqa: E402
 
 
 @pytest.mark.parametrize("light_beans", [False, True])

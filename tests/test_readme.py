@@ -13,8 +13,8 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     exec(compile(blocks[0], "README.md", "exec"), namespace)
     check = namespace["check"]
     # The paper's three bench conditions (drop, slide, roll), each simulated 4 times, measured and simulated.
-    assert [r["rig"] for r in check.base.records] == ["drop", "slide", "roll"]
+    assert [r.rig for r in check.base.rows()] == ["drop", "slide", "roll"]
     assert all(r["simulated_n"] == 4 for r in check.base.records)
     out = capsys.readouterr().out
-    assert "measured" in out and "simulated" in out and len(check.base.summary["sentences"]) == 3
+    assert "measured" in out and "simulated" in out and len(check.base.sentences) == 3
     assert (tmp_path / ".beancal-cache").is_dir()

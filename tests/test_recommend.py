@@ -1,7 +1,5 @@
 """Where diagnose tells a user to measure next when two effects explain the data alike (diagnosis/recommend.py)."""
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,10 +9,8 @@ from calibration.data.measurements import build_rig
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
 from calibration.run.runner import Runner
 
-sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
-sys.path.insert(0, str(Path(__file__).parent))
-from bench_diagnose_bean import ROLLS, SLIDES  # noqa: E402  (the benchmark's lab designs)
-from test_diagnose import BASE, DROPS, SPHERE, _lab  # noqa: E402  (the suite's one-sphere look-alike set)
+from tests.helpers import BASE, DROPS, SPHERE, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
+from tests.helpers import one_sphere_lab as _lab
 
 
 def _replicated(conditions, observable, rel_sd=0.1, n=10, seed=0):
@@ -68,6 +64,7 @@ def _pooled_se(meas):
     return math.sqrt(float((dev ** 2).sum()) / dof) / math.sqrt(10)
 
 
+@pytest.mark.slow  # a diagnosis's emulators
 def test_a_reading_offset_is_told_apart_lowest_where_it_is_most_of_the_rebound(tmp_path):
     """Two models that differ only by an 8 mm reading offset on the same bounce (one-sphere bean, deterministic):
     the prediction differs by exactly 8 mm at every height, which is ln(1 + 8/H2) on the log scale, largest at the
@@ -86,6 +83,7 @@ def test_a_reading_offset_is_told_apart_lowest_where_it_is_most_of_the_rebound(t
     assert rec[0]["separation_se"] > 5 * rec[1]["separation_se"]
 
 
+@pytest.mark.slow  # a diagnosis's emulators
 def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
     """The same two models with the default 12-sphere bean, whose drops scatter 20-35 % from seed to seed: the
     offset is still a constant 8 mm on each seed's reading, but its log ratio varies with each seed's rebound; that
@@ -107,6 +105,7 @@ def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
     assert diff == pytest.approx(math.log(3.0)) and diff_se is None and _separation(diff, diff_se, se) is None
 
 
+@pytest.mark.slow  # a diagnosis's emulators
 def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp_path):
     """One-sphere drops 100-700 mm with a hidden speed-dependent restitution (the suite's look-alike set): the
     restitution law and a reading offset fit them alike. Before refitting, the 20 mm drop has them >10 se apart

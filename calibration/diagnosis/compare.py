@@ -7,8 +7,8 @@ inform, through diagnosis/emulate.py); the report then has the error per rig bef
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path, field
+from dataclasses import dataclass, field
+from pathlib import Path
 
 from beans import ContactParams
 from beans.effects import REGISTRY

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy import stats
@@ -203,10 +204,31 @@ def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
     return {"text": text, "fails": bool(n_imp or significant or scatter_differs)}
 
 
+class ConditionRow(NamedTuple):
+    """One compared condition, read by attribute (``Comparison.rows()``); the full record is in ``records``."""
+
+    rig: str
+    label: str
+    observable: str
+    measured_mean: float
+    simulated_mean: float
+    implausibility: float
+    implausible: bool
+
+
 @dataclass
 class Comparison:
-    records: list
+    records: list    # one dict a (condition, observable): the JSON form, every statistic
     summary: dict
+
+    def rows(self) -> list[ConditionRow]:
+        """The conditions, each as a ConditionRow."""
+        return [ConditionRow(*(r[f] for f in ConditionRow._fields)) for r in self.records]
+
+    @property
+    def sentences(self) -> list[str]:
+        """Per rig and observable, in words: where the model fails or that it matches."""
+        return list(self.summary["sentences"])
 
     def to_dict(self) -> dict:
         return {"conditions": self.records, **self.summary}

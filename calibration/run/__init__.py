@@ -3,7 +3,7 @@ dask.distributed cluster, progress, resumable CSVs), grids of runs (sweep, repea
 from calibration.run.cache import RunCache
 from calibration.run.runner import CACHE_HELP, Runner, Runs, default_cache_dir
 from calibration.run.spec import RunSpec, execute, grid_specs
-from calibration.run.sweep import Sweep, repeat, sweep
+from calibration.run.sweep import Repeats, Sweep, repeat, sweep
 
 __all__ = ["RunCache", "CACHE_HELP", "Runner", "Runs", "default_cache_dir", "RunSpec", "execute", "grid_specs",
-           "Sweep", "repeat", "sweep"]
+           "Repeats", "Sweep", "repeat", "sweep"]

@@ -1,0 +1,164 @@
+"""The waves (history-matched bean-bean calibration) end to end on tiny heaps (30 beans, fast lift): the pipeline's structure,
+its report, and its errors. The physics of the repose rig is tested in test_repose.py; the statistics in
+test_rsm.py. Full-scale numbers live in BENCHMARKS.md."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calibration.paper.bean import FACTORS
+from calibration.cli import main
+from calibration.paper.reproduce import reproduce
+from calibration.data.experiment import Experiment
+from calibration.run.runner import Runner
+
+from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
+
+
+@pytest.mark.slow  # a whole pipeline on tiny heaps
+def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(tmp_path, monkeypatch, capsys):
+    """`calibrate bean --method waves` end to end on 30-bean heaps (a structural test: such heaps stand ~14 deg,
+    so the bench angle is set to 14 deg in an experiment file; they pin nothing, and the report must say so)."""
+    import calibration.waves.calibrate as waves
+    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
+    exp = tmp_path / "exp.toml"
+    import tomllib
+    from importlib import resources
+    text = resources.files("beancal_assets").joinpath("paper.toml").read_text()
+    exp.write_text(text.replace("repose_deg = 31.28", "repose_deg = 14.0"))
+    assert tomllib.loads(exp.read_text())["bench"]["repose"]["repose_deg"] == 14.0
+    out = tmp_path / "W"
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--out", str(out), "--jobs", "1",
+                 "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+    assert code == 0
+    j = json.loads(capsys.readouterr().out)
+    assert j["method"] == "waves"
+    assert set(j["params"]) == {*FACTORS, *STEEL_KEYS_ALL}
+    sizes = [w["runs"] for w in j["waves"]]
+    assert sizes[0] == 6 + 3 and sizes[1:] in ([], [4])            # wave 1 reruns 3 of its points
+    assert j["runs"] == sum(sizes) + 3
+    saved = json.loads((out / "bean-calibration.json").read_text())
+    assert saved["stop_reason"]                                    # why the waves ended is always said
+    check = saved["emulator_check"]["repose: repose_deg (bench)"]
+    # 10 distinct points (6 + 4): each left-out fit has 9; a quadratic in 3 parameters needs 12 and says so.
+    assert check["gp"]["points"] == sum(sizes) - 3 and check["gp"]["rmse"] > 0 and check["quadratic"]["rmse"] is None
+    v = j["verification"]
+    assert v["n"] <= 3 and v["ci95"][0] <= v["mean"] <= v["ci95"][1]
+    assert v["relative_error"] == pytest.approx(abs(v["mean"] - 14.0) / 14.0)
+    box = waves.ascent_box()
+    for i, k in enumerate(FACTORS):
+        lo, hi = j["set"]["ranges"][k]
+        assert box[i, 0] <= lo <= hi <= box[i, 1]
+        assert box[i, 0] <= j["params"][k] <= box[i, 1]
+    rows = Path(j["set"]["points_csv"]).read_text().splitlines()
+    assert rows[0] == ",".join([*FACTORS, "implausibility"])
+    assert len(rows) - 1 == round(j["set"]["fraction"] * 20000)
+    assert all(float(r.split(",")[-1]) <= 3.0 for r in rows[1:])
+    assert (out / "waves-pairs.png").stat().st_size > 10_000
+    assert saved["settings"]["wave_seed0"] == 5000 and saved["version"]
+    # 30-bean heaps pin nothing: every parameter is reported free, each with another test to measure it by.
+    assert j["identifiability"]["free"] and all("measure it another way" in t for t in j["identifiability"]["text"][1:])
+
+
+def test_waves_rejects_bad_input_with_exit_2(tmp_path):
+    assert main(["calibrate", "bean", "--method", "waves", "--bench-sd", "-1", "--out", str(tmp_path / "o")]) == 2
+    assert main(["calibrate", "bean", "--method", "waves", "--seed", "-3", "--out", str(tmp_path / "o")]) == 2
+
+
+@pytest.mark.slow  # a whole pipeline on tiny heaps
+def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
+    """`reproduce --method waves` on tiny heaps and a 3-level steel: the side-by-side table has the waves' rows
+    (the point, whether the paper's values lie in the set's ranges, the verification, the heaps run)."""
+    small = {"levels": 3, "repeats": 1}
+    data = json.loads(json.dumps(Experiment.paper().data))
+    data["bench"]["repose"]["repose_deg"] = 14.0
+    result = reproduce(Experiment(data, "tiny"), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
+                       preset="fast", steel_overrides={k: small for k in STEEL}, method="waves",
+                       bean_overrides={"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 2}).to_dict()
+    assert result["method"] == "waves" and result["bean"]["method"] == "waves"
+    quantities = [r["quantity"] for r in result["side_by_side"]]
+    assert sum("(waves: point in the set)" in q for q in quantities) == 3
+    assert any(q.startswith("verification angle (n ") for q in quantities)
+    assert result["verification"]["repose"]["relative_error"] == pytest.approx(
+        result["bean"]["verification"]["relative_error"])
+    report = (tmp_path / "report.md").read_text()
+    assert "## Bean-bean set (history matching in waves)" in report and "waves-pairs.png" in report
+    from calibration.errors import InputError
+    with pytest.raises(InputError, match="method = .simplex.: must be .paper. or .waves."):
+        reproduce(Experiment.paper(), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
+                  preset="fast", steel_overrides={k: small for k in STEEL}, method="simplex",
+                  bean_overrides={"repose": TINY_REPOSE})
+
+
+@pytest.mark.slow  # a whole pipeline on tiny heaps
+def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(tmp_path, monkeypatch, capsys):
+    """Joint matching end to end: 30-bean heaps pin nothing (every parameter free, test above); a virtual-lab
+    bed drop (a bean from 360 mm on a 30 mm bed of glued 12-sphere beans, 20 replicates, made at bean-bean
+    restitution 0.45) added with --measurements must narrow restitution to at most 70 % of the box (the bed
+    drop's mean rises ~3x over the box's 0.3-0.6 while its se is ~10 %), keep 0.45 in its range, and be
+    verified at the point. A measurement of a rig without bean-bean contacts is refused with exit 2."""
+    import calibration.waves.calibrate as waves
+    from calibration import Condition, Runner, fake_lab
+    from calibration.data.measurements import write_measurements
+    from beans import ContactPair, ContactParams
+    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
+    cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
+    lab = fake_lab(truth, [cond], runner, repeats=20, seed=3)
+    assert lab.failed_runs == 0 and len(lab.rows()) == 20
+    csv = tmp_path / "bed.csv"
+    write_measurements(lab.rows(), csv)
+    exp = tmp_path / "exp.toml"
+    from importlib import resources
+    exp.write_text(resources.files("beancal_assets").joinpath("paper.toml").read_text()
+                   .replace("repose_deg = 31.28", "repose_deg = 14.0"))
+    out = tmp_path / "J"
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out", str(out),
+                 "--runs-per-point", "bed_drop=4", "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress",
+                 "--json"])
+    assert code == 0
+    j = json.loads(capsys.readouterr().out)
+    saved = json.loads((out / "bean-calibration.json").read_text())
+    names = [t["rig"] for t in saved["targets"]]
+    assert names == ["repose", "bed_drop"] and saved["targets"][1]["runs_per_point"] == 4
+    lo, hi = j["set"]["ranges"]["bean_bean.restitution"]
+    assert lo <= 0.45 <= hi and hi - lo <= 0.7 * 0.3
+    bed = j["verification"]["tests"][saved["targets"][1]["name"]]
+    assert bed["n"] == 3 * 4                                        # verify_repeats x runs a point
+    sizes = [w["runs"] for w in j["waves"]]
+    assert j["runs"] == sum(sizes) * (1 + 4) + 3 + 12               # heaps + bed drops, waves and verification
+    import csv as csvmod
+    header = next(csvmod.reader(open(j["set"]["points_csv"])))
+    assert header[-2:] == [f"I {t['name']}" for t in saved["targets"]]
+    # A steel rig's measurement cannot inform bean-bean values: refused before any run.
+    bad = tmp_path / "bad.csv"
+    bad.write_text("rig,observable,value,replicate,drop_height_mm\ndrop,rebound_mm,20.0,1,360\n")
+    assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(bad), "--out",
+                 str(tmp_path / "B"), "--cache", str(tmp_path / "cache"), "--no-progress"]) == 2
+    assert "rig 'drop' has no bean-bean contacts" in capsys.readouterr().err
+    # Runs per point: a rig the waves do not match, a count out of range, not a number: exit 2, naming them.
+    for flag, words in (("drop=3", "rig 'drop' is not a bean-bean test"), ("bed_drop=11", "must be an integer in 1-10"),
+                        ("bed_drop=many", "must be RIG=N")):
+        assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out",
+                     str(tmp_path / "B"), "--runs-per-point", flag, "--cache", str(tmp_path / "cache"),
+                     "--no-progress"]) == 2
+        assert words in capsys.readouterr().err, flag
+
+
+def test_a_set_as_wide_every_way_pins_no_combination():
+    """The full-scale waves run over the paper's ascent box left the whole box (spreads 0.288, 0.289, 0.289:
+    the sd of a uniform box, 0.289): its 'narrowest axis' is sampling noise and must not be reported as what the
+    angle pins. A set three times narrower across one axis is."""
+    from calibration.waves.calibrate import identifiability_text
+    bounds = np.array([[0.34, 0.52], [0.3, 0.6], [0.065, 0.125]])
+    keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+    ranges = {k: list(b) for k, b in zip(keys, bounds)}
+    axes = [{"direction": dict(zip(keys, d)), "spread": s} for d, s in
+            (((0.64, 0.52, 0.57), 0.288), ((-0.10, 0.79, -0.60), 0.289), ((0.76, -0.33, -0.56), 0.289))]
+    sentences, free = identifiability_text(axes, ranges, bounds, used={"repose"})
+    assert sentences[0].startswith("the angle pins no combination") and free == list(keys)
+    axes[0]["spread"] = 0.1
+    sentences, _ = identifiability_text(axes, ranges, bounds, used={"repose"})
+    assert sentences[0].startswith("the angle pins roughly rolling friction +0.37 x restitution")
