@@ -247,8 +247,13 @@ def fit_clump(mesh: trimesh.Trimesh, n_spheres: int = 12, *, grid_spacing_mm: fl
         raise ValueError(f"fit_clump: {int((~inside).sum())} sphere centres fell outside the mesh; "
                          "the long-axis row does not suit this shape (try fewer spheres)")
     clump = SphereClump(centres_mm=tuple(map(tuple, centres.tolist())), radii_mm=tuple(r.tolist()))
+    return _checked_fit(clump, local, x_com, xs, target_volume, target_moments, grid_spacing_mm)
 
-    # Independent quality check.
+
+def _checked_fit(clump: SphereClump, local, x_com: float, xs, target_volume: float, target_moments,
+                 grid_spacing_mm: float | None) -> ClumpFit:
+    """The fit with its quality measured independently of the loss it minimised: volume and inertia by voxel
+    integration of the union, surface deviation both ways, the rolling radius at the centre of mass."""
     vol, cen, inertia = union_mass_properties(clump.centres, clump.radii, grid_spacing_mm)
     clump_moments = np.sort(np.linalg.eigvalsh(inertia))
     shifted_local = local.copy()

@@ -57,7 +57,7 @@ class ContactParams:
     bean_bean: ContactPair
     bean_steel: ContactPair
     # Optional physics effects: ((name, ((key, value), ...)), ...), sorted, so params stay hashable and
-    # their dotted form (effects.NAME.KEY) is canonical. See beans/effects.py.
+    # their dotted form (effects.NAME.KEY) is canonical. See beans/effects/.
     effects: tuple = ()
 
     @staticmethod

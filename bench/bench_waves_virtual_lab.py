@@ -71,7 +71,7 @@ for label, keep in (("heap alone", ["repose"]), ("heap + " + " + ".join(extra), 
     results["runs"][label] = {
         "fraction": res.set["fraction"], "ranges": ranges, "truth_in_set": inside,
         "range_share": {k: (ranges[k][1] - ranges[k][0]) / (box[i, 1] - box[i, 0]) for i, k in enumerate(FACTORS)},
-        "point": {k: res.params[k] for k in FACTORS}, "verification": res.verification, "waves": res.waves,
+        "point": {k: res.params[k] for k in FACTORS}, "verification": res.to_dict()["verification"], "waves": res.waves,
         "runs": res.runs, "wall_s": res.wall_s, "stop_reason": res.stop_reason, "failures": len(res.failures),
         "identifiability": res.identifiability["text"]}
     r = results["runs"][label]

@@ -107,78 +107,74 @@ class DropRig(Rig):
 
         with World(settings, effects=effects) as world:
             c = world.client
-            side = self.plate_size_mm * 1e-3
             surface, (x0, y0) = self._build_target(world, model, coeffs, rng)
             rot0 = np.array(c.getMatrixFromQuaternion(q)).reshape(3, 3)
             z0 = surface + h1 + jitter - model.lowest_point_offset(rot0)
             bean = create_bean_body(c, model, coeffs, position_m=(x0, y0, z0), orientation_xyzw=q)
             world.register_bean(bean, model, coeffs)
-            inertia = model.inertia_kg_m2
-            mass = model.mass_kg
-
-            def lowest_and_energy():
-                pos, orn = c.getBasePositionAndOrientation(bean)
-                lin, ang = c.getBaseVelocity(bean)
-                rot = np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
-                low = pos[2] + model.lowest_point_offset(rot) - surface  # above the surface
-                w_body = rot.T @ np.asarray(ang)
-                energy = mass * g * pos[2] + 0.5 * mass * float(np.dot(lin, lin)) + 0.5 * float(w_body @ (inertia * w_body))
-                return pos, low, energy
-
-            _, _, energy0 = lowest_and_energy()
-            # A bean may bounce off the plate's edge (a tumbling clump leaves a 1 m plate in ~2 of 10 drops from
-            # 1 m): that is still a rebound, in flight beside the plate until it falls past the plate's surface,
-            # not a failure. Sideways it cannot get further than its impact speed times the rebound window, ~4 H1.
-            reach = 4 * h1 + 0.1
-            half = side / 2 + reach
-            plate_box_min, plate_box_max = [-half, -half, -0.01], [half, half, z0 + 1.0]
-            check_energy = not any(e.adds_energy for e in world.effects)
-            # Early end: with energy not rising, the lowest point can never again rise above
-            # E / (m g) - r_min (all energy as height of the centre of mass, minus the smallest distance from the
-            # centre of mass to the lowest point over all orientations); once that is below the best rise so far,
-            # nothing later can beat it.
-            r_min = _min_support_m(model) - 1e-6
-            fall_time = math.sqrt(2 * (h1 + jitter) / g)
-            max_steps = int((fall_time + 2 * math.sqrt(2 * h1 / g) + 0.1) / dt)
-            first_contact_step = None
-            end_step = max_steps
-            best = -math.inf
-            risen = False
-            for step in range(1, max_steps + 1):
-                world.step()
-                if step % STATE_CHECK_STEPS == 0:  # NaN, off the plate or a blow-up: a failed run
-                    world.bean_states(plate_box_min, plate_box_max)
-                pos, low, energy = lowest_and_energy()
-                if check_energy and energy > energy0 * 1.02 + 1e-9:
-                    raise SimulationFailure(
-                        f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
-                if first_contact_step is None:
-                    if any(cp[9] > 0 for cp in c.getContactPoints(bean)):  # the bean touches only the target
-                        first_contact_step = step
-                        # After the first impact the bean can rise at most back to H1: that flight time
-                        # bounds the window in which its highest point is looked for.
-                        end_step = min(max_steps, step + int((2 * math.sqrt(2 * h1 / g) + 0.05) / dt))
-                    continue
-                best = max(best, low)
-                if step >= end_step:
-                    break
-                if low < 0 and max(abs(pos[0]), abs(pos[1])) > side / 2:
-                    break  # off the plate's edge and fallen past its surface: the rebound is over
-                if self.first_rebound_only:
-                    risen = risen or low > FLIGHT_MM * 1e-3
-                    touching = [cp[2] for cp in c.getContactPoints(bean) if cp[9] > 0]
-                    if (risen and touching) or any(b in world.steel_bodies for b in touching):
-                        break  # landed again, or reached the steel beyond the target: the first rebound is over
-                if check_energy and energy / (mass * g) - r_min - surface < best:
-                    break
-            world.bean_states(plate_box_min, plate_box_max)  # the state the rebound was read from
-            if first_contact_step is None:
-                raise SimulationFailure("the bean never touched the plate")
+            best, first_contact_step, step = self._rebound(world, bean, model, surface, h1, jitter, z0)
         rebound_mm = max(best, 0.0) * 1e3
         values = {"rebound_mm": rebound_mm, "restitution_eq7": math.sqrt(rebound_mm / self.drop_height_mm)}
         meta = {"first_impact_s": first_contact_step * dt, "simulated_s": step * dt,
                 "impact_speed_m_s": impact_speed, "release_jitter_mm": jitter * 1e3}
         return values, meta
+
+    def _rebound(self, world, bean, model, surface: float, h1: float, jitter: float, z0: float):
+        """Step the released bean through its first impact and read the rebound: (the highest rise of its lowest
+        point above the surface after the impact in m, the step of first contact, the last step)."""
+        c, g, dt = world.client, world.settings.gravity_m_s2, world.settings.time_step_s
+        side = self.plate_size_mm * 1e-3
+        state = _StateReader(c, bean, model, surface, g)
+        _, _, energy0 = state.read()
+        # A bean may bounce off the plate's edge (a tumbling clump leaves a 1 m plate in ~2 of 10 drops from
+        # 1 m): that is still a rebound, in flight beside the plate until it falls past the plate's surface,
+        # not a failure. Sideways it cannot get further than its impact speed times the rebound window, ~4 H1.
+        reach = 4 * h1 + 0.1
+        half = side / 2 + reach
+        plate_box_min, plate_box_max = [-half, -half, -0.01], [half, half, z0 + 1.0]
+        check_energy = not any(e.adds_energy for e in world.effects)
+        # Early end: with energy not rising, the lowest point can never again rise above
+        # E / (m g) - r_min (all energy as height of the centre of mass, minus the smallest distance from the
+        # centre of mass to the lowest point over all orientations); once that is below the best rise so far,
+        # nothing later can beat it.
+        r_min = _min_support_m(model) - 1e-6
+        fall_time = math.sqrt(2 * (h1 + jitter) / g)
+        max_steps = int((fall_time + 2 * math.sqrt(2 * h1 / g) + 0.1) / dt)
+        first_contact_step = None
+        end_step = max_steps
+        best = -math.inf
+        risen = False
+        for step in range(1, max_steps + 1):
+            world.step()
+            if step % STATE_CHECK_STEPS == 0:  # NaN, off the plate or a blow-up: a failed run
+                world.bean_states(plate_box_min, plate_box_max)
+            pos, low, energy = state.read()
+            if check_energy and energy > energy0 * 1.02 + 1e-9:
+                raise SimulationFailure(
+                    f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
+            if first_contact_step is None:
+                if any(cp[9] > 0 for cp in c.getContactPoints(bean)):  # the bean touches only the target
+                    first_contact_step = step
+                    # After the first impact the bean can rise at most back to H1: that flight time
+                    # bounds the window in which its highest point is looked for.
+                    end_step = min(max_steps, step + int((2 * math.sqrt(2 * h1 / g) + 0.05) / dt))
+                continue
+            best = max(best, low)
+            if step >= end_step:
+                break
+            if low < 0 and max(abs(pos[0]), abs(pos[1])) > side / 2:
+                break  # off the plate's edge and fallen past its surface: the rebound is over
+            if self.first_rebound_only:
+                risen = risen or low > FLIGHT_MM * 1e-3
+                touching = [cp[2] for cp in c.getContactPoints(bean) if cp[9] > 0]
+                if (risen and touching) or any(b in world.steel_bodies for b in touching):
+                    break  # landed again, or reached the steel beyond the target: the first rebound is over
+            if check_energy and energy / (state.mass * g) - r_min - surface < best:
+                break
+        world.bean_states(plate_box_min, plate_box_max)  # the state the rebound was read from
+        if first_contact_step is None:
+            raise SimulationFailure("the bean never touched the plate")
+        return best, first_contact_step, step
 
 
 @dataclass(frozen=True)
@@ -221,3 +217,23 @@ class BedDropRig(DropRig):
         if self.aim == "centre":
             return bed_top_m(model), (0.0, 0.0)
         return bed_top_m(model), ((u - 0.5) * (spec.length_mm + 1.0) * 1e-3, (v - 0.5) * (spec.width_mm + 1.0) * 1e-3)
+
+
+class _StateReader:
+    """The bean's lowest point above the surface and its mechanical energy, read from the engine each step."""
+
+    def __init__(self, client, bean, model, surface: float, g: float):
+        self.client, self.bean, self.model, self.surface, self.g = client, bean, model, surface, g
+        self.inertia, self.mass = model.inertia_kg_m2, model.mass_kg
+
+    def read(self):
+        """(position, lowest point above the surface in m, energy in J)."""
+        c = self.client
+        pos, orn = c.getBasePositionAndOrientation(self.bean)
+        lin, ang = c.getBaseVelocity(self.bean)
+        rot = np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        low = pos[2] + self.model.lowest_point_offset(rot) - self.surface  # above the surface
+        w_body = rot.T @ np.asarray(ang)
+        energy = (self.mass * self.g * pos[2] + 0.5 * self.mass * float(np.dot(lin, lin))
+                  + 0.5 * float(w_body @ (self.inertia * w_body)))
+        return pos, low, energy

@@ -45,8 +45,9 @@ from beans._validate import in_range, non_negative
 from beans.materials import ContactParams
 from rigs.contract import Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
+from rigs.heap import heap_shape, shape_holds, sphere_positions
 from rigs.image import encode_png, measure_repose_angle, particle_angle
-from rigs.packing import deposit_cylinder, fill_cylinder, rotation_matrix
+from rigs.packing import deposit_cylinder, fill_cylinder
 from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls
 from rigs.world import World, WorldSettings
 
@@ -175,7 +176,7 @@ class ReposeRig(Rig):
                 phases["settle"], settle_trace = self._settle(world, tube, world_box, beans, model, azimuths)
             pos, _ = world.bean_states(*world_box)
             t0 = time.perf_counter()
-            spheres, radii, orns = _sphere_positions(world.client, beans, model)
+            spheres, radii, orns = sphere_positions(world.client, beans, model)
             if self.renderer == "tinyrenderer":
                 tube.remove_from_view()
                 images = [camera_side_view(world.client, beans, floor, spheres, radii, self.image_px_per_mm,
@@ -289,9 +290,9 @@ class ReposeRig(Rig):
             _, vel = world.bean_states(*world_box)
             speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
             if steps % every == 0:
-                trace.append([round(steps * dt, 6), *self._shape(world.client, beans, model, azimuths),
+                trace.append([round(steps * dt, 6), *heap_shape(world.client, beans, model, azimuths),
                               round(speed * 1e3, 3)])
-                if self.settle_until == "shape" and _shape_holds(trace, int(round(0.1 / (every * dt)))):
+                if self.settle_until == "shape" and shape_holds(trace, int(round(0.1 / (every * dt)))):
                     settled = True
                     break
             if steps % 10:
@@ -308,17 +309,6 @@ class ReposeRig(Rig):
             raise SimulationFailure(f"the heap was still moving after {self.max_settle_s} s of settling "
                                     f"(mean bean speed {speed * 1e3:.1f} mm/s)")
         return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace
-
-    @staticmethod
-    def _shape(client, beans, model, azimuths):
-        """(particle angle deg or None, heap height mm or None): the heap's shape now, mean over the views."""
-        spheres, radii, _ = _sphere_positions(client, beans, model)
-        try:
-            views = [particle_angle(view_coordinates(spheres, a), radii) for a in azimuths]
-        except ValueError:  # no heap with two flanks yet
-            return None, None
-        return (round(float(np.mean([v["repose_deg"] for v in views])), 4),
-                round(float(np.mean([v["height_mm"] for v in views])), 4))
 
     def _measure(self, images, spheres, radii, azimuths, pos):
         """The observables from the side images and the bean positions, averaged over the views."""
@@ -350,22 +340,3 @@ def _failing_phase(name: str):
         yield
     except SimulationFailure as exc:
         raise SimulationFailure(f"during the {name}: {exc}") from exc
-
-
-def _sphere_positions(client, beans, model):
-    """(spheres (N*S, 3) m, radii (N*S,) m, orientations): every sphere of every bean where it is now."""
-    states = [client.getBasePositionAndOrientation(b) for b in beans]
-    pos = np.array([p for p, _ in states])
-    orns = [q for _, q in states]
-    rot = np.stack([rotation_matrix(q) for q in orns])                       # (N, 3, 3)
-    spheres = (pos[:, None, :] + np.einsum("nij,sj->nsi", rot, model.centres_m)).reshape(-1, 3)
-    return spheres, np.tile(model.radii_m, len(beans)), orns
-
-
-def _shape_holds(trace, span: int) -> bool:
-    """True once the last ``span`` + 1 shape checks (0.1 s) agree: angle within 0.1 deg, height within 0.2 mm."""
-    last = trace[-(span + 1):]
-    if len(last) < span + 1 or any(row[1] is None for row in last):
-        return False
-    angles, heights = [row[1] for row in last], [row[2] for row in last]
-    return max(angles) - min(angles) <= 0.1 and max(heights) - min(heights) <= 0.2

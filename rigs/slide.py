@@ -152,31 +152,9 @@ class SlideRig(Rig):
         dt = settings.time_step_s
         rate = math.radians(self.tilt_rate_deg_s)
         start = math.radians(self.start_angle_deg)
-        plate_len, plate_half_w, plate_t = 0.30, 0.10, 0.01
         with World(settings, effects=effects) as world:
             c = world.client
-            plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
-                                                 collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
-            glued, surface = self._surface_links(c, model, coeffs, np.random.default_rng(seed))
-            # Hinge at the plate's lower edge (x = 0, top surface z = 0); axis -y so a positive angle raises
-            # the far end. Whatever is glued to the plate (a bean bed) is links fixed to it: exactly rigid.
-            k = len(glued)
-            plate = c.createMultiBody(
-                baseMass=0.0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
-                linkMasses=[50.0] + [float(model.mass_kg)] * k,
-                linkCollisionShapeIndices=[plate_shape] + [g[0] for g in glued], linkVisualShapeIndices=[-1] * (k + 1),
-                linkPositions=[[0, 0, 0]] + [g[1] for g in glued],
-                linkOrientations=[[0, 0, 0, 1]] + [list(g[2]) for g in glued],
-                linkInertialFramePositions=[[plate_len / 2, 0, -plate_t / 2]] + [[0, 0, 0]] * k,
-                linkInertialFrameOrientations=[[0, 0, 0, 1]] * (k + 1), linkParentIndices=[0] + [1] * k,
-                linkJointTypes=[c.JOINT_REVOLUTE] + [c.JOINT_FIXED] * k, linkJointAxis=[[0, -1, 0]] * (k + 1))
-            c.changeDynamics(plate, 0, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
-                             rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
-                             jointDamping=0.0, linearDamping=0.0, angularDamping=0.0)
-            for link in range(1, k + 1):
-                c.changeDynamics(plate, link, lateralFriction=coeffs.bean_friction,
-                                 restitution=coeffs.bean_restitution, rollingFriction=coeffs.bean_rolling_friction_m,
-                                 spinningFriction=0.0)
+            plate, surface = self._build_plate(c, model, coeffs, seed)
             c.resetJointState(plate, 0, start, 0.0)
             # Slider placed 2/3 up the plate, its contact plane on the surface.
             tilt = c.getQuaternionFromEuler([0, -start, 0])
@@ -188,50 +166,85 @@ class SlideRig(Rig):
             # A per-bean force (cohesion) scales with the glued beans' weight, not the carrier's or the load's.
             beans_mass = slider_mass if self.slider == "block" else self.n_beans * float(model.mass_kg)
             world.register_bean(slider, model, coeffs, mass_kg=slider_mass, beans_mass_kg=beans_mass)
-            motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
-
-            def relative_along_slope():
-                p = np.asarray(c.getBasePositionAndOrientation(slider)[0])
-                _, _, _, _, link_pos, link_orn = c.getLinkState(plate, 0, computeForwardKinematics=True)
-                r = np.array(c.getMatrixFromQuaternion(link_orn)).reshape(3, 3)
-                return r.T @ (p - np.asarray(link_pos))
-
-            # Settle with the plate held still, then tilt.
-            c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
-            for _ in range(int(self.settle_s / dt)):
-                world.step()
-            rel0 = relative_along_slope()
-            c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
-            onset_angle = None
-            window = max(1, int(round(0.01 / dt)))
-            history = [0.0] * window  # displacement over the last 10 ms, for the sliding speed
-            steps = 0
-            max_steps = int((math.radians(self.max_angle_deg) - start) / rate / dt) + 1
-            while steps < max_steps:
-                world.step()
-                steps += 1
-                if steps % STATE_CHECK_STEPS == 0:  # NaN or a blow-up: a failed run
-                    world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
-                rel = relative_along_slope()
-                moved = rel0[0] - rel[0]  # positive down the slope, towards the hinge
-                if abs(rel[2] - rel0[2]) > 0.002:
-                    raise SimulationFailure(f"the slider left the plate surface (tipped or jumped) at tilt "
-                                            f"{math.degrees(c.getJointState(plate, 0)[0]):.2f} deg")
-                angle = c.getJointState(plate, 0)[0]
-                speed = (moved - history[steps % window]) / (window * dt)
-                history[steps % window] = moved
-                if onset_angle is None and speed > self.onset_speed_mm_s * 1e-3 and steps > window:
-                    onset_angle = angle
-                elif onset_angle is not None and speed < 0.5 * self.onset_speed_mm_s * 1e-3:
-                    onset_angle = None  # a burst of creep that stopped: not the slide yet
-                if onset_angle is not None and moved > self.confirm_mm * 1e-3:
-                    break
-            else:
-                raise SimulationFailure(f"no slide up to the maximum tilt of {self.max_angle_deg} deg")
-            world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])  # the state the onset was read from
+            onset_angle, angle, steps = self._tilt_until_slide(world, plate, slider, start, rate)
         alpha = math.degrees(onset_angle)
         return ({"slide_angle_deg": alpha, "static_friction_tan": math.tan(onset_angle)},
                 {"simulated_s": self.settle_s + steps * dt, "confirm_angle_deg": math.degrees(angle)})
+
+    def _build_plate(self, c, model, coeffs, seed: int):
+        """The measuring plate hinged at its lower edge, with whatever is glued to it: (body, height of the
+        surface the slider stands on above the plate's top in m)."""
+        plate_len, plate_half_w, plate_t = 0.30, 0.10, 0.01
+        plate_shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[plate_len / 2, plate_half_w, plate_t / 2],
+                                             collisionFramePosition=[plate_len / 2, 0, -plate_t / 2])
+        glued, surface = self._surface_links(c, model, coeffs, np.random.default_rng(seed))
+        # Hinge at the plate's lower edge (x = 0, top surface z = 0); axis -y so a positive angle raises
+        # the far end. Whatever is glued to the plate (a bean bed) is links fixed to it: exactly rigid.
+        k = len(glued)
+        plate = c.createMultiBody(
+            baseMass=0.0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
+            linkMasses=[50.0] + [float(model.mass_kg)] * k,
+            linkCollisionShapeIndices=[plate_shape] + [g[0] for g in glued], linkVisualShapeIndices=[-1] * (k + 1),
+            linkPositions=[[0, 0, 0]] + [g[1] for g in glued],
+            linkOrientations=[[0, 0, 0, 1]] + [list(g[2]) for g in glued],
+            linkInertialFramePositions=[[plate_len / 2, 0, -plate_t / 2]] + [[0, 0, 0]] * k,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * (k + 1), linkParentIndices=[0] + [1] * k,
+            linkJointTypes=[c.JOINT_REVOLUTE] + [c.JOINT_FIXED] * k, linkJointAxis=[[0, -1, 0]] * (k + 1))
+        c.changeDynamics(plate, 0, lateralFriction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
+                         rollingFriction=coeffs.steel_rolling_friction_m, spinningFriction=0.0,
+                         jointDamping=0.0, linearDamping=0.0, angularDamping=0.0)
+        for link in range(1, k + 1):
+            c.changeDynamics(plate, link, lateralFriction=coeffs.bean_friction,
+                             restitution=coeffs.bean_restitution, rollingFriction=coeffs.bean_rolling_friction_m,
+                             spinningFriction=0.0)
+        return plate, surface
+
+    def _tilt_until_slide(self, world, plate, slider, start: float, rate: float):
+        """Settle with the plate held still, then tilt at ``rate`` (rad/s) until the slider slides: (onset angle,
+        the angle when the slide was confirmed, both in rad, tilt steps)."""
+        c, dt = world.client, world.settings.time_step_s
+        motor_force = 1e5  # N m: the slider (grams) cannot disturb the commanded tilt rate
+
+        def relative_along_slope():
+            p = np.asarray(c.getBasePositionAndOrientation(slider)[0])
+            _, _, _, _, link_pos, link_orn = c.getLinkState(plate, 0, computeForwardKinematics=True)
+            r = np.array(c.getMatrixFromQuaternion(link_orn)).reshape(3, 3)
+            return r.T @ (p - np.asarray(link_pos))
+
+        # Settle with the plate held still, then tilt.
+        c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
+        for _ in range(int(self.settle_s / dt)):
+            world.step()
+        rel0 = relative_along_slope()
+        c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
+        onset_angle = None
+        window = max(1, int(round(0.01 / dt)))
+        history = [0.0] * window  # displacement over the last 10 ms, for the sliding speed
+        steps = 0
+        max_steps = int((math.radians(self.max_angle_deg) - start) / rate / dt) + 1
+        while steps < max_steps:
+            world.step()
+            steps += 1
+            if steps % STATE_CHECK_STEPS == 0:  # NaN or a blow-up: a failed run
+                world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
+            rel = relative_along_slope()
+            moved = rel0[0] - rel[0]  # positive down the slope, towards the hinge
+            if abs(rel[2] - rel0[2]) > 0.002:
+                raise SimulationFailure(f"the slider left the plate surface (tipped or jumped) at tilt "
+                                        f"{math.degrees(c.getJointState(plate, 0)[0]):.2f} deg")
+            angle = c.getJointState(plate, 0)[0]
+            speed = (moved - history[steps % window]) / (window * dt)
+            history[steps % window] = moved
+            if onset_angle is None and speed > self.onset_speed_mm_s * 1e-3 and steps > window:
+                onset_angle = angle
+            elif onset_angle is not None and speed < 0.5 * self.onset_speed_mm_s * 1e-3:
+                onset_angle = None  # a burst of creep that stopped: not the slide yet
+            if onset_angle is not None and moved > self.confirm_mm * 1e-3:
+                break
+        else:
+            raise SimulationFailure(f"no slide up to the maximum tilt of {self.max_angle_deg} deg")
+        world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])  # the state the onset was read from
+        return onset_angle, angle, steps
 
 
 @dataclass(frozen=True)

@@ -124,7 +124,7 @@ class World:
     ``with`` block disconnects and frees it. Nothing is stored at module level.
 
     Rigs register their bean bodies and steel parts and advance time with :meth:`step`, which first lets
-    every active effect (beans/effects.py) act on the registered beans.
+    every active effect (beans/effects/) act on the registered beans.
     """
 
     def __init__(self, settings: WorldSettings = WorldSettings(), effects=()):

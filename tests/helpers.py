@@ -7,6 +7,7 @@ import numpy as np
 from beans import ContactPair, ContactParams
 from calibration import Condition, Runner, diagnose, fake_lab
 from calibration.diagnosis import DEFAULT_NOISE
+from calibration.paper.bean import PRESETS, SMOKE_REPOSE
 
 # -- the one-sphere look-alike set: a deterministic bean, so the lab's scatter is its noise model alone -------
 SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,
@@ -32,13 +33,9 @@ def diagnose_one_sphere(meas, cache):
 
 
 # -- tiny heaps for the pipelines' structural tests ------------------------------------------------------------
-# 30 beans make a monolayer, not a heap: one photo usually finds two flanks to fit, four photos from around it
-# usually do not (seeds 0-5: 3 of 6 runs fail with four views), so these structural tests take one. Such a
-# layer (~11 mm, two bean thicknesses) is below the rig's default lowest heap (2 thicknesses, a failed run): these
-# tests of the pipeline's structure accept one bean thickness so that most of their runs give a number.
-TINY_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1,
-               "min_heap_height_beans": 1.0}
-TINY = {"repose": TINY_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
+# The package's smoke preset (calibration/paper/bean.py says why 30 beans and one photo).
+TINY_REPOSE = SMOKE_REPOSE
+TINY = PRESETS["smoke"]
 STEEL = {"bean_steel.restitution": 0.4826, "bean_steel.static_friction": 0.449, "bean_steel.rolling_friction": 0.0715}
 STEEL_KEYS_ALL = tuple(STEEL)
 

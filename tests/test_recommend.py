@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from calibration.diagnosis import Condition, MeasurementSet
-from calibration.data.measurements import build_rig
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
 from calibration.run.runner import Runner
 
@@ -26,9 +25,9 @@ def test_recommended_setups_are_new_and_keep_the_labs_own_settings():
     for conds, obs in ((ROLLS, "roll_distance_mm"), (SLIDES, "slide_angle_deg"), (DROPS, "rebound_mm")):
         meas = _replicated(conds, obs)
         recommended = candidate_conditions(meas)
-        measured = {build_rig(c) for c in conds}
-        assert recommended and not {build_rig(c) for c in recommended} & measured
-        assert len({build_rig(c) for c in recommended}) == len(recommended)     # no setup twice
+        measured = {c.make_rig() for c in conds}
+        assert recommended and not {c.make_rig() for c in recommended} & measured
+        assert len({c.make_rig() for c in recommended}) == len(recommended)     # no setup twice
     rolls = {c.label() for c in candidate_conditions(_replicated(ROLLS, "roll_distance_mm"))}
     assert "roll incline_deg=45, release_mm=200" in rolls and "roll incline_deg=45" not in rolls
     slides = candidate_conditions(_replicated(SLIDES, "slide_angle_deg"))
@@ -113,7 +112,7 @@ def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp
     restitution and fits it too (its chi-square rises < 4, measured 0.7), so the honest separation is under 2 se,
     whichever way is the smaller. The rise recommend predicts is the one a diagnosis of the data with that
     measurement added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
-    from calibration.diagnosis.diagnose import rank_candidates
+    from calibration.diagnosis.ranking import rank_candidates
     from calibration.diagnosis.emulate import Diagnosis, ModelSpec
     runner = Runner(tmp_path, jobs=2, progress=False)
     truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})

@@ -96,7 +96,7 @@ def test_a_deposited_column_stands_lower_than_a_random_one():
 
 
 def test_shape_rule_needs_a_tenth_of_a_second_of_a_steady_heap():
-    from rigs.repose import _shape_holds
+    from rigs.heap import shape_holds as _shape_holds
     steady = [[0.05, 30.0, 40.0, 9.0], [0.10, 30.05, 40.1, 5.0], [0.15, 29.98, 40.05, 3.0]]
     assert _shape_holds(steady, 2)
     assert not _shape_holds(steady[:2], 2)                           # only 0.05 s seen

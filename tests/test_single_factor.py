@@ -75,7 +75,6 @@ def test_recovers_a_known_synthetic_truth():
 
 
 def test_outside_range_is_flagged_not_extrapolated(tmp_path):
-    sphere = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
     data = {"bean": {"size": {"length_mm": 6.0, "width_mm": 6.0, "thickness_mm": 6.0}, "n_spheres": 1},
             "bench": {"drop": {"drop_height_mm": 100.0, "rebound_mm": 90.0},  # needs e ~ 0.95
                       "slide": {"slide_angle_deg": 24.0}, "roll": {"incline_deg": 30, "release_mm": 50,

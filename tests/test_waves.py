@@ -17,11 +17,10 @@ from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
 
 
 @pytest.mark.slow  # a whole pipeline on tiny heaps
-def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(tmp_path, monkeypatch, capsys):
+def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(tmp_path, capsys):
     """`calibrate bean --method waves` end to end on 30-bean heaps (a structural test: such heaps stand ~14 deg,
     so the bench angle is set to 14 deg in an experiment file; they pin nothing, and the report must say so)."""
     import calibration.waves.calibrate as waves
-    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
     exp = tmp_path / "exp.toml"
     import tomllib
     from importlib import resources
@@ -29,8 +28,8 @@ def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(t
     exp.write_text(text.replace("repose_deg = 31.28", "repose_deg = 14.0"))
     assert tomllib.loads(exp.read_text())["bench"]["repose"]["repose_deg"] == 14.0
     out = tmp_path / "W"
-    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--out", str(out), "--jobs", "1",
-                 "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--preset", "smoke", "--out", str(out),
+                 "--jobs", "1", "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
     assert code == 0
     j = json.loads(capsys.readouterr().out)
     assert j["method"] == "waves"
@@ -92,17 +91,15 @@ def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
 
 
 @pytest.mark.slow  # a whole pipeline on tiny heaps
-def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(tmp_path, monkeypatch, capsys):
+def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(tmp_path, capsys):
     """Joint matching end to end: 30-bean heaps pin nothing (every parameter free, test above); a virtual-lab
     bed drop (a bean from 360 mm on a 30 mm bed of glued 12-sphere beans, 20 replicates, made at bean-bean
     restitution 0.45) added with --measurements must narrow restitution to at most 70 % of the box (the bed
     drop's mean rises ~3x over the box's 0.3-0.6 while its se is ~10 %), keep 0.45 in its range, and be
     verified at the point. A measurement of a rig without bean-bean contacts is refused with exit 2."""
-    import calibration.waves.calibrate as waves
     from calibration import Condition, Runner, fake_lab
     from calibration.data.measurements import write_measurements
     from beans import ContactPair, ContactParams
-    monkeypatch.setitem(waves.WAVE_PRESETS, "fast", {"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3})
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
     cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
@@ -115,8 +112,8 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     exp.write_text(resources.files("beancal_assets").joinpath("paper.toml").read_text()
                    .replace("repose_deg = 31.28", "repose_deg = 14.0"))
     out = tmp_path / "J"
-    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out", str(out),
-                 "--runs-per-point", "bed_drop=4", "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress",
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--preset", "smoke", "--measurements", str(csv),
+                 "--out", str(out), "--runs-per-point", "bed_drop=4", "--jobs", "2", "--cache", str(tmp_path / "cache"), "--no-progress",
                  "--json"])
     assert code == 0
     j = json.loads(capsys.readouterr().out)

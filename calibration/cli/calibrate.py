@@ -15,6 +15,7 @@ from calibration.cli.common import (
 )
 from calibration.data.params import load_steel
 from calibration.paper.bean import PRESETS
+from calibration.paper.reproduce import STEEL_PRESETS
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
 WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
@@ -69,7 +70,10 @@ def add_parsers(sub, cal_sub) -> None:
                            "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
                            "repose (repose_deg; these replace the experiment's angle)); each test's standard error is "
                            "its replicates'")
-    bean.add_argument("--preset", choices=sorted(PRESETS), default="fast", help="scale of the runs (default fast)")
+    bean.add_argument("--preset", choices=sorted(PRESETS), default="fast",
+                      help="scale of the runs: paper (1000-bean heaps, the bench's protocol), fast (250 beans), smoke "
+                           "(30 beans: checks that the pipeline runs, in about a minute; never a calibration); "
+                           "default fast")
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
     bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
     add_run_options(bean)
@@ -85,7 +89,7 @@ def add_reproduce_parser(sub) -> None:
                     "figures and report.md with the paper / ours / difference table and a check of the paper's own "
                     "derived numbers. Resumable: finished runs are kept in the run cache.")
     _add_experiment(rep)
-    rep.add_argument("--preset", choices=sorted(PRESETS), default="fast",
+    rep.add_argument("--preset", choices=sorted(STEEL_PRESETS), default="fast",
                      help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
     rep.add_argument("--method", choices=("paper", "waves"), default="paper",
                      help="bean-bean calibration: the paper's (ascent, CCD, surfaces) or history matching in waves "

@@ -105,7 +105,6 @@ def cmd_effects(args) -> int:
 
 
 def cmd_fake_lab(args) -> int:
-    from calibration.data.measurements import write_measurements
     from calibration.diagnosis import (
         fake_lab,
         load_conditions,
@@ -125,8 +124,8 @@ def cmd_fake_lab(args) -> int:
     output_file(args.out, "--out", (".csv",))
     lab = fake_lab(params, conditions, runner, repeats=args.repeats, noise=noise, seed=args.seed,
                    setup_overrides=overrides)
+    lab.save(args.out)
     rows, failed = lab.rows(), lab.failed_runs
-    write_measurements(rows, args.out)
     print(f"wrote {len(rows)} measurements of {len(conditions)} conditions to {args.out}"
           + (f" ({failed} failed runs left out)" if failed else ""))
     return 0

@@ -90,35 +90,13 @@ def cmd_run(args) -> int:
     if args.heap:
         output_file(args.heap, "--heap", (".csv",))
     done = repeat(rig, params, list(range(args.seed, args.seed + args.repeats)), runner)
-    summary, observations = done.to_dict(), done.observations
-    if args.image:
-        _save_repose_image(observations, args.image)
-    if args.heap:
-        _save_heap(observations, args.heap)
-    print_json(summary) if args.json else print(format_run_table(summary))
-    return 0 if any(o.ok for o in observations) else 1
-
-
-def _save_repose_image(observations, path) -> None:
-    from rigs.image import decode_png, measure_repose_angle
-    first = next((o for o in observations if o.ok and o.metadata.get("side_image_png_b64")), None)
-    if first is None:
+    summary = done.to_dict()
+    if args.image and not done.save_heap_image(args.image):
         print("beancal: no successful repose run to draw", file=sys.stderr)
-        return
-    measure_repose_angle(decode_png(first.metadata["side_image_png_b64"]), annotate=path)
-
-
-def _save_heap(observations, path) -> None:
-    from beans.atomic import write_atomically
-    from calibration.run.runner import rows_to_csv
-    first = next((o for o in observations if o.ok and o.metadata.get("heap")), None)
-    if first is None:
+    if args.heap and not done.save_heap(args.heap):
         print("beancal: no successful repose run to save", file=sys.stderr)
-        return
-    heap = first.metadata["heap"]
-    rows = [{"bean": i, "x_mm": p[0], "y_mm": p[1], "z_mm": p[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}
-            for i, (p, q) in enumerate(zip(heap["positions_mm"], heap["orientations_xyzw"]))]
-    write_atomically(path, rows_to_csv(rows))
+    print_json(summary) if args.json else print(format_run_table(summary))
+    return 0 if any(o.ok for o in done.observations) else 1
 
 
 def cmd_repose_image(args) -> int:

@@ -13,8 +13,7 @@ import numpy as np
 
 from beans.atomic import write_atomically
 from calibration.data.paper import paper_data
-from calibration.data.setups import build_rig as build_rig_from_keys
-from calibration.data.setups import parse_value, setup_kinds
+from calibration.data.setups import build_rig, parse_value, setup_kinds
 from calibration.data.tables import read_csv
 from calibration.errors import InputError
 from calibration.run.runner import rows_to_csv
@@ -40,6 +39,11 @@ class Condition:
     def as_dict(self) -> dict:
         return dict(self.values)
 
+    def make_rig(self, setup_overrides: dict | None = None) -> Rig:
+        """The rig for this condition: the paper's bench setup, then the overrides (where the rig has the key),
+        then the condition's own values (``setups.build_rig``)."""
+        return build_rig(self.rig, self.as_dict(), overrides=setup_overrides)
+
     def label(self) -> str:
         return self.rig + ("" if not self.values else " " + ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                                                                for k, v in self.values))
@@ -60,7 +64,12 @@ class MeasurementSet:
                 seen.append(cond)
         return seen
 
+    def save(self, path: str | Path) -> None:
+        """The tidy CSV ``load_measurements`` reads, written whole (``write_measurements``)."""
+        write_measurements(self.rows(), path)
+
     def rows(self) -> list[dict]:
+        """One tidy row a replicate: rig, observable, value, replicate (from 1 a group) and the condition."""
         out = []
         for (cond, obs), values in self.groups.items():
             for i, v in enumerate(values, start=1):
@@ -87,7 +96,7 @@ def _condition(row: dict, header: list[str], rig_name: str, skip, where: str) ->
         cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
     condition = Condition(rig_name, tuple(sorted(cond.items())))
     try:
-        build_rig(condition)
+        condition.make_rig()
     except ValueError as exc:
         raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
     return condition
@@ -128,11 +137,6 @@ def load_measurements(path: str | Path) -> MeasurementSet:
     if not groups:
         raise InputError(f"measurements {str(path)!r}: no data rows")
     return MeasurementSet({k: np.asarray(v, float) for k, v in groups.items()}, source=str(path))
-
-
-def build_rig(condition: Condition, setup_overrides: dict | None = None) -> Rig:
-    """The rig for a condition: the paper's bench setup, then the overrides, then the condition's own values."""
-    return build_rig_from_keys(condition.rig, condition.as_dict(), overrides=setup_overrides)
 
 
 def paper_measurements() -> MeasurementSet:

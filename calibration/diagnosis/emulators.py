@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calibration.data.measurements import build_rig
 from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_grid
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure
@@ -93,7 +92,7 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
 def _batch(plan: Plan, runner: Runner, conds, params, seeds) -> dict:
     """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
     index = [(j, cond) for j in range(len(params)) for cond in conds]
-    rigs = {cond: build_rig(cond, plan.setup_overrides) for cond in conds}
+    rigs = {cond: cond.make_rig(plan.setup_overrides) for cond in conds}
     specs = [RunSpec.of(rigs[cond], params[j], seed, point=i) for i, (j, cond) in enumerate(index)
              for seed in seeds]
     done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's

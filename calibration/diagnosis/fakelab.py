@@ -14,7 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
-from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
+from calibration.data.measurements import (
+    MEASURED_OBSERVABLES,
+    Condition,
+    MeasurementSet,
+)
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import InputError
 from calibration.run.runner import Runner

@@ -27,7 +27,6 @@ from calibration.data.measurements import (
     MEASURED_OBSERVABLES,
     Condition,
     MeasurementSet,
-    build_rig,
 )
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.simulate import simulate_conditions
@@ -52,7 +51,7 @@ SHOW = 3             # conditions recommended
 def candidate_conditions(measurements: MeasurementSet, setup_overrides: dict | None = None) -> list[Condition]:
     """The conditions worth simulating (module docstring): per measured rig, each spanned variable at either end
     and every corner of the spans, on the setup values all its measured conditions share; none already measured."""
-    seen = {build_rig(c, setup_overrides) for c in measurements.conditions()}   # measured, then recommended
+    seen = {c.make_rig(setup_overrides) for c in measurements.conditions()}   # measured, then recommended
     out: list[Condition] = []
     for rig in sorted({c.rig for c in measurements.conditions()}):
         spans = CONDITION_SPANS.get(rig, {})
@@ -64,7 +63,7 @@ def candidate_conditions(measurements: MeasurementSet, setup_overrides: dict | N
             settings += [dict(zip(names, corner)) for corner in itertools.product(*(spans[v] for v in names))]
         for setting in settings:
             cond = Condition(rig, tuple(sorted({**base, **setting}.items())))
-            built = build_rig(cond, setup_overrides)   # the same setup however its values were spelled
+            built = cond.make_rig(setup_overrides)   # the same setup however its values were spelled
             if built not in seen:
                 seen.add(built)
                 out.append(cond)

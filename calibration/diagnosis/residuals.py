@@ -16,7 +16,12 @@ import numpy as np
 from scipy import stats
 
 from calibration.data.measurements import MeasurementSet
-from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF, summarize
+from calibration.stats.rules import (
+    IMPLAUSIBILITY_CUTOFF,
+    SCATTER_ALPHA,
+    TREND_ALPHA,
+    summarize,
+)
 
 
 def _mean_ci(values):
@@ -177,7 +182,7 @@ def _ratio_phrase(obs, var, recs):
 
 
 def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
-    significant = [t for t in trends if t["p_value"] < 0.05]
+    significant = [t for t in trends if t["p_value"] < TREND_ALPHA]
     parts = []
     for t in significant:
         direction = "falls" if t["slope_per_unit"] < 0 else "rises"
@@ -192,7 +197,7 @@ def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
             parts.append(f"measured {obs} is {mean_ratio:.2f}x the model's with no clear trend")
         else:
             parts.append(f"the model matches {obs} within the scatter (RMS relative error {100 * rms:.1f} %)")
-    scatter_differs = scatter is not None and scatter["p_value"] < 0.01
+    scatter_differs = scatter is not None and scatter["p_value"] < SCATTER_ALPHA
     if scatter_differs:
         who = ("the model's bean varies more from run to run than yours do (how it lands or lies matters more in "
                "the model than on the bench)" if scatter["simulated_cv"] > scatter["measured_cv"] else

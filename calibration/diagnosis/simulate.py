@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from beans import ContactParams
-from calibration.data.measurements import Condition, build_rig
+from calibration.data.measurements import Condition
 from calibration.run.runner import Runner, RunSpec
 from rigs import Observation
 
@@ -22,7 +22,7 @@ def simulate_conditions(conditions: list[Condition], params: ContactParams, runn
         by_rig.setdefault(cond.rig, []).append(cond)
     for rig_name, conds in by_rig.items():
         index = {cond: conditions.index(cond) for cond in conds}
-        specs = [RunSpec.of(build_rig(cond, setup_overrides), params,
+        specs = [RunSpec.of(cond.make_rig(setup_overrides), params,
                             first_seed + (index[cond] + r * seed_stride if seed_stride else r), point=i)
                  for i, cond in enumerate(conds) for r in range(repeats)]
         runs = runner.run(specs, label=f"{rig_name} conditions")

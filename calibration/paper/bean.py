@@ -32,6 +32,8 @@ from calibration.data.params import bean_bean_base
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
+from calibration.stats.rules import summarize
+from calibration.stats.verification import Verification
 from rigs.contract import package_version
 from rsm import (
     QuadraticRSM,
@@ -63,6 +65,13 @@ PRESETS = {
     "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "ascent_repeats": 1, "center_points": 3,
              "verify_repeats": 2},
 }
+# "smoke": a check of the pipeline's structure in about a minute, never a calibration. 30 beans make a monolayer,
+# not a heap (~11 mm, two bean thicknesses, standing ~14 deg): one photo usually finds two flanks to fit where four
+# from around it usually do not (seeds 0-5: 3 of 6 runs fail with four views), and one bean thickness is accepted
+# as a heap so that most runs give a number. The tests run every pipeline on it; the waves take it too.
+SMOKE_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1,
+                "min_heap_height_beans": 1.0}
+PRESETS["smoke"] = {"repose": SMOKE_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
 
 
 @dataclass(frozen=True)
@@ -88,14 +97,16 @@ class BeanCalibration:
     version: str = field(default_factory=package_version)
 
     @property
-    def chosen(self) -> dict:
+    def chosen(self) -> Verification:
         """The verification of the answer reported: the angle surface's, unless it never reached the bench."""
         return self.verification["angle_surface" if self.optimum_angle_surface["status"] == "ok" else "delta_surface"]
 
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "ascent", "best_step", "ccd",
-                                              "fits", "optimum_delta_surface", "optimum_angle_surface",
-                                              "verification", "params", "failures", "notes", "version")}
+        out = {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "ascent", "best_step", "ccd",
+                                             "fits", "optimum_delta_surface", "optimum_angle_surface",
+                                             "verification", "params", "failures", "notes", "version")}
+        out["verification"] = {name: _verification_dict(v) for name, v in self.verification.items()}
+        return out
 
     def save(self, folder, experiment: str = "") -> dict:
         """bean-calibration.json, the ascent and the surface figures in ``folder``; returns what the JSON holds."""
@@ -104,6 +115,15 @@ class BeanCalibration:
         public = {**self.to_dict(), "figures": bean_figures(self, Path(folder)), "experiment": experiment}
         write_json(Path(folder) / "bean-calibration.json", public)
         return public
+
+
+def _verification_dict(v: Verification) -> dict:
+    """A verification's JSON form with the names this method has always used beside the shared ones (angles_deg,
+    mean_deg, std_deg: 0 for one run, measured_deg, predicted_deg, predicted_se_deg)."""
+    mean = v.mean if v.mean is not None else float("nan")
+    return {"params": dict(v.params), "angles_deg": list(v.values), "mean_deg": mean, "std_deg": v.sd or 0.0,
+            "measured_deg": v.bench, "relative_error": v.relative_error, "predicted_deg": v.predicted[0],
+            "predicted_se_deg": v.predicted[1], **{k: x for k, x in v.to_dict().items() if k not in ("params",)}}
 
 
 def _specs(rig, base: ContactParams, points, seeds) -> list[RunSpec]:
@@ -193,7 +213,7 @@ def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, prese
         optimum_delta_surface={"x": opt_delta["x"], "predicted_delta_pct": opt_delta["value"]},
         optimum_angle_surface={**opt_angle, "tolerance_deg": TARGET_TOLERANCE_DEG,
                                "target_set_size": len(tset["points"]), "target_set": tset["points"][:2000]},
-        verification=verification, params={**dict(steel), **chosen["params"]},
+        verification=verification, params={**dict(steel), **chosen.params},
         failures=a_fail + design["failures"] + v_fail, notes=notes,
         models={name: f["model"] for name, f in fits.items()})
 
@@ -264,7 +284,7 @@ def _ascent_rivals(design, ascent, best, measured, ascent_repeats, notes) -> Non
     centre_rows = [i for i in design["ok"] if np.all(design["coded"][i] == 0)]
     if len(centre_rows) < 2:
         return
-    sd = float(np.std([design["values"][i][0] for i in centre_rows], ddof=1))
+    sd = summarize([design["values"][i][0] for i in centre_rows]).sd
     margin = 1.96 * math.sqrt(2.0) * sd / math.sqrt(ascent_repeats)
     err = abs(best["angle_deg"] - measured)
     finite = [a for a in ascent if math.isfinite(a["delta_pct"])]
@@ -326,13 +346,11 @@ def _verify(rig, base, fits, x_delta, x_angle, repeats, measured, run, notes):
     verification = {}
     for i, (name, x) in enumerate((("delta_surface", x_delta), ("angle_surface", x_angle))):
         vals = runs.values(i, OBSERVABLE)
-        mean = float(np.mean(vals)) if vals else float("nan")
-        v = {"params": dict(zip(FACTORS, map(float, x))), "angles_deg": vals, "mean_deg": mean,
-             "std_deg": float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, "measured_deg": measured,
-             "relative_error": abs(mean - measured) / measured if vals else float("nan")}
         pred, se = fits["angle_deg"]["model"].predict_with_se(np.array([x]))
-        sd = v["std_deg"] if v["std_deg"] > 0 else float("nan")
-        v["predicted_deg"], v["predicted_se_deg"] = float(pred[0]), float(se[0])
+        v = Verification(measured, tuple(vals), tuple(seeds[i]), dict(zip(FACTORS, map(float, x))), OBSERVABLE,
+                         predicted=(float(pred[0]), float(se[0])))
+        mean = float(np.mean(vals)) if vals else float("nan")
+        sd = v.sd if v.sd else float("nan")   # no scatter seen (one run, or all alike): the surface's se alone
         spread = math.hypot(float(se[0]), sd / math.sqrt(max(len(vals), 1))) if math.isfinite(sd) else float(se[0])
         if vals and abs(mean - pred[0]) > 2 * spread:
             notes.append(f"{name.replace('_', ' ')} optimum: the verification ({mean:.2f} deg) is more than two "

@@ -32,7 +32,13 @@ def _roots(coeffs, target, lo=0.0, hi=2.0):
 
 
 def paper_checks() -> list[dict]:
+    """Every check of the paper's derived numbers: its inputs' formulas, Table 4's surface, Table 3's codes."""
     d = paper_data()
+    return [*_input_checks(d), *_table4_checks(d["paper_claims"]), _table3_check()]
+
+
+def _input_checks(d: dict) -> list[dict]:
+    """Eqs. (1), (2), (7), (10), Table 1 and the seed mass from the paper's inputs; the calibration curves' roots."""
     claims = d["paper_claims"]
     bench, ref = d["bench"], d["reference"]
     out = []
@@ -73,8 +79,13 @@ def paper_checks() -> list[dict]:
                           round(rec, 4), abs_tol=0.0051,
                           note=f"the printed curve gives {rec:.4g} at the bench value; the printed equation and the "
                                "stated result do not belong together"))
-    # Eq. (13) and Table 5 from Table 4.
+    return out
+
+
+def _table4_checks(claims: dict) -> list[dict]:
+    """Eq. (13), Table 5's ANOVA and the optimum inside eq. (14)'s bounds, recomputed from Table 4."""
     from rsm import QuadraticRSM, anova, optimize_surface
+    out = []
     t4 = paper_table("table4_ccd.csv", ["A", "B", "C", "delta_pct"])
     X, y = t4[:, :3], t4[:, 3]
     model = QuadraticRSM(factor_names=["A", "B", "C"]).fit(X, y)
@@ -117,15 +128,19 @@ def paper_checks() -> list[dict]:
                            f"reported optimum the refitted eq. (13) gives {at_stated:.2f} % (eq. (13) as printed, "
                            f"BC 459.99: minimum {p_best.fun:.2f} % at {np.round(p_best.x, 3).tolist()}, "
                            f"{eq13_printed(claims['optimum']):.2f} % at the reported optimum)"))
+    return out
+
+
+def _table3_check() -> dict:
+    """Table 3's axial rows against the rotatable alpha 1.682 they claim."""
     t3 = paper_table("table3_factor_codes.csv", ["code", "A", "B", "C"])
     ax = t3[np.isclose(np.abs(t3[:, 0]), 1.682)]
     centre_row = t3[t3[:, 0] == 0][0, 1:]
     one = t3[t3[:, 0] == 1][0, 1:]
     steps_away = float(np.mean(np.abs(ax[:, 1:] - centre_row) / (one - centre_row)))
-    out.append(_check("Table 3: natural value of the axial code 1.682", "(x(1.682) - x(0)) / (x(1) - x(0))", 1.682,
-                      round(steps_away, 3), abs_tol=0.01,
-                      note="the axial rows sit two steps from the centre: as run, alpha = 2, not the rotatable 1.682"))
-    return out
+    return _check("Table 3: natural value of the axial code 1.682", "(x(1.682) - x(0)) / (x(1) - x(0))", 1.682,
+                  round(steps_away, 3), abs_tol=0.01,
+                  note="the axial rows sit two steps from the centre: as run, alpha = 2, not the rotatable 1.682")
 
 
 def format_checks(checks: list[dict]) -> str:

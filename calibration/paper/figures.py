@@ -8,6 +8,7 @@ import numpy as np
 
 from calibration.data.paper import paper_table2
 from calibration.plotting import plt, save_all, save_atomically
+from calibration.stats.rules import summarize
 
 
 def calibration_curve_figure(step: dict, path) -> Path:
@@ -63,7 +64,7 @@ def ascent_figure(result: dict, path) -> Path:
     centre = [r["angle_deg"] for r in result.get("ccd", {}).get("runs", [])
               if r["angle_deg"] is not None and not any(r["coded"])]
     if len(centre) >= 2:
-        sd = float(np.std(centre, ddof=1))
+        sd = summarize(centre).sd
         reps = [max(1, len(a["angles_deg"])) for a in result["ascent"]]
         ax.errorbar(steps, means, yerr=[1.96 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
                     capsize=3, lw=1, label=f"95 % of the mean (CCD centre-point sd {sd:.2f} deg)")

@@ -57,14 +57,9 @@ class Reproduction:
         """Per rig: the bench value, the calibrated model's verification mean and the relative error."""
         out = {s.rig: {"observable": s.observable, "measured": s.measured, "simulated": s.verification_mean,
                        "relative_error": s.relative_error} for s in self.steel.steps}
-        if self.method == "waves":
-            v = self.bean.verification
-            out["repose"] = {"observable": "repose_deg", "measured": self.bean.measured_deg, "simulated": v["mean"],
-                             "relative_error": v["relative_error"], "ci95": v["ci95"], "n": v["n"]}
-            return out
-        chosen = self.bean.chosen
-        out["repose"] = {"observable": "repose_deg", "measured": chosen["measured_deg"], "simulated": chosen["mean_deg"],
-                         "relative_error": chosen["relative_error"]}
+        v = self.bean.chosen  # one Verification type for both methods
+        out["repose"] = {"observable": v.observable, "measured": v.bench, "simulated": v.mean,
+                         "relative_error": v.relative_error, "ci95": None if v.ci95 is None else list(v.ci95), "n": v.n}
         return out
 
     def to_dict(self) -> dict:

@@ -20,6 +20,7 @@ from calibration.data.paper import paper_data
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, grid_specs
+from calibration.stats.verification import Verification
 from rigs.contract import package_version
 
 VERIFY_SEED0 = 1000  # verification seeds are disjoint from the sweep's 0..repeats-1
@@ -119,13 +120,16 @@ class SteelStep:
     fixed_params: dict
     setup: dict
     paper: dict
+    verification: Verification | None = None   # the same runs as verification_mean/_std, with their CI
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        out["verification"] = None if self.verification is None else self.verification.to_dict()
+        return out
 
 
 @dataclass(frozen=True)
@@ -272,13 +276,16 @@ def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_d
     vsweep = runner.run(vspecs, out_csv=None if out_dir is None else out_dir / f"verify-{key}.csv",
                         label=f"{key} verification")
     vvals = np.array(vsweep.values(0, d.observable), float)
+    verification = Verification(d.measured, tuple(map(float, vvals)), tuple(s.seed for s in vspecs),
+                                {**base.as_dict(), key: used}, d.observable)
     vmean = float(vvals.mean()) if len(vvals) else float("nan")
     return SteelStep(
         param=key, rig=rig.name, observable=d.observable, range=[d.low, d.high], levels=d.levels,
         repeats=d.repeats, level_values=levels_x.tolist(), level_means=means, points={"x": xs, "y": ys},
         failed_runs=sweep.failed + vsweep.failed, curve=[float(c) for c in coeffs], r2=r2, status=status,
         message=message, value=used if value is not None else None, value_used=used, measured=d.measured,
-        verification_mean=vmean, verification_std=float(vvals.std(ddof=1)) if len(vvals) > 1 else 0.0,
+        verification_mean=vmean, verification_std=verification.sd or 0.0,
         relative_error=abs(vmean - d.measured) / abs(d.measured),
         verification_seeds=[s.seed for s in vspecs], sweep_seeds=list(range(d.repeats)),
-        fixed_params={k: v for k, v in base.as_dict().items() if k != key}, setup=rig.setup(), paper=d.paper)
+        fixed_params={k: v for k, v in base.as_dict().items() if k != key}, setup=rig.setup(), paper=d.paper,
+        verification=verification)

@@ -10,7 +10,9 @@ import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from beans.atomic import write_atomically
 from calibration.data.setups import build
+from calibration.data.tables import rows_to_csv
 from calibration.errors import InputError
 from calibration.run.runner import Runner, Runs, RunSpec
 from calibration.stats.rules import summarize
@@ -56,6 +58,31 @@ class Repeats:
 
     def to_dict(self) -> dict:
         return self.summary
+
+    def _first_with(self, key: str):
+        return next((o for o in self.observations if o.ok and o.metadata.get(key)), None)
+
+    def save_heap_image(self, path) -> bool:
+        """The first successful repose run's side view, annotated by the image pipeline, at ``path``; False when
+        no run has one."""
+        from rigs.image import decode_png, measure_repose_angle
+        first = self._first_with("side_image_png_b64")
+        if first is None:
+            return False
+        measure_repose_angle(decode_png(first.metadata["side_image_png_b64"]), annotate=path)
+        return True
+
+    def save_heap(self, path) -> bool:
+        """The first successful repose run's settled heap as CSV (bean centres in mm, orientations as quaternions
+        x, y, z, w) at ``path``, written whole; False when no run has one."""
+        first = self._first_with("heap")
+        if first is None:
+            return False
+        heap = first.metadata["heap"]
+        rows = [{"bean": i, "x_mm": p[0], "y_mm": p[1], "z_mm": p[2], "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3]}
+                for i, (p, q) in enumerate(zip(heap["positions_mm"], heap["orientations_xyzw"]))]
+        write_atomically(path, rows_to_csv(rows))
+        return True
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ the simulator's *mean* output is fitted to the runs made so far, and a parameter
     I(x) = |z - E[f(x)]| / sqrt(V_obs + V_em(x) + V_disc) > cutoff      (3 by default; Pukelsheim's 3-sigma rule)
 
 with z the measurement, V_obs the variance of the measured mean, V_em(x) the emulator's variance of the model's
-mean at x (not one run's scatter: calibration/mean_emulator.py) and V_disc a model discrepancy.
+mean at x (not one run's scatter: calibration/stats/mean_emulator.py) and V_disc a model discrepancy.
 Each wave runs new points only inside the region not yet ruled out, so the emulator becomes accurate where it
 matters; the waves stop when that region stops shrinking or the emulator there is already more certain than the
 measurement. The answer is the not-ruled-out set, not a point.
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.stats import qmc
 
+from calibration.stats.designs import maximin_subset, space_filling  # noqa: F401  (re-exported)
 from calibration.stats.mean_emulator import (
     ConditionEmulator,
     QuadraticEmulator,
@@ -144,28 +144,6 @@ class MatchResult:
     def all_runs(self) -> tuple[np.ndarray, list]:
         pts = np.concatenate([w.points for w in self.waves]) if self.waves else np.zeros((0, len(self.names)))
         return pts, [v for w in self.waves for v in w.values]
-
-
-def space_filling(n: int, bounds: np.ndarray, seed: int) -> np.ndarray:
-    """n points of a scrambled Latin hypercube over the box (scipy.stats.qmc), seeded."""
-    unit = qmc.LatinHypercube(d=len(bounds), seed=seed).random(n)
-    return qmc.scale(unit, bounds[:, 0], bounds[:, 1])
-
-
-def maximin_subset(candidates: np.ndarray, n: int, bounds: np.ndarray, existing: np.ndarray) -> np.ndarray:
-    """n of the candidates chosen greedily, each the farthest (in box-scaled units) from the points already
-    run and chosen: the next wave spreads over the region instead of clustering where the cloud is dense."""
-    width = bounds[:, 1] - bounds[:, 0]
-    cu = (candidates - bounds[:, 0]) / width
-    chosen = []
-    ref = (existing - bounds[:, 0]) / width if len(existing) else np.zeros((0, len(bounds)))
-    dmin = np.full(len(cu), np.inf) if not len(ref) else \
-        np.min(np.linalg.norm(cu[:, None, :] - ref[None, :, :], axis=2), axis=1)
-    for _ in range(min(n, len(cu))):
-        i = int(np.argmax(dmin))
-        chosen.append(i)
-        dmin = np.minimum(dmin, np.linalg.norm(cu - cu[i], axis=1))
-    return candidates[chosen]
 
 
 def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: float, v_obs: float,

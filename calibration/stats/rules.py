@@ -19,6 +19,15 @@ IMPLAUSIBILITY_CUTOFF = 3.0
 # exp(4.6 / 2)): one explains them clearly better (diagnose's verdict, recommend's ranking).
 CLEARLY_BETTER_CHI2 = 4.6
 
+# The chance that noise alone names any effect in a diagnosis (shared by the candidates tested: Bonferroni).
+FAMILY_ALPHA = 0.01
+# A recalibrated model whose chi-square has a p-value at or below this does not fit its measurements.
+FIT_P_MIN = 0.01
+# compare: a trend of the relative residuals against a condition variable counts at p below TREND_ALPHA; the bench's
+# and the model's scatters differ at p below SCATTER_ALPHA (two-sided F test).
+TREND_ALPHA = 0.05
+SCATTER_ALPHA = 0.01
+
 # Every confidence interval reported is two-sided 95 %: the Student-t quantile 0.975.
 CI_QUANTILE = 0.975
 

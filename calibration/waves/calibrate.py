@@ -1,9 +1,9 @@
 """Bean-bean calibration by history matching on the repose rig (``calibrate bean --method waves``).
 
-Where the paper's method (calibration/bean_bean.py) spends most of its heaps on replicates of a few design points
+Where the paper's method (calibration/paper/bean.py) spends most of its heaps on replicates of a few design points
 and reports one optimum, this uses every heap it runs for one emulator of the mean angle over (restitution,
 static friction, rolling friction) and reports what the angle can tell: the set of parameter combinations it
-does not rule out (calibration/history_matching.py), the combinations the angle pins and the ones it leaves
+does not rule out (calibration/stats/history_matching.py), the combinations the angle pins and the ones it leaves
 free, and a point inside the set, verified with fresh seeds.
 
 With bench measurements of other bean-bean tests (``measurements``: a drop on a bean bed, a sled on a bean bed,
@@ -31,14 +31,15 @@ from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.bean import FACTORS
+from calibration.paper.bean import FACTORS, SMOKE_REPOSE
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.history_matching import (
     history_match,
     point_answer,
     principal_axes,
 )
-from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF, summarize
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
+from calibration.stats.verification import Verification
 from calibration.waves.identifiability import identifiability_text
 from calibration.waves.targets import MatchedTest, matched_tests  # noqa: F401  (MatchedTest: re-exported)
 from rigs.contract import package_version
@@ -53,6 +54,8 @@ WAVE_PRESETS = {
     # 250-bean heaps: a demonstration of the method (these heaps stand ~5 deg flatter than full scale).
     "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "wave_sizes": (8, 6, 6), "verify_repeats": 4},
 }
+# A check of the pipeline's structure, never a calibration (paper.bean.SMOKE_REPOSE says why 30 beans).
+WAVE_PRESETS["smoke"] = {"repose": SMOKE_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3}
 
 
 @dataclass(frozen=True)
@@ -65,7 +68,7 @@ class WavesCalibration:
     point_rule: str
     set: dict
     identifiability: dict
-    verification: dict
+    verification: Verification          # the heap's, at the point
     waves: list
     runs: int
     wall_s: float
@@ -79,12 +82,25 @@ class WavesCalibration:
     plausible: np.ndarray = field(default=None, repr=False, compare=False)
     design: list = field(default_factory=list, repr=False, compare=False)
     match: object = field(default=None, repr=False, compare=False)  # the MatchResult (its emulators, contains())
+    other_verifications: dict = field(default_factory=dict)  # target name -> Verification (the other tests)
+
+    @property
+    def chosen(self) -> Verification:
+        """The verification of the answer reported (the heap's at the point), as BeanCalibration.chosen."""
+        return self.verification
 
     def to_dict(self) -> dict:
         out = {k: getattr(self, k) for k in ("preset", "measured_deg", "setup", "steel", "params", "point_rule", "set",
                                               "identifiability", "verification", "waves", "runs", "wall_s",
                                               "stop_reason", "failures", "notes", "settings", "targets", "emulator_check",
                                               "version")}
+        # The heap's verification, with the name this method has always used for its values (angles_deg); each
+        # other test's summary (its n alone when fewer than two runs succeeded).
+        out["verification"] = {**self.verification.to_dict(), "angles_deg": list(self.verification.values)}
+        if self.other_verifications:
+            out["verification"]["tests"] = {
+                name: ({k: v.to_dict()[k] for k in ("mean", "sd", "n", "ci95", "relative_error", "values")}
+                       if v.n > 1 else {"n": v.n}) for name, v in self.other_verifications.items()}
         return {"method": "waves", **out}
 
     def save(self, folder, experiment: str = "") -> dict:
@@ -197,7 +213,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
     params = {**{k: float(v) for k, v in steel.items()}, **dict(zip(FACTORS, map(float, point)))}
     n_verify = int(cfg["verify_repeats"])
     notes: list[str] = []
-    verification = _verify_point(batches, point, n_verify, measured, notes)
+    verification, other_tests = _verify_point(batches, point, n_verify, measured, notes)
     ranges = match.ranges()
     axes = principal_axes(match)
     sentences, free = identifiability_text(axes, ranges, bounds, used={t.rig.name for t in tests})
@@ -208,7 +224,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
         set={"fraction": match.fraction, "ranges": ranges, "points_csv": points_csv, "cutoff": IMPLAUSIBILITY_CUTOFF,
              "bench_sd_deg": match.obs_sd, "bounds": bounds.tolist()},
         identifiability={"axes": axes, "text": sentences, "free": free},
-        verification=verification, waves=[w.to_dict() for w in match.waves],
+        verification=verification, other_verifications=other_tests, waves=[w.to_dict() for w in match.waves],
         runs=batches.runs, wall_s=time.perf_counter() - started,
         stop_reason=match.stop_reason, failures=batches.failures, notes=notes,
         settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,
@@ -226,17 +242,16 @@ def _verify_point(batches: _Batches, point, n_verify: int, measured: float, note
     angles = got[(0, 0)]
     if len(angles) < 2:
         raise CalibrationFailure(f"waves: only {len(angles)} of {n_verify} verification heaps succeeded")
-    verification = _summary(angles, measured)
-    verification["angles_deg"] = verification.pop("values")
-    verification["seeds"] = list(range(VERIFY_SEED0, VERIFY_SEED0 + n_verify))
-    if not verification["ci95"][0] <= measured <= verification["ci95"][1]:
-        notes.append(f"the verification's 95 % interval {verification['ci95'][0]:.2f}-{verification['ci95'][1]:.2f} "
-                     f"deg misses the bench's {measured} deg: the emulator was wrong at the point (more waves, or a "
-                     "discrepancy term)")
-    if len(tests) > 1:
-        verification["tests"] = {t.target.name: _summary(got[(k, 0)], t.target.value) if len(got[(k, 0)]) > 1 else
-                                 {"n": len(got[(k, 0)])} for k, t in enumerate(tests) if k}
-    return verification
+    params = dict(zip(FACTORS, map(float, point)))
+    verification = Verification(measured, tuple(angles), tuple(range(VERIFY_SEED0, VERIFY_SEED0 + n_verify)), params,
+                                primary.observable)
+    lo, hi = verification.ci95
+    if not lo <= measured <= hi:
+        notes.append(f"the verification's 95 % interval {lo:.2f}-{hi:.2f} deg misses the bench's {measured} deg: the "
+                     "emulator was wrong at the point (more waves, or a discrepancy term)")
+    others = {t.target.name: Verification(t.target.value, tuple(got[(k, 0)]), (), params, t.observable)
+              for k, t in enumerate(tests) if k}
+    return verification, others
 
 
 def _write_plausible_points(match, tests: list, out_dir) -> str:
@@ -251,10 +266,3 @@ def _write_plausible_points(match, tests: list, out_dir) -> str:
     path = Path(out_dir) / "plausible-points.csv"
     write_atomically(path, rows_to_csv(rows, header) or ",".join(header) + "\n")
     return str(path)
-
-
-def _summary(values: list, measured: float) -> dict:
-    """Mean, sd, n, 95 % t-interval of the mean and the relative error against the measured value."""
-    s = summarize(values)
-    return {"mean": s.mean, "sd": s.sd, "n": s.n, "ci95": None if s.ci95 is None else list(s.ci95),
-            "relative_error": s.relative_error(measured), "values": list(values)}

@@ -1,0 +1,83 @@
+"""The base of every effect: its parameters (units, bounds, defaults) and the hooks a World calls."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+
+
+@dataclass(frozen=True)
+class EffectParameter:
+    unit: str
+    low: float
+    high: float
+    default: float
+    help: str
+
+    def __post_init__(self):
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (self.low, self.high, self.default)):
+            raise ValueError(f"effect parameter ({self.help!r}): low, high and default must be finite numbers")
+        if not self.low <= self.default <= self.high:
+            raise ValueError(f"effect parameter ({self.help!r}): needs low <= default <= high, got "
+                             f"{self.low} <= {self.default} <= {self.high}")
+
+
+class Effect:
+    """Base class. Subclasses set the ClassVars and implement ``before_step(world)``."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    explanation: ClassVar[str] = ""
+    reference: ClassVar[str] = ""
+    look_alikes: ClassVar[str] = ""  # what else makes the same signature in the bench data, to rule out first
+    parameters: ClassVar[dict[str, EffectParameter]] = {}
+    strength: ClassVar[str] = ""  # the parameter whose value 0 switches the effect off
+    adds_energy: ClassVar[bool] = False  # True if it can do positive work (rigs then skip the energy-rise check)
+    # "physics" acts on the beans in the world; "measurement" changes how a bench reads a result (a reading
+    # offset): the same runs, other numbers. Measurement effects are look-alikes to rule out, not physics to add.
+    kind: ClassVar[str] = "physics"
+    # Tested by `diagnose` unless --effects names others. A candidate joins the default set once its rates are
+    # measured (BENCHMARKS.md): each candidate shares the family's significance level and changes every rate.
+    default_candidate: ClassVar[bool] = True
+
+    def __init__(self, **values):
+        unknown = set(values) - set(self.parameters)
+        if unknown:
+            raise ValueError(f"effects.{self.name}: unknown parameter {sorted(unknown)[0]!r}; "
+                             f"allowed: {', '.join(self.parameters)}")
+        self.values = {}
+        for key, spec in self.parameters.items():
+            v = float(values.get(key, spec.default))
+            if not (math.isfinite(v) and spec.low <= v <= spec.high):
+                raise ValueError(f"effects.{self.name}.{key} = {v!r}: must lie in [{spec.low}, {spec.high}] {spec.unit}")
+            self.values[key] = v
+
+    @property
+    def active(self) -> bool:
+        return self.values[self.strength] != 0.0
+
+    def before_step(self, world) -> None:  # pragma: no cover - every physics effect overrides it
+        raise NotImplementedError
+
+    def reads(self, rig: str, values: dict) -> dict:
+        """The observables as the bench would read them (measurement effects change them; physics ones do not)."""
+        return values
+
+    @classmethod
+    def describe(cls) -> dict:
+        return {"name": cls.name, "kind": cls.kind, "default_candidate": cls.default_candidate,
+                "summary": cls.summary, "explanation": cls.explanation,
+                "reference": cls.reference, "strength_parameter": cls.strength,
+                "parameters": {k: {"unit": p.unit, "low": p.low, "high": p.high, "default": p.default,
+                                   "help": p.help, "key": f"effects.{cls.name}.{k}"}
+                               for k, p in cls.parameters.items()}}
+
+
+def _contacts_with_steel(world, bean) -> list:
+    """Contact points of a bean with any steel part (PyBullet tuples)."""
+    c = world.client
+    points = []
+    for steel in world.steel_bodies:
+        points.extend(c.getContactPoints(bean.body, steel))
+    return points

@@ -1,0 +1,117 @@
+"""Ranking the candidates and the verdict, from the scores of the base model and of each candidate effect.
+
+Held-out errors are against measured means that are themselves uncertain (8-12 % with 10 replicates of a
+12-sphere bean's drop), so even the true model's held-out error is about that large. What a model answers for is
+the *held-out misfit*, the held-out error beyond that noise (fit.heldout_misfit).
+
+A candidate *explains* the data when (1) its likelihood-ratio test against the base model has p < 0.01 / m, m
+the number of candidates tested (Bonferroni: the chance that any of them passes by noise alone stays below 1 %;
+every candidate adds one parameter to a nested model), (2) the recalibrated model with it fits, its
+chi-square consistent with noise (p > 0.01), and (3) it does not predict held-out conditions worse than the base
+model (held-out misfit not larger: the guard against a fit that does not generalise). A held-out criterion
+with a margin (an earlier rule asked a 30 % cut) cannot be met with such data even by the true model: on drop
+sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut the held-out misfit 1-13 %
+(BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
+BIC order). Verdicts: ``effect`` (one candidate explains and clearly beats the next: a chi-square lower by at
+least 4.6, a likelihood ratio of 10); ``ambiguous``
+(several explain, about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
+explains, and the base model's chi-square is consistent with noise, p > 0.01); ``unexplained`` (the base model
+fails, p <= 0.01, and no candidate explains). The chi-squares count the emulators' errors with their correlation
+across conditions (common seeds).
+"""
+from __future__ import annotations
+
+import math
+
+from scipy import stats
+
+from beans.effects import REGISTRY
+from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, FAMILY_ALPHA, FIT_P_MIN
+
+
+def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
+    """For each candidate: the smallest strength these conditions and replicates would have detected (80 % of
+    the time at the verdict's p threshold), and with 2 and 4 times the replicates
+    (fit.detectable_strength)."""
+    base_theta = {k: float(ranked["base"]["params"][k]) for k in d.base_keys}
+    out = []
+    for r in ranked["ranking"]:
+        cls = REGISTRY.get(r["effect"])
+        par = cls.parameters[cls.strength]
+        entry = {"effect": r["effect"], "strength": f"effects.{r['effect']}.{cls.strength}", "unit": par.unit,
+                 "range": [par.low, par.high]}
+        if "note" in r:        # no influence on these conditions at all
+            entry.update({"detectable": None, "note": r["note"]})
+        else:
+            limits = d.detectable_strength(ModelSpec.candidate(r["effect"]), base_theta,
+                                           alpha=ranked["settings"]["p_threshold"])
+            entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
+            now, most = limits[1], limits[4]
+            entry["emulator_limited"] = bool(now is not None and most is not None and most > 0.8 * now)
+        out.append(entry)
+    return out
+
+
+def _clearly_better(first: dict, second: dict) -> bool:
+    """Whether the best explaining candidate beats the runner-up clearly enough to be named alone: a chi-square
+    lower by at least CLEARLY_BETTER_CHI2 (held-out misfits are too noisy to separate two candidates that both
+    fit: 0.000 against 0.006 is no evidence)."""
+    return second["chi2"] - first["chi2"] >= CLEARLY_BETTER_CHI2
+
+
+def explains(candidate: dict, tested: int) -> bool:
+    """The module docstring's three conditions, with ``tested`` candidates sharing FAMILY_ALPHA."""
+    return (candidate["p_value"] < FAMILY_ALPHA / max(tested, 1) and candidate["fit_p_value"] > FIT_P_MIN
+            and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
+
+
+def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
+    """Score the base model and every candidate with ``d``; the ranking, the verdict and the base model's fit."""
+    base_score = d.score(ModelSpec(None, {}))
+    dof = max(base_score["n"] - base_score["k"], 1)
+    base_p = float(stats.chi2.sf(base_score["chi2"], dof))
+    ranking = []
+    for name in candidates:
+        spec = ModelSpec.candidate(name)
+        if not d.influences(spec):
+            # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
+            # and the extra parameter costs ln n in BIC. No emulator is needed.
+            ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
+                            "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
+                            "heldout_error_by_rig": base_score["heldout_error_by_rig"],
+                            "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
+                            "delta_bic": math.log(base_score["n"]),
+                            "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
+                            "reduction": 0.0, "note": "no influence on the measured conditions even at full strength"})
+            continue
+        s = d.score(spec)
+        lr = max(base_score["chi2"] - s["chi2"], 0.0)
+        p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
+        misfit = base_score["heldout_misfit"]
+        ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
+                        "heldout_error": s["heldout_error"], "heldout_misfit": s["heldout_misfit"],
+                        "heldout_error_by_rig": s["heldout_error_by_rig"], "heldout_misfit_base": misfit,
+                        "fit_p_value": float(stats.chi2.sf(s["chi2"], max(s["n"] - s["k"], 1))),
+                        "delta_bic": s["bic"] - base_score["bic"], "p_value": p_value, "chi2": s["chi2"],
+                        "heldout": s["heldout"],
+                        "reduction": 1 - s["heldout_misfit"] / misfit if misfit > 0 else 0.0})
+    ranking.sort(key=lambda r: r["chi2"])
+    tested = sum(1 for r in ranking if "note" not in r)
+    explaining = [r for r in ranking if explains(r, tested)]
+    if not explaining:
+        verdict, best = ("none" if base_p > FIT_P_MIN else "unexplained"), None
+    elif len(explaining) == 1 or _clearly_better(*explaining[:2]):
+        verdict, best = "effect", explaining[0]["effect"]
+    else:
+        verdict, best = "ambiguous", None
+    return {"verdict": verdict, "best": best, "ranking": ranking,
+            "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
+                     "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
+                     "heldout_error_by_rig": base_score["heldout_error_by_rig"], "heldout": base_score["heldout"]},
+            "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
+            "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
+                         "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
+                         "design_points": {f"{effect or 'base'} / {rig}": n
+                                           for (effect, rig), n in d.design_points.items()},
+                         "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

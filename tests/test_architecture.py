@@ -1,0 +1,100 @@
+"""The layout's promises, checked on the source: every package installed, no import cycle, imports pointing one way
+(calibration -> rigs -> beans, calibration -> rsm), and a library that never prints (only the CLI does)."""
+import ast
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("beans", "rigs", "rsm", "calibration")
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for top in PACKAGES:
+        for path in (ROOT / top).rglob("*.py"):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+            out[name.removesuffix(".__init__")] = path
+    return out
+
+
+def _imports(path: Path, modules: dict, everywhere: bool) -> set[str]:
+    """Project modules imported by ``path``: at module level (what runs on import), or anywhere with ``everywhere``
+    (imports inside functions too). A ``from a.b import c`` names the module a.b.c when there is one."""
+    tree = ast.parse(path.read_text())
+    nodes = ast.walk(tree) if everywhere else tree.body
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for alias in node.names:
+                sub = f"{node.module}.{alias.name}"
+                found.add(sub if sub in modules else node.module)
+        elif isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+    return {m for m in found if m in modules}
+
+
+def _cycles(graph: dict) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_every_package_folder_is_installed():
+    """pyproject lists its packages (assets/ installs as beancal_assets, which packages.find cannot say): a folder
+    left out would be missing from a wheel, not from a source checkout."""
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {".".join(p.parent.relative_to(ROOT).parts) for top in PACKAGES for p in (ROOT / top).rglob("__init__.py")}
+    assert folders <= listed, f"not installed: {sorted(folders - listed)}"
+    assert "beancal_assets" in listed
+
+
+def test_no_import_cycle_even_through_imports_inside_functions():
+    modules = _modules()
+    for everywhere in (False, True):
+        graph = {name: _imports(path, modules, everywhere) - {name} for name, path in modules.items()}
+        assert _cycles(graph) == [], f"import cycles ({'any import' if everywhere else 'module level'})"
+
+
+def test_imports_point_one_way():
+    modules = _modules()
+    allowed = {"beans": {"beans"}, "rigs": {"rigs", "beans"}, "rsm": {"rsm"},
+               "calibration": {"calibration", "rigs", "beans", "rsm"}}
+    for name, path in modules.items():
+        top = name.split(".")[0]
+        wrong = {m for m in _imports(path, modules, everywhere=True) if m.split(".")[0] not in allowed[top]}
+        assert not wrong, f"{name} imports {sorted(wrong)}"
+
+
+def test_the_library_never_prints():
+    """Progress and cost estimates go to the `beancal` logger; only the command-line interface prints."""
+    for name, path in _modules().items():
+        if name.startswith("calibration.cli"):
+            continue
+        calls = [n.lineno for n in ast.walk(ast.parse(path.read_text()))
+                 if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "print"]
+        assert not calls, f"{path.relative_to(ROOT)} prints at line(s) {calls}"

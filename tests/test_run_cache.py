@@ -1,0 +1,107 @@
+"""The run stage holds nothing silently wrong: a cache entry is served only to the run and the code it belongs
+to, a cached batch reaches no cluster, workers end with their parent. Small worlds: a one-sphere bean dropped 50 mm."""
+import json
+from pathlib import Path
+
+import pytest
+
+from beans import BeanSpec, ContactPair, ContactParams
+from calibration.cli import main
+from calibration.run.runner import RunCache, Runner, RunSpec, grid_specs
+from rigs import DropRig
+
+SPHERE = BeanSpec(length_mm=6.0, width_mm=6.0, thickness_mm=6.0, n_spheres=1)
+PARAMS = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.0, 0.0))
+
+
+def _spec():
+    return grid_specs(DropRig(bean=SPHERE, drop_height_mm=50.0), PARAMS, [{}], repeats=1)[0]
+
+def test_the_key_follows_effect_module_content_and_the_code(tmp_path, monkeypatch):
+    module = tmp_path / "my_effect.py"
+    module.write_text("X = 1\n")
+    spec = RunSpec(**{**_spec().__dict__, "effect_modules": (str(module),)})
+    before = spec.key()
+    module.write_text("X = 2  # an edited effect must not be served the old runs\n")
+    assert spec.key() != before
+    import calibration.run.spec as spec_module
+    plain = _spec().key()
+    monkeypatch.setattr(spec_module, "code_fingerprint", lambda: "other code")
+    assert _spec().key() != plain  # a cache made by other code of beans/ or rigs/ is not served
+
+@pytest.mark.parametrize("tamper", ["value", "shape", "another_run", "truncated"])
+def test_an_untrustworthy_cache_entry_is_recomputed(tmp_path, tamper):
+    cache = RunCache(tmp_path / "cache")
+    spec = _spec()
+    first = Runner(cache, jobs=1, progress=False).run([spec]).observations[0]
+    path = cache._path(spec.key())
+    entry = json.loads(path.read_text())
+    if tamper == "value":       # an edit: the checksum no longer matches
+        entry["observation"]["values"]["rebound_mm"] = 9999.0
+        path.write_text(json.dumps(entry))
+    elif tamper == "shape":     # the right name, a wrong shape
+        path.write_text(json.dumps({"status": "ok"}))
+    elif tamper == "another_run":  # a consistent entry, but of another seed
+        other = Runner(RunCache(tmp_path / "other"), jobs=1, progress=False).run(
+            [RunSpec(**{**spec.__dict__, "seed": 5})]).observations[0]
+        from calibration.run.cache import _payload_digest
+        obs = other.as_dict()
+        path.write_text(json.dumps({"key": spec.key(), "sha256": _payload_digest(obs), "observation": obs}))
+    else:
+        path.write_text(path.read_text()[:40])
+    again = Runner(cache, jobs=1, progress=False).run([spec])
+    assert (again.computed, again.cached, cache.rejected) == (1, 0, 1)
+    assert again.observations[0].values == first.values
+
+def test_no_cluster_is_reached_when_every_run_is_cached_and_a_bad_one_is_bad_input(tmp_path, capsys):
+    cache = RunCache(tmp_path / "cache")
+    spec = _spec()
+    Runner(cache, jobs=1, progress=False).run([spec])
+    again = Runner(cache, scheduler="notaurl", progress=False).run([spec])
+    assert again.cached == 1
+    assert main(["run", "drop", "--repeats", "1", "--scheduler", "notaurl", "--cache", str(tmp_path / "c2"),
+                 "--no-progress"]) == 2
+    assert "scheduler 'notaurl': cannot reach a dask.distributed scheduler" in capsys.readouterr().err
+
+WORKERS_THEN_KILLED = """
+import os, signal, sys, time
+from joblib import Parallel, delayed, parallel_config
+from calibration.run import runner
+
+def pid(_):
+    time.sleep(0.3)            # long enough that both workers take tasks
+    return os.getpid()
+
+with parallel_config(backend="loky", initializer=runner._exit_with_parent, initargs=(os.getpid(),)):
+    pids = set(Parallel(n_jobs=2)(delayed(pid)(i) for i in range(20)))
+print(" ".join(map(str, sorted(pids))), flush=True)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def test_workers_end_with_a_killed_parent(tmp_path):
+    """Issue 16 item 13: workers of a parent killed with SIGKILL used to idle for loky's 300 s; the Runner's
+    worker initializer ends them within about a second (5 s allowed: the watch polls every second and the
+    machine may be busy)."""
+    import os
+    import subprocess
+    import sys
+    import time
+    script = tmp_path / "killed.py"
+    script.write_text(WORKERS_THEN_KILLED)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == -9
+    pids = [int(p) for p in done.stdout.split()]
+    assert len(pids) == 2
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+    deadline = time.monotonic() + 5.0
+    while any(map(alive, pids)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(map(alive, pids))
