@@ -74,7 +74,7 @@ def test_compare_with_the_hidden_effect_cuts_the_error(runner):
 
 
 def _write_meas(tmp_path, meas: MeasurementSet):
-    from calibration.diagnosis import write_measurements
+    from calibration.data.measurements import write_measurements
     path = tmp_path / "meas.csv"
     write_measurements(meas.rows(), path)
     params = tmp_path / "params.json"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from beans import ContactPair, ContactParams
-from calibration.diagnosis import Condition, MeasurementSet, diagnose, fake_lab
+from calibration import Condition, MeasurementSet, diagnose, fake_lab
 from calibration.run.runner import Runner
 from tests.helpers import BASE, CANDIDATES, DROPS, ROLLS, SPHERE, TWELVE_BASE, diagnose_one_sphere, one_sphere_lab
 

@@ -88,7 +88,7 @@ def test_rig_specific_set_on_mixed_measurements(tmp_path):
     "rig\tobservable\tvalue\treplicate\tdrop_height_mm\ndrop\trebound_mm\t70.5\t1\t360\n",          # tabs
 ])
 def test_measurements_from_a_spreadsheet(tmp_path, text):
-    from calibration.diagnosis import load_measurements
+    from calibration.data.measurements import load_measurements
     path = tmp_path / "m.csv"
     path.write_text(text, encoding="utf-8")
     (cond, obs), values = next(iter(load_measurements(path).groups.items()))

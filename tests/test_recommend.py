@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.diagnosis import Condition, MeasurementSet
+from calibration import Condition, MeasurementSet
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
 from calibration.run.runner import Runner
 

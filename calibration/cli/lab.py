@@ -105,14 +105,8 @@ def cmd_effects(args) -> int:
 
 
 def cmd_fake_lab(args) -> int:
-    from calibration.diagnosis import (
-        fake_lab,
-        load_conditions,
-        load_params,
-        parse_effect,
-        parse_noise,
-        with_effect,
-    )
+    from calibration.data import load_conditions, load_params, parse_effect, with_effect
+    from calibration.diagnosis import fake_lab, parse_noise
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats)
     with input_errors():
@@ -132,12 +126,8 @@ def cmd_fake_lab(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from calibration.diagnosis import (
-        compare,
-        load_measurements,
-        load_params,
-        parse_effect,
-    )
+    from calibration.data import load_measurements, load_params, parse_effect
+    from calibration.diagnosis import compare
     from calibration.diagnosis.render import compare_text
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats, 2)
@@ -154,7 +144,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_diagnose(args) -> int:
-    from calibration.diagnosis import diagnose, load_measurements, load_params
+    from calibration.data import load_measurements, load_params
+    from calibration.diagnosis import diagnose
     from calibration.diagnosis.render import diagnose_text
     runner, overrides = _prepare(args)
     check_positive("--repeats", args.repeats)

@@ -107,8 +107,18 @@ def load_steel(path: str | Path | None, what: str = "--steel") -> dict[str, floa
     return {k: v for k, v in values.items() if k.startswith("bean_steel.") or k.startswith("effects.")}
 
 
-def bean_bean_base(steel: dict) -> ContactParams:
-    """The base parameters of a bean-bean calibration's runs: the bean-steel values (and effects) given."""
+def steel_values(steel) -> dict[str, float]:
+    """Bean-steel values (and effects) as dotted keys, from a mapping or from ``ContactParams`` (its bean-bean
+    values are left out: a bean-bean calibration sets them)."""
+    if isinstance(steel, ContactParams):
+        return {k: v for k, v in steel.as_dict().items() if k.startswith(("bean_steel.", "effects."))}
+    return dict(steel)
+
+
+def bean_bean_base(steel) -> ContactParams:
+    """The base parameters of a bean-bean calibration's runs: the bean-steel values (and effects) given, as a
+    mapping of dotted keys or as ``ContactParams``."""
+    steel = steel_values(steel)
     missing = [k for k in BEAN_STEEL_KEYS if k not in steel]
     if missing:
         raise InputError(f"steel values: missing {', '.join(missing)}")

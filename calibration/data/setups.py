@@ -42,8 +42,9 @@ def setup_kinds(rig_name: str) -> dict[str, type]:
 
 
 def parse_value(key: str, raw: str, kind: type):
-    """``raw`` (text from a command line or a CSV cell) as a value of ``kind``; ValueError names the key."""
-    text = raw.strip()
+    """``raw`` (text from a command line or a CSV cell, or a Python value from a notebook) as a value of ``kind``;
+    ValueError names the key."""
+    text = raw.strip() if isinstance(raw, str) else str(raw)
     try:
         if kind is bool:
             if text.lower() not in _TRUE + _FALSE:
@@ -108,8 +109,9 @@ def rig_from_setup(rig_name: str, setup: dict) -> Rig:
     return rig_class(rig_name)(bean=bean, **kwargs)
 
 
-def build(rig_name: str, assignments: dict[str, str]) -> tuple[Rig, ContactParams]:
-    """(rig, params) for ``rig_name``: the paper's defaults overridden by ``assignments`` (raw text values).
+def build(rig_name: str, assignments: dict) -> tuple[Rig, ContactParams]:
+    """(rig, params) for ``rig_name``: the paper's defaults overridden by ``assignments`` (raw text values as --set
+    gives them, or Python values).
 
     Raises ValueError naming the key for an unknown key, an unparsable value or a value out of range.
     """

@@ -1,28 +1,22 @@
 """Find where the model fails and which physical effect it lacks.
 
-measurements : bench measurements as a tidy CSV, validated whole (MeasurementSet, Condition)
 simulate     : every measured condition simulated through the Runner
 residuals    : the statistics of model against measurements (per condition, rig, overall; trends; in words)
 compare      : the compare workflow, with an effect added and the error before and after (ModelCheck)
-emulate      : per-condition emulators and recalibration of the base model and of each effect
-diagnose     : ranking of candidate effects by held-out error, and the verdict (DiagnosisReport)
+diagnose     : the pipeline (DiagnosisReport): plan -> emulators -> fit -> ranking -> recommend, with emulate
+               keeping what is built
+plan         : which parameters each rig informs, the emulator grids, what their runs cost
+emulators    : the runs and the emulators of each condition's mean
+fit          : recalibration by chi-square, held-out scores, detectable strengths
+ranking      : the candidates ranked and the verdict
 recommend    : where to measure next when two effects fit about equally
 fakelab      : the virtual lab, synthetic measurements with a hidden effect
-params       : parameter files and effect specifications
+render, figures : text, Markdown and figures of compare and diagnose
+
+Measurements and parameter files are read by calibration/data (measurements.py, params.py).
 """
-from calibration.data.measurements import (
-                                                Condition,
-                                                MeasurementSet,
-                                                load_conditions,
-                                                load_measurements,
-                                                paper_measurements,
-                                                write_measurements,
-)
-from calibration.data.params import load_params, parse_effect, with_effect
 from calibration.diagnosis.compare import ModelCheck, compare
 from calibration.diagnosis.diagnose import DiagnosisReport, diagnose
 from calibration.diagnosis.fakelab import DEFAULT_NOISE, fake_lab, parse_noise
 
-__all__ = ["ModelCheck", "compare", "DiagnosisReport", "diagnose", "DEFAULT_NOISE", "fake_lab", "parse_noise",
-           "Condition", "MeasurementSet", "load_conditions", "load_measurements", "paper_measurements",
-           "write_measurements", "load_params", "parse_effect", "with_effect"]
+__all__ = ["ModelCheck", "compare", "DiagnosisReport", "diagnose", "DEFAULT_NOISE", "fake_lab", "parse_noise"]

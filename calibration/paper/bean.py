@@ -28,7 +28,7 @@ import numpy as np
 from beans import ContactParams
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
-from calibration.data.params import bean_bean_base
+from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
@@ -165,11 +165,11 @@ def delta_pct(angle: float, measured: float) -> float:
     return abs(angle - measured) / measured * 100.0
 
 
-def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, preset: str = "fast", out_dir=None,
+def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "fast", out_dir=None,
                    overrides: dict | None = None) -> BeanCalibration:
     """Run the bean-bean calibration.
 
-    steel : the bean-steel values (dotted keys), e.g. the ``params`` of ``calibrate steel``.
+    steel : the bean-steel values: dotted keys (e.g. the ``params`` of ``calibrate steel``) or ``ContactParams``.
     overrides : {"repose": {...setup...}, "ascent_repeats": n, "center_points": n, "verify_repeats": n,
         "steps": n} on top of the preset (tests use tiny heaps).
     """
@@ -181,6 +181,7 @@ def calibrate_bean(experiment: Experiment, steel: dict, runner: Runner, *, prese
     sa = {**paper_data()["reference"]["steepest_ascent"], **experiment.calibration_settings("bean_bean").get(
         "steepest_ascent", {})}
     rig = build_rig("repose", {**experiment.repose_setup(), **cfg["repose"]}, bean=experiment.bean)
+    steel = steel_values(steel)
     base = bean_bean_base(steel)
 
     def run(specs, name):

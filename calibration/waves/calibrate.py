@@ -28,7 +28,7 @@ from beans import ContactParams
 from beans.atomic import write_atomically
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
-from calibration.data.params import bean_bean_base
+from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
 from calibration.paper.bean import FACTORS, SMOKE_REPOSE
@@ -178,7 +178,7 @@ def _config(preset: str, overrides: dict | None) -> dict:
     return cfg
 
 
-def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *, preset: str = "fast", out_dir=None,
+def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "fast", out_dir=None,
                          overrides: dict | None = None, seed: int = 0, bench_sd_deg: float | None = None,
                          bench_repeats: int = 10, measurements=None) -> WavesCalibration:
     """History-match the bean-bean parameters to the bench angle (and any other bean-bean measurements), then
@@ -199,6 +199,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict, runner: Runner, *,
                           bench_repeats)
     primary = tests[0]
     measured = primary.target.value
+    steel = steel_values(steel)
     batches = _Batches(tests, bean_bean_base(steel), runner, out_dir)
     try:
         match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
