@@ -27,6 +27,7 @@ def small_heap():
     return rig, params, check_rig(rig, params, seeds=(0,))[0]
 
 
+@pytest.mark.slow  # a 150-bean heap (~45 s)
 def test_small_heap_contract_and_plausible_shape(small_heap):
     rig, params, obs = small_heap
     v = obs.values
@@ -43,6 +44,7 @@ def test_small_heap_contract_and_plausible_shape(small_heap):
     assert v["heap_height_mm"] < rim_mm < 4 * rig.cylinder_diameter_mm
 
 
+@pytest.mark.slow  # a 150-bean heap (~45 s)
 def test_image_and_particle_angles_agree_within_two_degrees(small_heap):
     _, _, obs = small_heap
     assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
@@ -105,6 +107,7 @@ def test_shape_rule_needs_a_tenth_of_a_second_of_a_steady_heap():
     assert not _shape_holds([[0.05, None, None, 9.0], *steady[1:]], 2)   # no heap yet at the start
 
 
+@pytest.mark.slow  # a 150-bean heap (~25 s)
 def test_calm_fill_and_shape_settle_end_early_on_a_valid_heap():
     """The quick protocol: deposited column, fill until it stops falling, settle until the shape holds. The
     fill must end before its 0.6 s limit but not before the column could have fallen into place (the

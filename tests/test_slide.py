@@ -52,6 +52,7 @@ def test_too_many_beans_for_the_compound_limit():
         SlideRig(slider="puck")
 
 
+@pytest.mark.slow  # 12-sphere sleds on a bean bed (~40 s)
 def test_a_sled_on_a_bean_bed_follows_bean_bean_friction_not_the_plates():
     """A sled of 4 glued beans on a bed of glued beans (default 12-sphere clumps; a 40 mm bed and 10 deg/s to
     keep it short), seeds 0-3 (each a different bed and seat). A sled at rest has settled into a seat, a
