@@ -260,6 +260,10 @@ def _checked_fit(clump: SphereClump, local, x_com: float, xs, target_volume: flo
     shifted_local.apply_translation([-x_com, 0, 0])
     deviation = _surface_deviation(shifted_local, clump)
     rolling_radius = float(np.sqrt(np.interp(0.0, xs - x_com, _axial_union(clump.centres[:, 0], clump.radii, xs - x_com)[0] ** 2)))
+    if not rolling_radius > 0:
+        raise ValueError(f"fit_clump: the clump of {len(clump.radii_mm)} spheres has no cross-section at its centre of "
+                         "mass (a gap between spheres there): the bean is too slender for that many spheres in a row "
+                         "(try fewer spheres, or a thicker bean)")
     return ClumpFit(
         clump=clump,
         mesh_volume_mm3=target_volume,

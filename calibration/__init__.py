@@ -30,12 +30,11 @@ from calibration.clump import BeanReport, bean_report
 from calibration.data import (Condition, Experiment, MeasurementSet, build, build_rig, effect_values, load_conditions,
                               load_measurements, load_params, load_steel, paper_bean_spec, paper_data,
                               paper_measurements, paper_params, parse_effect, with_effect, write_measurements)
-from calibration.diagnosis import (DEFAULT_NOISE, DiagnosisReport, ModelCheck, compare, diagnose, fake_lab,
-                                   parse_noise)
+from calibration.diagnosis import DEFAULT_NOISE, DiagnosisReport, ModelCheck, compare, diagnose, fake_lab, parse_noise
 from calibration.errors import CalibrationFailure, InputError
 from calibration.paper import (BeanCalibration, Reproduction, RsmFit, SteelCalibration, SteelStep, calibrate_bean,
                                calibrate_steel, paper_checks, reproduce, rsm_fit)
-from calibration.run import (Repeats, RunCache, Runner, Runs, RunSpec, Sweep, grid_specs, repeat, sweep)
+from calibration.run import Repeats, RunCache, Runner, Runs, RunSpec, Sweep, grid_specs, repeat, sweep
 from calibration.stats import IMPLAUSIBILITY_CUTOFF, SampleSummary, summarize
 from calibration.waves import WavesCalibration, calibrate_bean_waves
 from rigs.image import measure_repose_angle, read_image

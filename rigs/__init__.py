@@ -1,5 +1,5 @@
 """Bench tests recreated in headless PyBullet. A rig knows nothing of calibration."""
-from rigs.contract import Observation, Rig, SimulationFailure, check_rig
+from rigs.contract import Bounds, Observation, Rig, SimulationFailure, check_rig
 from rigs.world import World, WorldSettings
 from rigs.parts import create_static_part
 from rigs.drop import BedDropRig, DropRig
@@ -17,6 +17,6 @@ def log_scale(observable: str) -> bool:
     """Whether ``observable`` is treated on a log scale (relative errors) by every statistic built on runs."""
     return observable in LOG_SCALE_OBSERVABLES
 
-__all__ = ["Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
+__all__ = ["Bounds", "Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
            "create_static_part", "DropRig", "BedDropRig", "SlideRig", "BedSlideRig", "RollRig", "ReposeRig", "RIGS",
            "LOG_SCALE_OBSERVABLES", "log_scale"]

@@ -51,6 +51,27 @@ class Observation:
         return dataclasses.asdict(self)
 
 
+@dataclass(frozen=True)
+class Bounds:
+    """What a bench could have measured of one observable: ``low`` to ``high``, each end open or closed, and why."""
+
+    low: float
+    high: float
+    why: str
+    low_open: bool = False
+    high_open: bool = False
+
+    def violation(self, value: float) -> str | None:
+        """None when ``value`` lies within; else the bound it breaks, in words."""
+        below = value <= self.low if self.low_open else value < self.low
+        above = value >= self.high if self.high_open else value > self.high
+        if not (below or above):
+            return None
+        lo = f"{'>' if self.low_open else '>='} {self.low:g}"
+        hi = f"{'<' if self.high_open else '<='} {self.high:g}"
+        return f"must be {lo} and {hi} ({self.why})"
+
+
 def _plain(value):
     if dataclasses.is_dataclass(value):
         return {k: _plain(v) for k, v in dataclasses.asdict(value).items()}
@@ -73,6 +94,11 @@ class Rig(ABC):
     @classmethod
     def measured_observables(cls) -> tuple[str, ...]:
         return cls.observables[:1]
+
+    def measurement_bounds(self) -> dict[str, Bounds]:
+        """{observable: Bounds} of what a bench with this setup could measure (measurement files are checked
+        against them before anything runs); an observable without an entry has no bound beyond being finite."""
+        return {}
 
     def setup(self) -> dict:
         """The bench setup as plain data (nested dataclasses become dicts)."""

@@ -24,7 +24,7 @@ import trimesh
 
 from beans import BeanSpec, create_bean_body, random_orientation
 from beans.materials import ContactParams
-from rigs.contract import Rig, SimulationFailure
+from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.parts import create_static_part
 from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
@@ -59,6 +59,12 @@ class DropRig(Rig):
     name: ClassVar[str] = "drop"
     observables: ClassVar[tuple[str, ...]] = ("rebound_mm", "restitution_eq7")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"rebound_mm"})
+
+    def measurement_bounds(self) -> dict[str, Bounds]:
+        # A rebound above the release would have gained energy; eq. (7) is then above 1.
+        return {"rebound_mm": Bounds(0.0, self.drop_height_mm, f"a rebound from a {self.drop_height_mm:g} mm drop "
+                                     "lies between 0 and the drop height"),
+                "restitution_eq7": Bounds(0.0, 1.0, "eq. (7), sqrt(H2 / H1), lies in [0, 1]")}
 
     drop_height_mm: float = field(default=360.0, metadata={
         "help": "release height of the bean's lowest point above the plate, mm, 5-5000"})

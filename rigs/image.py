@@ -23,14 +23,40 @@ class NoHeapError(ValueError):
     """The image holds no recognisable heap."""
 
 
+# A photo's width x height, read from its header before it is decoded: a header that claims more is refused, not
+# decoded into gigabytes (a bench camera's photo has tens of megapixels).
+MAX_IMAGE_PIXELS = 100_000_000
+
+
 def read_image(path: str | Path) -> np.ndarray:
+    """A photo as a BGR array. ValueError names the file when it is missing, not an image, or claims more than
+    MAX_IMAGE_PIXELS in its header."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"image {str(path)!r}: no such file")
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    size = _header_size(path)
+    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
+        raise ValueError(f"image {str(path)!r}: its header claims {size[0]} x {size[1]} pixels, more than "
+                         f"{MAX_IMAGE_PIXELS:,} (a photo of a heap needs a few million)")
+    try:
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    except cv2.error as exc:
+        raise ValueError(f"image {str(path)!r}: cannot be decoded ({str(exc).strip().splitlines()[-1]})") from None
     if image is None:
         raise ValueError(f"image {str(path)!r}: not a readable image (PNG, JPEG, TIFF, BMP ...)")
     return image
+
+
+def _header_size(path: Path) -> tuple[int, int] | None:
+    """(width, height) from the image's header without decoding it (Pillow reads headers lazily; it comes with
+    matplotlib); None when the header cannot be read (OpenCV then decides)."""
+    try:
+        from PIL import Image
+        Image.MAX_IMAGE_PIXELS = None  # the size is judged here, against MAX_IMAGE_PIXELS
+        with Image.open(path) as im:
+            return im.size
+    except Exception:  # noqa: BLE001 -- any unreadable header: leave the verdict to the decoder
+        return None
 
 
 def encode_png(image: np.ndarray) -> str:

@@ -43,7 +43,7 @@ import numpy as np
 from beans import BeanSpec, create_bean_body
 from beans._validate import in_range, non_negative
 from beans.materials import ContactParams
-from rigs.contract import Rig, SimulationFailure
+from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
 from rigs.heap import heap_shape, shape_holds, sphere_positions
 from rigs.image import encode_png, measure_repose_angle, particle_angle
@@ -61,6 +61,13 @@ class ReposeRig(Rig):
     observables: ClassVar[tuple[str, ...]] = ("repose_deg", "repose_particles_deg", "heap_height_mm",
                                               "heap_radius_mm", "beans_off_floor")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"heap_height_mm"})
+
+    def measurement_bounds(self) -> dict[str, Bounds]:
+        angle = Bounds(0.0, 90.0, "an angle of repose", low_open=True, high_open=True)
+        return {"repose_deg": angle, "repose_particles_deg": angle,
+                "heap_height_mm": Bounds(0.0, self.cylinder_height_mm, "a heap stands below the lifted tube's top"),
+                "heap_radius_mm": Bounds(0.0, math.inf, "a radius", high_open=True),
+                "beans_off_floor": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured")}
 
     n_seeds: int = field(default=1000, metadata={"help": "beans poured into the cylinder, integer 10-5000"})
     cylinder_diameter_mm: float = field(default=36.0, metadata={"help": "inner diameter of the cylinder, mm"})

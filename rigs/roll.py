@@ -24,7 +24,7 @@ import trimesh
 from beans import BeanSpec, create_bean_body, random_orientation
 from beans._validate import in_range
 from beans.materials import ContactParams
-from rigs.contract import Rig, SimulationFailure
+from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.parts import create_static_part
 from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
@@ -39,6 +39,13 @@ class RollRig(Rig):
     name: ClassVar[str] = "roll"
     observables: ClassVar[tuple[str, ...]] = ("roll_distance_mm", "rolling_friction_eq10")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"roll_distance_mm"})
+
+    def measurement_bounds(self) -> dict[str, Bounds]:
+        # Eq. (10): mu_r = S sin(beta) / (S cos(beta) + L), so L >= 0 bounds it by tan(beta).
+        return {"roll_distance_mm": Bounds(0.0, self.plane_length_mm, f"the bean rolls on the {self.plane_length_mm:g} "
+                                           "mm horizontal plane (plane_length_mm)"),
+                "rolling_friction_eq10": Bounds(0.0, math.tan(math.radians(self.incline_deg)),
+                                                f"eq. (10) at a {self.incline_deg:g} deg incline lies in [0, tan beta]")}
 
     incline_deg: float = field(default=30.0, metadata={"help": "incline angle beta, deg, 5-60"})
     release_mm: float = field(default=50.0, metadata={

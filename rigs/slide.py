@@ -26,7 +26,7 @@ import numpy as np
 from beans import BeanSpec
 from beans._validate import in_range
 from beans.materials import ContactParams
-from rigs.contract import Rig, SimulationFailure
+from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 
 SLIDERS = ("beans", "block")
@@ -38,6 +38,10 @@ CONTACT_BAND_M = 5e-5        # spheres whose lowest point is this close to the c
 class SlideRig(Rig):
     name: ClassVar[str] = "slide"
     observables: ClassVar[tuple[str, ...]] = ("slide_angle_deg", "static_friction_tan")
+
+    def measurement_bounds(self) -> dict[str, Bounds]:
+        return {"slide_angle_deg": Bounds(0.0, 90.0, "a tilting plate's angle", low_open=True, high_open=True),
+                "static_friction_tan": Bounds(0.0, math.inf, "tan of a slide angle", high_open=True)}
 
     n_beans: int = field(default=6, metadata={"help": "beans glued to the sliding plate, integer 1-25"})
     tilt_rate_deg_s: float = field(default=1.0, metadata={"help": "tilting speed of the Q235 plate, deg/s"})

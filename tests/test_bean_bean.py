@@ -126,7 +126,7 @@ def test_rerun_is_cached_and_identical(tiny_reproduction):
     out, result = tiny_reproduction
     again = calibrate_bean(Experiment.paper(), result["steel"]["params"], Runner(out / "cache", jobs=1, progress=False),
                            preset="fast", overrides=TINY)
-    assert again.verification == result["bean"]["verification"]
+    assert again.to_dict()["verification"] == result["bean"]["verification"]
 
 
 def test_cli_errors(tmp_path, capsys):

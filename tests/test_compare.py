@@ -117,7 +117,7 @@ def test_diagnose_library_and_command_agree(tmp_path, capsys):
 
 @pytest.mark.parametrize("args,needle", [
     (["--params", "missing.json"], "params file 'missing.json': no such file"),
-    (["--params", "P", "--repeats", "1"], "--repeats = 1: must be >= 2"),
+    (["--params", "P", "--repeats", "1"], "--repeats = 1: must be an integer in 2-1000"),
     (["--params", "P", "--with-effect", "magic"], "unknown effect 'magic'"),
     (["--params", "P", "--set", "colour=red"], "not a setup key of any rig"),
     (["--params", "P", "--jobs", "0"], "--jobs = 0"),

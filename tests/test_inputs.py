@@ -38,7 +38,16 @@ def test_compare_json_with_one_replicate_is_valid_and_says_why(tmp_path, capsys)
     ('rebound_mm = nan', "'bench.drop.rebound_mm' = nan: must be a finite number"),
     ('rebound_mm = 0', "'bench.drop.rebound_mm' = 0: must be > 0"),
     ('rebound_mm = [71.0]', "'bench.drop.rebound_mm' = [71.0]: must be a finite number"),
-    ('[calibration.bean_steel.restitution]\nlevels = 2', "levels = 2: must be an integer >= 3"),
+    ('[calibration.bean_steel.restitution]\nlevels = 2', "levels = 2: must be an integer in 3-50"),
+    ('[calibration.bean_steel.restitution]\nlevels = 1000000000', "levels = 1000000000: must be an integer in 3-50"),
+    ('[calibration.bean_steel.rolling_friction]\nrepeats = 5000', "repeats = 5000: must be an integer in 1-100"),
+    # What no bench could measure, and setups outside the rigs' own ranges (issue 26): before any run.
+    ('rebound_mm = 500', "[bench.drop]: rebound_mm = 500 is not a measurement that bench could make: it must be >= 0 "
+                         "and <= 360"),
+    ('slide_angle_deg = 95', "[bench.slide]: slide_angle_deg = 95 is not a measurement that bench could make: it "
+                             "must be > 0 and < 90"),
+    ("incline_deg = 89", "[bench.roll]: roll.incline_deg = 89.0: must lie in [5.0, 60.0]"),
+    ("drop_height_mm = 6000", "[bench.drop]: drop.drop_height_mm = 6000.0: must lie in [5.0, 5000.0]"),
     ('[calibration.bean_steel.restitution]\nlevls = 5', "unknown key levls"),
     ('[calibration.bean_steel.restitutoin]\nlevels = 5', "restitutoin] is not a parameter"),
     ('[calibration.bean_steel.restitution]\nrange = 5', "range = 5: must be [low, high]"),
@@ -48,7 +57,9 @@ def test_calibrate_steel_rejects_a_bad_experiment_before_any_run(tmp_path, capsy
     import calibration.paper.steel as sf
     base = ("[bench.drop]\ndrop_height_mm = 360\nrebound_mm = 71.0\n[bench.slide]\nslide_angle_deg = 24.15\n"
             "[bench.roll]\nincline_deg = 30\nrelease_mm = 50\nroll_distance_mm = 237.2\n")
-    text = base.replace("rebound_mm = 71.0", edit) if edit.startswith("rebound_mm") else base + edit + "\n"
+    key = edit.split(" = ")[0]
+    text = (base.replace(next(line for line in base.splitlines() if line.startswith(key + " =")), edit)
+            if edit.split(" = ")[0] in base else base + edit + "\n")
     exp = tmp_path / "exp.toml"
     exp.write_text(text)
     monkeypatch.setattr(sf, "calibrate_steel", lambda *a, **k: pytest.fail("runs started on a bad experiment"))

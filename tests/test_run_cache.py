@@ -54,14 +54,19 @@ def test_an_untrustworthy_cache_entry_is_recomputed(tmp_path, tamper):
     assert again.observations[0].values == first.values
 
 def test_no_cluster_is_reached_when_every_run_is_cached_and_a_bad_one_is_bad_input(tmp_path, capsys):
+    """A well-formed address is only dialled when a run needs it (a batch found whole in the cache reaches no
+    cluster); a malformed one is refused at once, needed or not (issue 26). (One that cannot be reached when runs
+    need it is bad input too, after dask's 30 s connect timeout: not tested here for that wait.)"""
     cache = RunCache(tmp_path / "cache")
     spec = _spec()
     Runner(cache, jobs=1, progress=False).run([spec])
-    again = Runner(cache, scheduler="notaurl", progress=False).run([spec])
+    again = Runner(cache, scheduler="tcp://127.0.0.1:9", progress=False).run([spec])   # nothing listens on port 9
     assert again.cached == 1
+    with pytest.raises(ValueError, match="scheduler = 'notaurl': must be a dask.distributed address"):
+        Runner(cache, scheduler="notaurl", progress=False)
     assert main(["run", "drop", "--repeats", "1", "--scheduler", "notaurl", "--cache", str(tmp_path / "c2"),
                  "--no-progress"]) == 2
-    assert "scheduler 'notaurl': cannot reach a dask.distributed scheduler" in capsys.readouterr().err
+    assert "--scheduler = 'notaurl': must be a dask.distributed address" in capsys.readouterr().err
 
 WORKERS_THEN_KILLED = """
 import os, signal, sys, time

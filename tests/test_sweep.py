@@ -35,8 +35,10 @@ def test_resume_after_interruption_recomputes_nothing(tmp_path):
 
     with pytest.raises(_Interrupt):
         Runner(cache, jobs=1, progress=False).run(specs, out_csv=out, on_result=stop_after_two)
-    # The two finished runs reached the results file as they finished.
-    with open(out) as fh:
+    # The two finished runs reached the results file as they finished, under a name that says it is unfinished:
+    # the results file itself appears only when the batch is whole.
+    assert not out.exists()
+    with open(tmp_path / "runs.csv.partial") as fh:
         assert len(list(csv.DictReader(fh))) == 2
     resumed = Runner(cache, jobs=1, progress=False).run(specs, out_csv=out)
     assert (resumed.computed, resumed.cached) == (4, 2)
@@ -47,6 +49,7 @@ def test_resume_after_interruption_recomputes_nothing(tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 6 and [int(r["point"]) for r in rows] == [0, 0, 1, 1, 2, 2]
     assert all(r["status"] == "ok" and r["bean_steel.restitution"] for r in rows)
+    assert not (tmp_path / "runs.csv.partial").exists()
 
 
 def test_a_batch_of_two_rigs_writes_one_table_whose_rows_line_up(tmp_path):
@@ -60,7 +63,7 @@ def test_a_batch_of_two_rigs_writes_one_table_whose_rows_line_up(tmp_path):
     out = tmp_path / "runs.csv"
 
     def check_partial(i, obs):
-        with open(out) as fh:
+        with open(tmp_path / "runs.csv.partial") as fh:
             lines = fh.read().splitlines()
         assert all(line.count(",") == lines[0].count(",") for line in lines)  # appended rows fit the header
 

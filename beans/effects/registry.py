@@ -30,16 +30,21 @@ class EffectRegistry:
         return self._classes[name]
 
     def load_module(self, path: str | Path) -> list[str]:
-        """Import a user's Python file and register every Effect subclass defined in it."""
+        """Import a user's Python file and register every Effect subclass defined in it. The file is code: it runs
+        with the rights of whoever loads it. Whatever it raises while loading (SystemExit and KeyboardInterrupt
+        included: a module has no business ending the command) is a ValueError naming the file."""
         path = Path(path).resolve()
         if not path.is_file():
             raise ValueError(f"effect module {str(path)!r}: no such file")
+        if path.suffix != ".py":
+            raise ValueError(f"effect module {str(path)!r}: must be a Python file ending in .py")
         spec = importlib.util.spec_from_file_location(f"beancal_user_effects_{abs(hash(str(path)))}", path)
         module = importlib.util.module_from_spec(spec)
         try:
             spec.loader.exec_module(module)
-        except Exception as exc:
-            raise ValueError(f"effect module {str(path)!r}: importing it failed: {exc}") from exc
+        except BaseException as exc:  # noqa: BLE001 -- the boundary of user code
+            what = type(exc).__name__ + (f": {exc}" if str(exc) else "")
+            raise ValueError(f"effect module {str(path)!r} failed to load: {what}") from None
         found = []
         for obj in vars(module).values():
             if isinstance(obj, type) and issubclass(obj, Effect) and obj is not Effect and obj.name:

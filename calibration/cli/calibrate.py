@@ -4,18 +4,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from calibration.cli.common import (
-    UsageError,
-    add_json_option,
-    add_run_options,
-    input_errors,
-    output_dir,
-    print_json,
-    runner_from,
-)
+from calibration.cli.common import (EFFECT_MODULE_HELP, UsageError, add_json_option, add_run_options, input_errors,
+                                    output_dir, print_json, runner_from)
 from calibration.data.params import load_steel
-from calibration.paper.bean import PRESETS
-from calibration.paper.reproduce import STEEL_PRESETS
+from calibration.paper.presets import PRESETS, STEEL_PRESETS
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
 WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
@@ -38,7 +30,7 @@ def add_parsers(sub, cal_sub) -> None:
     steel.add_argument("--with-effect", default=None, metavar="NAME[:KEY=VALUE,...]",
                        help="calibrate with this effect active (its parameters as given, defaults otherwise)")
     steel.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
-                       help="load user-defined effects from a Python file")
+                       help=EFFECT_MODULE_HELP)
     add_run_options(steel)
     add_json_option(steel)
     steel.set_defaults(handler=cmd_calibrate_steel)

@@ -12,6 +12,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from calibration.data.jsonio import dumps
+from calibration.data.limits import MAX_REPEATS
 from calibration.errors import InputError
 from calibration.run.runner import CACHE_HELP, Runner, default_cache_dir
 from rigs import RIGS
@@ -91,12 +92,25 @@ def runner_from(args, *, default_jobs: int | None = None) -> Runner:
     jobs = args.jobs if args.jobs is not None else default_jobs
     if jobs is not None and jobs < 1:
         raise UsageError(f"--jobs = {jobs}: must be >= 1")
-    return Runner(output_dir(args.cache or default_cache_dir(), "--cache"), jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
+    cache = output_dir(args.cache or default_cache_dir(), "--cache")
+    with input_errors("--"):
+        return Runner(cache, jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
 
 
-def check_positive(option: str, value: int, minimum: int = 1) -> None:
-    if value < minimum:
-        raise UsageError(f"{option} = {value}: must be >= {minimum}")
+EFFECT_MODULE_HELP = ("load user-defined effects from a Python file (repeatable). The file is code: importing it runs it "
+                      "with your rights, even for `beancal effects`; load only files you trust")
+
+
+def check_positive(option: str, value: int, minimum: int = 1, maximum: int | None = None) -> None:
+    """``value`` within [minimum, maximum] (UsageError naming the option otherwise)."""
+    if value < minimum or (maximum is not None and value > maximum):
+        allowed = f">= {minimum}" if maximum is None else f"an integer in {minimum}-{maximum}"
+        raise UsageError(f"{option} = {value}: must be {allowed}")
+
+
+def check_repeats(value: int, minimum: int = 1) -> None:
+    """--repeats within [minimum, MAX_REPEATS]: more seeds than that is a mistake, not a run to start."""
+    check_positive("--repeats", value, minimum, MAX_REPEATS)
 
 
 def print_json(obj) -> None:

@@ -3,16 +3,8 @@ from __future__ import annotations
 
 import argparse
 
-from calibration.cli.common import (
-    add_json_option,
-    add_run_options,
-    check_positive,
-    input_errors,
-    output_dir,
-    output_file,
-    print_json,
-    runner_from,
-)
+from calibration.cli.common import (EFFECT_MODULE_HELP, add_json_option, add_run_options, check_positive, check_repeats,
+                                    input_errors, output_dir, output_file, print_json, runner_from)
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from rigs.contract import package_version
 
@@ -20,7 +12,7 @@ from rigs.contract import package_version
 def _common() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
-                        help="load user-defined effects from a Python file (repeatable)")
+                        help=EFFECT_MODULE_HELP)
     common.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
                         help="a setup key for every rig that has it, e.g. bean.n_spheres=1 or time_step_s=2.5e-4")
     add_run_options(common)
@@ -32,7 +24,7 @@ def add_parsers(sub) -> None:
                          description="The catalogue of effects: parameters with units, bounds and defaults, "
                                      "the physics and its signature in the bench tests, a reference.")
     eff.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
-                     help="load user-defined effects from a Python file (repeatable)")
+                     help=EFFECT_MODULE_HELP)
     add_json_option(eff, "the catalogue")
     eff.set_defaults(handler=cmd_effects)
     common = _common()
@@ -108,7 +100,7 @@ def cmd_fake_lab(args) -> int:
     from calibration.data import load_conditions, load_params, parse_effect, with_effect
     from calibration.diagnosis import fake_lab, parse_noise
     runner, overrides = _prepare(args)
-    check_positive("--repeats", args.repeats)
+    check_repeats(args.repeats)
     with input_errors():
         params = load_params(args.params)
         if args.effect.strip().lower() != "none":
@@ -130,7 +122,7 @@ def cmd_compare(args) -> int:
     from calibration.diagnosis import compare
     from calibration.diagnosis.render import compare_text
     runner, overrides = _prepare(args)
-    check_positive("--repeats", args.repeats, 2)
+    check_repeats(args.repeats, 2)
     with input_errors():
         meas = load_measurements(args.measurements)
         params = load_params(args.params)
@@ -148,7 +140,7 @@ def cmd_diagnose(args) -> int:
     from calibration.diagnosis import diagnose
     from calibration.diagnosis.render import diagnose_text
     runner, overrides = _prepare(args)
-    check_positive("--repeats", args.repeats)
+    check_repeats(args.repeats)
     check_positive("--grid", args.grid, 3)
     with input_errors():
         meas = load_measurements(args.measurements)

@@ -4,18 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from calibration.cli.common import (
-    IMAGE_SUFFIXES,
-    UsageError,
-    add_json_option,
-    add_run_options,
-    check_positive,
-    input_errors,
-    keys_epilog,
-    output_file,
-    print_json,
-    runner_from,
-)
+from calibration.cli.common import (IMAGE_SUFFIXES, UsageError, add_json_option, add_run_options, check_positive,
+                                    check_repeats, input_errors, keys_epilog, output_file, print_json, runner_from)
 from rigs import RIGS
 from rigs.contract import package_version
 
@@ -77,7 +67,7 @@ def cmd_run(args) -> int:
     from calibration.data.setups import build, parse_assignment
     from calibration.run.render import format_run_table
     from calibration.run.sweep import repeat
-    check_positive("--repeats", args.repeats)
+    check_repeats(args.repeats)
     check_positive("--seed", args.seed, 0)
     with input_errors():
         rig, params = build(args.rig, dict(parse_assignment(a) for a in args.assignments))
@@ -128,7 +118,7 @@ def cmd_sweep(args) -> int:
     from calibration.data.setups import parse_assignment
     from calibration.run.render import format_sweep
     from calibration.run.sweep import parse_vary, sweep
-    check_positive("--repeats", args.repeats)
+    check_repeats(args.repeats)
     check_positive("--seed", args.seed, 0)
     runner = runner_from(args)
     with input_errors():

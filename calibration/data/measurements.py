@@ -84,8 +84,9 @@ def _parse(value: str, kind: type, where: str):
         raise InputError(str(exc)) from None
 
 
-def _condition(row: dict, header: list[str], rig_name: str, skip, where: str) -> Condition:
-    """The condition a row describes: its non-empty setup columns, parsed and checked against the rig."""
+def _condition(row: dict, header: list[str], rig_name: str, skip, where: str, built: dict) -> tuple[Condition, Rig]:
+    """The condition a row describes (its non-empty setup columns, parsed) and its rig, checked against the rig;
+    ``built`` keeps each condition's rig (a condition is checked once however many rows give it)."""
     allowed = condition_columns(rig_name)
     cond = {}
     for column in header:
@@ -95,11 +96,12 @@ def _condition(row: dict, header: list[str], rig_name: str, skip, where: str) ->
             raise InputError(f"{where}, column {column!r}: not a setup key of rig {rig_name!r} (leave it empty)")
         cond[column] = _parse(row[column], allowed[column], f"{where}, column {column!r}")
     condition = Condition(rig_name, tuple(sorted(cond.items())))
-    try:
-        condition.make_rig()
-    except ValueError as exc:
-        raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
-    return condition
+    if condition not in built:
+        try:
+            built[condition] = condition.make_rig()
+        except ValueError as exc:
+            raise InputError(f"{where}: condition outside what rig {rig_name!r} accepts: {exc}") from None
+    return condition, built[condition]
 
 
 def _rig_name(row: dict, where: str) -> str:
@@ -124,6 +126,7 @@ def load_measurements(path: str | Path) -> MeasurementSet:
         raise InputError(f"measurements {str(path)!r}: unknown column {unknown[0]!r}; condition columns are the rigs' "
                          f"setup keys: {', '.join(sorted(all_conditions))}")
     groups: dict = {}
+    built: dict = {}
     for row_no, row in rows:
         where = f"measurements {path.name}, row {row_no}"
         rig_name = _rig_name(row, where)
@@ -132,7 +135,15 @@ def load_measurements(path: str | Path) -> MeasurementSet:
             raise InputError(f"{where}, column 'observable': {observable!r} is not an observable of rig {rig_name!r}; "
                              f"allowed: {', '.join(RIGS[rig_name].observables)}")
         value = _parse(row.get("value") or "", float, f"{where}, column 'value'")
-        condition = _condition(row, header, rig_name, BASE_COLUMNS, where)
+        condition, rig = _condition(row, header, rig_name, BASE_COLUMNS, where, built)
+        bounds = rig.measurement_bounds().get(observable)
+        broken = None if bounds is None else bounds.violation(value)
+        if broken:
+            raise InputError(f"{where}, column 'value': {observable} = {value:.6g} is not a measurement a bench could "
+                             f"make: it {broken}")
+        replicate = (row.get("replicate") or "").strip()
+        if replicate and not (replicate.isdigit() and int(replicate) >= 1):
+            raise InputError(f"{where}, column 'replicate': {replicate!r} must be a whole number >= 1 (or empty)")
         groups.setdefault((condition, observable), []).append(value)
     if not groups:
         raise InputError(f"measurements {str(path)!r}: no data rows")
@@ -165,10 +176,10 @@ def load_conditions(path: str | Path) -> list[Condition]:
     header, rows = read_csv(path, "conditions")
     if "rig" not in header:
         raise InputError(f"conditions {str(path)!r}: missing column 'rig'")
-    out = []
+    out, built = [], {}
     for row_no, row in rows:
         where = f"conditions {path.name}, row {row_no}"
-        out.append(_condition(row, header, _rig_name(row, where), ("rig",), where))
+        out.append(_condition(row, header, _rig_name(row, where), ("rig",), where, built)[0])
     if not out:
         raise InputError(f"conditions {str(path)!r}: no rows")
     return out

@@ -7,11 +7,13 @@ bean-bean calibration starts from; ``bean_bean_base`` turns those into the base 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from beans import ContactPair, ContactParams
 from beans.effects import REGISTRY
 from calibration.data.paper import paper_params
+from calibration.data.limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_NUMBER_DIGITS
 from calibration.errors import InputError
 
 BEAN_STEEL_KEYS = tuple(k for k in ContactParams.keys() if k.startswith("bean_steel."))
@@ -23,13 +25,7 @@ _BEAN_BEAN_START = ContactPair(0.5, 0.5, 0.05)
 def read_params_json(path: str | Path, what: str = "params file") -> dict[str, float]:
     """The dotted-key numbers of a params JSON file (a result's ``params`` object, or the top level); InputError
     names ``what``, the file and the problem."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{what} {str(path)!r}: no such file")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"{what} {str(path)!r}: not valid JSON ({exc})") from None
+    data = _read_json(path, what)
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]
     if not isinstance(data, dict):
@@ -40,6 +36,70 @@ def read_params_json(path: str | Path, what: str = "params file") -> dict[str, f
             raise InputError(f"{what} {str(path)!r}: {key} = {value!r} is not a number")
         values[key] = float(value)
     return values
+
+
+def _read_json(path: str | Path, what: str):
+    """A JSON file read whole and checked before it is used: UTF-8, at most MAX_JSON_BYTES, nested at most
+    MAX_JSON_DEPTH deep, no key twice in an object, numbers of at most MAX_NUMBER_DIGITS digits and finite (JSON
+    has no NaN or Infinity; Python's reader would take them)."""
+    path = Path(path)
+    where = f"{what} {str(path)!r}"
+    if not path.is_file():
+        raise InputError(f"{where}: no such file")
+    if path.stat().st_size > MAX_JSON_BYTES:
+        raise InputError(f"{where}: {path.stat().st_size} bytes, more than a params file needs (at most {MAX_JSON_BYTES})")
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{where}: not UTF-8 text ({exc.reason} at byte {exc.start}); save it as UTF-8") from None
+    depth = _nesting(text)
+    if depth > MAX_JSON_DEPTH:
+        raise InputError(f"{where}: nested {depth} deep (at most {MAX_JSON_DEPTH})")
+
+    def number(token: str):
+        if len(token.lstrip("-").replace(".", "").split("e")[0].split("E")[0]) > MAX_NUMBER_DIGITS:
+            raise InputError(f"{where}: the number {token[:20]}... has more than {MAX_NUMBER_DIGITS} digits")
+        value = float(token)
+        if not math.isfinite(value):
+            raise InputError(f"{where}: the number {token} is beyond a double's range")
+        return value
+
+    def no_constant(token: str):
+        raise InputError(f"{where}: {token} is not a number JSON allows (a measured value must be finite)")
+
+    def unique(pairs):
+        keys = [k for k, _ in pairs]
+        twice = next((k for k in keys if keys.count(k) > 1), None)
+        if twice is not None:
+            raise InputError(f"{where}: key {twice!r} appears twice in one object; give it once")
+        return dict(pairs)
+    try:
+        return json.loads(text, parse_int=number, parse_float=number, parse_constant=no_constant,
+                          object_pairs_hook=unique)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{where}: not valid JSON ({exc})") from None
+
+
+def _nesting(text: str) -> int:
+    """The deepest nesting of objects and arrays in JSON text (brackets inside strings not counted)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def load_params(path: str | Path) -> ContactParams:

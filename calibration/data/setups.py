@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import fields, replace
 
-from beans import BeanSpec, ContactParams
+from beans import BeanSpec, ContactParams, build_bean_model
 from calibration.data.paper import paper_bean_spec, paper_params, paper_rig_setup
 from rigs import RIGS, Rig
 
@@ -46,6 +46,8 @@ def parse_value(key: str, raw: str, kind: type):
     ValueError names the key."""
     text = raw.strip() if isinstance(raw, str) else str(raw)
     try:
+        if kind in (int, float) and "_" in text:  # Python reads 0.4_5 as 0.45; a bench value never has one
+            raise ValueError
         if kind is bool:
             if text.lower() not in _TRUE + _FALSE:
                 raise ValueError
@@ -99,7 +101,19 @@ def build_rig(rig_name: str, setup: dict | None = None, *, bean: BeanSpec | None
         values[key] = value
     bean_values = {k[5:]: v for k, v in values.items() if k.startswith("bean.")}
     rig_values = {k: v for k, v in values.items() if not k.startswith("bean.")}
-    return rig_class(rig_name)(bean=replace(bean or paper_bean_spec(), **bean_values), **rig_values)
+    rig = rig_class(rig_name)(bean=replace(bean or paper_bean_spec(), **bean_values), **rig_values)
+    _check_clump(rig.bean)
+    return rig
+
+
+def _check_clump(spec: BeanSpec) -> None:
+    """ValueError naming the bean when the clump fit cannot represent it (found now, not in the first run: the fit
+    is memoised per bean, so a rig built again costs nothing)."""
+    try:
+        build_bean_model(spec)
+    except ValueError as exc:
+        raise ValueError(f"bean {spec.length_mm:g} x {spec.width_mm:g} x {spec.thickness_mm:g} mm with "
+                         f"{spec.n_spheres} spheres cannot be built: {exc}") from None
 
 
 def rig_from_setup(rig_name: str, setup: dict) -> Rig:

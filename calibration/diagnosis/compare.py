@@ -75,10 +75,7 @@ class ModelCheck:
         what the JSON holds."""
         from beans.atomic import write_atomically
         from calibration.data.jsonio import write_json
-        from calibration.diagnosis.figures import (
-            before_after_figure,
-            comparison_figures,
-        )
+        from calibration.diagnosis.figures import before_after_figure, comparison_figures
         from calibration.diagnosis.render import compare_markdown
         folder = Path(folder)
         out = self.to_dict()

@@ -17,12 +17,7 @@ from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_gr
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.mean_emulator import (
-    TINY,
-    ConditionEmulator,
-    pooled_run_scatter,
-    replicates_agree_exactly,
-)
+from calibration.stats.mean_emulator import TINY, ConditionEmulator, pooled_run_scatter, replicates_agree_exactly
 from rigs import log_scale
 
 

@@ -14,13 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
-from calibration.data.measurements import (
-    MEASURED_OBSERVABLES,
-    Condition,
-    MeasurementSet,
-)
+from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.simulate import simulate_conditions
-from calibration.errors import InputError
+from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner
 from rigs import log_scale
 
@@ -78,4 +74,8 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
                 values.append(round(value, 4))
             if values:
                 groups[(cond, obs_name)] = np.asarray(values, float)
+    if not groups:  # nothing to measure is a failed lab, not an empty file that looks like one
+        reasons = sorted({run.reason for runs in simulated.values() for run in runs if not run.ok})
+        raise CalibrationFailure(f"virtual lab: every one of its {failed} runs failed, so it measured nothing "
+                                 f"({'; '.join(reasons)[:300]})")
     return MeasurementSet(groups, source=f"virtual lab (seed {seed})", failed_runs=failed)

@@ -23,11 +23,7 @@ import math
 import numpy as np
 
 from beans import ContactParams
-from calibration.data.measurements import (
-    MEASURED_OBSERVABLES,
-    Condition,
-    MeasurementSet,
-)
+from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner

@@ -15,13 +15,15 @@ def compare_text(out: dict) -> str:
     lines = [f"compare: {out['measurements']} ({len(out['conditions'])} conditions, {out['repeats']} simulated seeds each)",
              f"{'condition':44} {'observable':>16} {'measured (95% CI)':>26} {'simulated (95% CI)':>26} {'z':>7} {'I>3':>4}"]
     for r in out["conditions"]:
-        m = f"{r['measured_mean']:.3g} ({r['measured_ci95'][0]:.3g}-{r['measured_ci95'][1]:.3g})"
-        s = f"{r['simulated_mean']:.3g} ({r['simulated_ci95'][0]:.3g}-{r['simulated_ci95'][1]:.3g})"
-        lines.append(f"{r['label'][:44]:44} {r['observable']:>16} {m:>26} {s:>26} {r['standardised_residual']:>7.2f} "
+        m = _mean_ci(r["measured_mean"], r["measured_ci95"], r["measured_n"])
+        s = _mean_ci(r["simulated_mean"], r["simulated_ci95"], r["simulated_n"])
+        z = r["standardised_residual"]
+        z = f"{z:>7.2f}" if z is not None and math.isfinite(z) else f"{'-':>7}"
+        lines.append(f"{r['label'][:44]:44} {r['observable']:>16} {m:>26} {s:>26} {z} "
                      f"{'yes' if r['implausible'] else '':>4}")
     for g in out["per_rig"]:
-        lines.append(f"{g['rig']} {g['observable']}: RMS relative error {100 * g['rms_relative_error']:.1f} %")
-    lines.append(f"overall RMS relative error {100 * out['rms_relative_error']:.1f} %")
+        lines.append(f"{g['rig']} {g['observable']}: RMS relative error {_pct(g['rms_relative_error'])}")
+    lines.append(f"overall RMS relative error {_pct(out['rms_relative_error'])}")
     lines += ["", *out["sentences"]]
     if "error_before_after" in out:
         t = out["error_before_after"]
@@ -33,6 +35,16 @@ def compare_text(out: dict) -> str:
     lines += [f"note: {n}" for n in out.get("notes", [])]
     return "\n".join(lines)
 
+def _mean_ci(mean, ci, n, digits: int = 3) -> str:
+    """A mean with its 95 % CI, or with its n where one value has none ("70 (n 1)", never "70 (nan-nan)")."""
+    if mean is None or not math.isfinite(mean):
+        return "-"
+    if ci is None or any(v is None or not math.isfinite(v) for v in ci):
+        return f"{mean:.{digits}g} (n {n})"
+    dash = "-" if digits == 3 else "–"
+    return f"{mean:.{digits}g} ({ci[0]:.{digits}g}{dash}{ci[1]:.{digits}g})"
+
+
 def _pct(fraction) -> str:
     """A relative error as a percentage; "n/a" where there is none (every run failed: see the notes)."""
     return f"{100 * fraction:.1f} %" if fraction is not None and math.isfinite(fraction) else "n/a"
@@ -43,9 +55,11 @@ def compare_markdown(out: dict) -> str:
              "", "## Per condition", "", "| condition | observable | measured (95 % CI) | simulated (95 % CI) | z | implausible |",
              "| --- | --- | --- | --- | --- | --- |"]
     for r in out["conditions"]:
-        lines.append(f"| {r['label']} | {r['observable']} | {r['measured_mean']:.4g} ({r['measured_ci95'][0]:.4g}–{r['measured_ci95'][1]:.4g}) "
-                     f"| {r['simulated_mean']:.4g} ({r['simulated_ci95'][0]:.4g}–{r['simulated_ci95'][1]:.4g}) "
-                     f"| {r['standardised_residual']:.2f} | {'yes' if r['implausible'] else ''} |")
+        z = r["standardised_residual"]
+        lines.append(f"| {r['label']} | {r['observable']} | "
+                     f"{_mean_ci(r['measured_mean'], r['measured_ci95'], r['measured_n'], 4)} | "
+                     f"{_mean_ci(r['simulated_mean'], r['simulated_ci95'], r['simulated_n'], 4)} | "
+                     f"{f'{z:.2f}' if z is not None and math.isfinite(z) else '-'} | {'yes' if r['implausible'] else ''} |")
     lines += ["", f"Overall RMS relative error: {_pct(out['rms_relative_error'])}."]
     lines += [f"Note: {n}" for n in out.get("notes", [])]
     if "error_before_after" in out:

@@ -16,12 +16,7 @@ import numpy as np
 from scipy import stats
 
 from calibration.data.measurements import MeasurementSet
-from calibration.stats.rules import (
-    IMPLAUSIBILITY_CUTOFF,
-    SCATTER_ALPHA,
-    TREND_ALPHA,
-    summarize,
-)
+from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF, SCATTER_ALPHA, TREND_ALPHA, rms_relative, summarize
 
 
 def _mean_ci(values):
@@ -58,7 +53,8 @@ def condition_stats(measurements: MeasurementSet, simulated: dict) -> list[dict]
             # One replicate's and one run's scatter, relative (sd / mean): the bench's and the model's.
             "measured_cv": _cv(m_se, m_n, m_mean), "simulated_cv": _cv(s_se, s_n, s_mean),
             "failed_runs": len(failures), "failure_reasons": sorted(set(failures)),
-            "residual": residual, "relative_error": residual / m_mean if m_mean else float("nan"),
+            # Undefined against a measured mean of 0 (legal data: a bean that did not bounce): None, never NaN.
+            "residual": residual, "relative_error": residual / m_mean if m_mean else None,
             "standardised_residual": z, "implausibility": abs(z) if math.isfinite(z) else float("nan"),
             "implausible": bool(math.isfinite(z) and abs(z) > IMPLAUSIBILITY_CUTOFF),
         })
@@ -151,8 +147,7 @@ def summarise(records: list[dict]) -> dict:
         groups.setdefault((r["rig"], r["observable"]), []).append(r)
     per_group, sentences = [], []
     for (rig, obs), recs in groups.items():
-        rel = np.array([r["relative_error"] for r in recs], float)
-        rms = float(np.sqrt(np.nanmean(rel ** 2)))
+        rms = rms_relative(r["relative_error"] for r in recs)
         variables = sorted({k for r in recs for k in r["condition"]
                             if isinstance(r["condition"].get(k), (int, float)) and not isinstance(r["condition"].get(k), bool)})
         trends = [t for t in (_trend([r for r in recs if v in r["condition"]], v) for v in variables) if t]
@@ -161,8 +156,7 @@ def summarise(records: list[dict]) -> dict:
         per_group.append({"rig": rig, "observable": obs, "conditions": len(recs), "rms_relative_error": rms,
                           "implausible": n_imp, "trends": trends, "scatter": scatter})
         sentences.append(_sentence(rig, obs, recs, trends, n_imp, rms, scatter))
-    all_rel = np.array([r["relative_error"] for r in records], float)
-    return {"per_rig": per_group, "rms_relative_error": float(np.sqrt(np.nanmean(all_rel ** 2))),
+    return {"per_rig": per_group, "rms_relative_error": rms_relative(r["relative_error"] for r in records),
             "where_it_fails": [s for s in sentences if s["fails"]], "sentences": [s["text"] for s in sentences]}
 
 
@@ -196,7 +190,8 @@ def _sentence(rig, obs, recs, trends, n_imp, rms, scatter=None):
         if n_imp:
             parts.append(f"measured {obs} is {mean_ratio:.2f}x the model's with no clear trend")
         else:
-            parts.append(f"the model matches {obs} within the scatter (RMS relative error {100 * rms:.1f} %)")
+            rms_text = "undefined: every measured mean is 0" if rms is None else f"{100 * rms:.1f} %"
+            parts.append(f"the model matches {obs} within the scatter (RMS relative error {rms_text})")
     scatter_differs = scatter is not None and scatter["p_value"] < SCATTER_ALPHA
     if scatter_differs:
         who = ("the model's bean varies more from run to run than yours do (how it lands or lies matters more in "

@@ -31,20 +31,13 @@ from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
+from calibration.paper.presets import PRESETS
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.rules import summarize
 from calibration.stats.verification import Verification
 from rigs.contract import package_version
-from rsm import (
-    QuadraticRSM,
-    anova,
-    central_composite,
-    optimize_surface,
-    repeats_for_significance,
-    steepest_ascent_path,
-    target_set,
-    to_natural,
-)
+from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repeats_for_significance,
+                 steepest_ascent_path, target_set, to_natural)
 
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 FACTOR_NAMES = ("A", "B", "C")
@@ -54,24 +47,6 @@ VERIFY_SEED0 = 1000
 OBSERVABLE = "repose_deg"
 TARGET_TOLERANCE_DEG = 0.25  # a quarter degree, below the bench's own repeatability of the angle
 
-# Presets: "paper" is the bench protocol at full scale; "fast" keeps the tube and protocol but pours fewer beans
-# and runs fewer repeats (see BENCHMARKS.md for how far its answers move from the full scale).
-PRESETS = {
-    "paper": {"repose": {}, "ascent_repeats": 1, "center_points": 9, "verify_repeats": 10},
-    # 250 beans in the full 36 mm tube (3.7 bean lengths wide, so no plug); one run per step and 3 centre points
-    # keep `reproduce --preset fast` under 15 minutes on 2 cores (12.6 min). 300 beans took 16.6 min; 50 solver
-    # iterations, which a 1000-bean heap needs, took 17.3 min here, where 20 give the same angle on a heap this
-    # shallow (BENCHMARKS.md).
-    "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "ascent_repeats": 1, "center_points": 3,
-             "verify_repeats": 2},
-}
-# "smoke": a check of the pipeline's structure in about a minute, never a calibration. 30 beans make a monolayer,
-# not a heap (~11 mm, two bean thicknesses, standing ~14 deg): one photo usually finds two flanks to fit where four
-# from around it usually do not (seeds 0-5: 3 of 6 runs fail with four views), and one bean thickness is accepted
-# as a heap so that most runs give a number. The tests run every pipeline on it; the waves take it too.
-SMOKE_REPOSE = {"n_seeds": 30, "fill_s": 0.1, "lift_speed_mm_s": 60.0, "renderer": "silhouette", "image_views": 1,
-                "min_heap_height_beans": 1.0}
-PRESETS["smoke"] = {"repose": SMOKE_REPOSE, "ascent_repeats": 1, "center_points": 3, "verify_repeats": 2, "steps": 4}
 
 
 @dataclass(frozen=True)

@@ -17,15 +17,13 @@ from calibration.data.jsonio import dumps
 from calibration.data.paper import paper_data, paper_table2
 from calibration.errors import InputError
 from calibration.paper.bean import FACTORS, BeanCalibration, calibrate_bean
+from calibration.paper.presets import STEEL_PRESETS
 from calibration.paper.checks import paper_checks
 from calibration.paper.steel import SteelCalibration, calibrate_steel
 from calibration.run.runner import Runner
 from calibration.waves.calibrate import WavesCalibration, calibrate_bean_waves
 from rigs.contract import package_version
 
-# Steel steps per preset: both run the paper's 7 levels x 10 repeats (about a minute with 2 jobs here), so the
-# steel answers of "fast" and "paper" are identical and the presets differ only in the repose heaps.
-STEEL_PRESETS = {"paper": {}, "fast": {}}
 
 
 @dataclass(frozen=True)

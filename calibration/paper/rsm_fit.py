@@ -26,9 +26,12 @@ def read_table(path: str | Path, columns: list[str]) -> dict[str, np.ndarray]:
     for row_no, row in rows:
         for c in columns:
             try:
-                out[c].append(float(row[c]))
+                value = float(row[c])
             except (TypeError, ValueError):
                 raise InputError(f"table {str(path)!r}, row {row_no}, column {c!r}: {row[c]!r} is not a number") from None
+            if not np.isfinite(value):
+                raise InputError(f"table {str(path)!r}, row {row_no}, column {c!r}: {row[c]!r} is not a finite number")
+            out[c].append(value)
     return {c: np.asarray(v) for c, v in out.items()}
 
 
@@ -67,6 +70,9 @@ def rsm_fit(table: str, factors: list[str], response: str) -> RsmFit:
     data = read_table(table, factors + [response])
     X = np.column_stack([data[f] for f in factors])
     y = data[response]
+    if len(y) and np.ptp(y) == 0:
+        raise InputError(f"table {str(table)!r}: response {response!r} is {y[0]:g} in every row; a surface needs a "
+                         "response that varies")
     names = [chr(ord("A") + i) for i in range(len(factors))]
     try:
         table_anova = anova(X, y, factor_names=names)

@@ -17,6 +17,7 @@ import numpy as np
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
+from calibration.data.limits import MAX_LEVELS, MAX_STEP_REPEATS
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, grid_specs
@@ -161,7 +162,9 @@ class SteelCalibration:
 def paper_steps(experiment: Experiment, steps_override: dict | None = None,
                 rig_overrides: dict | None = None) -> list[StepDefinition]:
     """The three steps' definitions from an experiment (bench values) and the paper's references, in the paper's
-    order. Reads (and so checks) every bench value the steps need before any run starts."""
+    order. Checks the whole file before any run starts: every bench value the steps need, each rig's setup against
+    the rig's own ranges, each measured value against what that bench could measure (a rebound below its drop
+    height, an angle below 90 deg, ...), and the work the levels and repeats ask for."""
     ref = paper_data()["reference"]["bean_steel"]
     cal = experiment.calibration_settings("bean_steel")
     unknown = sorted(set(cal) - set(ref))
@@ -189,11 +192,28 @@ def paper_steps(experiment: Experiment, steps_override: dict | None = None,
         r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **given,
              **(steps_override or {}).get(key, {})}
         low, high, levels, repeats = _step_settings(r, where, key)
-        out.append(StepDefinition(
+        step = StepDefinition(
             param=key, rig=rig, observable=observable, measured=measured, low=low, high=high,
             levels=levels, repeats=repeats, setup={**setup, **(rig_overrides or {}).get(rig, {})},
-            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")}))
+            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")})
+        _check_bench(experiment, step)
+        out.append(step)
     return out
+
+
+def _check_bench(experiment: Experiment, step: StepDefinition) -> None:
+    """The step's rig built from the experiment's setup (its ranges checked) and the measured value against what
+    that bench could measure; InputError naming the file and the [bench.RIG] table."""
+    where = f"{experiment.source}: [bench.{step.rig}]"
+    try:
+        rig = build_rig(step.rig, step.setup, bean=experiment.bean)
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    bounds = rig.measurement_bounds().get(step.observable)
+    broken = None if bounds is None else bounds.violation(step.measured)
+    if broken:
+        raise InputError(f"{where}: {step.observable} = {step.measured:g} is not a measurement that bench could make: "
+                         f"it {broken}")
 
 
 def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, int]:
@@ -204,9 +224,10 @@ def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, in
                                                             and math.isfinite(v) for v in rng)):
         raise InputError(f"{where}: range = {rng!r}: must be [low, high], two numbers")
     low, high = float(r.get("low", rng[0])), float(r.get("high", rng[1]))
-    for name, value, minimum in (("levels", r["levels"], 3), ("repeats", r["repeats"], 1)):
-        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            raise InputError(f"{where}: {name} = {value!r}: must be an integer >= {minimum}"
+    for name, value, minimum, maximum in (("levels", r["levels"], 3, MAX_LEVELS),
+                                          ("repeats", r["repeats"], 1, MAX_STEP_REPEATS)):
+        if not isinstance(value, int) or isinstance(value, bool) or not minimum <= value <= maximum:
+            raise InputError(f"{where}: {name} = {value!r}: must be an integer in {minimum}-{maximum}"
                              + (" (a quadratic curve needs three levels)" if name == "levels" else ""))
     lowest = 0.0
     if not (low < high and low >= lowest and (not key.endswith("restitution") or (low > 0 and high <= 1))):

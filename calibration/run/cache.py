@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 from beans.atomic import write_atomically
+from calibration.log import logger
 from calibration.run.spec import RunSpec
 from rigs import RIGS, Observation
 
@@ -47,11 +48,19 @@ class RunCache:
             self.rejected += 1
             return None
 
-    def put(self, key: str, observation: Observation) -> None:
+    def put(self, key: str, observation: Observation) -> bool:
+        """Store a finished run; False (with a warning) when its entry cannot be written (a folder in its place,
+        a full disk): the run itself is kept by the caller, only a rerun will not find it."""
         path = self._path(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
         obs = observation.as_dict()
-        write_atomically(path, json.dumps({"key": key, "sha256": _payload_digest(obs), "observation": obs}))
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomically(path, json.dumps({"key": key, "sha256": _payload_digest(obs), "observation": obs}))
+        except OSError as exc:
+            logger.warning(f"run cache: could not store a run at {path} ({exc.strerror or exc}); the run is kept, "
+                           "a rerun will compute it again")
+            return False
+        return True
 
 
 def _check_observation(o: Observation, spec: RunSpec | None) -> None:

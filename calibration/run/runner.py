@@ -18,6 +18,7 @@ runs happen.
 from __future__ import annotations
 
 import os
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +34,7 @@ from rigs import RIGS, Observation
 from rigs.contract import package_version
 
 CACHE_ENV = "BEANCAL_CACHE"
+_SCHEDULER = re.compile(r"^(?:(?:tcp|tls|ws|wss|ucx)://)?[A-Za-z0-9.\-]+:\d{1,5}$|^(?:(?:tcp|tls|ws|wss|ucx)://)?\[[0-9a-fA-F:]+\]:\d{1,5}$")
 CACHE_HELP = (f"run cache directory (default: ${CACHE_ENV} if set, else .beancal-cache in the working directory; "
               "finished runs are kept by content, so a rerun or an interrupted command restarted redoes nothing, "
               "and commands share the runs they have in common)")
@@ -146,6 +148,11 @@ class Runner:
             object.__setattr__(self, "cache", RunCache(self.cache))
         if self.jobs is not None and (not isinstance(self.jobs, int) or self.jobs < 1):
             raise ValueError(f"jobs = {self.jobs!r}: must be an integer >= 1 (or None for all cores)")
+        # Checked here, not when a run first needs the cluster: a batch found whole in the cache reaches no
+        # cluster, and a mistyped address must not pass for a working one.
+        if self.scheduler is not None and not _SCHEDULER.match(self.scheduler):
+            raise ValueError(f"scheduler = {self.scheduler!r}: must be a dask.distributed address, "
+                             "[tcp|tls|ws|wss|ucx]://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
 
     def quiet(self) -> "Runner":
         """The same runner without progress bars (for the many small batches of an emulator design)."""
@@ -172,14 +179,17 @@ class Runner:
         pending = [(i, s) for i, s in enumerate(specs) if observations[i] is None]
         cached = len(specs) - len(pending)
 
-        append = None
+        append = partial = None
         if out_csv is not None and pending:
+            # Runs are appended as they finish to OUT.partial, never to OUT itself: an interrupted batch leaves a
+            # file whose name says it is unfinished, and OUT appears (whole, through a rename) only at the end.
             out_csv = Path(out_csv)
+            partial = out_csv.with_name(out_csv.name + ".partial")
             done_rows = [observation_row(specs[i], o, observables) for i, o in enumerate(observations)
                          if o is not None]
-            write_atomically(out_csv, rows_to_csv(done_rows, columns))
+            write_atomically(partial, rows_to_csv(done_rows, columns))
             header_needed = not done_rows
-            append = open(out_csv, "a", newline="")
+            append = open(partial, "a", newline="")
         computed = 0
         try:
             from tqdm import tqdm
@@ -213,6 +223,8 @@ class Runner:
         runs = Runs(specs=specs, observations=observations, computed=computed, cached=cached)
         if out_csv is not None:
             write_atomically(out_csv, runs.csv_text())
+            if partial is not None:
+                partial.unlink(missing_ok=True)
         return runs
 
 

@@ -27,11 +27,7 @@ from typing import Callable
 import numpy as np
 
 from calibration.stats.designs import maximin_subset, space_filling  # noqa: F401  (re-exported)
-from calibration.stats.mean_emulator import (
-    ConditionEmulator,
-    QuadraticEmulator,
-    heldout_check,
-)
+from calibration.stats.mean_emulator import ConditionEmulator, QuadraticEmulator, heldout_check
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region

@@ -67,6 +67,13 @@ def summarize(values) -> SampleSummary:
     return SampleSummary(mean, sd, se, n, (mean - half, mean + half))
 
 
+def rms_relative(errors) -> float | None:
+    """The RMS of relative errors, over those that exist: a relative error against a measured mean of 0 (a bean
+    that did not bounce: legal data) is undefined and left out; None when none exists."""
+    defined = np.array([e for e in errors if e is not None and math.isfinite(e)], float)
+    return float(np.sqrt(np.mean(defined ** 2))) if len(defined) else None
+
+
 def standard_error(values) -> float | None:
     """The standard error of a sample's mean (sd / sqrt(n)); None for fewer than two values."""
     return summarize(values).se

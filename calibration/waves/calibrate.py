@@ -31,13 +31,10 @@ from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.bean import FACTORS, SMOKE_REPOSE
+from calibration.paper.bean import FACTORS
+from calibration.paper.presets import SMOKE_REPOSE
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.history_matching import (
-    history_match,
-    point_answer,
-    principal_axes,
-)
+from calibration.stats.history_matching import history_match, point_answer, principal_axes
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.stats.verification import Verification
 from calibration.waves.identifiability import identifiability_text

@@ -1,0 +1,199 @@
+"""Nothing accepted that a bench could not have measured, and every input fault exit 2 naming the place (issue 26):
+measurement CSVs (duplicate columns, physically impossible values, replicate numbers, oversized cells), params
+JSON (duplicate keys, number size, nesting, encoding), beans the clump cannot represent, --set numbers, --repeats,
+--scheduler, design tables, photos, effect modules; a cache entry that cannot be written keeps the run; a virtual
+lab that measured nothing fails. Small worlds: a one-sphere bean, no simulation where none is needed."""
+import json
+import struct
+import zlib
+
+import pytest
+
+from calibration.cli import main
+
+HEADER = "rig,observable,value,replicate,drop_height_mm\n"
+SPHERE_SETS = [a for k in ("length_mm", "width_mm", "thickness_mm") for a in ("--set", f"bean.{k}=6")] + \
+    ["--set", "bean.n_spheres=1"]
+PARAMS = {"bean_steel.restitution": 0.5, "bean_steel.static_friction": 0.0, "bean_steel.rolling_friction": 0.0}
+
+
+def _compare(tmp_path, csv_text, *extra):
+    meas = tmp_path / "m.csv"
+    meas.write_text(csv_text)
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps(PARAMS))
+    return main(["compare", str(meas), "--params", str(params), "--repeats", "2", "--no-progress", *SPHERE_SETS,
+                 *extra])
+
+
+@pytest.mark.parametrize("rows,needle", [
+    ("drop,rebound_mm,-5,1,360\n", "row 2, column 'value': rebound_mm = -5 is not a measurement a bench could make: "
+                                   "it must be >= 0 and <= 360"),
+    ("drop,rebound_mm,500,1,360\n", "rebound_mm = 500 is not a measurement a bench could make"),
+    ("drop,restitution_eq7,1.7,1,360\n", "restitution_eq7 = 1.7 is not a measurement a bench could make: it must be "
+                                         ">= 0 and <= 1"),
+    ("drop,rebound_mm,1e300,1,360\n", "rebound_mm = 1e+300 is not a measurement"),
+    ("drop,rebound_mm,70,abc,360\n", "row 2, column 'replicate': 'abc' must be a whole number >= 1"),
+])
+def test_impossible_measurements_are_refused_naming_row_column_value_and_bound(tmp_path, capsys, rows, needle):
+    assert _compare(tmp_path, HEADER + rows) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def test_a_column_given_twice_is_refused_not_shifted(tmp_path, capsys):
+    """A spreadsheet with two columns of one name used to shift the values: the replicate read as the rebound."""
+    assert _compare(tmp_path, "rig,observable,value,value,replicate,drop_height_mm\ndrop,rebound_mm,70,70,1,360\n") == 2
+    assert "column 'value' appears twice in the header (columns 3 and 4)" in capsys.readouterr().err
+    assert _compare(tmp_path, "rig,observable,value,drop_height_mm,drop_height_mm\ndrop,rebound_mm,70,360,200\n") == 2
+    assert "column 'drop_height_mm' appears twice" in capsys.readouterr().err
+
+
+def test_oversized_cells_and_extra_cells_are_refused(tmp_path, capsys):
+    assert _compare(tmp_path, HEADER + "drop,rebound_mm,70,1," + "3" * 200_000 + "\n") == 2
+    assert "row 2" in capsys.readouterr().err
+    assert _compare(tmp_path, HEADER + "drop,rebound_mm,70,1,360,9\n") == 2
+    assert "row 2: 6 cells where the header has 5 columns" in capsys.readouterr().err
+
+
+def test_a_bean_that_did_not_bounce_is_data_and_no_summary_is_nan(tmp_path, capsys):
+    """Zero rebounds are legal (a bean that did not bounce); a relative error against a mean of 0 is undefined, so it
+    is null and left out of the RMS, never NaN."""
+    assert _compare(tmp_path, HEADER + "drop,rebound_mm,0,1,50\ndrop,rebound_mm,0,2,50\n", "--json") == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["conditions"][0]["relative_error"] is None and out["rms_relative_error"] is None
+    assert "nan" not in json.dumps(out).lower()
+
+
+def test_one_replicate_is_printed_with_its_n_not_a_nan_interval(tmp_path, capsys):
+    assert _compare(tmp_path, HEADER + "drop,rebound_mm,12.5,1,50\n") == 0
+    out = capsys.readouterr().out
+    assert "12.5 (n 1)" in out and "nan" not in out
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('{"bean_steel.restitution": 0.4, "bean_steel.restitution": 0.5}', "key 'bean_steel.restitution' appears twice"),
+    ('{"bean_steel.restitution": ' + "9" * 400 + "}", "has more than 30 digits"),
+    ("[" * 100_000 + "]" * 100_000, "nested 100000 deep (at most 20)"),
+    ('{"bean_steel.restitution": NaN}', "NaN is not a number JSON allows"),
+    ('{"bean_steel.restitution": 1e400}', "the number 1e400 is beyond a double's range"),
+])
+def test_params_json_is_checked_before_it_is_used(tmp_path, capsys, text, needle):
+    params = tmp_path / "p.json"
+    params.write_text(text)
+    meas = tmp_path / "m.csv"
+    meas.write_text(HEADER + "drop,rebound_mm,12.5,1,50\n")
+    assert main(["compare", str(meas), "--params", str(params), "--no-progress", *SPHERE_SETS]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and str(params) in err and "Traceback" not in err
+
+
+def test_a_params_file_that_is_not_utf8_is_named(tmp_path, capsys):
+    params = tmp_path / "latin.json"
+    params.write_bytes('{"bean_steel.restitution": 0.4, "note": "caf\u00e9"}'.encode("latin-1"))
+    assert main(["fake-lab", "--params", str(params), "--effect", "none", "--conditions", "x.csv", "--out",
+                 str(tmp_path / "o.csv"), "--no-progress"]) == 2
+    assert f"params file {str(params)!r}: not UTF-8 text" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["bean", "--set", "bean.length_mm=60", "--set", "bean.width_mm=3", "--set", "bean.thickness_mm=3"],
+     "bean 60 x 3 x 3 mm with 12 spheres cannot be built: fit_clump: the clump of 12 spheres has no cross-section"),
+    (["run", "drop", "--set", "bean.length_mm=0.5", "--set", "bean.width_mm=0.5", "--set", "bean.thickness_mm=0.5"],
+     "bean 0.5 x 0.5 x 0.5 mm with 12 spheres cannot be built"),
+    (["run", "drop", "--set", "bean_steel.restitution=0.4_5"], "bean_steel.restitution = '0.4_5': must be a number"),
+    (["run", "drop", "--repeats", "99999999999"], "--repeats = 99999999999: must be an integer in 1-1000"),
+    (["run", "drop", "--scheduler", "garbage"], "--scheduler = 'garbage': must be a dask.distributed address"),
+])
+def test_input_faults_are_exit_2_before_any_run(capsys, args, needle):
+    assert main([*args, "--no-progress"] if args[0] == "run" else args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "failed unexpectedly" not in err
+
+
+def test_a_bad_scheduler_is_refused_even_when_every_run_is_cached(tmp_path, capsys):
+    cache = ["--cache", str(tmp_path / "c"), "--no-progress", *SPHERE_SETS, "--set", "drop_height_mm=50"]
+    assert main(["run", "drop", "--repeats", "1", *cache]) == 0
+    capsys.readouterr()
+    assert main(["run", "drop", "--repeats", "1", "--scheduler", "not-an-address", *cache]) == 2
+
+
+@pytest.mark.parametrize("table,needle", [
+    ("A,B,y\n1,1,5\n2,1,5\n1,2,5\n2,2,5\n3,3,5\n0,0,5\n", "response 'y' is 5 in every row"),
+    ("A,B,y\n1,1,5\n2,1,nan\n1,2,5\n2,2,5\n3,3,5\n0,0,5\n", "row 3, column 'y': 'nan' is not a finite number"),
+])
+def test_rsm_fit_refuses_a_table_it_cannot_fit_naming_it(tmp_path, capsys, table, needle):
+    path = tmp_path / "t.csv"
+    path.write_text(table)
+    assert main(["rsm", "fit", str(path), "--factors", "A,B", "--response", "y"]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def _png(width: int, height: int) -> bytes:
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\x00" * 10)) + chunk(b"IEND", b""))
+
+
+def test_a_photo_claiming_gigapixels_is_refused_before_decoding(tmp_path, capsys):
+    photo = tmp_path / "huge.png"
+    photo.write_bytes(_png(100_000, 100_000))
+    assert main(["repose-image", str(photo)]) == 2
+    assert "its header claims 100000 x 100000 pixels" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("body,needle", [
+    ("import sys\nsys.exit(0)\n", "failed to load: SystemExit: 0"),
+    ("raise KeyboardInterrupt\n", "failed to load: KeyboardInterrupt"),
+    ("1/0\n", "failed to load: ZeroDivisionError: division by zero"),
+])
+def test_an_effect_module_that_raises_anything_while_loading_is_bad_input(tmp_path, capsys, body, needle):
+    module = tmp_path / "mine.py"
+    module.write_text(body)
+    assert main(["effects", "--effect-module", str(module)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and str(module) in err and "interrupted" not in err
+
+
+def test_an_effect_module_must_be_python_and_help_says_it_is_code(tmp_path, capsys):
+    module = tmp_path / "mine.txt"
+    module.write_text("pass\n")
+    assert main(["effects", "--effect-module", str(module)]) == 2
+    assert "must be a Python file ending in .py" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["effects", "--help"])
+    assert "runs it with your rights" in " ".join(capsys.readouterr().out.split())
+
+
+def test_a_cache_entry_that_cannot_be_written_keeps_the_run(tmp_path, caplog):
+    from calibration.run.runner import Runner, RunSpec
+    from calibration.data.setups import build
+    rig, params = build("drop", {"bean.length_mm": 6, "bean.width_mm": 6, "bean.thickness_mm": 6, "bean.n_spheres": 1,
+                                 "drop_height_mm": 50})
+    spec = RunSpec.of(rig, params, 0)
+    runner = Runner(tmp_path / "cache", jobs=1, progress=False)
+    key = spec.key()
+    runner.cache._path(key).mkdir(parents=True)  # a folder where the entry goes
+    with caplog.at_level("WARNING", logger="beancal"):
+        runs = runner.run([spec])
+    assert runs.observations[0].ok and runs.computed == 1
+    assert "could not store a run" in caplog.text
+
+
+def test_a_virtual_lab_that_measured_nothing_fails_and_writes_nothing(tmp_path, capsys):
+    module = tmp_path / "broken.py"
+    module.write_text("from beans.effects import Effect, EffectParameter\n\nclass Broken(Effect):\n"
+                      "    name = 'broken_on_step'\n    summary = explanation = reference = 'test'\n"
+                      "    strength = 'k'\n    parameters = {'k': EffectParameter('1', 0.0, 1.0, 0.5, 'strength')}\n\n"
+                      "    def before_step(self, world):\n        raise RuntimeError('my bug')\n")
+    conditions = tmp_path / "c.csv"
+    conditions.write_text("rig,drop_height_mm\ndrop,50\n")
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps(PARAMS))
+    out = tmp_path / "lab.csv"
+    code = main(["fake-lab", "--params", str(params), "--effect", "broken_on_step:k=0.5", "--conditions",
+                 str(conditions), "--out", str(out), "--repeats", "2", "--effect-module", str(module), "--no-progress",
+                 "--jobs", "1", *SPHERE_SETS])
+    assert code == 1 and not out.exists()
+    assert "virtual lab: every one of its 2 runs failed, so it measured nothing" in capsys.readouterr().err
