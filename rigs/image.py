@@ -176,23 +176,38 @@ def find_base_line(image: np.ndarray) -> int | None:
 
 
 def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe: float = 0.15,
-                         annotate: str | Path | None = None) -> dict:
-    """The angle of repose of the heap in ``image`` (BGR or gray array).
+                         annotate: str | Path | None = None, base_row: int | None = None) -> dict:
+    """The angle of repose of the heap in ``image`` (BGR or gray array), by brightness (the paper's method).
 
     trim_top, trim_toe : fractions of the heap's height left out at the top (the rounded apex) and at the
         toe (the foot where beans roll out); each flank is fitted between them.
+    base_row : the row the heap stands on, when the user knows it (a photo's plate edge); else the line the heap
+        stands on is looked for (``find_base_line``) and, when none is found, the heap's lowest row is its base.
 
-    When the image shows the line the heap stands on (``find_base_line``), only the part above it is measured
-    and heights count from it; otherwise the heap's lowest row is its base.
-
-    Returns {"repose_deg": mean of the flanks, "flanks_deg": [left, right], "lines": [...], "height_px",
-    "base_px", "ground_row_px", "base_line_row_px" (None when no base line was found), "warnings": [...]}.
-    Raises NoHeapError when no heap is found, ValueError when a flank has too few points.
+    Only the part above the base is measured and heights count from it. Returns {"repose_deg": mean of the
+    flanks, "flanks_deg": [left, right], "lines": [...], "height_px", "base_px", "ground_row_px",
+    "base_line_row_px" (None when no base line was found or given), "warnings": [...]}. Raises NoHeapError when
+    no heap is found, ValueError when a flank has too few points. For photos of unknown scenes use
+    rigs.photo.measure_photo, which also reads the heap by its texture and says when it is unsure.
     """
-    base_line = find_base_line(image)
+    if base_row is not None and not 10 <= int(base_row) <= image.shape[0]:
+        raise ValueError(f"base row {base_row}: must lie in 10-{image.shape[0]} (the image's rows)")
+    base_line = int(base_row) if base_row is not None else find_base_line(image)
     mask = heap_mask(image if base_line is None else image[:base_line])
+    result = flank_angles(mask, base_line, trim_top=trim_top, trim_toe=trim_toe)
+    if annotate is not None:
+        save_annotated(image, mask, result, annotate)
+    return result
+
+
+def flank_angles(mask: np.ndarray, base_line: int | None, *, trim_top: float = 0.15, trim_toe: float = 0.15) -> dict:
+    """The flank lines of a heap mask (uint8, 0/255) standing on row ``base_line`` (None: its lowest row):
+    each flank's boundary points between ``trim_toe`` and 1 - ``trim_top`` of the height, one least-squares line
+    each; the result dict of ``measure_repose_angle`` with each line's RMS residual (px)."""
     h, w = mask.shape
     columns = np.flatnonzero(mask.any(axis=0))
+    if columns.size == 0:
+        raise NoHeapError("no heap found")
     tops = np.array([np.argmax(mask[:, x] > 0) for x in columns])
     ground = int(np.max(np.flatnonzero(mask.any(axis=1)))) if base_line is None else base_line - 1
     heights = ground - tops
@@ -212,19 +227,18 @@ def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe:
             raise ValueError(f"the {side} flank has only {int(keep.sum())} boundary points between the toe and "
                              "the top: the heap is too small or too steep in this image")
         slope, intercept = np.polyfit(xs[keep], ys[keep], 1)
+        residual = ys[keep] - (slope * xs[keep] + intercept)
         flanks.append(math.degrees(math.atan(abs(slope))))
         lines.append({"side": side, "slope_px_per_px": float(slope), "intercept_px": float(intercept),
-                      "x_range_px": [float(xs[keep].min()), float(xs[keep].max())], "points": int(keep.sum())})
+                      "x_range_px": [float(xs[keep].min()), float(xs[keep].max())], "points": int(keep.sum()),
+                      "rms_px": float(np.sqrt(np.mean(residual ** 2)))})
     warnings = [f"the heap touches the image's {edge} border: part of it may be outside the frame; "
                 "photograph the whole heap with background around it"
                 for edge, touches in (("left", columns[0] == 0), ("right", columns[-1] == w - 1),
                                       ("top", bool(mask[0].any()))) if touches]
-    result = {"repose_deg": float(np.mean(flanks)), "flanks_deg": [float(f) for f in flanks], "lines": lines,
-              "height_px": peak, "base_px": float(columns[-1] - columns[0] + 1), "ground_row_px": ground,
-              "base_line_row_px": base_line, "warnings": warnings}
-    if annotate is not None:
-        save_annotated(image, mask, result, annotate)
-    return result
+    return {"repose_deg": float(np.mean(flanks)), "flanks_deg": [float(f) for f in flanks], "lines": lines,
+            "height_px": peak, "base_px": float(columns[-1] - columns[0] + 1), "ground_row_px": ground,
+            "base_line_row_px": base_line, "warnings": warnings}
 
 
 def save_annotated(image, mask, result, path) -> Path:

@@ -197,3 +197,22 @@ def test_a_virtual_lab_that_measured_nothing_fails_and_writes_nothing(tmp_path, 
                  "--jobs", "1", *SPHERE_SETS])
     assert code == 1 and not out.exists()
     assert "virtual lab: every one of its 2 runs failed, so it measured nothing" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("edit,needle", [
+    ("repose_deg = 31.28", "repose_deg = 95"),
+    ("n_seeds = 1000", "n_seeds = 3"),
+])
+def test_a_bean_bean_experiment_is_checked_before_any_heap(tmp_path, capsys, monkeypatch, edit, needle):
+    from importlib import resources
+    text = resources.files("beancal_assets").joinpath("paper.toml").read_text()
+    assert edit in text
+    exp = tmp_path / "exp.toml"
+    exp.write_text(text.replace(edit, needle))
+    import calibration.run.runner as runner_module
+    monkeypatch.setattr(runner_module.Runner, "run", lambda *a, **k: pytest.fail("heaps started on a bad experiment"))
+    for method in ("paper", "waves"):
+        assert main(["calibrate", "bean", str(exp), "--method", method, "--out", str(tmp_path / method),
+                     "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert "[bench.repose]" in err and str(exp) in err, err

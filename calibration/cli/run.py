@@ -27,10 +27,16 @@ def add_parsers(sub) -> None:
     run.set_defaults(handler=cmd_run)
 
     img = sub.add_parser("repose-image", help="angle of repose from a photo of a heap (the paper's image method)",
-                         description="Grayscale, Otsu threshold, fill holes, largest outer contour, least-squares "
-                                     "line on each flank (leaving out the top and the toe). Works whichever is "
-                                     "darker, heap or background; the top edge of the photo must show background.")
+                         description="The heap is read twice: by brightness (grayscale, Otsu threshold, fill holes, "
+                                     "largest outer contour: the paper's method) and by texture (the density of bean "
+                                     "edges, which a table, a wall or a shadow has not); a least-squares line on each "
+                                     "flank, leaving out the top and the toe. The answer is certain when both read "
+                                     "the same heap within 1 deg; otherwise it is flagged uncertain with the reason "
+                                     "(give --base-row). The top edge of the photo must show background.")
     img.add_argument("photo", metavar="PHOTO")
+    img.add_argument("--base-row", type=int, default=None, metavar="PIXELS",
+                     help="the image row (from the top, px) the heap stands on, when you know it: only the part above "
+                          "it is measured")
     img.add_argument("--annotate", metavar="OUT.png", help="save the photo with the contour and fitted lines")
     add_json_option(img, "repose_deg and flanks_deg")
     img.set_defaults(handler=cmd_repose_image)
@@ -90,19 +96,23 @@ def cmd_run(args) -> int:
 
 
 def cmd_repose_image(args) -> int:
-    from rigs.image import measure_repose_angle, read_image
+    from rigs.image import read_image
+    from rigs.photo import measure_photo
     if args.annotate:
         output_file(args.annotate, "--annotate", IMAGE_SUFFIXES)
     with input_errors():
-        result = measure_repose_angle(read_image(args.photo), annotate=args.annotate)
+        result = measure_photo(read_image(args.photo), base_row=args.base_row, annotate=args.annotate)
     if args.json:
         print_json({"repose_deg": result["repose_deg"], "flanks_deg": result["flanks_deg"],
                     "height_px": result["height_px"], "base_px": result["base_px"],
                     "base_line_row_px": result["base_line_row_px"], "warnings": result["warnings"],
-                    "version": package_version()})
+                    "uncertain": result["uncertain"], "why_uncertain": result["why_uncertain"],
+                    "method": result["method"], "readings": result["readings"], "version": package_version()})
     else:
         for warning in result["warnings"]:
             print(f"beancal: warning: {warning}", file=sys.stderr)
+        if result["uncertain"]:
+            print(f"beancal: warning: uncertain: {result['why_uncertain']}", file=sys.stderr)
         left, right = result["flanks_deg"]
         print(f"angle of repose {result['repose_deg']:.2f} deg (left flank {left:.2f}, right flank {right:.2f}; "
               f"heap {result['height_px']:.0f} px high, {result['base_px']:.0f} px wide; "

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from beans import BeanSpec
 from calibration.data.paper import paper_bean_spec, paper_data
+from calibration.data.setups import build_rig
 from calibration.errors import InputError
 
 PAPER_SOURCE = "embedded paper data (assets/paper.toml)"
@@ -66,6 +67,17 @@ class Experiment:
             raise InputError(f"{self.source}: key {dotted!r} = {value!r}: must be > 0 (a measured value)")
         return float(value)
 
+    def bench_value(self, rig, observable: str) -> float:
+        """The bench's measured ``observable`` of ``rig`` ([bench.RIG] OBSERVABLE), checked as every measurement is:
+        a finite number within what that rig could measure (``Rig.measurement_bounds``)."""
+        value = self.number(f"bench.{rig.name}.{observable}")
+        bounds = rig.measurement_bounds().get(observable)
+        broken = None if bounds is None else bounds.violation(value)
+        if broken:
+            raise InputError(f"{self.source}: [bench.{rig.name}]: {observable} = {value:g} is not a measurement that "
+                             f"bench could make: it {broken}")
+        return value
+
     def check(self, keys) -> None:
         """Every key present and numeric (InputError for the first that is not)."""
         for key in keys:
@@ -76,9 +88,15 @@ class Experiment:
         return self.data.get("calibration", {}).get(pair, {})
 
     def repose_setup(self) -> dict:
-        """The repose rig's bench setup keys that the experiment gives."""
+        """The repose rig's bench setup keys that the experiment gives, checked against the rig's ranges (a preset
+        may scale some down, but the file is checked whole as written)."""
         bench = self.data.get("bench", {}).get("repose", {})
-        return {k: bench[k] for k in REPOSE_SETUP_KEYS if k in bench}
+        setup = {k: bench[k] for k in REPOSE_SETUP_KEYS if k in bench}
+        try:
+            build_rig("repose", setup, bean=self.bean)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{self.source}: [bench.repose]: {exc}") from None
+        return setup
 
     @property
     def bean(self) -> BeanSpec:

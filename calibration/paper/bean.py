@@ -152,10 +152,13 @@ def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: 
         raise InputError(f"preset = {preset!r}: must be one of {', '.join(PRESETS)}")
     cfg = {**PRESETS[preset], **(overrides or {})}
     cfg["repose"] = {**PRESETS[preset]["repose"], **(overrides or {}).get("repose", {})}
-    measured = experiment.number("bench.repose.repose_deg")
     sa = {**paper_data()["reference"]["steepest_ascent"], **experiment.calibration_settings("bean_bean").get(
         "steepest_ascent", {})}
-    rig = build_rig("repose", {**experiment.repose_setup(), **cfg["repose"]}, bean=experiment.bean)
+    try:
+        rig = build_rig("repose", {**experiment.repose_setup(), **cfg["repose"]}, bean=experiment.bean)
+    except ValueError as exc:
+        raise InputError(f"{experiment.source}: [bench.repose]: {exc}") from None
+    measured = experiment.bench_value(rig, OBSERVABLE)
     steel = steel_values(steel)
     base = bean_bean_base(steel)
 

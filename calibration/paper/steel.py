@@ -203,17 +203,12 @@ def paper_steps(experiment: Experiment, steps_override: dict | None = None,
 
 def _check_bench(experiment: Experiment, step: StepDefinition) -> None:
     """The step's rig built from the experiment's setup (its ranges checked) and the measured value against what
-    that bench could measure; InputError naming the file and the [bench.RIG] table."""
-    where = f"{experiment.source}: [bench.{step.rig}]"
+    that bench could measure (``Experiment.bench_value``); InputError naming the file and the [bench.RIG] table."""
     try:
         rig = build_rig(step.rig, step.setup, bean=experiment.bean)
     except ValueError as exc:
-        raise InputError(f"{where}: {exc}") from None
-    bounds = rig.measurement_bounds().get(step.observable)
-    broken = None if bounds is None else bounds.violation(step.measured)
-    if broken:
-        raise InputError(f"{where}: {step.observable} = {step.measured:g} is not a measurement that bench could make: "
-                         f"it {broken}")
+        raise InputError(f"{experiment.source}: [bench.{step.rig}]: {exc}") from None
+    experiment.bench_value(rig, step.observable)
 
 
 def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, int]:

@@ -78,8 +78,11 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
         tests.append(MatchedTest(Target(f"{cond.label()}: {obs}", float(values.mean()), se, len(values), log),
                                  rig, obs, per_point.get(cond.rig, 1)))
     if not any(t.rig.name == "repose" for t in tests):
-        measured = experiment.number("bench.repose.repose_deg")
-        rig = build_rig("repose", base_repose, bean=experiment.bean)
+        try:
+            rig = build_rig("repose", base_repose, bean=experiment.bean)
+        except ValueError as exc:
+            raise InputError(f"{experiment.source}: [bench.repose]: {exc}") from None
+        measured = experiment.bench_value(rig, OBSERVABLE)
         tests.insert(0, MatchedTest(Target(f"repose: {OBSERVABLE} (bench)", measured, bench_sd_deg, bench_repeats),
                                     rig, OBSERVABLE, per_point["repose"]))
     else:
