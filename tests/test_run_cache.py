@@ -110,3 +110,30 @@ def test_workers_end_with_a_killed_parent(tmp_path):
     while any(map(alive, pids)) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not any(map(alive, pids))
+
+
+def test_ctrl_c_ends_a_parallel_sweep_at_once_and_leaves_no_finished_looking_csv(tmp_path):
+    """Ctrl-C (SIGINT with its default disposition, as a terminal sends it) in the middle of a two-worker sweep:
+    exit 130 within seconds, the workers gone, the runs so far in OUT.partial and no OUT (issue 26). A process
+    started in the background by a non-interactive shell inherits SIGINT *ignored* (POSIX; the probe's 'SIGINT did
+    not end it in 60 s' was that): it honours SIGTERM."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "s.csv"
+    cmd = [sys.executable, "-m", "calibration.cli", "sweep", "drop", "--vary", "bean_steel.restitution=0.3:0.6:200",
+           "--repeats", "5", "--jobs", "2", "--cache", str(tmp_path / "c"), "--out", str(out), "--no-progress",
+           "--set", "bean.length_mm=6", "--set", "bean.width_mm=6", "--set", "bean.thickness_mm=6",
+           "--set", "bean.n_spheres=1", "--set", "drop_height_mm=50"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    partial = tmp_path / "s.csv.partial"
+    deadline = time.time() + 60
+    while time.time() < deadline and not (partial.exists() and partial.read_text().count("\n") > 5):
+        time.sleep(0.2)                                  # some runs have finished
+    start = time.time()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and time.time() - start < 10, err.decode()[-500:]
+    assert "interrupted" in err.decode() and partial.exists() and not out.exists()
