@@ -110,3 +110,32 @@ def test_calibrate_with_an_effect_active(tmp_path):
     # e(v) = e0 (v / 1 m/s)^-0.25 at v = sqrt(2 g 0.36) = 2.66 m/s: e0 = 0.444 x 2.66^0.25 = 0.569.
     assert result["params"]["bean_steel.restitution"] == pytest.approx(0.444 * 2.66 ** 0.25, abs=0.015)
     assert result["params"]["effects.velocity_dependent_restitution.k"] == 0.25
+
+
+def test_the_runs_a_verification_needs_follow_its_scatter():
+    """n = (2 sd / target)^2 for a 95 % half-width (t ~ 2), never fewer than it has, never more than the cap."""
+    from calibration.stats.verification import MAX_VERIFICATION_RUNS, runs_for_half_width
+    values = [9.0, 11.0] * 5                                   # sd 1.054 (ddof 1)
+    assert runs_for_half_width(values, 0.5) == 18              # ceil((2 x 1.054 / 0.5)^2) = 17.8 -> 18
+    assert runs_for_half_width(values, 5.0) == 10              # already precise enough: what it has
+    assert runs_for_half_width(values, 0.01) == MAX_VERIFICATION_RUNS
+    assert runs_for_half_width([4.0], 0.1) == 1                # one run shows no scatter: nothing asked
+
+
+def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_error(tmp_path):
+    """The default 12-sphere bean's drops scatter 20-35 % a run: 10 verification drops leave the mean ~8 % unsure.
+    With a target of 10 % of the bench value (looser than the paper's 3.5 %, to keep this test a few seconds) the
+    step adds drops until the 95 % CI half-width is within it (or the cap), all from the same seed series."""
+    from calibration.paper.steel import VERIFY_SEED0, StepDefinition, _verify
+    from calibration.data.setups import build_rig
+    from calibration.stats.rules import summarize
+    rig = build_rig("drop", {"drop_height_mm": 360.0})
+    d = StepDefinition(param="bean_steel.restitution", rig="drop", observable="rebound_mm", measured=71.0, low=0.3,
+                       high=0.6, levels=3, repeats=6, setup={}, paper={"relative_error": 0.10})
+    params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.445, 0.0, 0.0))
+    specs, _, values = _verify(d, rig, params, Runner(tmp_path, jobs=2, progress=False), None)
+    first = summarize(values[:6])
+    s = summarize(values)
+    assert first.sd / first.mean > 0.1                          # it does scatter
+    assert len(values) > 6 and [sp.seed for sp in specs] == list(range(VERIFY_SEED0, VERIFY_SEED0 + len(specs)))
+    assert (s.ci95[1] - s.ci95[0]) / 2 <= 0.10 * 71.0 * 1.15    # within the target (15 % for the sd's own noise)

@@ -119,7 +119,7 @@ def cmd_calibrate_steel(args) -> int:
 
 def _public_step(step: dict) -> dict:
     keys = ("param", "value", "r2", "measured", "verification_mean", "verification_std", "relative_error",
-            "status", "message", "range", "curve")
+            "verification", "status", "message", "range", "curve")
     return {k: step[k] for k in keys}
 
 

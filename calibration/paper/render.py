@@ -16,16 +16,19 @@ from calibration.waves.render import format_waves
 def format_steel(result: dict, out) -> str:
     """The bean-steel calibration: a row per step, with the paper's value and error beside ours."""
     lines = [f"bean-steel single-factor calibration ({result['experiment']}, beancal {result['version']})", ""]
-    head = (f"{'parameter':28} {'range':>11} {'fitted curve (R²)':>44} {'value':>7} {'verification':>18} "
+    head = (f"{'parameter':28} {'range':>11} {'fitted curve (R²)':>44} {'value':>7} {'verification (95 % CI)':>28} "
             f"{'error':>6}   {'paper: value / error':>20}")
     lines += [head, "-" * len(head)]
     for s in result["steps"]:
         a, b, c = s["curve"]
         curve = f"{a:.4g}x² {b:+.4g}x {c:+.4g} ({s['r2']:.4f})"
         value = f"{s['value']:.4f}" if s["value"] is not None else "  -   "
-        ver = f"{s['verification_mean']:.2f} ± {s['verification_std']:.2f}"
+        v = s.get("verification") or {}
+        ci = v.get("ci95")
+        ver = (f"{s['verification_mean']:.2f} ({ci[0]:.2f}-{ci[1]:.2f}, n {v['n']})" if ci
+               else f"{s['verification_mean']:.2f} ± {s['verification_std']:.2f}")
         paper = f"{s['paper']['value']:g} / {100 * s['paper']['relative_error']:.1f} %"
-        lines.append(f"{s['param']:28} {s['range'][0]:>5g}-{s['range'][1]:<5g} {curve:>44} {value:>7} {ver:>18} "
+        lines.append(f"{s['param']:28} {s['range'][0]:>5g}-{s['range'][1]:<5g} {curve:>44} {value:>7} {ver:>28} "
                      f"{100 * s['relative_error']:>5.1f}%   {paper:>20}")
         lines.append(f"{'':28} measured {s['observable']} = {s['measured']:g}")
         if s["status"] != "ok":

@@ -53,11 +53,12 @@ class Reproduction:
     @property
     def verification(self) -> dict:
         """Per rig: the bench value, the calibrated model's verification mean and the relative error."""
-        out = {s.rig: {"observable": s.observable, "measured": s.measured, "simulated": s.verification_mean,
-                       "relative_error": s.relative_error} for s in self.steel.steps}
-        v = self.bean.chosen  # one Verification type for both methods
-        out["repose"] = {"observable": v.observable, "measured": v.bench, "simulated": v.mean,
-                         "relative_error": v.relative_error, "ci95": None if v.ci95 is None else list(v.ci95), "n": v.n}
+        out = {}
+        for rig, v in [*((s.rig, s.verification) for s in self.steel.steps), ("repose", self.bean.chosen)]:
+            # One Verification type for every step and both bean-bean methods: the same keys everywhere.
+            out[rig] = {"observable": v.observable, "measured": v.bench, "simulated": v.mean, "bench": v.bench,
+                        "mean": v.mean, "sd": v.sd, "n": v.n, "ci95": None if v.ci95 is None else list(v.ci95),
+                        "relative_error": v.relative_error}
         return out
 
     def to_dict(self) -> dict:
@@ -123,8 +124,11 @@ def _steel_rows(row, steel: dict, ref: dict) -> None:
         p = ref["bean_steel"][short]
         row(f"bean-steel {short.replace('_', ' ')}", p["value"], s["value"] if s["value"] is not None else s["value_used"])
         row(f"  response curve R² ({s['rig']} test)", p["r2"], s["r2"], rel=False)
-        row(f"  verification error vs bench {s['measured']:g}", 100 * p["relative_error"], 100 * s["relative_error"], "%",
-            rel=False)
+        v = s.get("verification") or {}
+        ci = v.get("ci95")
+        spread = f" (n {v.get('n')}, 95 % CI {ci[0]:.4g}-{ci[1]:.4g})" if ci else ""
+        row(f"  verification error vs bench {s['measured']:g}{spread}", 100 * p["relative_error"],
+            100 * s["relative_error"], "%", rel=False)
 
 
 def _side_by_side_waves(steel: dict, bean: dict, ref: dict) -> list[dict]:

@@ -21,7 +21,7 @@ from calibration.data.limits import MAX_LEVELS, MAX_STEP_REPEATS
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, grid_specs
-from calibration.stats.verification import Verification
+from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
 from rigs.contract import package_version
 
 VERIFY_SEED0 = 1000  # verification seeds are disjoint from the sweep's 0..repeats-1
@@ -264,6 +264,26 @@ def _step_base(found: dict, effect_values: dict | None) -> ContactParams:
         {**values, **(effect_values or {})})
 
 
+def _verify(d: StepDefinition, rig, params: ContactParams, runner: Runner, out_dir):
+    """The step's verification runs at its solution: ``d.repeats`` seeds, then as many more as the scatter they
+    show asks for a 95 % CI half-width no wider than the paper's own verification error for this test (3.5 / 4.8
+    / 4.6 %, of the bench value), at most MAX_VERIFICATION_RUNS (``runs_for_half_width``), at most doubling a
+    round. (specs, runs, values)."""
+    target = (d.paper.get("relative_error") or 0.0) * abs(d.measured)
+    n = d.repeats
+    while True:
+        vspecs = grid_specs(rig, params, [{}], n, first_seed=VERIFY_SEED0)
+        vsweep = runner.run(vspecs, out_csv=None if out_dir is None else out_dir / f"verify-{d.param}.csv",
+                            label=f"{d.param} verification")
+        vvals = np.array(vsweep.values(0, d.observable), float)
+        wanted = runs_for_half_width(vvals, target) + (n - len(vvals))   # failed runs are made up for
+        if wanted <= n or n >= MAX_VERIFICATION_RUNS:
+            return vspecs, vsweep, vvals
+        # At most doubling (from at least 10): a scatter guessed from a few runs is itself unsure, and a first
+        # guess from 2 drops asked the whole cap where ~200 were enough.
+        n = min(MAX_VERIFICATION_RUNS, wanted, max(2 * n, 10))
+
+
 def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir) -> SteelStep:
     key = d.param
     levels_x = np.linspace(d.low, d.high, d.levels)
@@ -288,10 +308,7 @@ def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_d
         used = float(levels_x[min(ok_levels, key=lambda i: abs(means[i] - d.measured))])
     else:
         used = value
-    vspecs = grid_specs(rig, base.with_values({key: used}), [{}], d.repeats, first_seed=VERIFY_SEED0)
-    vsweep = runner.run(vspecs, out_csv=None if out_dir is None else out_dir / f"verify-{key}.csv",
-                        label=f"{key} verification")
-    vvals = np.array(vsweep.values(0, d.observable), float)
+    vspecs, vsweep, vvals = _verify(d, rig, base.with_values({key: used}), runner, out_dir)
     verification = Verification(d.measured, tuple(map(float, vvals)), tuple(s.seed for s in vspecs),
                                 {**base.as_dict(), key: used}, d.observable)
     vmean = float(vvals.mean()) if len(vvals) else float("nan")

@@ -9,6 +9,23 @@ from functools import cached_property
 from calibration.stats.rules import SampleSummary, summarize
 
 
+# A verification's runs are added until the 95 % CI of its mean is no wider than its target (the paper's own
+# verification error, for a bean-steel step), at most this many in all: a drop of the 12-sphere bean scatters
+# 20-35 %, so a 3.5 % half-width takes ~200 drops (~1 min on 2 cores); the cap keeps a scattering stand-in finite.
+MAX_VERIFICATION_RUNS = 400
+
+
+def runs_for_half_width(values, target_half_width: float, cap: int = MAX_VERIFICATION_RUNS) -> int:
+    """Runs the verification needs for a 95 % CI half-width of ``target_half_width`` at the scatter ``values``
+    show (t ~ 2 for the sample sizes that matter; at least as many as it has; at most ``cap``). Fewer than two
+    values show no scatter: none are asked beyond them."""
+    s = summarize(values)
+    if s.sd is None or target_half_width <= 0:
+        return s.n
+    needed = math.ceil((2.0 * s.sd / target_half_width) ** 2)
+    return int(min(cap, max(s.n, needed)))
+
+
 @dataclass(frozen=True)
 class Verification:
     """``values`` of ``observable`` from runs with ``seeds`` at ``params``, against the bench's ``bench``.
