@@ -123,11 +123,11 @@ def _markdown_tail(lines: list, result: dict, steel: dict, bean: dict) -> str:
 
 def format_summary(result: dict) -> str:
     lines = [f"beancal reproduce ({result['preset']}): {result['wall_s'] / 60:.1f} min; report {result['out']}/report.md",
-             "", f"{'quantity':62} {'paper':>10} {'ours':>10} {'difference':>11}", "-" * 96]
+             "", f"{'quantity':70} {'paper':>10} {'ours':>10} {'difference':>11}", "-" * 104]
     for r in result["side_by_side"]:
         d = r["difference"]
         dtxt = "-" if d is None else (f"{100 * d:+.1f} %" if r["difference_kind"] == "relative" else f"{d:+.4g}")
-        lines.append(f"{r['quantity'][:62]:62} {_fmt(r['paper']):>10} {_fmt(r['ours']):>10} {dtxt:>11}")
+        lines.append(f"{r['quantity'][:70]:70} {_fmt(r['paper']):>10} {_fmt(r['ours']):>10} {dtxt:>11}")
     flags = [c for c in result["paper_check"] if not c["agrees"]]
     lines += ["", f"paper check: {len(flags)} of {len(result['paper_check'])} of the paper's derived numbers disagree "
               "with its own inputs (see the report)"]

@@ -127,7 +127,7 @@ def _steel_rows(row, steel: dict, ref: dict) -> None:
         v = s.get("verification") or {}
         ci = v.get("ci95")
         spread = f" (n {v.get('n')}, 95 % CI {ci[0]:.4g}-{ci[1]:.4g})" if ci else ""
-        row(f"  verification error vs bench {s['measured']:g}{spread}", 100 * p["relative_error"],
+        row(f"  verification error vs {s['measured']:g}{spread}", 100 * p["relative_error"],
             100 * s["relative_error"], "%", rel=False)
 
 
