@@ -22,7 +22,8 @@ def tiny_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     small = {"levels": 3, "repeats": 1}
     result = reproduce(Experiment.paper(), Runner(out / "cache", jobs=1, progress=False), out=out, preset="fast",
-                       steel_overrides={k: small for k in STEEL}, bean_overrides=TINY)
+                       steel_overrides={k: small for k in STEEL}, bean_overrides=TINY, bean_bean_check=2,
+                       check_repose=TINY["repose"])
     return out, result.to_dict()
 
 
@@ -70,6 +71,14 @@ def test_report_and_json(tiny_reproduction):
     assert "eq. (7)" in report and "**no**" in report      # the paper check flags eq. (7)
     saved = json.loads((out / "reproduce.json").read_text())
     assert saved["params"] == result["params"] and saved["version"]
+    # Every verification has the shared keys; the bean-bean check (2 tiny heaps here) its own section and JSON.
+    for v in result["verification"].values():
+        assert set(v) >= {"bench", "mean", "sd", "n", "ci95", "relative_error"}
+    check = saved["bean_bean_check"]
+    assert set(check) >= {"params", "n_seeds", "mean", "sd", "n", "ci95", "relative_error"}
+    assert check["n_seeds"] == TINY["repose"]["n_seeds"] and check["params"]["bean_bean.restitution"] == 0.39
+    assert check["n"] == len(check["angles_deg"]) <= 2
+    assert "## The paper's bean-bean values at full scale" in report and "one test cannot pin three" in report
     for fig in result["figures"]:
         assert Path(fig).is_file()
     # Every figure link in the report resolves; a space in a link target breaks Markdown's image syntax.

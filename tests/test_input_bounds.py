@@ -216,3 +216,10 @@ def test_a_bean_bean_experiment_is_checked_before_any_heap(tmp_path, capsys, mon
                      "--no-progress"]) == 2
         err = capsys.readouterr().err
         assert "[bench.repose]" in err and str(exp) in err, err
+
+
+def test_a_bean_bean_check_of_too_many_heaps_is_refused_before_any_run(tmp_path, capsys, monkeypatch):
+    import calibration.run.runner as runner_module
+    monkeypatch.setattr(runner_module.Runner, "run", lambda *a, **k: pytest.fail("runs started on bad input"))
+    assert main(["reproduce", "--bean-bean-check", "99", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "--bean-bean-check = 99: must be a number of heaps in 0-50" in capsys.readouterr().err

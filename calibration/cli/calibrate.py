@@ -87,6 +87,9 @@ def add_reproduce_parser(sub) -> None:
                      help="bean-bean calibration: the paper's (ascent, CCD, surfaces) or history matching in waves "
                           "(the set the angle does not rule out, and a verified point in it); default paper")
     rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
+    rep.add_argument("--bean-bean-check", type=int, default=0, metavar="HEAPS",
+                     help="also run HEAPS heaps of the bench's 1000 beans at the paper's bean-bean values and report "
+                          "their mean and 95 %% CI against the bench (~5.5 min a heap on one core; default 0: none)")
     add_run_options(rep)
     add_json_option(rep, "params and verification")
     rep.set_defaults(handler=cmd_reproduce)
@@ -200,14 +203,17 @@ def cmd_reproduce(args) -> int:
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))
+    if not 0 <= args.bean_bean_check <= 50:
+        raise UsageError(f"--bean-bean-check = {args.bean_bean_check}: must be a number of heaps in 0-50")
     result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset,
-                       method=args.method).to_dict()
+                       method=args.method, bean_bean_check=args.bean_bean_check).to_dict()
     if args.json:
         extra = {}
         if result["method"] == "waves":
             extra["bean"] = {k: result["bean"][k] for k in WAVES_JSON_KEYS}
         print_json({"method": result["method"], "params": result["params"], "verification": result["verification"],
-                    **extra, "version": result["version"], "report": str(Path(args.out) / "report.md")})
+                    **extra, **({"bean_bean_check": result["bean_bean_check"]} if "bean_bean_check" in result else {}),
+                    "version": result["version"], "report": str(Path(args.out) / "report.md")})
     else:
         print(format_summary(result))
     print(f"report: {Path(args.out) / 'report.md'}", file=sys.stderr)

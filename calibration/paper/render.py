@@ -106,7 +106,17 @@ def markdown_report(result: dict) -> str:
     return _markdown_tail(lines, result, steel, bean)
 
 def _markdown_tail(lines: list, result: dict, steel: dict, bean: dict) -> str:
-    """Warnings, the paper check and the figures: the end of every reproduce report."""
+    """The full-scale check of the paper's bean-bean values (when run), warnings, the paper check and the
+    figures: the end of every reproduce report."""
+    check = result.get("bean_bean_check")
+    if check:
+        ci = check["ci95"]
+        lines += ["", "## The paper's bean-bean values at full scale", "",
+                  "| heaps | beans a heap | mean deg | sd deg | 95 % CI deg | bench deg | error | the paper's EDEM deg |",
+                  "| ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: |",
+                  f"| {check['n']} | {check['n_seeds']} | {check['mean']:.2f} | {_fmt(check['sd'], 3)} | "
+                  f"{'-' if ci is None else f'{ci[0]:.2f}-{ci[1]:.2f}'} | {check['bench']:g} | "
+                  f"{100 * check['relative_error']:.1f} % | {check['edem_deg']:g} |", "", check["sentence"] + "."]
     if bean["notes"] or any(s["status"] != "ok" for s in steel["steps"]):
         lines += ["", "## Warnings", ""]
         lines += [f"- {s['param']}: {s['message']}" for s in steel["steps"] if s["status"] != "ok"]
@@ -128,6 +138,8 @@ def format_summary(result: dict) -> str:
         d = r["difference"]
         dtxt = "-" if d is None else (f"{100 * d:+.1f} %" if r["difference_kind"] == "relative" else f"{d:+.4g}")
         lines.append(f"{r['quantity'][:70]:70} {_fmt(r['paper']):>10} {_fmt(r['ours']):>10} {dtxt:>11}")
+    if result.get("bean_bean_check"):
+        lines += ["", "bean-bean check: " + result["bean_bean_check"]["sentence"]]
     flags = [c for c in result["paper_check"] if not c["agrees"]]
     lines += ["", f"paper check: {len(flags)} of {len(result['paper_check'])} of the paper's derived numbers disagree "
               "with its own inputs (see the report)"]

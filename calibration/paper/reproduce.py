@@ -18,6 +18,7 @@ from calibration.data.paper import paper_data, paper_table2
 from calibration.errors import InputError
 from calibration.paper.bean import FACTORS, BeanCalibration, calibrate_bean
 from calibration.paper.presets import STEEL_PRESETS
+from calibration.paper.bean_check import BeanBeanCheck, check_bean_bean
 from calibration.paper.checks import paper_checks
 from calibration.paper.steel import SteelCalibration, calibrate_steel
 from calibration.run.runner import Runner
@@ -41,6 +42,7 @@ class Reproduction:
     paper_check: list
     wall_s: float
     version: str = field(default_factory=package_version)
+    bean_bean_check: BeanBeanCheck | None = None   # full-scale heaps at the paper's values, when asked for
 
     @property
     def params(self) -> dict:
@@ -66,7 +68,8 @@ class Reproduction:
                 "jobs": self.jobs, "params": self.params, "verification": self.verification,
                 "steel": {"params": dict(self.steel.params), "steps": [s.to_dict() for s in self.steel.steps]}, "bean": self.bean.to_dict(),
                 "figures": self.figures, "side_by_side": self.side_by_side, "paper_check": self.paper_check,
-                "wall_s": self.wall_s}
+                "wall_s": self.wall_s,
+                **({} if self.bean_bean_check is None else {"bean_bean_check": self.bean_bean_check.to_dict()})}
 
 
 def side_by_side(steel: dict, bean: dict) -> list[dict]:
@@ -155,15 +158,20 @@ def _side_by_side_waves(steel: dict, bean: dict, ref: dict) -> list[dict]:
 
 
 def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str = "fast", bean_overrides=None,
-              steel_overrides=None, rig_overrides=None, method: str = "paper") -> Reproduction:
+              steel_overrides=None, rig_overrides=None, method: str = "paper", bean_bean_check: int = 0,
+              check_repose: dict | None = None) -> Reproduction:
     """Both calibrations on ``experiment``, then reproduce.json and report.md in ``out`` (finished runs are cached
-    wherever ``runner`` keeps them; the CLI keeps them in OUT/cache)."""
+    wherever ``runner`` keeps them; the CLI keeps them in OUT/cache). ``bean_bean_check``: that many heaps of the
+    bench's size at the paper's bean-bean values (``check_bean_bean``; ``check_repose``: setup keys over the bench's,
+    for tests), 0 for none."""
     from calibration.paper.figures import bean_figures, steel_figures
     from calibration.paper.render import markdown_report
     if preset not in STEEL_PRESETS:
         raise InputError(f"preset = {preset!r}: must be one of {', '.join(STEEL_PRESETS)}")
     if method not in ("paper", "waves"):
         raise InputError(f"method = {method!r}: must be 'paper' or 'waves'")
+    if not isinstance(bean_bean_check, int) or isinstance(bean_bean_check, bool) or not 0 <= bean_bean_check <= 50:
+        raise InputError(f"bean_bean_check = {bean_bean_check!r}: must be a number of heaps in 0-50")
     start = time.perf_counter()
     out = Path(out)
     steel = calibrate_steel(experiment, runner, out_dir=out, steps_override=steel_overrides or STEEL_PRESETS[preset],
@@ -177,9 +185,11 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str 
     else:
         bean = calibrate_bean(experiment, steel.params, runner, preset=preset, out_dir=out, overrides=bean_overrides)
         figures += bean_figures(bean, out)
+    check = (check_bean_bean(experiment, steel.params, runner, heaps=bean_bean_check, repose=check_repose, out_dir=out)
+             if bean_bean_check else None)
     result = Reproduction(preset=preset, experiment=experiment.source, out=str(out), jobs=runner.jobs, steel=steel,
                           bean=bean, figures=figures, side_by_side=side_by_side(steel.to_dict(), bean.to_dict()),
-                          paper_check=paper_checks(), wall_s=time.perf_counter() - start)
+                          paper_check=paper_checks(), wall_s=time.perf_counter() - start, bean_bean_check=check)
     write_atomically(out / "reproduce.json", dumps(result.to_dict()))
     write_atomically(out / "report.md", markdown_report(result.to_dict()))
     return result
