@@ -24,8 +24,13 @@ TRICKY = ["", " ", "nan", "inf", "-inf", "1e308", "1e309", "-1", "0", "1_0", "0x
           "70,5", "\ufeff", "\x00", "9" * 400, "drop", "roll", "repose_deg", "NaN", "True", "[]", "{}"]
 
 
+# One folder for every example's file, removed when the test process ends (hypothesis examples cannot take
+# pytest's function-scoped tmp_path).
+_FILES = tempfile.TemporaryDirectory(prefix="beancal-fuzz-")
+
+
 def _write(text: str, suffix: str, binary: bool = False) -> Path:
-    fd, name = tempfile.mkstemp(suffix=suffix)
+    fd, name = tempfile.mkstemp(suffix=suffix, dir=_FILES.name)
     with open(fd, "wb" if binary else "w", encoding=None if binary else "utf-8", errors=None if binary else "surrogatepass",
               newline="") as fh:
         fh.write(text)

@@ -172,8 +172,8 @@ def test_the_paper_values_are_checked_on_heaps_and_said_for_what_they_are(tmp_pa
     d = check.to_dict()
     assert d["params"] == {"bean_bean.restitution": 0.39, "bean_bean.static_friction": 0.53,
                            "bean_bean.rolling_friction": 0.092}
-    assert d["bench"] == 14.0 and d["n_seeds"] == 30 and d["seeds"][0] == CHECK_SEED0
-    if d["n"] == 2:
+    assert d["bench"] == 14.0 and d["n_seeds"] == 30 and d["seeds"][0] == CHECK_SEED0 and d["n"] >= 1
+    if d["n"] == 2:   # a 30-bean heap sometimes fails (too flat): then one angle and no CI
         assert d["ci95"][0] <= d["mean"] <= d["ci95"][1]
         assert d["relative_error"] == pytest.approx(abs(d["mean"] - 14.0) / 14.0)
     assert "not that they are the answer" in d["sentence"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,7 +28,6 @@ class RigEmulators:
     emulators: dict              # (condition, observable) -> ConditionEmulator (with .correlation_)
     repeats: int                 # seeds each design point got
     design_points: int           # points of the grid (more when refined)
-    runs: dict = field(default_factory=dict, repr=False)
 
 
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
@@ -81,7 +80,7 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
         emulators = fit_emulators(plan, keys, names, bounds, design, runs)
     for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
         emulators[key].correlation_ = dict(zip(keys, row))
-    return RigEmulators(emulators, repeats, len(design), runs)
+    return RigEmulators(emulators, repeats, len(design))
 
 
 def _batch(plan: Plan, runner: Runner, conds, params, seeds) -> dict:

@@ -33,7 +33,7 @@ from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.paper.presets import PRESETS
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.rules import summarize
+from calibration.stats.rules import Z_95, summarize
 from calibration.stats.verification import Verification
 from rigs.contract import package_version
 from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repeats_for_significance,
@@ -264,7 +264,7 @@ def _ascent_rivals(design, ascent, best, measured, ascent_repeats, notes) -> Non
     if len(centre_rows) < 2:
         return
     sd = summarize([design["values"][i][0] for i in centre_rows]).sd
-    margin = 1.96 * math.sqrt(2.0) * sd / math.sqrt(ascent_repeats)
+    margin = Z_95 * math.sqrt(2.0) * sd / math.sqrt(ascent_repeats)
     err = abs(best["angle_deg"] - measured)
     finite = [a for a in ascent if math.isfinite(a["delta_pct"])]
     rivals = [a["step"] for a in finite if a is not best and abs(a["angle_deg"] - measured) - err < margin]

@@ -8,7 +8,7 @@ import numpy as np
 
 from calibration.data.paper import paper_table2
 from calibration.plotting import plt, save_all, save_atomically
-from calibration.stats.rules import summarize
+from calibration.stats.rules import Z_95, summarize
 
 
 def calibration_curve_figure(step: dict, path) -> Path:
@@ -66,7 +66,7 @@ def ascent_figure(result: dict, path) -> Path:
     if len(centre) >= 2:
         sd = summarize(centre).sd
         reps = [max(1, len(a["angles_deg"])) for a in result["ascent"]]
-        ax.errorbar(steps, means, yerr=[1.96 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
+        ax.errorbar(steps, means, yerr=[Z_95 * sd / np.sqrt(n) for n in reps], fmt="none", ecolor="tab:blue",
                     capsize=3, lw=1, label=f"95 % of the mean (CCD centre-point sd {sd:.2f} deg)")
         ax.plot([result["best_step"]] * len(centre), centre, "x", ms=5, color="tab:red",
                 label=f"CCD centre runs ({len(centre)}, at step {result['best_step']})")

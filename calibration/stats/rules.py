@@ -28,8 +28,10 @@ FIT_P_MIN = 0.01
 TREND_ALPHA = 0.05
 SCATTER_ALPHA = 0.01
 
-# Every confidence interval reported is two-sided 95 %: the Student-t quantile 0.975.
+# Every confidence interval reported is two-sided 95 %: the Student-t quantile 0.975, and the normal one where the
+# scatter is known (a figure's bars, a margin between two runs).
 CI_QUANTILE = 0.975
+Z_95 = 1.96
 
 
 @dataclass(frozen=True)
