@@ -1,7 +1,7 @@
 """One wave through a dask.distributed LocalCluster against local worker processes, and the projected wall time
 of a full waves calibration on 8, 32 and 128 workers (issue 14).
 
-The batch: N heaps (the fast preset's 250 beans unless --beans) at a Latin hypercube of bean-bean values, as a
+The batch: N heaps (the small-heaps preset's 250 beans unless --beans) at a Latin hypercube of bean-bean values, as a
 wave of `calibrate bean --method waves` sends them; once with joblib workers (`--jobs W`), once through a
 LocalCluster of W single-threaded worker processes (`--scheduler`), each from an empty cache of its own, the
 same seeds: the angles must agree to the last digit. The projection: waves run one after another and each waits
@@ -31,7 +31,7 @@ def main():
     parser.add_argument("--heap-s", type=float, default=328.0, help="one full-scale heap on a quiet core, s")
     args = parser.parse_args()
 
-    rig = build_rig("repose", {**WAVE_PRESETS["fast"]["repose"], "n_seeds": args.beans})
+    rig = build_rig("repose", {**WAVE_PRESETS["small-heaps"]["repose"], "n_seeds": args.beans})
     base = ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(0.445, 0.452, 0.091))
     points = space_filling(args.heaps, ascent_box(), 0)
     keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")

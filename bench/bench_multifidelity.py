@@ -1,7 +1,7 @@
 """Small heaps against full-scale heaps at the same design points: can 250-bean heaps learn the surface's shape?
 
 The first wave of `calibrate bean --method waves` (seed 0: 8 Latin-hypercube points over the paper's ascent box,
-the first 3 run twice; seeds 5000 + i), run with the fast preset's heaps (250 beans, 20 solver iterations) and at
+the first 3 run twice; seeds 5000 + i), run with the small-heaps preset's heaps (250 beans, 20 solver iterations) and at
 full scale (1000 beans, the paper preset): exactly the runs the two presets' first waves make, so they are shared
 with those calibrations through the cache. Reported: both angles per run, the correlation of the point means, a
 line full = a + b small with its residual sd (what a multi-fidelity emulator would have to carry), and the offset.
@@ -37,7 +37,7 @@ points = space_filling(WAVE_PRESETS["paper"]["wave_sizes"][0], ascent_box(), 0)
 points = np.concatenate([points, points[:3]])
 runner = Runner(args.cache, jobs=args.jobs)
 out = {"points": points.tolist(), "seeds": [WAVE_SEED0 + i for i in range(len(points))], "angles": {}, "wall_s": {}}
-for preset in ("fast", "paper"):
+for preset in ("small-heaps", "paper"):
     rig = matched_tests(experiment, WAVE_PRESETS[preset]["repose"])[0].rig
     specs = [RunSpec.of(rig, base.with_values(dict(zip(FACTORS, map(float, p)))), WAVE_SEED0 + i, point=i)
              for i, p in enumerate(points)]
@@ -47,7 +47,7 @@ for preset in ("fast", "paper"):
     out["angles"][preset] = [float(o.values["repose_deg"]) if o.ok else None for o in runs.observations]
     if args.out:
         write_atomically(args.out, dumps(out))
-small, full = (np.array([np.nan if v is None else v for v in out["angles"][k]]) for k in ("fast", "paper"))
+small, full = (np.array([np.nan if v is None else v for v in out["angles"][k]]) for k in ("small-heaps", "paper"))
 ok = np.isfinite(small) & np.isfinite(full)
 n = len(points) - 3
 # Point means (the replicated points have two runs at each fidelity).
@@ -62,7 +62,7 @@ out.update({"correlation_of_point_means": r, "line": {"a": float(a), "b": float(
             "offset_mean": float(np.mean(mf[good] - ms[good])), "offset_sd": float(np.std(mf[good] - ms[good], ddof=1)),
             # One heap's sd from the three replicated points: sqrt(mean(d^2) / 2) over their differences d.
             "heap_sd": {k: float(np.sqrt(np.nanmean([(v[i] - v[i + n]) ** 2 for i in range(3)]) / 2))
-                        for k, v in (("fast", small), ("paper", full))}})
+                        for k, v in (("small-heaps", small), ("paper", full))}})
 if args.out:
     write_atomically(args.out, dumps(out))
 for i, p in enumerate(points):

@@ -1,7 +1,7 @@
 """Waves on virtual-lab data with known bean-bean values: is the truth kept, and do bean-bed tests shrink the set?
 
 The virtual lab (fake-lab) measures, at bean-bean (0.45, 0.50, 0.10) and the paper's steel values, a heap (the
-fast preset's 250 beans, so the model can reach its own data), a drop on a bean bed and a sled on a bean bed, with
+small-heaps preset's 250 beans, so the model can reach its own data), a drop on a bean bed and a sled on a bean bed, with
 its default noise. Then `calibrate bean --method waves` twice on the same heap seeds: the heap alone, and the heap
 with the bed tests matched jointly. Reported per run: the set's share of the box, each parameter's range, whether
 the truth is in the set (not ruled out by any wave), the point and its verification, runs and wall time.
@@ -24,7 +24,7 @@ from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean
 TRUTH_BB = (0.45, 0.50, 0.10)
 STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
-FAST = WAVE_PRESETS["fast"]["repose"]
+FAST = WAVE_PRESETS["small-heaps"]["repose"]
 CONDITIONS = {  # rig -> (condition, lab replicates)
     "repose": (Condition("repose", tuple(sorted(FAST.items()))), 10),
     "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
@@ -65,7 +65,7 @@ for label, keep in (("heap alone", ["repose"]), ("heap + " + " + ".join(extra), 
     if label != "heap alone" and not extra:
         continue
     meas = MeasurementSet({k: v for k, v in groups.items() if k[0].rig in keep}, f"virtual lab {args.lab_seed}")
-    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset="fast", measurements=meas, seed=0)
+    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset="small-heaps", measurements=meas, seed=0)
     inside = bool(res.match.contains(np.array(TRUTH_BB))[0])
     ranges = res.set["ranges"]
     results["runs"][label] = {

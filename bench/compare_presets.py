@@ -1,10 +1,10 @@
-"""How close is one `beancal reproduce` run to another (the `fast` preset to `paper`, say)?
+"""How close is one `beancal reproduce` run to another (the `small-heaps` preset to `paper`, say)?
 
 Joins the side-by-side tables of two report folders (their reproduce.json) by quantity and prints, as Markdown,
 the paper's value, each run's value and their difference (second minus first; relative for the calibrated
 parameters, as the reports give them), then both runs' wall times.
 
-Usage: python -m bench.compare_presets FAST_DIR PAPER_DIR
+Usage: python -m bench.compare_presets FIRST_DIR SECOND_DIR
 """
 import json
 import sys

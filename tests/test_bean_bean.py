@@ -21,8 +21,8 @@ from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
 def tiny_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     small = {"levels": 3, "repeats": 1}
-    result = reproduce(Experiment.paper(), Runner(out / "cache", jobs=1, progress=False), out=out, preset="fast",
-                       steel_overrides={k: small for k in STEEL}, bean_overrides=TINY, bean_bean_check=2,
+    result = reproduce(Experiment.paper(), Runner(out / "cache", jobs=1, progress=False), out=out, method="paper",
+                       preset="smoke", steel_overrides={k: small for k in STEEL}, bean_bean_check=2,
                        check_repose=TINY["repose"])
     return out, result.to_dict()
 
@@ -78,7 +78,10 @@ def test_report_and_json(tiny_reproduction):
     assert set(check) >= {"params", "n_seeds", "mean", "sd", "n", "ci95", "relative_error"}
     assert check["n_seeds"] == TINY["repose"]["n_seeds"] and check["params"]["bean_bean.restitution"] == 0.39
     assert check["n"] == len(check["angles_deg"]) <= 2
-    assert "## The paper's bean-bean values at full scale" in report and "one test cannot pin three" in report
+    assert "## The paper's bean-bean values on heaps of 30 beans" in report and "one test cannot pin three" in report
+    # The smoke preset is not a calibration, and says so first.
+    assert result["bean"]["notes"][0].startswith("the 'smoke' preset (30-bean heaps) is not a calibration")
+    assert "## Calibrating the bean-bean parameters" in report
     for fig in result["figures"]:
         assert Path(fig).is_file()
     # Every figure link in the report resolves; a space in a link target breaks Markdown's image syntax.
@@ -134,7 +137,7 @@ def test_indistinguishable_ascent_steps_are_named(tiny_reproduction):
 def test_rerun_is_cached_and_identical(tiny_reproduction):
     out, result = tiny_reproduction
     again = calibrate_bean(Experiment.paper(), result["steel"]["params"], Runner(out / "cache", jobs=1, progress=False),
-                           preset="fast", overrides=TINY)
+                           preset="smoke")
     assert again.to_dict()["verification"] == result["bean"]["verification"]
 
 
@@ -153,7 +156,7 @@ def test_cli_errors(tmp_path, capsys):
 
 
 def test_target_set_sentence_matches_its_count():
-    """The report must not call an unreached target 'not unique' (it did, for the 2026-12-15 fast run)."""
+    """The report must not call an unreached target 'not unique' (it did, for the 2026-12-15 250-bean run)."""
     from calibration.paper.render import target_set_sentence
     none = target_set_sentence({"target_set_size": 0, "tolerance_deg": 0.25, "value": 28.45}, 31.28)
     assert "does not reach" in none and "28.45" in none and "not unique" not in none

@@ -222,4 +222,10 @@ def test_a_bean_bean_check_of_too_many_heaps_is_refused_before_any_run(tmp_path,
     import calibration.run.runner as runner_module
     monkeypatch.setattr(runner_module.Runner, "run", lambda *a, **k: pytest.fail("runs started on bad input"))
     assert main(["reproduce", "--bean-bean-check", "99", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
-    assert "--bean-bean-check = 99: must be a number of heaps in 0-50" in capsys.readouterr().err
+    assert "--bean-bean-check = 99: must be a number of heaps in 1-50" in capsys.readouterr().err
+    # The default method's bean-bean half is the check: no heaps is not a check.
+    assert main(["reproduce", "--bean-bean-check", "0", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "--bean-bean-check = 0: must be a number of heaps in 1-50 with --method check" in capsys.readouterr().err
+    assert main(["reproduce", "--method", "waves", "--bean-bean-check", "51", "--out", str(tmp_path / "o"),
+                 "--no-progress"]) == 2
+    assert "--bean-bean-check = 51: must be a number of heaps in 0-50" in capsys.readouterr().err

@@ -73,7 +73,7 @@ def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
     data = json.loads(json.dumps(Experiment.paper().data))
     data["bench"]["repose"]["repose_deg"] = 14.0
     result = reproduce(Experiment(data, "tiny"), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
-                       preset="fast", steel_overrides={k: small for k in STEEL}, method="waves",
+                       preset="smoke", steel_overrides={k: small for k in STEEL}, method="waves",
                        bean_overrides={"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 2}).to_dict()
     assert result["method"] == "waves" and result["bean"]["method"] == "waves"
     quantities = [r["quantity"] for r in result["side_by_side"]]
@@ -84,9 +84,9 @@ def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert "## Bean-bean set (history matching in waves)" in report and "waves-pairs.png" in report
     from calibration.errors import InputError
-    with pytest.raises(InputError, match="method = .simplex.: must be .paper. or .waves."):
+    with pytest.raises(InputError, match="method = .simplex.: must be one of check, paper, waves"):
         reproduce(Experiment.paper(), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
-                  preset="fast", steel_overrides={k: small for k in STEEL}, method="simplex",
+                  preset="smoke", steel_overrides={k: small for k in STEEL}, method="simplex",
                   bean_overrides={"repose": TINY_REPOSE})
 
 

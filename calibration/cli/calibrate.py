@@ -7,10 +7,15 @@ from pathlib import Path
 from calibration.cli.common import (EFFECT_MODULE_HELP, UsageError, add_json_option, add_run_options, input_errors,
                                     output_dir, print_json, runner_from)
 from calibration.data.params import load_steel
-from calibration.paper.presets import PRESETS, STEEL_PRESETS
+from calibration.paper.presets import PRESETS
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
 WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
+
+
+PRESET_HELP = ("scale of the bean-bean runs: paper (the bench's 1000-bean heaps and protocol; the only calibration), "
+               "small-heaps (250 beans: the method's cost at a smaller scale; these heaps stand ~5 deg flatter, so "
+               "never an answer), smoke (30 beans: checks that the pipeline runs in about a minute); default paper")
 
 
 def _add_experiment(parser) -> None:
@@ -40,8 +45,8 @@ def add_parsers(sub, cal_sub) -> None:
         description="The paper's bean-bean calibration on the repose rig: steepest ascent (Table 2), a rotatable "
                     "CCD around the best step with +-1 = the neighbouring steps, quadratic surfaces of the "
                     "relative error delta (the paper's) and of the angle itself, their optima inside the design, "
-                    "and a verification of both. Presets: 'fast' (250 beans, fewer repeats; ~14 min here) and "
-                    "'paper' (1000 beans, the paper's 23-run CCD; hours).")
+                    "and a verification of both. At the bench's scale ('paper' preset: 1000-bean heaps, the paper's "
+                    "23-run CCD) this takes hours: 4 h 21 min on 2 cores.")
     _add_experiment(bean)
     bean.add_argument("--steel", metavar="STEEL.json",
                       help="bean-steel values: a `calibrate steel` result or a flat JSON of dotted keys "
@@ -62,10 +67,7 @@ def add_parsers(sub, cal_sub) -> None:
                            "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
                            "repose (repose_deg; these replace the experiment's angle)); each test's standard error is "
                            "its replicates'")
-    bean.add_argument("--preset", choices=sorted(PRESETS), default="fast",
-                      help="scale of the runs: paper (1000-bean heaps, the bench's protocol), fast (250 beans), smoke "
-                           "(30 beans: checks that the pipeline runs, in about a minute; never a calibration); "
-                           "default fast")
+    bean.add_argument("--preset", choices=sorted(PRESETS), default="paper", help=PRESET_HELP)
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")
     bean.add_argument("--out", default="beancal-bean", metavar="DIR", help="output folder (default beancal-bean)")
     add_run_options(bean)
@@ -74,22 +76,29 @@ def add_parsers(sub, cal_sub) -> None:
 
 
 def add_reproduce_parser(sub) -> None:
+    from calibration.paper.reproduce import DEFAULT_CHECK_HEAPS, FULL_SCALE_WALL, MAX_CHECK_HEAPS
     rep = sub.add_parser(
         "reproduce", help="the paper's whole method end to end, with a side-by-side report",
-        description="Steel calibration (drop, slide, roll) then bean-bean calibration (repose) on the embedded paper "
-                    "data or an experiment file; writes a report folder: reproduce.json, CSVs of every run, PNG "
-                    "figures and report.md with the paper / ours / difference table and a check of the paper's own "
-                    "derived numbers. Resumable: finished runs are kept in the run cache.")
+        description="The bean-steel calibration (drop, slide, roll: single factor, verifications with their 95 % "
+                    "CI), the reanalysis of the paper's own Table 4 (eq. (13) and Table 5 recomputed, its errata "
+                    "flagged) and the paper's bean-bean values checked at full scale on 1000-bean heaps (~13 min on "
+                    "2 cores); or, with --method paper|waves, a bean-bean calibration at full scale (hours). Writes a "
+                    "report folder: reproduce.json, CSVs of every run, PNG figures and report.md with the paper / "
+                    "ours / difference table. Resumable: finished runs are kept in the run cache.")
     _add_experiment(rep)
-    rep.add_argument("--preset", choices=sorted(STEEL_PRESETS), default="fast",
-                     help="fast: 250-bean heaps, fewer repeats (~14 min here); paper: full scale (hours)")
-    rep.add_argument("--method", choices=("paper", "waves"), default="paper",
-                     help="bean-bean calibration: the paper's (ascent, CCD, surfaces) or history matching in waves "
-                          "(the set the angle does not rule out, and a verified point in it); default paper")
+    rep.add_argument("--method", choices=("check", "paper", "waves"), default="check",
+                     help=f"the bean-bean half: check (the paper's values on {DEFAULT_CHECK_HEAPS} full-scale heaps, "
+                          f"their mean and 95 %% CI against the bench; ~11 min on 2 cores), paper (the paper's "
+                          f"steepest ascent, CCD and surfaces: {FULL_SCALE_WALL['paper']}) or waves (history "
+                          f"matching: {FULL_SCALE_WALL['waves']}); default check")
+    rep.add_argument("--preset", choices=sorted(PRESETS), default="paper",
+                     help=PRESET_HELP.replace("bean-bean runs", "bean-bean calibration's runs (--method paper|waves; "
+                                              "the check always runs the bench's heaps)"))
     rep.add_argument("--out", default="beancal-reproduce", metavar="DIR", help="report folder (default beancal-reproduce)")
-    rep.add_argument("--bean-bean-check", type=int, default=0, metavar="HEAPS",
-                     help="also run HEAPS heaps of the bench's 1000 beans at the paper's bean-bean values and report "
-                          "their mean and 95 %% CI against the bench (~5.5 min a heap on one core; default 0: none)")
+    rep.add_argument("--bean-bean-check", type=int, default=None, metavar="HEAPS",
+                     help=f"heaps of the bench's 1000 beans at the paper's bean-bean values (~5.5 min a heap on one "
+                          f"core), 1-{MAX_CHECK_HEAPS}; default {DEFAULT_CHECK_HEAPS} with --method check, 0 (none) "
+                          "with the calibrations")
     add_run_options(rep)
     add_json_option(rep, "params and verification")
     rep.set_defaults(handler=cmd_reproduce)
@@ -196,22 +205,25 @@ def _runs_per_point(items: list[str]) -> dict[str, int]:
 def cmd_reproduce(args) -> int:
     from calibration.data.experiment import Experiment
     from calibration.paper.render import format_summary
-    from calibration.paper.reproduce import reproduce
+    from calibration.paper.reproduce import MAX_CHECK_HEAPS, reproduce
     from calibration.paper.steel import paper_steps
     runner = runner_from(args)
     with input_errors():
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))
-    if not 0 <= args.bean_bean_check <= 50:
-        raise UsageError(f"--bean-bean-check = {args.bean_bean_check}: must be a number of heaps in 0-50")
+    low = 1 if args.method == "check" else 0
+    if args.bean_bean_check is not None and not low <= args.bean_bean_check <= MAX_CHECK_HEAPS:
+        raise UsageError(f"--bean-bean-check = {args.bean_bean_check}: must be a number of heaps in {low}-"
+                         f"{MAX_CHECK_HEAPS}" + (" with --method check (the check is its bean-bean half)" if low else ""))
     result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset,
                        method=args.method, bean_bean_check=args.bean_bean_check).to_dict()
     if args.json:
         extra = {}
         if result["method"] == "waves":
             extra["bean"] = {k: result["bean"][k] for k in WAVES_JSON_KEYS}
-        print_json({"method": result["method"], "params": result["params"], "verification": result["verification"],
+        print_json({"method": result["method"], "params": result["params"], "params_source": result["params_source"],
+                    "verification": result["verification"],
                     **extra, **({"bean_bean_check": result["bean_bean_check"]} if "bean_bean_check" in result else {}),
                     "version": result["version"], "report": str(Path(args.out) / "report.md")})
     else:

@@ -31,7 +31,7 @@ from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.presets import PRESETS
+from calibration.paper.presets import PRESETS, not_a_calibration_note
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.rules import Z_95, summarize
 from calibration.stats.verification import Verification
@@ -140,7 +140,7 @@ def delta_pct(angle: float, measured: float) -> float:
     return abs(angle - measured) / measured * 100.0
 
 
-def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "fast", out_dir=None,
+def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "paper", out_dir=None,
                    overrides: dict | None = None) -> BeanCalibration:
     """Run the bean-bean calibration.
 
@@ -166,7 +166,7 @@ def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: 
         return runner.run(specs, out_csv=None if out_dir is None else out_dir / f"runs-{name}.csv",
                           label=f"repose {name}")
 
-    notes: list[str] = []
+    notes: list[str] = not_a_calibration_note(preset, rig.n_seeds)
     path = steepest_ascent_path(sa["start"], sa["end"], int(cfg.get("steps", sa["steps"])))
     ascent, best, a_fail = _ascent(rig, base, path, int(cfg["ascent_repeats"]), measured, run, notes)
     step, centre = path[1] - path[0], path[best["step"] - 1]

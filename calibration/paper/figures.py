@@ -90,3 +90,45 @@ def rsm_fit_figures(fit, out_dir):
     figs = {**surface_figures(fit.model, bounds, names=factors, response=fit.response),
             **diagnostic_figures(fit.model, fit.X, fit.y, response=fit.response)}
     return dataclasses.replace(fit, plots=[str(p) for p in save_all(figs, out_dir)])
+
+
+def table4_figures(out_dir) -> list[str]:
+    """The paper's own CCD (Table 4, as printed) refitted: its delta surfaces and fit diagnostics (the numbers are
+    in ``paper_checks``; these are what the paper's Figs. 7-9 would show of the printed data)."""
+    from importlib import resources
+
+    from calibration.paper.rsm_fit import rsm_fit
+    from rsm.plots import diagnostic_figures, surface_figures
+    with resources.as_file(resources.files("beancal_assets").joinpath("table4_ccd.csv")) as table:
+        fit = rsm_fit(str(table), ["A", "B", "C"], "delta_pct")
+    bounds = np.column_stack([fit.X.min(axis=0), fit.X.max(axis=0)])
+    names = ["restitution", "static friction", "rolling friction"]   # bean-bean, as in the paper
+    response = "delta % (Table 4)"
+    figs = {**surface_figures(fit.model, bounds, names=names, response=response),
+            **diagnostic_figures(fit.model, fit.X, fit.y, response=response)}
+    return [str(p) for p in save_all(figs, Path(out_dir))]
+
+
+def bean_bean_check_figure(check: dict, path) -> Path:
+    """The full-scale heaps at the paper's bean-bean values (a BeanBeanCheck's dict): each heap, their mean with its
+    95 % CI, the bench's angle and the paper's EDEM angle."""
+    fig, ax = plt.subplots(figsize=(5.6, 3.4))
+    angles = check["angles_deg"]
+    ax.plot(angles, np.zeros(len(angles)), "o", ms=7, alpha=0.6, color="tab:blue",
+            label=f"heaps ({check['n']} x {check['n_seeds']} beans)")
+    if check["ci95"] is not None:
+        lo, hi = check["ci95"]
+        ax.errorbar([check["mean"]], [0.5], xerr=[[check["mean"] - lo], [hi - check["mean"]]], fmt="s", color="tab:blue",
+                    capsize=4, label=f"mean {check['mean']:.2f} deg, 95 % CI {lo:.2f}-{hi:.2f}")
+    else:
+        ax.plot([check["mean"]], [0.5], "s", color="tab:blue", label=f"mean {check['mean']:.2f} deg (one heap: no CI)")
+    ax.axvline(check["bench"], color="k", ls="--", lw=1, label=f"bench {check['bench']:g} deg")
+    ax.axvline(check["edem_deg"], color="grey", ls=":", lw=1.5, label=f"the paper's EDEM {check['edem_deg']:g} deg")
+    ax.set_ylim(-0.8, 1.6)
+    ax.set_yticks([])
+    ax.set_xlabel("angle of repose, deg")
+    p = check["params"]
+    ax.set_title("the paper's bean-bean values (" + ", ".join(f"{v:g}" for v in p.values()) + ") at full scale",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
+    return save_atomically(fig, path)

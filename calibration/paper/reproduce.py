@@ -1,8 +1,12 @@
 """`beancal reproduce`: the paper's whole method end to end on one experiment.
 
-steel calibration (drop, slide, roll; single factor) -> bean-bean calibration (repose: steepest ascent, CCD,
-quadratic surfaces, optimum, verification) -> a report folder: result JSON, CSV of every run, PNG figures and a
-Markdown report (calibration.paper.render) with the side-by-side table (paper / ours / difference) and the paper check.
+The default (``method="check"``) does only what a 15-minute run can do for real: the bean-steel calibration
+(drop, slide, roll; single factor; verifications with their 95 % CI), the reanalysis of the paper's own Table 4
+(Table 5 and eq. (13) recomputed, the errata flagged: ``paper_checks``) and a check of the paper's bean-bean answer
+at full scale (a few 1000-bean heaps at its values: ``check_bean_bean``). ``method="paper"`` adds the paper's
+bean-bean calibration (steepest ascent, CCD, quadratic surfaces, optimum, verification), ``"waves"`` history
+matching; both take hours at full scale. The report folder: reproduce.json, CSVs of every run, PNG figures and a
+Markdown report (calibration.paper.render).
 """
 from __future__ import annotations
 
@@ -17,70 +21,103 @@ from calibration.data.jsonio import dumps
 from calibration.data.paper import paper_data, paper_table2
 from calibration.errors import InputError
 from calibration.paper.bean import FACTORS, BeanCalibration, calibrate_bean
-from calibration.paper.presets import STEEL_PRESETS
 from calibration.paper.bean_check import BeanBeanCheck, check_bean_bean
 from calibration.paper.checks import paper_checks
+from calibration.paper.presets import PRESETS
 from calibration.paper.steel import SteelCalibration, calibrate_steel
 from calibration.run.runner import Runner
 from calibration.waves.calibrate import WavesCalibration, calibrate_bean_waves
 from rigs.contract import package_version
 
+# What the bean-bean half of a reproduction does: check the paper's values at full scale (the default, ~11 min on
+# 2 cores), or calibrate them the paper's way or by history matching (hours at full scale).
+METHODS = ("check", "paper", "waves")
+# Heaps in the default check: 4 x 1000 beans is two rounds of ~5.4 min on 2 cores and pins the mean to +-2.6 deg
+# (t quantile 3.18 x sd 1.65 / 2), enough to tell whether the paper's values reproduce the bench in this model.
+DEFAULT_CHECK_HEAPS = 4
+MAX_CHECK_HEAPS = 50
+# Measured wall times of the full bean-bean calibrations on 2 cores (BENCHMARKS.md), for the report's pointers.
+FULL_SCALE_WALL = {"paper": "4 h 21 min for 50 heaps", "waves": "78-93 min for 27-33 heaps (~33 min on 8 Dask workers)"}
 
 
 @dataclass(frozen=True)
 class Reproduction:
-    """The paper's method end to end: both calibrations, the side-by-side table, the paper check, the figures."""
+    """The paper's method end to end: the steel calibration, the bean-bean check or calibration, the side-by-side
+    table, the paper check, the figures."""
 
-    preset: str
+    method: str            # METHODS: what the bean-bean half did
+    preset: str            # the bean-bean calibration's scale (PRESETS; unused by the check, always full scale)
     experiment: str
     out: str
     jobs: int | None
     steel: SteelCalibration
-    bean: BeanCalibration | WavesCalibration
+    bean: BeanCalibration | WavesCalibration | None   # None for the check
     figures: list
     side_by_side: list
     paper_check: list
     wall_s: float
     version: str = field(default_factory=package_version)
-    bean_bean_check: BeanBeanCheck | None = None   # full-scale heaps at the paper's values, when asked for
+    bean_bean_check: BeanBeanCheck | None = None   # full-scale heaps at the paper's values
 
     @property
     def params(self) -> dict:
-        return {**self.steel.params, **{k: self.bean.params[k] for k in FACTORS}}
+        """A whole parameter set: the calibrated bean-steel values, and the bean-bean values calibrated here or,
+        after a check, the paper's (``params_source`` says which)."""
+        if self.bean is not None:
+            return {**self.steel.params, **{k: self.bean.params[k] for k in FACTORS}}
+        return {**self.steel.params, **dict(self.bean_bean_check.verification.params)}
 
     @property
-    def method(self) -> str:
-        return "waves" if isinstance(self.bean, WavesCalibration) else "paper"
+    def params_source(self) -> dict:
+        steel = {k: "calibrated here (bean-steel, single factor)" for k in self.steel.params}
+        if self.bean is not None:
+            return {**steel, **{k: f"calibrated here ({self.method}, {self.preset} preset)" for k in FACTORS}}
+        heaps = f"{self.bean_bean_check.n_seeds}-bean heaps"
+        return {**steel, **{k: f"the paper's value, checked here on {heaps} (not calibrated)" for k in FACTORS}}
 
     @property
     def verification(self) -> dict:
-        """Per rig: the bench value, the calibrated model's verification mean and the relative error."""
+        """Per rig: the bench value, the model's verification runs (mean, sd, n, 95 % CI) and the relative error;
+        the repose entry is the bean-bean calibration's verified point, or the check's heaps."""
+        repose = self.bean.chosen if self.bean is not None else self.bean_bean_check.verification
         out = {}
-        for rig, v in [*((s.rig, s.verification) for s in self.steel.steps), ("repose", self.bean.chosen)]:
-            # One Verification type for every step and both bean-bean methods: the same keys everywhere.
+        for rig, v in [*((s.rig, s.verification) for s in self.steel.steps), ("repose", repose)]:
+            # One Verification type for every step, both bean-bean methods and the check: the same keys everywhere.
             out[rig] = {"observable": v.observable, "measured": v.bench, "simulated": v.mean, "bench": v.bench,
                         "mean": v.mean, "sd": v.sd, "n": v.n, "ci95": None if v.ci95 is None else list(v.ci95),
                         "relative_error": v.relative_error}
         return out
 
     def to_dict(self) -> dict:
-        return {"preset": self.preset, "method": self.method, "version": self.version, "experiment": self.experiment, "out": self.out,
-                "jobs": self.jobs, "params": self.params, "verification": self.verification,
-                "steel": {"params": dict(self.steel.params), "steps": [s.to_dict() for s in self.steel.steps]}, "bean": self.bean.to_dict(),
+        return {"method": self.method, "preset": self.preset, "version": self.version, "experiment": self.experiment,
+                "out": self.out, "jobs": self.jobs, "params": self.params, "params_source": self.params_source,
+                "verification": self.verification,
+                "steel": {"params": dict(self.steel.params), "steps": [s.to_dict() for s in self.steel.steps]},
+                "bean": None if self.bean is None else self.bean.to_dict(),
                 "figures": self.figures, "side_by_side": self.side_by_side, "paper_check": self.paper_check,
-                "wall_s": self.wall_s,
+                "full_scale_wall": FULL_SCALE_WALL, "wall_s": self.wall_s,
                 **({} if self.bean_bean_check is None else {"bean_bean_check": self.bean_bean_check.to_dict()})}
 
 
-def side_by_side(steel: dict, bean: dict) -> list[dict]:
-    """Rows (quantity, paper, ours, difference) of every number the paper reports that we recompute."""
+def side_by_side(steel: dict, bean: dict | None, check: dict | None = None) -> list[dict]:
+    """Rows (quantity, paper, ours, difference) of every number the paper reports that we recompute: the steel
+    steps, then the bean-bean calibration's (``bean``: a BeanCalibration's or WavesCalibration's dict) or the
+    full-scale check's (``check``: a BeanBeanCheck's dict)."""
     ref = paper_data()["reference"]
     rows = []
-    if bean.get("method") == "waves":
-        return _side_by_side_waves(steel, bean, ref)
-
     row = _row_adder(rows)
     _steel_rows(row, steel, ref)
+    if bean is not None and bean.get("method") == "waves":
+        _waves_rows(row, rows, bean, ref)
+    elif bean is not None:
+        _paper_method_rows(row, bean, ref)
+    if check is not None:
+        _check_rows(row, check, ref)
+    return rows
+
+
+def _paper_method_rows(row, bean: dict, ref: dict) -> None:
+    """The ascent against Table 2, the CCD's ANOVA against Table 5, both optima and their verifications."""
     t2 = paper_table2()
     for a, p in zip(bean["ascent"], t2):
         row(f"steepest ascent step {a['step']} angle", p["angle_deg"], a["angle_deg"], "deg", rel=False)
@@ -108,7 +145,6 @@ def side_by_side(steel: dict, bean: dict) -> list[dict]:
         row(f"verification angle ({which.replace('_', ' ')})", bb["simulated_repose_deg"], v["mean_deg"], "deg", rel=False)
         row(f"verification error ({which.replace('_', ' ')})", 100 * bb["relative_error"], 100 * v["relative_error"], "%",
             rel=False)
-    return rows
 
 
 def _row_adder(rows: list):
@@ -134,12 +170,19 @@ def _steel_rows(row, steel: dict, ref: dict) -> None:
             100 * s["relative_error"], "%", rel=False)
 
 
-def _side_by_side_waves(steel: dict, bean: dict, ref: dict) -> list[dict]:
-    """The steel rows, then the waves' answer beside the paper's: the point, whether the paper's values lie in the
-    set's ranges, the verification; the heaps each method ran."""
-    rows = []
-    row = _row_adder(rows)
-    _steel_rows(row, steel, ref)
+def _check_rows(row, check: dict, ref: dict) -> None:
+    bb = ref["bean_bean"]
+    ci = check["ci95"]
+    spread = f"n {check['n']}, 95 % CI {ci[0]:.2f}-{ci[1]:.2f}" if ci else f"n {check['n']}, no CI from one heap"
+    row(f"angle at the paper's bean-bean values, {check['n_seeds']}-bean heaps ({spread})",
+        bb["simulated_repose_deg"], check["mean"], "deg", rel=False)
+    row(f"  error vs the bench's {check['bench']:g} deg", 100 * bb["relative_error"], 100 * check["relative_error"],
+        "%", rel=False)
+
+
+def _waves_rows(row, rows: list, bean: dict, ref: dict) -> None:
+    """The waves' answer beside the paper's: the point, whether the paper's values lie in the set's ranges, the
+    verification; the heaps each method ran."""
     bb = ref["bean_bean"]
     for key, name in zip(FACTORS, ("restitution", "static_friction", "rolling_friction")):
         lo, hi = bean["set"]["ranges"].get(key, [None, None])
@@ -154,41 +197,56 @@ def _side_by_side_waves(steel: dict, bean: dict, ref: dict) -> list[dict]:
         v["mean"], "deg", rel=False)
     row("verification error", 100 * bb["relative_error"], 100 * v["relative_error"], "%", rel=False)
     row("heaps run (paper: 7 ascent + 23 CCD + 10 verification)", 40, bean["runs"], rel=False)
-    return rows
 
 
-def reproduce(experiment: Experiment, runner: Runner, *, out: Path, preset: str = "fast", bean_overrides=None,
-              steel_overrides=None, rig_overrides=None, method: str = "paper", bean_bean_check: int = 0,
+def reproduce(experiment: Experiment, runner: Runner, *, out: Path, method: str = "check", preset: str = "paper",
+              bean_bean_check: int | None = None, bean_overrides=None, steel_overrides=None, rig_overrides=None,
               check_repose: dict | None = None) -> Reproduction:
-    """Both calibrations on ``experiment``, then reproduce.json and report.md in ``out`` (finished runs are cached
-    wherever ``runner`` keeps them; the CLI keeps them in OUT/cache). ``bean_bean_check``: that many heaps of the
-    bench's size at the paper's bean-bean values (``check_bean_bean``; ``check_repose``: setup keys over the bench's,
-    for tests), 0 for none."""
-    from calibration.paper.figures import bean_figures, steel_figures
+    """The bean-steel calibration on ``experiment``, the paper check, and the bean-bean half (``method``: METHODS),
+    then reproduce.json and report.md in ``out`` (finished runs are cached wherever ``runner`` keeps them; the CLI
+    keeps them in OUT/cache).
+
+    bean_bean_check : heaps of the bench's size at the paper's bean-bean values (``check_bean_bean``); default
+        DEFAULT_CHECK_HEAPS for ``method="check"``, 0 (none) for the calibrations.
+    preset : the bean-bean calibration's scale (PRESETS); the check always runs the bench's heaps.
+    check_repose : setup keys over the bench's for the check's heaps (tests use tiny heaps).
+    """
+    from calibration.paper.figures import bean_bean_check_figure, bean_figures, steel_figures, table4_figures
     from calibration.paper.render import markdown_report
-    if preset not in STEEL_PRESETS:
-        raise InputError(f"preset = {preset!r}: must be one of {', '.join(STEEL_PRESETS)}")
-    if method not in ("paper", "waves"):
-        raise InputError(f"method = {method!r}: must be 'paper' or 'waves'")
-    if not isinstance(bean_bean_check, int) or isinstance(bean_bean_check, bool) or not 0 <= bean_bean_check <= 50:
-        raise InputError(f"bean_bean_check = {bean_bean_check!r}: must be a number of heaps in 0-50")
+    if method not in METHODS:
+        raise InputError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    if preset not in PRESETS:
+        raise InputError(f"preset = {preset!r}: must be one of {', '.join(PRESETS)}")
+    if bean_bean_check is None:
+        bean_bean_check = DEFAULT_CHECK_HEAPS if method == "check" else 0
+    if (not isinstance(bean_bean_check, int) or isinstance(bean_bean_check, bool)
+            or not (1 if method == "check" else 0) <= bean_bean_check <= MAX_CHECK_HEAPS):
+        allowed = f"{1 if method == 'check' else 0}-{MAX_CHECK_HEAPS}"
+        raise InputError(f"bean_bean_check = {bean_bean_check!r}: must be a number of heaps in {allowed}"
+                         + (" (the check is the bean-bean half of method 'check')" if method == "check" else ""))
     start = time.perf_counter()
     out = Path(out)
-    steel = calibrate_steel(experiment, runner, out_dir=out, steps_override=steel_overrides or STEEL_PRESETS[preset],
+    steel = calibrate_steel(experiment, runner, out_dir=out, steps_override=steel_overrides,
                             rig_overrides=rig_overrides)
     figures = steel_figures(steel, out)
+    bean = None
     if method == "waves":
         from calibration.waves.figures import waves_pairs_figure
         bean = calibrate_bean_waves(experiment, steel.params, runner, preset=preset, out_dir=out,
                                     overrides=bean_overrides)
         figures.append(str(waves_pairs_figure(bean, out / "waves-pairs.png")))
-    else:
+    elif method == "paper":
         bean = calibrate_bean(experiment, steel.params, runner, preset=preset, out_dir=out, overrides=bean_overrides)
         figures += bean_figures(bean, out)
     check = (check_bean_bean(experiment, steel.params, runner, heaps=bean_bean_check, repose=check_repose, out_dir=out)
              if bean_bean_check else None)
-    result = Reproduction(preset=preset, experiment=experiment.source, out=str(out), jobs=runner.jobs, steel=steel,
-                          bean=bean, figures=figures, side_by_side=side_by_side(steel.to_dict(), bean.to_dict()),
+    if check is not None:
+        figures.append(str(bean_bean_check_figure(check.to_dict(), out / "bean-bean-check.png")))
+    figures += table4_figures(out / "table4")
+    result = Reproduction(method=method, preset=preset, experiment=experiment.source, out=str(out), jobs=runner.jobs,
+                          steel=steel, bean=bean, figures=figures,
+                          side_by_side=side_by_side(steel.to_dict(), None if bean is None else bean.to_dict(),
+                                                    None if check is None else check.to_dict()),
                           paper_check=paper_checks(), wall_s=time.perf_counter() - start, bean_bean_check=check)
     write_atomically(out / "reproduce.json", dumps(result.to_dict()))
     write_atomically(out / "report.md", markdown_report(result.to_dict()))

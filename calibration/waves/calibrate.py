@@ -32,7 +32,7 @@ from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
 from calibration.paper.bean import FACTORS
-from calibration.paper.presets import SMOKE_REPOSE
+from calibration.paper.presets import SMOKE_REPOSE, not_a_calibration_note
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.history_matching import history_match, point_answer, principal_axes
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
@@ -48,8 +48,9 @@ MAX_POINTS_PER_WAVE = 100
 WAVE_PRESETS = {
     # Full scale: 8 + 3 replicates, then 6 and 6 points, and 10 verification heaps: ~33 heaps, ~2 h on 2 cores.
     "paper": {"repose": {}, "wave_sizes": (8, 6, 6), "verify_repeats": 10},
-    # 250-bean heaps: a demonstration of the method (these heaps stand ~5 deg flatter than full scale).
-    "fast": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "wave_sizes": (8, 6, 6), "verify_repeats": 4},
+    # 250-bean heaps: the method's cost at a smaller scale, never an answer (these heaps stand ~5 deg flatter than
+    # full scale and cannot reach the bench's angle in the box: presets.NOT_A_CALIBRATION).
+    "small-heaps": {"repose": {"n_seeds": 250, "solver_iterations": 20}, "wave_sizes": (8, 6, 6), "verify_repeats": 4},
 }
 # A check of the pipeline's structure, never a calibration (paper.bean.SMOKE_REPOSE says why 30 beans).
 WAVE_PRESETS["smoke"] = {"repose": SMOKE_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3}
@@ -175,7 +176,7 @@ def _config(preset: str, overrides: dict | None) -> dict:
     return cfg
 
 
-def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "fast", out_dir=None,
+def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "paper", out_dir=None,
                          overrides: dict | None = None, seed: int = 0, bench_sd_deg: float | None = None,
                          bench_repeats: int = 10, measurements=None) -> WavesCalibration:
     """History-match the bean-bean parameters to the bench angle (and any other bean-bean measurements), then
@@ -210,7 +211,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
     point, rule = point_answer(match)
     params = {**{k: float(v) for k, v in steel.items()}, **dict(zip(FACTORS, map(float, point)))}
     n_verify = int(cfg["verify_repeats"])
-    notes: list[str] = []
+    notes: list[str] = not_a_calibration_note(preset, primary.rig.n_seeds)
     verification, other_tests = _verify_point(batches, point, n_verify, measured, notes)
     ranges = match.ranges()
     axes = principal_axes(match)
