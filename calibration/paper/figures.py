@@ -128,7 +128,7 @@ def bean_bean_check_figure(check: dict, path) -> Path:
     ax.set_yticks([])
     ax.set_xlabel("angle of repose, deg")
     p = check["params"]
-    ax.set_title("the paper's bean-bean values (" + ", ".join(f"{v:g}" for v in p.values()) + ") at full scale",
-                 fontsize=9)
+    ax.set_title("the paper's bean-bean values (" + ", ".join(f"{v:g}" for v in p.values())
+                 + f") on {check['n_seeds']}-bean heaps", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     return save_atomically(fig, path)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from calibration.data.paper import paper_data
 from calibration.paper.bean import FACTORS
+from calibration.stats.verification import MAX_VERIFICATION_RUNS
 from calibration.waves.render import format_waves
 
 
@@ -96,7 +97,7 @@ def markdown_report(result: dict) -> str:
     steel, bean, check = result["steel"], result["bean"], result.get("bean_bean_check")
     lines = [f"# beancal reproduce: {_title(result)}", "",
              f"beancal {result['version']}. Experiment: {result['experiment']}. Wall time "
-             f"{result['wall_s'] / 60:.1f} min, {result['jobs']} job(s)."]
+             f"{result['wall_s'] / 60:.1f} min, " + (f"{result['jobs']} job(s)." if result["jobs"] else "one job a core.")]
     if bean is not None:
         lines[-1] += (f" Repose rig: {bean['setup']['n_seeds']} beans, tube {bean['setup']['cylinder_diameter_mm']:g} mm,"
                       f" lift {bean['setup']['lift_speed_mm_s']:g} mm/s.")
@@ -138,8 +139,9 @@ def _verification_table(verification: dict) -> list[str]:
     """Every verification with its 95 % CI beside its error, and the paper's own error for that test."""
     paper = _paper_errors()
     lines = ["", "## Verifications", "",
-             "Each verification ran until its 95 % CI was no wider than the paper's own verification error for that "
-             "test (bean-steel; capped), or the stated number of heaps (bean-bean).", "",
+             "Each bean-steel verification started with the step's repeats and ran more until its 95 % CI "
+             "half-width was at most the paper's own verification error for that test (at most "
+             f"{MAX_VERIFICATION_RUNS} runs); the bean-bean entry ran the stated number of heaps.", "",
              "| test | observable | bench | mean | sd | n | 95 % CI | error | paper's error |",
              "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: | ---: |"]
     for rig, v in verification.items():

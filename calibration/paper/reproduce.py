@@ -174,7 +174,7 @@ def _check_rows(row, check: dict, ref: dict) -> None:
     bb = ref["bean_bean"]
     ci = check["ci95"]
     spread = f"n {check['n']}, 95 % CI {ci[0]:.2f}-{ci[1]:.2f}" if ci else f"n {check['n']}, no CI from one heap"
-    row(f"angle at the paper's bean-bean values, {check['n_seeds']}-bean heaps ({spread})",
+    row(f"repose angle at the paper's bean-bean values ({spread})",
         bb["simulated_repose_deg"], check["mean"], "deg", rel=False)
     row(f"  error vs the bench's {check['bench']:g} deg", 100 * bb["relative_error"], 100 * check["relative_error"],
         "%", rel=False)

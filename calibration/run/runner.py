@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import re
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
@@ -243,6 +244,15 @@ def _exit_with_parent(parent_pid: int) -> None:
             time.sleep(1.0)
         os._exit(1)
     threading.Thread(target=watch, daemon=True, name="beancal-parent-watch").start()
+
+
+# loky restarts a worker whose memory grew by more than 300 MB since it started (its memory-leak guard), once the
+# worker's run is done and returned; a 1000-bean heap grows a worker by more than that (the process peaks at ~620
+# MB), so every full-scale heap restarts one and loky warns that "a worker stopped while some jobs were given to
+# the executor". Nothing is lost (checked: every heap's result arrives, and the queued runs go to the new worker),
+# so the warning, which a user can do nothing about, is not shown.
+warnings.filterwarnings("ignore", message="A worker stopped while some jobs were given to the executor",
+                        category=UserWarning)
 
 
 def _local_results(pending: list[tuple[int, RunSpec]], jobs: int) -> Iterator[tuple[int, Observation]]:
