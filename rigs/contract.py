@@ -89,8 +89,11 @@ class Rig(ABC):
     # Whether beans touch beans in this rig, so its observables depend on the bean-bean parameters (the ones
     # `calibrate bean` fits); the bean-steel rigs leave them unused.
     bean_bean_contacts: ClassVar[bool] = False
-    # What the bench reads directly is the first observable; the others are derived from it or extra (eq. 7's
-    # restitution from the rebound, the heap's height). Measurement files give these.
+    # What each observable is, as a lab would measure it, with its unit (`beancal run --help` lists them).
+    observable_help: ClassVar[dict[str, str]] = {}
+
+    # What the bench reads directly is the first observable; the others are derived from it (eq. 7's restitution
+    # from the rebound) unless a rig says otherwise. Measurement files give these.
     @classmethod
     def measured_observables(cls) -> tuple[str, ...]:
         return cls.observables[:1]

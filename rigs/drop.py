@@ -59,6 +59,9 @@ class DropRig(Rig):
     name: ClassVar[str] = "drop"
     observables: ClassVar[tuple[str, ...]] = ("rebound_mm", "restitution_eq7")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"rebound_mm"})
+    observable_help: ClassVar[dict[str, str]] = {
+        "rebound_mm": "height of the first rebound: the bean's lowest point above the plate at its highest, mm",
+        "restitution_eq7": "the paper's eq. (7) from it, sqrt(rebound / drop height); derived, not a reading"}
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         # A rebound above the release would have gained energy; eq. (7) is then above 1.

@@ -37,3 +37,41 @@ def shape_holds(trace, span: int) -> bool:
         return False
     angles, heights = [row[1] for row in last], [row[2] for row in last]
     return max(angles) - min(angles) <= 0.1 and max(heights) - min(heights) <= 0.2
+
+
+def column_surface_mm(spheres: np.ndarray, radii: np.ndarray, diameter_mm: float, bin_mm: float = 3.0) -> float:
+    """The height of a charge's top surface in a tube (mm), as a ruler laid on it reads it: the highest sphere top
+    in each ``bin_mm`` square of the tube's cross-section, averaged over the squares the charge reaches (the
+    surface of a poured column is uneven by about a bean; one bean sticking up moves the mean by little)."""
+    x, y = spheres[:, 0] * 1e3, spheres[:, 1] * 1e3
+    top = (spheres[:, 2] + radii) * 1e3
+    inside = np.hypot(x, y) < diameter_mm / 2
+    if not inside.any():
+        raise ValueError("no bean in the tube")
+    keys = np.floor(np.column_stack([x[inside], y[inside]]) / bin_mm).astype(int)
+    _, which = np.unique(keys, axis=0, return_inverse=True)
+    surface = np.full(which.max() + 1, -np.inf)
+    np.maximum.at(surface, which.ravel(), top[inside])
+    return float(surface.mean())
+
+
+def share_out_of_tube(pos_m: np.ndarray, rim_m: float, radius_m: float) -> float:
+    """The share of beans out of a lifted tube: a bean's centre below the rim or outside the wall's radius. It
+    rises from 0 at the start of the lift to 1 once the rim clears the heap."""
+    inside = (np.hypot(pos_m[:, 0], pos_m[:, 1]) < radius_m) & (pos_m[:, 2] > rim_m)
+    return float(1.0 - inside.mean())
+
+
+def lift_at_share(trace: list, share: float) -> float:
+    """The lift (mm) at which the share of beans out of the tube first reached ``share``, interpolated linearly
+    between the trace's checks ([lift mm, share out] rows, lift rising)."""
+    lifts = np.array([row[0] for row in trace], float)
+    shares = np.array([row[1] for row in trace], float)
+    reached = np.nonzero(shares >= share)[0]
+    if not len(reached):
+        raise ValueError(f"the share of beans out of the tube never reached {share:g} during the lift")
+    i = int(reached[0])
+    if i == 0:
+        return float(lifts[0])
+    s0, s1 = shares[i - 1], shares[i]
+    return float(lifts[i - 1] + (share - s0) / (s1 - s0) * (lifts[i] - lifts[i - 1]))

@@ -293,14 +293,23 @@ def particle_angle(spheres: np.ndarray, radii: np.ndarray, bin_mm: float = 1.5, 
     xs = (keys + 0.5) * bin_mm
     peak = float(zs.max())
     apex = xs[int(np.argmax(zs))]
-    flanks = []
+    flanks, lower, upper = [], [], []
     for sel in (xs < apex, xs > apex):
         keep = sel & (zs >= trim * peak) & (zs <= (1 - trim) * peak)
         if keep.sum() < 4:
             raise ValueError("too few surface bins on a flank to fit a line")
         slope = np.polyfit(xs[keep], zs[keep], 1)[0]
         flanks.append(math.degrees(math.atan(abs(slope))))
+        # The profile: a line on the flank's bins below half the height and one on those above (at least the
+        # two lowest / highest bins each), so that a heap with a steep top and a spread toe says so.
+        fx, fz = xs[keep], zs[keep]
+        order = np.argsort(fz)
+        low = fz <= 0.5 * peak
+        for half, pick in ((lower, low if low.sum() >= 2 else np.isin(np.arange(len(fz)), order[:2])),
+                           (upper, ~low if (~low).sum() >= 2 else np.isin(np.arange(len(fz)), order[-2:]))):
+            half.append(math.degrees(math.atan(abs(np.polyfit(fx[pick], fz[pick], 1)[0]))))
     base = xs[zs >= trim * peak]
     return {"repose_deg": float(np.mean(flanks)), "flanks_deg": flanks, "height_mm": peak,
-            "radius_mm": float((base.max() - base.min()) / 2)}
+            "radius_mm": float((base.max() - base.min()) / 2), "lower_deg": float(np.mean(lower)),
+            "upper_deg": float(np.mean(upper))}
 

@@ -29,6 +29,15 @@ uneven around its axis, and one photo, the paper's method, samples only two of i
 connected heap (beans lying apart are left out, as the image's largest contour leaves them out),
 each flank fitted between 15 % and 85 % of the heap height (the same trims as the image), averaged over the same
 views; heap height and base radius (mm, mean over the views), beans that left the floor area, and simulated and wall time per phase.
+
+More of what the run computes anyway, each as a lab would measure it (no extra simulation):
+``bulk_density_kg_m3``, the poured bulk density in the tube before the lift (the beans' mass over the filled
+volume, pi R^2 times the height of the charge's top surface as a ruler laid on it reads it: the field's standard
+bulk-density test); ``repose_lower_deg`` and ``repose_upper_deg``, the heap's profile (the particle envelope's
+flanks fitted below and above half the heap's height: a steep cap over a spread toe shows as upper > lower);
+``lift_half_out_mm`` and ``lift_90_out_mm``, a time signal of the lift (the lift at which half and 90 % of the
+beans are out of the tube: below its rim or outside its wall; as on a video of the bench, read every 20 ms of the
+lift; the whole curve is in the run's metadata as ``lift_trace``).
 """
 from __future__ import annotations
 
@@ -45,7 +54,8 @@ from beans._validate import in_range, non_negative
 from beans.materials import ContactParams
 from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
-from rigs.heap import heap_shape, shape_holds, sphere_positions
+from rigs.heap import (column_surface_mm, heap_shape, lift_at_share, shape_holds, share_out_of_tube,
+                        sphere_positions)
 from rigs.image import encode_png, measure_repose_angle, particle_angle
 from rigs.packing import deposit_cylinder, fill_cylinder
 from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls
@@ -59,15 +69,45 @@ class ReposeRig(Rig):
     name: ClassVar[str] = "repose"
     bean_bean_contacts: ClassVar[bool] = True
     observables: ClassVar[tuple[str, ...]] = ("repose_deg", "repose_particles_deg", "heap_height_mm",
-                                              "heap_radius_mm", "beans_off_floor")
-    log_scale_observables: ClassVar[frozenset[str]] = frozenset({"heap_height_mm"})
+                                              "heap_radius_mm", "beans_off_floor", "bulk_density_kg_m3",
+                                              "repose_lower_deg", "repose_upper_deg", "lift_half_out_mm",
+                                              "lift_90_out_mm")
+    # Lengths, a density and lift heights scatter in proportion to their size; angles and counts are additive.
+    log_scale_observables: ClassVar[frozenset[str]] = frozenset({"heap_height_mm", "heap_radius_mm", "bulk_density_kg_m3",
+                                                                 "lift_half_out_mm", "lift_90_out_mm"})
+    observable_help: ClassVar[dict[str, str]] = {
+        "repose_deg": "angle of repose from side photos of the heap (the paper's image method, mean of the views), deg",
+        "repose_particles_deg": "the same from the bean positions (the side view's upper envelope), deg; not a bench "
+                                "reading",
+        "heap_height_mm": "height of the heap's apex above the floor, mm",
+        "heap_radius_mm": "half the heap's base width in the side view (where the flanks reach 15 % of the height), mm",
+        "beans_off_floor": "beans that left the floor plate, count",
+        "bulk_density_kg_m3": "poured bulk density in the tube before the lift: the beans' mass over the tube's "
+                              "volume up to the charge's top surface (a ruler laid on it), kg/m^3",
+        "repose_lower_deg": "the heap's profile: the flanks' angle below half the heap's height, deg",
+        "repose_upper_deg": "the heap's profile: the flanks' angle above half the heap's height, deg",
+        "lift_half_out_mm": "the lift at which half of the beans were out of the tube (below its rim or outside its "
+                            "wall; a video of the lift reads it), mm",
+        "lift_90_out_mm": "the lift at which 90 % of the beans were out of the tube, mm",
+    }
+
+    @classmethod
+    def measured_observables(cls) -> tuple[str, ...]:
+        """Everything a bench with a camera, a ruler and a scale reads of this test (not the particle angle,
+        which needs the beans' positions)."""
+        return tuple(o for o in cls.observables if o != "repose_particles_deg")
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         angle = Bounds(0.0, 90.0, "an angle of repose", low_open=True, high_open=True)
         return {"repose_deg": angle, "repose_particles_deg": angle,
                 "heap_height_mm": Bounds(0.0, self.cylinder_height_mm, "a heap stands below the lifted tube's top"),
                 "heap_radius_mm": Bounds(0.0, math.inf, "a radius", high_open=True),
-                "beans_off_floor": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured")}
+                "beans_off_floor": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured"),
+                "bulk_density_kg_m3": Bounds(0.0, self.bean.density_kg_m3, "a packing below 1: a bulk density "
+                                             "below the beans' own density", low_open=True),
+                "repose_lower_deg": angle, "repose_upper_deg": angle,
+                **{k: Bounds(0.0, 4.0 * self.cylinder_diameter_mm, "a lift up to 4 tube diameters (the run fails "
+                             "beyond)") for k in ("lift_half_out_mm", "lift_90_out_mm")}}
 
     n_seeds: int = field(default=1000, metadata={"help": "beans poured into the cylinder, integer 10-5000"})
     cylinder_diameter_mm: float = field(default=36.0, metadata={"help": "inner diameter of the cylinder, mm"})
@@ -175,8 +215,9 @@ class ReposeRig(Rig):
             world_box = ([-2.0, -2.0, -0.02], [2.0, 2.0, wall_height + 0.5])
             with _failing_phase("fill"):
                 phases["fill"] = self._fill(world, tube, world_box)
+                column_mm = self._column_surface(world, beans, model)
             with _failing_phase("lift"):
-                phases["lift"] = self._lift(world, tube, beans, bound, world_box)
+                phases["lift"], lift_trace = self._lift(world, tube, beans, bound, world_box)
             tube.park()
             azimuths = [180.0 * k / self.image_views for k in range(self.image_views)]
             with _failing_phase("settle"):
@@ -191,6 +232,7 @@ class ReposeRig(Rig):
             else:
                 images = [side_silhouette(view_coordinates(spheres, a), radii, self.image_px_per_mm) for a in azimuths]
         values, views = self._measure(images, spheres, radii, azimuths, pos)
+        values.update(self._bulk_and_lift(model, column_mm, lift_trace))
         phases["measure"] = {"wall_s": time.perf_counter() - t0, "simulated_s": 0.0}
         meta = {"phases": phases, "side_image_png_b64": encode_png(images[0]),
                 "view_azimuths_deg": azimuths, **views,
@@ -198,6 +240,9 @@ class ReposeRig(Rig):
                 "heap": {"positions_mm": np.round(pos * 1e3, 4).tolist(),
                          "orientations_xyzw": np.round(np.asarray(orns), 7).tolist()},
                 "simulated_s": sum(p["simulated_s"] for p in phases.values()), "fill_column_mm": top * 1e3,
+                # The charge's top surface after the fill (bulk density), and every 20 ms of the lift: [lift mm,
+                # share of beans out of the tube].
+                "column_surface_mm": column_mm, "lift_trace": lift_trace,
                 # Every 0.05 s of the settle: [t s, particle angle deg (None: no heap yet), height mm, mean speed
                 # mm/s], to see when the heap stopped changing.
                 "settle_trace": settle_trace}
@@ -257,23 +302,45 @@ class ReposeRig(Rig):
         rise_needed = (self.lift_clearance if self.lift_until == "fixed" else 4.0) * diameter
         footprint = diameter / 2 + bound
         steps = 0
+        trace = [[0.0, 0.0]]   # [lift mm, share of beans out of the tube]
         while steps * dt * lift < rise_needed:
             tube.drive(lift)
             world.step()
             steps += 1
             if steps % 200 == 0:
                 world.bean_states(*world_box)
-            if self.lift_until == "clear" and steps % 20 == 0:
+            if steps % 20 == 0:
                 pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
-                inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
                 rim = steps * dt * lift + 0.0002
-                if not inside.any() or rim > float(pos_now[inside, 2].max()) + bound + 0.001:
+                trace.append([round(steps * dt * lift * 1e3, 4), share_out_of_tube(pos_now, rim, diameter / 2)])
+                inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
+                if self.lift_until == "clear" and (not inside.any()
+                                                   or rim > float(pos_now[inside, 2].max()) + bound + 0.001):
                     break
         else:
             if self.lift_until == "clear":
                 raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
                                         " the charge rode up with the tube (jammed)")
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}
+        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace
+
+    def _column_surface(self, world, beans, model) -> float:
+        """The charge's top surface in the standing tube after the fill, mm (rigs.heap.column_surface_mm)."""
+        spheres, radii, _ = sphere_positions(world.client, beans, model)
+        try:
+            return column_surface_mm(spheres, radii, self.cylinder_diameter_mm)
+        except ValueError as exc:
+            raise SimulationFailure(f"no charge to measure after the fill: {exc}") from None
+
+    def _bulk_and_lift(self, model, column_mm: float, lift_trace: list) -> dict:
+        """The poured bulk density (the beans' mass over the tube's volume up to the charge's surface) and the
+        lift at which half and 90 % of the beans were out of the tube."""
+        volume_m3 = math.pi * (self.cylinder_diameter_mm * 1e-3 / 2) ** 2 * column_mm * 1e-3
+        try:
+            half, ninety = lift_at_share(lift_trace, 0.5), lift_at_share(lift_trace, 0.9)
+        except ValueError as exc:   # a fixed lift that ended before the beans were out
+            raise SimulationFailure(f"lift signal: {exc}; lift further (lift_clearance)") from None
+        return {"bulk_density_kg_m3": self.n_seeds * float(model.mass_kg) / volume_m3,
+                "lift_half_out_mm": half, "lift_90_out_mm": ninety}
 
     def _settle(self, world, tube, world_box, beans, model, azimuths):
         """Phase 3: until the mean bean speed stays below ``settle_speed_mm_s`` for 0.1 s or, with
@@ -329,6 +396,8 @@ class ReposeRig(Rig):
                   "repose_particles_deg": float(np.mean([v["repose_deg"] for v in particle_views])),
                   "heap_height_mm": float(np.mean([v["height_mm"] for v in particle_views])),
                   "heap_radius_mm": float(np.mean([v["radius_mm"] for v in particle_views])),
+                  "repose_lower_deg": float(np.mean([v["lower_deg"] for v in particle_views])),
+                  "repose_upper_deg": float(np.mean([v["upper_deg"] for v in particle_views])),
                   "beans_off_floor": float((~on_floor).sum())}
         lowest = self.min_heap_height_beans * self.bean.thickness_mm
         if values["heap_height_mm"] < lowest:

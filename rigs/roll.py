@@ -39,6 +39,9 @@ class RollRig(Rig):
     name: ClassVar[str] = "roll"
     observables: ClassVar[tuple[str, ...]] = ("roll_distance_mm", "rolling_friction_eq10")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"roll_distance_mm"})
+    observable_help: ClassVar[dict[str, str]] = {
+        "roll_distance_mm": "L: from the foot of the incline to where the bean stops, mm",
+        "rolling_friction_eq10": "the paper's eq. (10) from it, S sin(beta) / (S cos(beta) + L); derived"}
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         # Eq. (10): mu_r = S sin(beta) / (S cos(beta) + L), so L >= 0 bounds it by tan(beta).

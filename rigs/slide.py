@@ -38,6 +38,9 @@ CONTACT_BAND_M = 5e-5        # spheres whose lowest point is this close to the c
 class SlideRig(Rig):
     name: ClassVar[str] = "slide"
     observables: ClassVar[tuple[str, ...]] = ("slide_angle_deg", "static_friction_tan")
+    observable_help: ClassVar[dict[str, str]] = {
+        "slide_angle_deg": "the plate's tilt when the bean (or sled) starts to slide and goes on 1 mm, deg",
+        "static_friction_tan": "tan of that angle; derived, not a reading"}
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         return {"slide_angle_deg": Bounds(0.0, 90.0, "a tilting plate's angle", low_open=True, high_open=True),

@@ -44,6 +44,27 @@ def test_small_heap_contract_and_plausible_shape(small_heap):
     assert v["heap_height_mm"] < rim_mm < 4 * rig.cylinder_diameter_mm
 
 
+@pytest.mark.slow  # the 150-bean heap above
+def test_small_heap_bulk_density_profile_and_lift_signal(small_heap):
+    """The observables a heap gives beside its angle, on the default 12-sphere bean. Poured bulk density as a
+    solid fraction (bulk / the bean's density): random loose packings of frictional grains this elongated sit
+    near 0.55-0.6, random close ~0.7, and a tube 5 equivalent diameters wide loosens the charge near its wall, so
+    0.45-0.70. The lift signal: the share of beans out of the tube rises from 0 to 1 with the lift, half are out
+    before 90 % are, and both before the rim cleared the heap."""
+    rig, _, obs = small_heap
+    v, meta = obs.values, obs.metadata
+    solid_fraction = v["bulk_density_kg_m3"] / rig.bean.density_kg_m3
+    assert 0.45 < solid_fraction < 0.70, solid_fraction
+    # The charge's surface (the bulk density's volume) lies below the fill's highest bean top.
+    assert 0 < meta["column_surface_mm"] <= meta["fill_column_mm"]
+    trace = np.array(meta["lift_trace"])
+    assert trace[0, 1] == 0.0 and trace[-1, 1] == 1.0
+    rim_mm = obs.metadata["phases"]["lift"]["simulated_s"] * rig.lift_speed_mm_s
+    assert 0 < v["lift_half_out_mm"] < v["lift_90_out_mm"] <= rim_mm + 1e-9
+    for k in ("repose_lower_deg", "repose_upper_deg"):
+        assert 5.0 < v[k] < 50.0, (k, v[k])
+
+
 @pytest.mark.slow  # a 150-bean heap (~45 s)
 def test_image_and_particle_angles_agree_within_two_degrees(small_heap):
     _, _, obs = small_heap

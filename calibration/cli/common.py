@@ -40,6 +40,13 @@ def keys_epilog() -> str:
         lines.append(f"  rig {rig_name}:")
         for key, text in key_help(rig_name).items():
             lines.append(f"    {key:34s} {text}")
+    lines.append("observables (what each run gives; a measurement CSV may give those marked *):")
+    for rig_name in sorted(RIGS):
+        cls = RIGS[rig_name]
+        lines.append(f"  rig {rig_name}:")
+        for obs in cls.observables:
+            mark = "*" if obs in cls.measured_observables() else " "
+            lines.append(f"   {mark}{obs:34s} {cls.observable_help.get(obs, '')}".rstrip())
     return "\n".join(lines)
 
 

@@ -1,8 +1,9 @@
 """The virtual lab: synthetic bench measurements simulated with a hidden effect (or none) and bench-like noise.
 
-Noise model (per replicate): heights and distances (rebound_mm, roll_distance_mm) are multiplied by a
-log-normal factor exp(N(0, s)) with s the log standard deviation, because their scatter grows with their size;
-angles (slide_angle_deg, repose_deg) get additive Gaussian noise of s degrees. Each replicate is a separate
+Noise model (per replicate): the observables a rig declares log-scale (rigs.log_scale: rebound_mm,
+roll_distance_mm, the heap's lengths, bulk density and lift heights) are multiplied by a log-normal factor
+exp(N(0, s)) with s the log standard deviation, because their scatter grows with their size; angles
+(slide_angle_deg, repose_deg, the heap's profile) get additive Gaussian noise of s degrees. Each replicate is a separate
 simulated run (its own seed, hence its own release orientation) plus that noise: replicate r of condition i has
 seed 100000 + 1000 x seed + i + r x (number of conditions), so no two runs of a lab share a seed (until
 2026-12-16 every condition reused the same seeds: the same ten orientations at every height made the lab's errors
@@ -20,7 +21,12 @@ from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner
 from rigs import log_scale
 
-DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5}
+DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5,
+                 # The heap's other readings: a ruler (+-0.5 mm on ~40 mm), a scale and a ruler for the bulk density,
+                 # a video of the lift (a frame at 25 fps is 0.8 mm of lift at 20 mm/s, on ~30 mm), the profile's
+                 # angles as the angle's; a count of beans off the plate is exact.
+                 "heap_height_mm": 0.02, "heap_radius_mm": 0.02, "beans_off_floor": 0.0, "bulk_density_kg_m3": 0.01,
+                 "repose_lower_deg": 0.5, "repose_upper_deg": 0.5, "lift_half_out_mm": 0.03, "lift_90_out_mm": 0.03}
 
 
 def parse_noise(text: str | None) -> dict[str, float]:
@@ -62,11 +68,11 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
     rng = np.random.default_rng(seed)
     groups, failed = {}, 0
     for cond in conditions:
+        failed += sum(not run.ok for run in simulated[cond])
         for obs_name in MEASURED_OBSERVABLES[cond.rig]:
             values = []
             for run in simulated[cond]:
                 if not run.ok:
-                    failed += 1
                     continue
                 value = run.values[obs_name]
                 s = noise[obs_name]
