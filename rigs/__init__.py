@@ -6,8 +6,9 @@ from rigs.drop import BedDropRig, DropRig
 from rigs.slide import BedSlideRig, SlideRig
 from rigs.roll import RollRig
 from rigs.repose import ReposeRig
+from rigs.hopper import HopperRig
 
-RIGS = {cls.name: cls for cls in (DropRig, SlideRig, RollRig, ReposeRig, BedDropRig, BedSlideRig)}
+RIGS = {cls.name: cls for cls in (DropRig, SlideRig, RollRig, ReposeRig, BedDropRig, BedSlideRig, HopperRig)}
 # Every observable any rig declares log-scaled (``Rig.log_scale_observables``); an observable's name means the same
 # quantity in every rig that has it (a bed drop's rebound_mm is a drop's).
 LOG_SCALE_OBSERVABLES = frozenset().union(*(cls.log_scale_observables for cls in RIGS.values()))
@@ -18,5 +19,6 @@ def log_scale(observable: str) -> bool:
     return observable in LOG_SCALE_OBSERVABLES
 
 __all__ = ["Bounds", "Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
-           "create_static_part", "DropRig", "BedDropRig", "SlideRig", "BedSlideRig", "RollRig", "ReposeRig", "RIGS",
+           "create_static_part", "DropRig", "BedDropRig", "SlideRig", "BedSlideRig", "RollRig", "ReposeRig", "HopperRig",
+           "RIGS",
            "LOG_SCALE_OBSERVABLES", "log_scale"]

@@ -58,7 +58,7 @@ from rigs.heap import (column_surface_mm, heap_shape, lift_at_share, shape_holds
                         sphere_positions)
 from rigs.image import encode_png, measure_repose_angle, particle_angle
 from rigs.packing import deposit_cylinder, fill_cylinder
-from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls
+from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls, settle_charge
 from rigs.world import World, WorldSettings
 
 FLOOR_HALF_M = 0.25
@@ -272,26 +272,9 @@ class ReposeRig(Rig):
         return floor, Tube(c, walls, world.settings.gravity_m_s2), beans
 
     def _fill(self, world, tube, world_box):
-        """Phase 1: the charge settles inside the standing tube for ``fill_s`` or, with ``fill_until='calm'``,
-        until it has stopped falling (mean speed below ``fill_calm_mm_s`` for 0.05 s; at most ``fill_s``)."""
-        t0 = time.perf_counter()
-        dt = world.settings.time_step_s
-        steps = int(self.fill_s / dt)
-        hold, calm = max(1, int(0.05 / dt)), 0
-        check = 10 if self.fill_until == "calm" else 200
-        done = 0
-        for i in range(steps):
-            tube.drive(0.0)
-            world.step()
-            done = i + 1
-            if done % check == 0:
-                _, vel = world.bean_states(*world_box)  # fails the run on NaN or a bean outside the world
-                if self.fill_until == "calm":
-                    slow = float(np.sqrt((vel ** 2).sum(axis=1)).mean()) < self.fill_calm_mm_s * 1e-3
-                    calm = calm + check if slow else 0
-                    if calm >= hold:
-                        break
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": done * dt}
+        """Phase 1: the charge settles inside the standing tube (rigs.tube.settle_charge)."""
+        return settle_charge(world, tube, world_box, max_s=self.fill_s, until=self.fill_until,
+                             calm_mm_s=self.fill_calm_mm_s)
 
     def _lift(self, world, tube, beans, bound, world_box):
         """Phase 2: the tube rises at ``lift_speed_mm_s`` until its rim clears the heap (or a fixed height)."""

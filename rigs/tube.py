@@ -2,6 +2,9 @@
 from __future__ import annotations
 
 import math
+import time
+
+import numpy as np
 
 N_SEGMENTS = 24
 GROUP_BEAN, GROUP_WALL, GROUP_FLOOR = 1, 2, 4   # collision groups: walls and floor touch beans only
@@ -55,3 +58,27 @@ class Tube:
     def remove_from_view(self):
         for w in self.walls:
             self.c.resetBasePositionAndOrientation(w, [0, 0, 10.0], [0, 0, 0, 1])
+
+
+def settle_charge(world, tube: Tube, world_box, *, max_s: float, until: str, calm_mm_s: float) -> dict:
+    """A charge poured into a standing tube settles: for ``max_s`` or, with ``until='calm'``, until it has stopped
+    falling (the mean bean speed below ``calm_mm_s`` for 0.05 s; at most ``max_s``). The repose rig's fill and
+    the hopper's. Returns the phase's wall and simulated seconds."""
+    t0 = time.perf_counter()
+    dt = world.settings.time_step_s
+    steps = int(max_s / dt)
+    hold, calm = max(1, int(0.05 / dt)), 0
+    check = 10 if until == "calm" else 200
+    done = 0
+    for i in range(steps):
+        tube.drive(0.0)
+        world.step()
+        done = i + 1
+        if done % check == 0:
+            _, vel = world.bean_states(*world_box)  # fails the run on NaN or a bean outside the world
+            if until == "calm":
+                slow = float(np.sqrt((vel ** 2).sum(axis=1)).mean()) < calm_mm_s * 1e-3
+                calm = calm + check if slow else 0
+                if calm >= hold:
+                    break
+    return {"wall_s": time.perf_counter() - t0, "simulated_s": done * dt}

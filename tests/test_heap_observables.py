@@ -72,3 +72,12 @@ def test_profile_halves_recover_a_two_slope_heap(lower, upper):
     assert out["lower_deg"] == pytest.approx(lower, abs=1.0)
     assert out["upper_deg"] == pytest.approx(upper, abs=1.0)
     assert min(lower, upper) - 1.0 <= out["repose_deg"] <= max(lower, upper) + 1.0
+
+
+def test_the_virtual_lab_has_bench_noise_for_everything_a_bench_reads():
+    """fake-lab adds noise to every measured observable of every rig; one without a noise level would be a
+    KeyError in the middle of a lab (the heap's new readings and the silo's were added together with theirs)."""
+    from calibration.data.measurements import MEASURED_OBSERVABLES
+    from calibration.diagnosis.fakelab import DEFAULT_NOISE
+    measured = {obs for names in MEASURED_OBSERVABLES.values() for obs in names}
+    assert measured <= set(DEFAULT_NOISE), sorted(measured - set(DEFAULT_NOISE))

@@ -26,7 +26,9 @@ DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg"
                  # a video of the lift (a frame at 25 fps is 0.8 mm of lift at 20 mm/s, on ~30 mm), the profile's
                  # angles as the angle's; a count of beans off the plate is exact.
                  "heap_height_mm": 0.02, "heap_radius_mm": 0.02, "beans_off_floor": 0.0, "bulk_density_kg_m3": 0.01,
-                 "repose_lower_deg": 0.5, "repose_upper_deg": 0.5, "lift_half_out_mm": 0.03, "lift_90_out_mm": 0.03}
+                 "repose_lower_deg": 0.5, "repose_upper_deg": 0.5, "lift_half_out_mm": 0.03, "lift_90_out_mm": 0.03,
+                 # The silo: a scale read against time (flow rate, 2 %), a stopwatch (3 %), a count of what is left.
+                 "flow_rate_g_s": 0.02, "discharge_time_s": 0.03, "beans_retained": 0.0}
 
 
 def parse_noise(text: str | None) -> dict[str, float]:
