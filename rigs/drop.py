@@ -190,8 +190,9 @@ class DropRig(Rig):
 class BedDropRig(DropRig):
     """The free-fall test onto a bed of beans glued flat to a Q235 plate (rigs/bed.py): the bean-bean
     restitution's bench test. ``drop_height_mm`` and ``rebound_mm`` are counted from the bed's top (the highest
-    point of its flat-lying beans), ``rebound_mm`` is the first rebound's apex; the release point is seeded, uniform over one bed bean's footprint at the
-    bed's centre, so repeats sample where on a bean, or between beans, the impact falls."""
+    point of its flat-lying beans), ``rebound_mm`` is the first rebound's apex. The release point is over the
+    middle bed bean's centre (``aim``): where on a bean, or between beans, a hand-released bean lands made
+    rebounds scatter 63 % (15 % aimed), so the bench drops through a tube standing over a bean."""
 
     name: ClassVar[str] = "bed_drop"
     bean_bean_contacts: ClassVar[bool] = True
@@ -204,9 +205,11 @@ class BedDropRig(DropRig):
         "help": "side of the square Q235 plate under the bed, mm (a bean bouncing off it is a failed run)"})
     bed_size_mm: float = field(default=120.0, metadata={
         "help": "side of the square bed of glued beans, mm (the plate around it is steel), 30-1000"})
-    aim: str = field(default="random", metadata={
-        "help": "release point: 'random' (seeded, uniform over the middle bed bean's footprint, as a hand "
-                "release) or 'centre' (over the middle bed bean's centre, for checks)"})
+    aim: str = field(default="centre", metadata={
+        "help": "release point: 'centre' (over the middle bed bean's centre, as through a drop tube standing over "
+                "it: only the dropped bean's orientation varies; rebounds scatter 15 %) or 'random' (seeded, "
+                "uniform over the middle bed bean's footprint, as a hand release; 63 %, for 35x less information a "
+                "drop on the restitution; BENCHMARKS.md). The default was 'random' before 2026-12-17"})
 
     def __post_init__(self):
         super().__post_init__()

@@ -61,7 +61,7 @@ def add_parsers(sub, cal_sub) -> None:
     bean.add_argument("--seed", type=int, default=0, help="waves: seed of the designs (default 0)")
     bean.add_argument("--runs-per-point", action="append", default=None, metavar="RIG=N",
                       help="waves: simulated runs per design point of a matched test, 1-10 (repeatable; default "
-                           "repose=1, bed_drop=8, bed_slide=4: a single bed drop scatters ~60 %%, a heap ~6 %%)")
+                           "repose=1, bed_drop=4, bed_slide=4: an aimed bed drop scatters ~15 %%, a heap ~6 %%)")
     bean.add_argument("--measurements", default=None, metavar="M.csv",
                       help="waves: more bean-bean bench tests to match jointly with the angle (the tidy CSV of "
                            "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
@@ -197,7 +197,7 @@ def _runs_per_point(items: list[str]) -> dict[str, int]:
     for item in items:
         rig, sep, n = item.partition("=")
         if not sep or not n.strip().isdigit():
-            raise UsageError(f"--runs-per-point {item!r}: must be RIG=N with N a whole number (e.g. bed_drop=8)")
+            raise UsageError(f"--runs-per-point {item!r}: must be RIG=N with N a whole number (e.g. bed_drop=4)")
         out[rig.strip()] = int(n)
     return out
 
