@@ -137,3 +137,18 @@ def test_ctrl_c_ends_a_parallel_sweep_at_once_and_leaves_no_finished_looking_csv
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130 and time.time() - start < 10, err.decode()[-500:]
     assert "interrupted" in err.decode() and partial.exists() and not out.exists()
+
+
+def test_the_same_run_twice_in_one_batch_is_computed_once(tmp_path):
+    """Two observables of one run matched as two tests ask the runner for the same spec twice: one engine run,
+    both get its observation (counted by the on_result callback: two results, one computation)."""
+    from beans import ContactPair, ContactParams
+    from calibration.run.runner import Runner, RunSpec
+    from rigs import DropRig
+    spec = RunSpec.of(DropRig(), ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(0.445, 0.452, 0.091)), 3)
+    seen = []
+    runs = Runner(tmp_path / "cache", jobs=1, progress=False).run([spec, spec], on_result=lambda i, o: seen.append(i),
+                                                                 out_csv=tmp_path / "runs.csv")
+    assert runs.computed == 1 and runs.cached == 0 and sorted(seen) == [0, 1]
+    assert runs.observations[0] is runs.observations[1] and runs.observations[0].ok
+    assert len((tmp_path / "runs.csv").read_text().strip().splitlines()) == 3   # header and both rows

@@ -154,10 +154,10 @@ def test_a_set_as_wide_every_way_pins_no_combination():
     ranges = {k: list(b) for k, b in zip(keys, bounds)}
     axes = [{"direction": dict(zip(keys, d)), "spread": s} for d, s in
             (((0.64, 0.52, 0.57), 0.288), ((-0.10, 0.79, -0.60), 0.289), ((0.76, -0.33, -0.56), 0.289))]
-    sentences, free = identifiability_text(axes, ranges, bounds, used={"repose"})
+    sentences, free = identifiability_text(axes, ranges, bounds, used={("repose", "repose_deg")})
     assert sentences[0].startswith("the angle pins no combination") and free == list(keys)
     axes[0]["spread"] = 0.1
-    sentences, _ = identifiability_text(axes, ranges, bounds, used={"repose"})
+    sentences, _ = identifiability_text(axes, ranges, bounds, used={("repose", "repose_deg")})
     assert sentences[0].startswith("the angle pins roughly rolling friction +0.37 x restitution")
 
 
@@ -177,3 +177,23 @@ def test_the_paper_values_are_checked_on_heaps_and_said_for_what_they_are(tmp_pa
         assert d["ci95"][0] <= d["mean"] <= d["ci95"][1]
         assert d["relative_error"] == pytest.approx(abs(d["mean"] - 14.0) / 14.0)
     assert "not that they are the answer" in d["sentence"]
+
+
+def test_a_free_parameter_gets_the_measured_tests_that_pin_it_in_the_fewest_runs():
+    """The advice comes from the measured table (calibration.waves.information), ranked by runs, and never
+    suggests what is already matched; a parameter the matched measurement already moves is 'free even with' it."""
+    from calibration.waves.information import RUNS_FOR_A_TENTH, best_measurements, measurement_advice
+    from calibration.waves.identifiability import identifiability_text
+    best = best_measurements("bean_bean.rolling_friction")
+    assert [b[2] for b in best] == sorted(b[2] for b in best)
+    assert best[0][:2] == min((m for m, r in RUNS_FOR_A_TENTH.items() if "bean_bean.rolling_friction" in r),
+                              key=lambda m: RUNS_FOR_A_TENTH[m]["bean_bean.rolling_friction"])
+    skipped = best_measurements("bean_bean.rolling_friction", used={best[0][:2]})
+    assert best[0][:2] not in [b[:2] for b in skipped]
+    assert "runs pin a tenth of its box" in measurement_advice("bean_bean.restitution")
+    bounds = np.array([[0.34, 0.52], [0.3, 0.6], [0.065, 0.125]])
+    keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+    ranges = {k: list(b) for k, b in zip(keys, bounds)}
+    sentences, _ = identifiability_text([], ranges, bounds, used={("repose", "repose_deg"),
+                                                                  ("repose", "bulk_density_kg_m3")})
+    assert all("even with the poured bulk density" in s for s in sentences)

@@ -177,8 +177,20 @@ class Runner:
         version = package_version()
         keys = [s.key(version) for s in specs]
         observations: list[Observation | None] = [self.cache.get(k, s) for k, s in zip(keys, specs)]
-        pending = [(i, s) for i, s in enumerate(specs) if observations[i] is None]
-        cached = len(specs) - len(pending)
+        # The same run asked twice in one batch (two observables of one heap matched as two tests) is computed
+        # once: the first of each content address runs, the others take its observation.
+        first: dict[str, int] = {}
+        copies: dict[int, list[int]] = {}
+        pending = []
+        for i, s in enumerate(specs):
+            if observations[i] is not None:
+                continue
+            if keys[i] in first:
+                copies.setdefault(first[keys[i]], []).append(i)
+            else:
+                first[keys[i]] = i
+                pending.append((i, s))
+        cached = len(specs) - len(pending) - sum(len(c) for c in copies.values())
 
         append = partial = None
         if out_csv is not None and pending:
@@ -207,16 +219,17 @@ class Runner:
                 results = _local_results(pending, self.jobs or os.cpu_count() or 1)
             for i, obs in results:
                 self.cache.put(keys[i], obs)
-                observations[i] = obs
                 computed += 1
-                if append is not None:
-                    text = rows_to_csv([observation_row(specs[i], obs, observables)], columns)
-                    append.write(text if header_needed else text.split("\n", 1)[1])
-                    append.flush()
-                    header_needed = False
-                bar.update(1)
-                if on_result is not None:
-                    on_result(i, obs)
+                for j in (i, *copies.get(i, ())):
+                    observations[j] = obs
+                    if append is not None:
+                        text = rows_to_csv([observation_row(specs[j], obs, observables)], columns)
+                        append.write(text if header_needed else text.split("\n", 1)[1])
+                        append.flush()
+                        header_needed = False
+                    bar.update(1)
+                    if on_result is not None:
+                        on_result(j, obs)
             bar.close()
         finally:
             if append is not None:

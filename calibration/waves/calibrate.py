@@ -215,7 +215,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
     verification, other_tests = _verify_point(batches, point, n_verify, measured, notes)
     ranges = match.ranges()
     axes = principal_axes(match)
-    sentences, free = identifiability_text(axes, ranges, bounds, used={t.rig.name for t in tests})
+    sentences, free = identifiability_text(axes, ranges, bounds, used={(t.rig.name, t.observable) for t in tests})
     points_csv = None if out_dir is None else _write_plausible_points(match, tests, out_dir)
     return WavesCalibration(
         preset=preset, measured_deg=measured, setup=primary.rig.setup(), steel=dict(steel), params=params,

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from calibration.waves.information import DESCRIBED, RUNS_FOR_A_TENTH, measurement_advice
+
 SHORT = {"bean_bean.restitution": "restitution", "bean_bean.static_friction": "static friction",
          "bean_bean.rolling_friction": "rolling friction"}
-# What a bench can measure to pin a parameter the angle leaves free (the bean-bed rigs of this package).
-OTHER_TEST = {"bean_bean.restitution": ("bed_drop", "a drop on a bean bed (rig bed_drop)"),
-              "bean_bean.static_friction": ("bed_slide", "a sled on a bean bed (rig bed_slide)"),
-              "bean_bean.rolling_friction": (None, "a second heap test (another tube or lift speed)")}
 FREE_SHARE = 0.8  # a parameter whose plausible range spans this much of its box is left free by the angle
 ISOTROPIC_SPREAD_RATIO = 0.8  # narrowest / widest spread of the set above which no combination is pinned
 
@@ -17,7 +15,8 @@ ISOTROPIC_SPREAD_RATIO = 0.8  # narrowest / widest spread of the set above which
 def identifiability_text(axes: list[dict], ranges: dict, bounds: np.ndarray,
                          used: set = frozenset()) -> tuple[list[str], list[str]]:
     """(sentences, free parameters): the pinned combination in natural units, and what the measurements leave
-    free (with a test that would pin it, unless its rig is among ``used``)."""
+    free, with the measurements that would pin it and how many runs they need (calibration.waves.information;
+    ``used``: the (rig, observable) pairs already matched)."""
     sentences, free = [], []
     what = "the angle" if len(used) <= 1 else "the measurements"
     if axes and axes[0]["spread"] >= ISOTROPIC_SPREAD_RATIO * axes[-1]["spread"]:
@@ -38,11 +37,13 @@ def identifiability_text(axes: list[dict], ranges: dict, bounds: np.ndarray,
         share = (hi - lo) / (bounds[i, 1] - bounds[i, 0])
         if share >= FREE_SHARE:
             free.append(k)
-            rig, test = OTHER_TEST[k]
-            if rig in used:
+            here = [m for m, runs in RUNS_FOR_A_TENTH.items() if k in runs and m in used]
+            if here:
+                m = min(here, key=lambda m: RUNS_FOR_A_TENTH[m][k])
                 sentences.append(f"{SHORT[k]} is free over {lo:.3g}-{hi:.3g} ({share:.0%} of its range) even with "
-                                 f"{test}: more replicates of it, or of the heap, would narrow it")
+                                 f"{DESCRIBED[m]}: more runs of it would narrow it (~{RUNS_FOR_A_TENTH[m][k]} pin "
+                                 "a tenth of its box)")
             else:
                 sentences.append(f"{SHORT[k]} is free over {lo:.3g}-{hi:.3g} ({share:.0%} of its range): measure it "
-                                 f"another way, e.g. {test}")
+                                 f"another way, {measurement_advice(k, used)}")
     return sentences, free

@@ -1,0 +1,51 @@
+"""What one run of each bean-bean bench test says about each bean-bean parameter: measured, not assumed.
+
+From bench/bench_heap_information.py and bench/bench_bed_scatter.py (2026-12-17; BENCHMARKS.md, "What each
+bean-bean observable says"): the default 12-sphere bean at full scale (1000-bean heaps, the bench's protocol),
+the calibrated bean-steel values, a 2^3 factorial over the paper's ascent box (two corners, low static and high
+rolling friction, are not representable in PyBullet with that steel) and two centre runs. For each (rig,
+observable): the runs that tell a tenth of a parameter's box apart at 95 %, 2 (10 x 1.96 x run sd / effect)^2,
+where the effect across the box was resolved (more than 2 se); a parameter a measurement did not resolve is
+absent. With 4 degrees of freedom behind each run sd these are good to a factor of ~2, enough to rank.
+
+The waves' identifiability sentences read this to say which measurement would pin a parameter the others leave
+free, and how many runs of it that takes.
+"""
+from __future__ import annotations
+
+RUNS_FOR_A_TENTH = {
+    ("repose", "bulk_density_kg_m3"): {"bean_bean.restitution": 12, "bean_bean.static_friction": 7,
+                                       "bean_bean.rolling_friction": 59},
+    ("repose", "lift_90_out_mm"): {"bean_bean.static_friction": 13, "bean_bean.rolling_friction": 23},
+    ("repose", "lift_half_out_mm"): {"bean_bean.static_friction": 57, "bean_bean.rolling_friction": 65},
+    ("repose", "heap_height_mm"): {"bean_bean.restitution": 272, "bean_bean.static_friction": 99},
+    # The aimed bed drop over the restitution's box (the other parameters at the paper's values).
+    ("bed_drop", "rebound_mm"): {"bean_bean.restitution": 11},
+}
+# The angle of repose resolved none of the three over the box (effects within 1.3 se: one heap scatters 1.9 deg).
+
+DESCRIBED = {
+    ("repose", "bulk_density_kg_m3"): "the poured bulk density in the tube before the lift (the same heap runs)",
+    ("repose", "lift_90_out_mm"): "the lift at which 90 % of the beans are out of the tube (a video of the same runs)",
+    ("repose", "lift_half_out_mm"): "the lift at which half of the beans are out of the tube",
+    ("repose", "heap_height_mm"): "the heap's height (a ruler on the same heaps)",
+    ("bed_drop", "rebound_mm"): "an aimed drop on a bean bed (rig bed_drop)",
+}
+
+
+def best_measurements(parameter: str, used: set = frozenset(), k: int = 2) -> list[tuple[str, str, int]]:
+    """The ``k`` measurements that pin ``parameter`` to a tenth of its box in the fewest runs, as (rig,
+    observable, runs), leaving out the (rig, observable) pairs in ``used``."""
+    found = [(rig, obs, runs[parameter]) for (rig, obs), runs in RUNS_FOR_A_TENTH.items()
+             if parameter in runs and (rig, obs) not in used]
+    return sorted(found, key=lambda f: f[2])[:k]
+
+
+def measurement_advice(parameter: str, used: set = frozenset()) -> str:
+    """'e.g. X (N runs pin a tenth of its box), or Y (M runs)' for a free parameter, measured (this module)."""
+    best = best_measurements(parameter, used)
+    if not best:
+        return "no measured test of this package pins it (BENCHMARKS.md)"
+    parts = [f"{DESCRIBED[(rig, obs)]}: ~{runs} runs pin a tenth of its box were the others known" for rig, obs, runs
+             in best]
+    return "e.g. " + "; or ".join(parts)
