@@ -6,6 +6,7 @@ compare      : the compare workflow, with an effect added and the error before a
 diagnose     : the pipeline (DiagnosisReport): plan -> emulators -> fit -> ranking -> recommend, with emulate
                keeping what is built
 plan         : which parameters each rig informs, the emulator grids, what their runs cost
+screen       : whether a candidate at its strongest can move a rig's conditions at all, before its emulators
 emulators    : the runs and the emulators of each condition's mean
 fit          : recalibration by chi-square, held-out scores, detectable strengths
 ranking      : the candidates ranked and the verdict

@@ -1,6 +1,7 @@
 """Diagnose which physical effect the base model lacks, by recalibration and held-out prediction.
 
-A pipeline of stages: the plan (diagnosis/plan.py), the runs and the emulators of each condition's mean
+A pipeline of stages: the plan (diagnosis/plan.py), the screen of each candidate on each rig (screen.py: one
+that cannot move a rig's conditions by a measured se builds no emulators there), the runs and the emulators of each condition's mean
 (emulators.py), the fits and held-out scores (fit.py), the ranking and verdict (ranking.py), and for an
 ambiguous verdict where to measure next (recommend.py); emulate.Diagnosis keeps what is built so nothing is run
 twice.
@@ -21,7 +22,7 @@ from beans import ContactParams
 from beans.effects import REGISTRY
 from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis.compare import compare
-from calibration.diagnosis.emulate import Diagnosis
+from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.ranking import detection_limits, rank_candidates
 from calibration.diagnosis.recommend import recommend_conditions
 from calibration.errors import InputError
@@ -106,8 +107,14 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
         raise InputError(f"repeats = {repeats}, grid = {per_axis}: repeats must be >= 1 and the grid >= 3")
     d = Diagnosis(measurements, params, runner, repeats=repeats, per_axis=per_axis, seed=seed, max_repeats=max_repeats,
                   setup_overrides=setup_overrides)
+    # Screen every candidate first (a few runs each): one that cannot act on a rig builds no emulators there.
+    screened_out = [f"{name} on {rig} ({r.shift:.2g} se)" for name in candidates
+                    for rig, r in d.screen(ModelSpec.candidate(name)).items() if not r.acts]
     if runner.progress:  # the cost before the work (the cache may hold part of it)
         import os
+        if screened_out:
+            logger.info("diagnose: screened out (at its strongest, moves the rig's conditions by less than one "
+                        f"measured se; no emulators): {', '.join(screened_out)}")
         first, most = d.planned_runs(candidates)
         first_s, most_s = d.planned_seconds(candidates, workers=1 if runner.scheduler else None)
         where_runs = ("of one core's time, shared by the cluster's workers" if runner.scheduler

@@ -14,6 +14,7 @@ from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis import emulators as emulation
 from calibration.diagnosis import fit as fitting
 from calibration.diagnosis.plan import MAX_REPEATS, ModelSpec, make_plan  # noqa: F401  (re-exported)
+from calibration.diagnosis.screen import RigScreen, screen_model
 from calibration.run.runner import Runner
 
 
@@ -28,6 +29,7 @@ class Diagnosis:
         self.repeats_used: dict = {}   # (effect, rig) -> seeds a design point got
         self.design_points: dict = {}  # (effect, rig) -> points of its emulators' grid (more when refined)
         self._emulator_memo: dict = {}
+        self._screen_memo: dict = {}
 
     # The plan's values, as the callers read them.
     meas = property(lambda self: self.plan.meas)
@@ -47,21 +49,45 @@ class Diagnosis:
         """(condition, observable) -> measured (mean, se) on the emulators' scale."""
         return self.plan.measured
 
+    def acting(self, candidates: list[str]) -> dict:
+        """{candidate: the rigs its screen says it acts on} (the screens are run here if not yet)."""
+        return {name: {rig for rig, r in self.screen(ModelSpec.candidate(name)).items() if r.acts}
+                for name in candidates}
+
     def planned_runs(self, candidates: list[str]) -> tuple[int, int]:
-        return self.plan.planned_runs(candidates)
+        """The emulator runs of the base model and ``candidates`` on the rigs each acts on (Plan.planned_runs)."""
+        return self.plan.planned_runs(candidates, self.acting(candidates))
 
     def planned_seconds(self, candidates: list[str], workers: int | None = None) -> tuple[float, float]:
-        return emulation.planned_seconds(self.plan, self.runner, candidates, workers)
+        return emulation.planned_seconds(self.plan, self.runner, candidates, workers, self.acting(candidates))
 
     def points_limited(self, keys, design, runs, emulators) -> bool:
         return emulation.points_limited(self.plan, keys, design, runs, emulators)
 
+    def screen(self, model: ModelSpec) -> dict[str, RigScreen]:
+        """{rig: whether the effect at its strongest moves that rig's conditions at all} (screen.py), made once."""
+        key = (model.effect, tuple(sorted(model.effect_values.items())))
+        if key not in self._screen_memo:
+            self._screen_memo[key] = screen_model(self.plan, self.runner, model)
+        return self._screen_memo[key]
+
+    def acts(self, model: ModelSpec) -> bool:
+        """Whether the effect can move any measured condition (the base model always can)."""
+        return model.effect is None or any(s.acts for s in self.screen(model).values())
+
     def emulators(self, model: ModelSpec) -> dict:
-        """The model's emulators, built (and their runs made) on first use."""
+        """The model's emulators, built (and their runs made) on first use. On a rig the effect was screened out
+        of, the base model's serve (its strength does not enter them) and cost no runs."""
         key = (model.effect, tuple(sorted(model.effect_values.items())))
         if key not in self._emulator_memo:
             built = {}
             for rig in self.plan.rigs:
+                if model.effect is not None and not self.screen(model)[rig].acts:
+                    base = self.emulators(ModelSpec(None, {}))
+                    built.update({k: base[k] for k in self.plan.rig_keys(rig)})
+                    self.repeats_used[(model.effect, rig)] = 0
+                    self.design_points[(model.effect, rig)] = 0
+                    continue
                 made = emulation.rig_emulators(self.plan, self.runner, model, rig)
                 built.update(made.emulators)
                 self.repeats_used[(model.effect, rig)] = made.repeats
@@ -81,10 +107,6 @@ class Diagnosis:
         """The emulated mean of condition ``key`` at parameters ``theta`` and its variance, on the emulators' scale."""
         emu = self.emulators(model)[key]
         return emu.predict(np.array([theta[n] for n in emu.names]))
-
-    def influences(self, model: ModelSpec) -> bool:
-        """Whether the effect at full strength changes any measured condition at all (at the base values)."""
-        return emulation.influences(self.plan, self.runner, model)
 
     def detectable_strength(self, model: ModelSpec, base_theta: dict, replicate_factors=(1, 2, 4),
                             alpha: float = 0.01) -> dict:

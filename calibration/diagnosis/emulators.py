@@ -149,11 +149,12 @@ def repeats_needed(plan: Plan, keys, design, runs, repeats) -> int:
     return needed
 
 
-def planned_seconds(plan: Plan, runner: Runner, candidates: list, workers: int | None = None) -> tuple[float, float]:
+def planned_seconds(plan: Plan, runner: Runner, candidates: list, workers: int | None = None,
+                    acting: dict | None = None) -> tuple[float, float]:
     """(wall seconds at the first seeds, at most) for the runs ``Plan.planned_runs`` counts, on ``workers``
     processes (default the Runner's local workers), from one run of each measured condition at the base
     parameters (made now, or its time as recorded in the cache when it was made) -- an estimate before any
-    emulator run; cached runs cost nothing, so a rerun takes less."""
+    emulator run; cached runs cost nothing, so a rerun takes less. ``acting``: as in Plan.planned_by_rig."""
     pilot = simulate_conditions(plan.meas.conditions(), plan.base, runner.quiet(), repeats=1,
                                 setup_overrides=plan.setup_overrides)
     per_run = {}
@@ -161,15 +162,6 @@ def planned_seconds(plan: Plan, runner: Runner, candidates: list, workers: int |
         times = [o.metadata.get("wall_s", 0.0) for c, obs in pilot.items() if c.rig == rig for o in obs]
         per_run[rig] = float(np.median(times)) if times else 0.0
     workers = workers or runner.jobs or os.cpu_count() or 1
-    first, most = plan.planned_by_rig(candidates)
+    first, most = plan.planned_by_rig(candidates, acting)
     return (sum(first[r] * per_run[r] for r in plan.rigs) / workers,
             sum(most[r] * per_run[r] for r in plan.rigs) / workers)
-
-
-def influences(plan: Plan, runner: Runner, model: ModelSpec) -> bool:
-    """Whether the effect at full strength changes any measured condition at all (at the base values)."""
-    conds = list(plan.meas.conditions())
-    off = simulate_conditions(conds, plan.base, runner, repeats=1, setup_overrides=plan.setup_overrides)
-    full = plan.base.with_values({**model.fixed_values(), model.strength_key: model.strength_bounds()[1]})
-    on = simulate_conditions(conds, full, runner, repeats=1, setup_overrides=plan.setup_overrides)
-    return any(a.values != b.values for c in conds for a, b in zip(off[c], on[c]))

@@ -110,20 +110,24 @@ class Plan:
         per_axis^2 with an effect."""
         return (2 * self.per_axis - 1) if effect is None else self.per_axis ** 2
 
-    def planned_by_rig(self, candidates: list) -> tuple[dict, dict]:
-        """{rig: runs at the first seeds}, {rig: runs at most} for the base model and ``candidates``."""
+    def planned_by_rig(self, candidates: list, acting: dict | None = None) -> tuple[dict, dict]:
+        """{rig: runs at the first seeds}, {rig: runs at most} for the base model and ``candidates``; with
+        ``acting`` ({effect: the rigs its screen says it acts on}) only those rigs count for an effect."""
         first, most = {}, {}
         for effect in [None, *candidates]:
             for rig in self.rigs:
+                if effect is not None and acting is not None and rig not in acting.get(effect, ()):
+                    continue
                 n = self.points_per_model(effect) * len(self.rig_keys(rig))
                 first[rig] = first.get(rig, 0) + n * self.repeats
                 most[rig] = most.get(rig, 0) + n * self.max_repeats
         return first, most
 
-    def planned_runs(self, candidates: list) -> tuple[int, int]:
+    def planned_runs(self, candidates: list, acting: dict | None = None) -> tuple[int, int]:
         """(runs at the first seeds, runs at most) that the emulators of the base model and of ``candidates``
-        need, before any is simulated (the cache may already hold some)."""
-        first, most = self.planned_by_rig(candidates)
+        need (only on the rigs in ``acting``, when given), before any is simulated (the cache may already hold
+        some)."""
+        first, most = self.planned_by_rig(candidates, acting)
         return sum(first.values()), sum(most.values())
 
 

@@ -41,7 +41,7 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
         par = cls.parameters[cls.strength]
         entry = {"effect": r["effect"], "strength": f"effects.{r['effect']}.{cls.strength}", "unit": par.unit,
                  "range": [par.low, par.high]}
-        if "note" in r:        # no influence on these conditions at all
+        if "note" in r:        # screened out: cannot act on these conditions at all
             entry.update({"detectable": None, "note": r["note"]})
         else:
             limits = d.detectable_strength(ModelSpec.candidate(r["effect"]), base_theta,
@@ -74,16 +74,20 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
     ranking = []
     for name in candidates:
         spec = ModelSpec.candidate(name)
-        if not d.influences(spec):
-            # Even at full strength it leaves every measured condition unchanged: it cannot explain anything,
-            # and the extra parameter costs ln n in BIC. No emulator is needed.
+        if not d.acts(spec):
+            # Even at full strength it moves no measured condition by a measured se (screen.py): it cannot
+            # explain anything, and the extra parameter costs ln n in BIC. No emulator is built.
+            shift = max(r.shift for r in d.screen(spec).values())
             ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
                             "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
                             "heldout_error_by_rig": base_score["heldout_error_by_rig"],
                             "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
                             "delta_bic": math.log(base_score["n"]),
                             "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
-                            "reduction": 0.0, "note": "no influence on the measured conditions even at full strength"})
+                            "reduction": 0.0,
+                            "note": f"cannot act on these tests: at its strongest it moves them by at most "
+                                    f"{shift:.2g} measured se (screened with "
+                                    f"{sum(r.runs for r in d.screen(spec).values())} runs)"})
             continue
         s = d.score(spec)
         lr = max(base_score["chi2"] - s["chi2"], 0.0)
@@ -114,4 +118,6 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "design_points": {f"{effect or 'base'} / {rig}": n
                                            for (effect, rig), n in d.design_points.items()},
+                         "screen": {name: {rig: r.to_dict() for rig, r in d.screen(ModelSpec.candidate(name)).items()}
+                                    for name in candidates},
                          "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

@@ -87,6 +87,7 @@ def diagnose_text(result: dict) -> str:
     for r in result["ranking"]:
         lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
                      f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
+    lines += _screen_text(result["settings"].get("screen", {}))
     if result["verdict"] == "effect":
         from beans.effects import REGISTRY
         cls = REGISTRY.get(result["best"])
@@ -129,6 +130,17 @@ def diagnose_text(result: dict) -> str:
                       "these are ranked by how far apart the two predict them before refitting, which the held-out "
                       "check tests"]
     return "\n".join(lines)
+
+def _screen_text(screen: dict) -> list[str]:
+    """The candidates screened out of a rig (diagnosis/screen.py), with the shift that put them out."""
+    out = [f"{name} on {rig} ({r['shift_in_measured_se']:.2g} se)" for name, rigs in screen.items()
+           for rig, r in rigs.items() if not r["acts"]]
+    if not out:
+        return []
+    return ["", "screened out (at its strongest, against the base model on the same seeds, it moves that rig's "
+                "conditions by less than one measured se; the base model's emulators serve it there, at no run):",
+            "  " + ", ".join(out)]
+
 
 def _detection_text(entry: dict) -> str:
     """One candidate's detection limit in words (diagnose.detection_limits)."""

@@ -28,6 +28,12 @@ FIT_P_MIN = 0.01
 TREND_ALPHA = 0.05
 SCATTER_ALPHA = 0.01
 
+# diagnose's screen (diagnosis/screen.py): seeds of each measured condition at the base values and at a candidate's
+# strongest setting; a candidate acts on a rig when the 95 % bound on its shifts there, in the uncertainty a fit
+# gives each condition and summed in quadrature, reaches SCREEN_MIN_SHIFT (below it no chi-square moves by 1).
+SCREEN_SEEDS = 3
+SCREEN_MIN_SHIFT = 1.0
+
 # Every confidence interval reported is two-sided 95 %: the Student-t quantile 0.975, and the normal one where the
 # scatter is known (a figure's bars, a margin between two runs).
 CI_QUANTILE = 0.975
