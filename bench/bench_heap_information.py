@@ -18,7 +18,7 @@ Per observable, on the scale every statistic uses (rigs.log_scale: log for lengt
 An effect whose |effect| / se is below 2 is reported as "not resolved" (the runs cannot tell it from zero).
 
 Usage: python -m bench.bench_heap_information [--jobs 2] [--centre 4] [--hopper-runs 1] [--bed-drops 6] [--bed-slides 2]
-                                              [--cache DIR] [--out FILE.json]
+                                              [--cache DIR] [--out FILE.json] [--tests hopper,repose]
 """
 import argparse
 import itertools
@@ -48,6 +48,8 @@ parser.add_argument("--beans", type=int, default=1000, help="beans a heap (1000:
 parser.add_argument("--hopper-runs", type=int, default=1, help="silo discharges a point (rigs/hopper.py defaults)")
 parser.add_argument("--cache", default="/work/runs/heap-information-cache")
 parser.add_argument("--out", default=None, help="JSON of every run's values and the table")
+parser.add_argument("--tests", default="hopper,bed_drop,repose,bed_slide",
+                    help="which tests, in this order (comma-separated: repose, hopper, bed_drop, bed_slide)")
 args = parser.parse_args()
 
 box = ascent_box()
@@ -101,10 +103,13 @@ def analyse(test):
     return table
 
 
-plan = [("repose", {"n_seeds": args.beans}, 1, f"heaps ({args.beans} beans)"),
-        ("hopper", {}, args.hopper_runs, "silo discharges"),
-        ("bed_drop", {}, args.bed_drops, "bed drops"), ("bed_slide", {}, args.bed_slides, "sled runs")]
-for rig_name, setup, repeats, label in plan:
+plan = {"repose": ({"n_seeds": args.beans}, 1, f"heaps ({args.beans} beans)"),
+        "hopper": ({}, args.hopper_runs, "silo discharges"),
+        "bed_drop": ({}, args.bed_drops, "bed drops"), "bed_slide": ({}, args.bed_slides, "sled runs")}
+for rig_name in args.tests.split(","):
+    if rig_name not in plan:
+        parser.error(f"--tests: {rig_name!r} is not one of {', '.join(plan)}")
+    setup, repeats, label = plan[rig_name]
     if repeats < 1:
         continue
     test = run_test(build_rig(rig_name, setup), repeats, label)

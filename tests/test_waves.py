@@ -180,17 +180,19 @@ def test_the_paper_values_are_checked_on_heaps_and_said_for_what_they_are(tmp_pa
 
 
 def test_a_free_parameter_gets_the_measured_tests_that_pin_it_in_the_fewest_runs():
-    """The advice comes from the measured table (calibration.waves.information), ranked by runs, and never
-    suggests what is already matched; a parameter the matched measurement already moves is 'free even with' it."""
-    from calibration.waves.information import RUNS_FOR_A_TENTH, best_measurements, measurement_advice
+    """The advice comes from the measured table (calibration.waves.information), ranked by the CPU time it takes
+    (runs x a run's CPU), and never suggests what is already matched; a parameter the matched measurement already
+    moves is 'free even with' it."""
+    from calibration.waves.information import CPU_S_A_RUN, RUNS_FOR_A_TENTH, best_measurements, measurement_advice
     from calibration.waves.identifiability import identifiability_text
     best = best_measurements("bean_bean.rolling_friction")
-    assert [b[2] for b in best] == sorted(b[2] for b in best)
+    cost = [b[2] * CPU_S_A_RUN[b[0]] for b in best]
+    assert cost == sorted(cost)
     assert best[0][:2] == min((m for m, r in RUNS_FOR_A_TENTH.items() if "bean_bean.rolling_friction" in r),
-                              key=lambda m: RUNS_FOR_A_TENTH[m]["bean_bean.rolling_friction"])
+                              key=lambda m: RUNS_FOR_A_TENTH[m]["bean_bean.rolling_friction"] * CPU_S_A_RUN[m[0]])
     skipped = best_measurements("bean_bean.rolling_friction", used={best[0][:2]})
     assert best[0][:2] not in [b[:2] for b in skipped]
-    assert "runs pin a tenth of its box" in measurement_advice("bean_bean.restitution")
+    assert "CPU-min) pin a tenth of its box" in measurement_advice("bean_bean.static_friction")
     bounds = np.array([[0.34, 0.52], [0.3, 0.6], [0.065, 0.125]])
     keys = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
     ranges = {k: list(b) for k, b in zip(keys, bounds)}

@@ -6,7 +6,10 @@ the calibrated bean-steel values, a 2^3 factorial over the paper's ascent box (t
 rolling friction, are not representable in PyBullet with that steel) and two centre runs. For each (rig,
 observable): the runs that tell a tenth of a parameter's box apart at 95 %, 2 (10 x 1.96 x run sd / effect)^2,
 where the effect across the box was resolved (more than 2 se); a parameter a measurement did not resolve is
-absent. With 4 degrees of freedom behind each run sd these are good to a factor of ~2, enough to rank.
+absent. With 4 degrees of freedom behind each run sd these are good to a factor of ~2, enough to rank; the
+silo's, from 6 discharges (2 degrees of freedom: two points unrepresentable, two jammed), to a factor of ~3.
+Measurements are ranked by the CPU time that takes (runs x CPU_S_A_RUN), not by runs: a silo discharge costs
+nearly two heaps.
 
 The waves' identifiability sentences read this to say which measurement would pin a parameter the others leave
 free, and how many runs of it that takes.
@@ -19,9 +22,17 @@ RUNS_FOR_A_TENTH = {
     ("repose", "lift_90_out_mm"): {"bean_bean.static_friction": 13, "bean_bean.rolling_friction": 23},
     ("repose", "lift_half_out_mm"): {"bean_bean.static_friction": 57, "bean_bean.rolling_friction": 65},
     ("repose", "heap_height_mm"): {"bean_bean.restitution": 272, "bean_bean.static_friction": 99},
-    # The aimed bed drop over the restitution's box (the other parameters at the paper's values).
+    # The silo (rigs/hopper.py defaults: 1500 beans, a 36 mm orifice in a 90 mm flat-bottomed silo).
+    ("hopper", "flow_rate_g_s"): {"bean_bean.static_friction": 177, "bean_bean.rolling_friction": 55},
+    ("hopper", "discharge_time_s"): {"bean_bean.restitution": 26, "bean_bean.static_friction": 72},
+    ("hopper", "beans_retained"): {"bean_bean.rolling_friction": 91},
+    ("hopper", "bulk_density_kg_m3"): {"bean_bean.restitution": 85, "bean_bean.static_friction": 31},
+    # The aimed bed drop over the restitution's box (bench_bed_scatter: the other parameters at the paper's values;
+    # the factorial's 9 agrees).
     ("bed_drop", "rebound_mm"): {"bean_bean.restitution": 11},
 }
+# CPU seconds of one run on one core (medians of the same benchmarks): a heap, a silo discharge, a bed drop.
+CPU_S_A_RUN = {"repose": 360, "hopper": 660, "bed_drop": 2}
 # The angle of repose resolved none of the three over the box (effects within 1.3 se: one heap scatters 1.9 deg).
 
 DESCRIBED = {
@@ -29,16 +40,20 @@ DESCRIBED = {
     ("repose", "lift_90_out_mm"): "the lift at which 90 % of the beans are out of the tube (a video of the same runs)",
     ("repose", "lift_half_out_mm"): "the lift at which half of the beans are out of the tube",
     ("repose", "heap_height_mm"): "the heap's height (a ruler on the same heaps)",
+    ("hopper", "flow_rate_g_s"): "the silo's mass flow rate (rig hopper)",
+    ("hopper", "discharge_time_s"): "the silo's discharge time (rig hopper)",
+    ("hopper", "beans_retained"): "the beans left on the silo's flat bottom (rig hopper)",
+    ("hopper", "bulk_density_kg_m3"): "the bulk density poured into the silo (rig hopper)",
     ("bed_drop", "rebound_mm"): "an aimed drop on a bean bed (rig bed_drop)",
 }
 
 
 def best_measurements(parameter: str, used: set = frozenset(), k: int = 2) -> list[tuple[str, str, int]]:
-    """The ``k`` measurements that pin ``parameter`` to a tenth of its box in the fewest runs, as (rig,
+    """The ``k`` measurements that pin ``parameter`` to a tenth of its box in the least CPU time, as (rig,
     observable, runs), leaving out the (rig, observable) pairs in ``used``."""
     found = [(rig, obs, runs[parameter]) for (rig, obs), runs in RUNS_FOR_A_TENTH.items()
              if parameter in runs and (rig, obs) not in used]
-    return sorted(found, key=lambda f: f[2])[:k]
+    return sorted(found, key=lambda f: f[2] * CPU_S_A_RUN[f[0]])[:k]
 
 
 def measurement_advice(parameter: str, used: set = frozenset()) -> str:
@@ -46,6 +61,9 @@ def measurement_advice(parameter: str, used: set = frozenset()) -> str:
     best = best_measurements(parameter, used)
     if not best:
         return "no measured test of this package pins it (BENCHMARKS.md)"
-    parts = [f"{DESCRIBED[(rig, obs)]}: ~{runs} runs pin a tenth of its box were the others known" for rig, obs, runs
-             in best]
+    def cpu(rig, runs):
+        minutes = runs * CPU_S_A_RUN[rig] / 60
+        return f"~{minutes:.0f} CPU-min" if minutes >= 1 else "under a CPU-min"
+    parts = [f"{DESCRIBED[(rig, obs)]}: ~{runs} runs ({cpu(rig, runs)}) pin a tenth of its box were the others known"
+             for rig, obs, runs in best]
     return "e.g. " + "; or ".join(parts)
