@@ -199,3 +199,27 @@ def test_a_free_parameter_gets_the_measured_tests_that_pin_it_in_the_fewest_runs
     sentences, _ = identifiability_text([], ranges, bounds, used={("repose", "repose_deg"),
                                                                   ("repose", "bulk_density_kg_m3")})
     assert all("even with the poured bulk density" in s for s in sentences)
+
+
+def test_the_waves_match_a_heaps_other_readings_and_a_silo_beside_its_angle():
+    """Measurement rows of a heap's bulk density and lift signal and of a silo's flow rate become matched tests of
+    their own (a heap row first: the primary target, replacing the experiment's bench angle), each with its rig
+    and runs a point; an observable the bench cannot read is refused, naming it."""
+    from calibration import Condition, MeasurementSet
+    from calibration.errors import InputError
+    from calibration.waves.targets import RUNS_PER_POINT, matched_tests
+    heap, silo = Condition("repose", ()), Condition("hopper", ())
+    meas = MeasurementSet({(silo, "flow_rate_g_s"): np.array([150.0, 156.0, 147.0]),
+                           (heap, "repose_deg"): np.array([31.0, 31.5, 30.9]),
+                           (heap, "bulk_density_kg_m3"): np.array([780.0, 784.0, 779.0]),
+                           (heap, "lift_90_out_mm"): np.array([61.0, 63.0, 60.0])}, "bench")
+    tests = matched_tests(Experiment.paper(), TINY_REPOSE, meas)
+    assert [(t.rig.name, t.observable) for t in tests][0][0] == "repose"
+    assert {(t.rig.name, t.observable) for t in tests} == {("repose", "repose_deg"), ("repose", "bulk_density_kg_m3"),
+                                                           ("repose", "lift_90_out_mm"), ("hopper", "flow_rate_g_s")}
+    assert all(t.runs_per_point == RUNS_PER_POINT[t.rig.name] for t in tests)
+    density = next(t for t in tests if t.observable == "bulk_density_kg_m3")
+    assert density.target.log and density.target.value == pytest.approx(781.0)
+    with pytest.raises(InputError, match="particle_angle_deg"):
+        matched_tests(Experiment.paper(), TINY_REPOSE,
+                      MeasurementSet({(heap, "particle_angle_deg"): np.array([30.0, 31.0])}, "bench"))
