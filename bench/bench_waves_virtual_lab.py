@@ -2,12 +2,16 @@
 
 The virtual lab (fake-lab) measures, at bean-bean (0.45, 0.50, 0.10) and the paper's steel values, a heap (the
 small-heaps preset's 250 beans, so the model can reach its own data), a drop on a bean bed and a sled on a bean bed, with
-its default noise. Then `calibrate bean --method waves` twice on the same heap seeds: the heap alone, and the heap
-with the bed tests matched jointly. Reported per run: the set's share of the box, each parameter's range, whether
+its default noise. Then `calibrate bean --method waves` twice on the same heap seeds: the angle alone, and every chosen
+heap reading with the bed tests matched jointly. Reported per run: the set's share of the box, each parameter's range, whether
 the truth is in the set (not ruled out by any wave), the point and its verification, runs and wall time.
 
+With ``--preset paper`` the heaps are the bench's 1000 beans (issue 28, item 5); ``--heap-readings`` chooses which
+of a heap's readings the lab reports and the waves match (default the angle alone; e.g.
+repose_deg,bulk_density_kg_m3,lift_90_out_mm: the same heaps, no extra runs); ``--truth`` the lab's bean-bean values.
+
 Usage: python -m bench.bench_waves_virtual_lab [--lab-seed N] [--tests bed_drop,bed_slide] [--jobs 2]
-       [--cache DIR] [--out FILE.json]
+       [--preset small-heaps|paper] [--heap-readings OBS,OBS] [--truth E,MUS,MUR] [--cache DIR] [--out FILE.json]
 """
 import argparse
 import time
@@ -39,12 +43,19 @@ parser = argparse.ArgumentParser()
 parser.add_argument("--lab-seed", type=int, default=1)
 parser.add_argument("--tests", default="bed_drop,bed_slide", help="bed tests to add to the heap")
 parser.add_argument("--jobs", type=int, default=2)
+parser.add_argument("--preset", default="small-heaps", choices=sorted(WAVE_PRESETS), help="heap size of lab and waves")
+parser.add_argument("--heap-readings", default="repose_deg", help="the heap's readings the lab reports (comma-separated)")
+parser.add_argument("--truth", default=",".join(map(str, TRUTH_BB)), help="the lab's bean-bean e, mu_s, mu_r")
 parser.add_argument("--cache", default="/tmp/bench-waves-vlab-cache")
 parser.add_argument("--out", default=None, help="write the results here as JSON")
 args = parser.parse_args()
 
 runner = Runner(args.cache, jobs=args.jobs, progress=True)
+TRUTH_BB = tuple(float(v) for v in args.truth.split(","))
 truth = ContactParams(ContactPair(*TRUTH_BB), ContactPair(*(STEEL[k] for k in STEEL)))
+HEAP = WAVE_PRESETS[args.preset]["repose"]
+CONDITIONS["repose"] = (Condition("repose", tuple(sorted(HEAP.items()))), 10)
+readings = [r for r in args.heap_readings.split(",") if r]
 extra = [t for t in args.tests.split(",") if t]
 groups, lab = {}, {}
 t0 = time.perf_counter()
@@ -52,20 +63,27 @@ for rig in ["repose", *extra]:
     cond, reps = CONDITIONS[rig]
     measured = fake_lab(truth, [cond], runner, repeats=reps, seed=args.lab_seed)
     failed = measured.failed_runs
-    (key, values), = measured.groups.items()
-    groups[key] = values
-    lab[rig] = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))), "n": len(values),
-                "failed": failed}
-    print(f"lab {rig}: {values.mean():.3g} +- {lab[rig]['se']:.2g} (se, n {len(values)}, failed {failed})", flush=True)
+    for (c, obs), values in measured.groups.items():
+        if rig == "repose" and obs not in readings:
+            continue      # a heap's other readings: matched only when asked for
+        groups[(c, obs)] = values
+        lab[f"{rig} {obs}"] = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))),
+                               "n": len(values), "failed": failed}
+        print(f"lab {rig} {obs}: {values.mean():.4g} +- {lab[f'{rig} {obs}']['se']:.2g} (se, n {len(values)}, "
+              f"failed {failed})", flush=True)
 lab_s = time.perf_counter() - t0
 box = ascent_box()
 results = {"truth": dict(zip(FACTORS, TRUTH_BB)), "steel": STEEL, "lab_seed": args.lab_seed, "lab": lab,
+           "preset": args.preset, "heap_readings": readings,
            "lab_wall_s": lab_s, "box": box.tolist(), "runs": {}}
-for label, keep in (("heap alone", ["repose"]), ("heap + " + " + ".join(extra), ["repose", *extra])):
-    if label != "heap alone" and not extra:
+# First the angle alone (the paper's one bean-bean test), then every chosen reading and test jointly.
+joint = " + ".join([", ".join(readings), *extra])
+for label, keep in (("the angle alone", {("repose", "repose_deg")}),
+                    (joint, {(k[0].rig, k[1]) for k in groups})):
+    if label != "the angle alone" and keep == {("repose", "repose_deg")}:
         continue
-    meas = MeasurementSet({k: v for k, v in groups.items() if k[0].rig in keep}, f"virtual lab {args.lab_seed}")
-    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset="small-heaps", measurements=meas, seed=0)
+    meas = MeasurementSet({k: v for k, v in groups.items() if (k[0].rig, k[1]) in keep}, f"virtual lab {args.lab_seed}")
+    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset=args.preset, measurements=meas, seed=0)
     inside = bool(res.match.contains(np.array(TRUTH_BB))[0])
     ranges = res.set["ranges"]
     results["runs"][label] = {

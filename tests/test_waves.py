@@ -220,6 +220,6 @@ def test_the_waves_match_a_heaps_other_readings_and_a_silo_beside_its_angle():
     assert all(t.runs_per_point == RUNS_PER_POINT[t.rig.name] for t in tests)
     density = next(t for t in tests if t.observable == "bulk_density_kg_m3")
     assert density.target.log and density.target.value == pytest.approx(781.0)
-    with pytest.raises(InputError, match="particle_angle_deg"):
+    with pytest.raises(InputError, match="repose_particles_deg"):
         matched_tests(Experiment.paper(), TINY_REPOSE,
-                      MeasurementSet({(heap, "particle_angle_deg"): np.array([30.0, 31.0])}, "bench"))
+                      MeasurementSet({(heap, "repose_particles_deg"): np.array([30.0, 31.0])}, "bench"))
