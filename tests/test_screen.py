@@ -40,18 +40,24 @@ def _slides(loads, angles, start_deg=5.0, rate_deg_s=2.0):
     return MeasurementSet({(c, "slide_angle_deg"): a + spread for c, a in zip(conds, angles)}, "slides")
 
 
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """One run cache for the one-sphere tests: the same slides at the same seeds are simulated once."""
+    return tmp_path_factory.mktemp("screen-cache")
+
+
 def _screened(diagnosis, name):
     return diagnosis.screen(ModelSpec.candidate(name))["slide"]
 
 
-def test_a_one_sphere_slide_feels_cohesion_and_not_air_drag(tmp_path):
+def test_a_one_sphere_slide_feels_cohesion_and_not_air_drag(cache):
     """A one-sphere slider (the cheap stand-in; tilted from 20 deg at 5 deg/s to keep the runs short): at its
     strongest, air drag moves the onset by nothing measurable (the slider is at rest until it goes), cohesion (5
     bean weights: ~3 deg at a 30 g load) by far more than the 0.1 deg se. The screened-out candidate's
     emulators on the rig are the base model's, at no run."""
     params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
     d = Diagnosis(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
-                  Runner(tmp_path, jobs=1, progress=False), repeats=1, per_axis=3,
+                  Runner(cache, jobs=1, progress=False), repeats=1, per_axis=3,
                   setup_overrides=SPHERE)
     drag, cohesion = _screened(d, "air_drag"), _screened(d, "cohesion")
     assert not drag.acts and drag.shift < 0.01
@@ -77,3 +83,13 @@ def test_the_twelve_sphere_slide_screens_out_what_a_quasi_static_tilt_cannot_fee
         assert not _screened(d, name).acts, (name, _screened(d, name))
     for name in ("cohesion", "load_dependent_friction"):
         assert _screened(d, name).acts and _screened(d, name).shift > 10, (name, _screened(d, name))
+
+
+def test_an_effect_screened_out_everywhere_is_fitted_at_zero_strength(cache):
+    """compare --with-effect recalibrates an effect's strength; where the screen found it cannot act, the fit
+    keeps it at 0 (every strength fits alike there) instead of reporting an arbitrary start."""
+    params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
+    d = Diagnosis(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
+                  Runner(cache, jobs=1, progress=False), repeats=1, per_axis=3, setup_overrides=SPHERE)
+    theta, _ = d.best_fit(ModelSpec.candidate("air_drag"))
+    assert theta["effects.air_drag.cd"] == 0.0

@@ -89,6 +89,11 @@ def fit(plan: Plan, model: ModelSpec, emulators, use, measured=None, starts=None
     """The model's best parameters over the conditions in ``use`` and their chi-square (L-BFGS-B from the centre,
     five seeded random starts and, with an effect, zero strength)."""
     names, bounds = plan.names_bounds(model)
+    if model.effect is not None and not any(model.strength_key in emulators[k].names for k in use):
+        # Screened out of every rig used (screen.py): the strength moves nothing, so it stays at zero, not at
+        # whatever start the optimiser happened to keep.
+        bounds = bounds.copy()
+        bounds[-1] = 0.0
     if starts is None:
         rng = np.random.default_rng(plan.seed)
         starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
