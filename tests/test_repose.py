@@ -18,6 +18,12 @@ from rigs.image import measure_repose_angle
 
 PAPER_BB = ContactPair(0.39, 0.53, 0.092)
 STEEL = ContactPair(0.4826, 0.449, 0.0715)  # our steel calibration (BENCHMARKS.md)
+# How far the image angle and the particle-envelope angle of one 150-bean heap may differ. Their difference
+# scatters from heap to heap (seeds 0-6, 2026-12-18: +2.0, +1.1, -0.5, -1.2, +1.0, +0.6, +0.8 deg; sd 1.1), and
+# which heap a seed draws differs between machines (seed 0 read +2.0 here, inside 2 on the machine before), so 3
+# deg is ~2.5 sd: a real disagreement, such as the lone runaway bean that once flattened the particle fit by
+# 6.6 deg (BENCHMARKS.md), still fails.
+IMAGE_PARTICLE_DEG = 3.0
 
 
 @pytest.fixture(scope="module")
@@ -66,9 +72,10 @@ def test_small_heap_bulk_density_profile_and_lift_signal(small_heap):
 
 
 @pytest.mark.slow  # a 150-bean heap (~45 s)
-def test_image_and_particle_angles_agree_within_two_degrees(small_heap):
+def test_image_and_particle_angles_agree_within_three_degrees(small_heap):
+    """Two readings of one heap's flanks, the photos' and the bean centres' envelope (IMAGE_PARTICLE_DEG)."""
     _, _, obs = small_heap
-    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
+    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < IMAGE_PARTICLE_DEG
 
 
 @pytest.mark.parametrize("method", ["random", "deposit"])
@@ -146,7 +153,7 @@ def test_calm_fill_and_shape_settle_end_early_on_a_valid_heap():
     by_speed = trace[-1][3] < rig.settle_speed_mm_s * 5  # the speed rule fired within the last 0.05 s
     assert by_shape or by_speed
     assert 10.0 < obs.values["repose_deg"] < 45.0
-    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < 2.0
+    assert abs(obs.values["repose_deg"] - obs.values["repose_particles_deg"]) < IMAGE_PARTICLE_DEG
 
 
 def test_silhouette_and_particle_fit_on_a_known_cone():

@@ -40,8 +40,11 @@ def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(t
     saved = json.loads((out / "bean-calibration.json").read_text())
     assert saved["stop_reason"]                                    # why the waves ended is always said
     check = saved["emulator_check"]["repose: repose_deg (bench)"]
-    # 10 distinct points (6 + 4): each left-out fit has 9; a quadratic in 3 parameters needs 12 and says so.
-    assert check["gp"]["points"] == sum(sizes) - 3 and check["gp"]["rmse"] > 0 and check["quadratic"]["rmse"] is None
+    # 10 distinct points (6 + 4), fewer by any whose heap failed (a 30-bean heap may have no flank to fit: which
+    # heap a seed draws differs between machines); a quadratic in 3 parameters needs 12 and says so.
+    failed = sum(1 for f in saved["failures"] if f["stage"].startswith("wave"))
+    assert sum(sizes) - 3 - failed <= check["gp"]["points"] <= sum(sizes) - 3
+    assert check["gp"]["rmse"] > 0 and check["quadratic"]["rmse"] is None
     v = j["verification"]
     assert v["n"] <= 3 and v["ci95"][0] <= v["mean"] <= v["ci95"][1]
     assert v["relative_error"] == pytest.approx(abs(v["mean"] - 14.0) / 14.0)
@@ -56,8 +59,10 @@ def test_waves_cli_on_tiny_heaps_writes_the_set_the_point_and_its_verification(t
     assert all(float(r.split(",")[-1]) <= 3.0 for r in rows[1:])
     assert (out / "waves-pairs.png").stat().st_size > 10_000
     assert saved["settings"]["wave_seed0"] == 5000 and saved["version"]
-    # 30-bean heaps pin nothing: every parameter is reported free, each with another test to measure it by.
-    assert j["identifiability"]["free"] and all("measure it another way" in t for t in j["identifiability"]["text"][1:])
+    # 30-bean heaps pin nothing: every parameter is reported free, each with a measured way to pin it (another
+    # test, or more runs of the angle where the angle itself resolves it at full scale).
+    assert j["identifiability"]["free"] and all("measure it another way" in t or "more runs of it would narrow it" in t
+                                                for t in j["identifiability"]["text"][1:])
 
 
 def test_waves_rejects_bad_input_with_exit_2(tmp_path):
