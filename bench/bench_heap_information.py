@@ -30,12 +30,12 @@ from beans import ContactPair, ContactParams
 from beans.atomic import write_atomically
 from calibration.data.jsonio import dumps
 from calibration.data.setups import build_rig
+from calibration.paper.bean import FACTORS
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.rules import Z_95
 from calibration.waves.calibrate import ascent_box
 from rigs import RIGS, log_scale
 
-FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 STEEL = ContactPair(0.4826, 0.449, 0.0715)    # the bean-steel calibration (BENCHMARKS.md)
 SEED0 = 8000
 

@@ -15,7 +15,9 @@ import json
 
 import numpy as np
 
-FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+from calibration.paper.bean import FACTORS
+from calibration.stats.rules import Z_95
+
 SETS = {
     "the angle alone": [("repose", "repose_deg")],
     "the angle + the bulk density": [("repose", "repose_deg"), ("repose", "bulk_density_kg_m3")],
@@ -42,7 +44,7 @@ def projection(tests: dict, readings, runs: int):
             F += np.outer(g, g) / e["sd"] ** 2
     if np.linalg.matrix_rank(F, tol=1e-9 * max(np.abs(F).max(), 1e-300)) < 3:
         return "not identifiable"
-    return 2 * 1.96 * np.sqrt(np.diag(np.linalg.inv(F)) / runs)
+    return 2 * Z_95 * np.sqrt(np.diag(np.linalg.inv(F)) / runs)
 
 
 def main():

@@ -66,7 +66,7 @@ class Diagnosis:
 
     def screen(self, model: ModelSpec) -> dict[str, RigScreen]:
         """{rig: whether the effect at its strongest moves that rig's conditions at all} (screen.py), made once."""
-        key = (model.effect, tuple(sorted(model.effect_values.items())))
+        key = _model_key(model)
         if key not in self._screen_memo:
             self._screen_memo[key] = screen_model(self.plan, self.runner, model)
         return self._screen_memo[key]
@@ -78,7 +78,7 @@ class Diagnosis:
     def emulators(self, model: ModelSpec) -> dict:
         """The model's emulators, built (and their runs made) on first use. On a rig the effect was screened out
         of, the base model's serve (its strength does not enter them) and cost no runs."""
-        key = (model.effect, tuple(sorted(model.effect_values.items())))
+        key = _model_key(model)
         if key not in self._emulator_memo:
             built = {}
             for rig in self.plan.rigs:
@@ -117,3 +117,8 @@ class Diagnosis:
     def score(self, model: ModelSpec) -> dict:
         """``fit.score`` with this diagnosis's emulators of ``model``."""
         return fitting.score(self.plan, model, self.emulators(model))
+
+
+def _model_key(model: ModelSpec) -> tuple:
+    """What tells two models apart for the memos: the effect and its fixed values."""
+    return model.effect, tuple(sorted(model.effect_values.items()))

@@ -58,6 +58,13 @@ def heldout_error_by_rig(per_condition: list[dict]) -> dict:
     return {rig: float(np.sqrt(np.mean(np.square(e)))) for rig, e in by_rig.items()}
 
 
+def condition_variance(y: float, se: float, log: bool) -> float:
+    """The variance a fit gives a measured condition: its mean's se squared plus the FLOOR (relative: on the log
+    scale as it stands, scaled by the mean otherwise)."""
+    floor = FLOOR if log else FLOOR * abs(y)
+    return se ** 2 + floor ** 2
+
+
 def residuals(plan: Plan, theta_all, names, emulators, use, measured=None):
     """(r, C) of ``chi2``: r the emulated minus the measured means, C the measured means' variances (independent
     replicates) + the floor + the emulators' errors, correlated across a rig's conditions (common seeds:
@@ -73,8 +80,7 @@ def residuals(plan: Plan, theta_all, names, emulators, use, measured=None):
         emu = emulators[key]
         m, var = emu.predict(np.array([values[n] for n in emu.names]))
         y, se = (plan.measured if measured is None else measured)[key]
-        floor = FLOOR if emu.log else FLOOR * abs(y)
-        r[i], sd_emu[i], diag[i] = m - y, math.sqrt(var), se ** 2 + floor ** 2
+        r[i], sd_emu[i], diag[i] = m - y, math.sqrt(var), condition_variance(y, se, emu.log)
     corr = np.array([[emulators[a].correlation_.get(b, 0.0) for b in keys] for a in keys])
     return r, np.diag(diag) + corr * np.outer(sd_emu, sd_emu)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calibration.diagnosis.fit import FLOOR
+from calibration.diagnosis.fit import condition_variance
 from calibration.diagnosis.plan import ModelSpec, Plan
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
@@ -75,7 +75,7 @@ def screen_model(plan: Plan, runner: Runner, model: ModelSpec, seeds: int = SCRE
         for cond, obs in keys:
             bound = shift_bound(off[cond], on[cond], obs)
             y, se = plan.measured[(cond, obs)]
-            sigma = math.sqrt(se ** 2 + (FLOOR if log_scale(obs) else FLOOR * abs(y)) ** 2)
+            sigma = math.sqrt(condition_variance(y, se, log_scale(obs)))
             term = math.inf if bound is None else bound / sigma if sigma > 0 else (math.inf if bound > 0 else 0.0)
             terms.append(term)
             if term > worst[1]:

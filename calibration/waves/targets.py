@@ -18,7 +18,7 @@ from rigs import RIGS, Rig, log_scale
 # ~60 % from one run to the next (where on a bed bean the impact falls), a bed slide (~5 s at 10 deg/s) by
 # ~10 deg: several runs a point make their emulators' means as sure as the heap's at little cost.
 # A heap scatters ~6 %, an aimed bed drop ~15 % (a hand-released one 63 %: it took 8 a point), a sled's onset 12-46 deg.
-RUNS_PER_POINT = {"repose": 1, "hopper": 1, "bed_drop": 4, "bed_slide": 4}  # a silo discharge costs ~2 heaps
+RUNS_PER_POINT = {"repose": 1, "hopper": 1, "bed_drop": 4, "bed_slide": 4}  # a discharge costs about a heap's CPU
 MAX_RUNS_PER_POINT = 10    # seeds 100 apart per replicate (module docstring)
 
 
