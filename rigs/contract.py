@@ -103,6 +103,12 @@ class Rig(ABC):
         against them before anything runs); an observable without an entry has no bound beyond being finite."""
         return {}
 
+    def sped_up_for(self, params: ContactParams) -> "Rig":
+        """A rig that reads the same for ``params`` in less simulation (a model's runs take it; a virtual lab
+        keeps the bench's setup). Only rigs whose reading is tested to be independent of the change override
+        it: the tilting plate starts near the onset Coulomb predicts (SlideRig.near_onset)."""
+        return self
+
     def setup(self) -> dict:
         """The bench setup as plain data (nested dataclasses become dicts)."""
         return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}

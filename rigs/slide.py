@@ -17,6 +17,7 @@ distance threshold fires degrees early, while the angle at 1 mm lags the onset b
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -32,6 +33,18 @@ from rigs.world import STATE_CHECK_STEPS, World, WorldSettings
 SLIDERS = ("beans", "block")
 MAX_COMPOUND_CHILDREN = 16   # PyBullet's createCollisionShapeArray silently drops children beyond this
 CONTACT_BAND_M = 5e-5        # spheres whose lowest point is this close to the contact plane may touch
+# A start at or above the onset makes the slider slide while it settles or as soon as the tilt starts; the rig
+# then starts again this much lower (a bench operator tilts back and starts lower), down to 0, so a start angle
+# only ever saves time and never sets the reading.
+RESTART_LOWER_DEG = 5.0
+# Where a run near the onset Coulomb friction predicts starts: atan(mu_s) less this. The glued-bean slider breaks
+# away at atan(mu) within 0.05 deg from any start below it (tests/test_slide.py); effects that lower the onset
+# (load-dependent friction) below the margin cost one settle (0.2 s simulated) and a restart.
+COULOMB_START_MARGIN_DEG = 3.0
+
+
+class _SlidAtStart(Exception):
+    """The slider was already sliding when the tilt began: the start was at or above the onset."""
 
 
 @dataclass(frozen=True)
@@ -153,12 +166,40 @@ class SlideRig(Rig):
         links, and the height of the surface the slider stands on above the plate's top. Steel: none, 0."""
         return [], 0.0
 
+    def sped_up_for(self, params: ContactParams) -> "SlideRig":
+        return self.near_onset(params)
+
+    def near_onset(self, params: ContactParams) -> "SlideRig":
+        """This rig started COULOMB_START_MARGIN_DEG below the onset Coulomb friction predicts for ``params``
+        (never below its own start): the same reading in less simulated tilt (the restart guards it). Glued
+        beans on steel only: a block's box-box contact and a sled on a bed break away later from a higher start."""
+        if self.slider != "beans" or self.bean_bean_contacts or type(self) is not SlideRig:
+            return self
+        predicted = math.degrees(math.atan(params.bean_steel.static_friction)) - COULOMB_START_MARGIN_DEG
+        start = round(min(max(self.start_angle_deg, predicted), self.max_angle_deg - 1.0), 1)
+        return self if start <= self.start_angle_deg else dataclasses.replace(self, start_angle_deg=start)
+
     def _simulate(self, params: ContactParams, seed: int):
+        start_deg, restarts = self.start_angle_deg, []
+        while True:
+            try:
+                values, metadata = self._simulate_from(params, seed, start_deg)
+            except _SlidAtStart:
+                if start_deg <= 0.0:
+                    raise SimulationFailure("the slider slides on the level plate (no tilt holds it)") from None
+                restarts.append(start_deg)
+                start_deg = max(0.0, start_deg - RESTART_LOWER_DEG)
+                continue
+            if restarts:
+                metadata["restarted_from_deg"] = restarts
+            return values, metadata
+
+    def _simulate_from(self, params: ContactParams, seed: int, start_deg: float):
         model, coeffs, effects = self._prepare(params, bean_bean_contacts=self.bean_bean_contacts)
         settings = WorldSettings(time_step_s=self.time_step_s)
         dt = settings.time_step_s
         rate = math.radians(self.tilt_rate_deg_s)
-        start = math.radians(self.start_angle_deg)
+        start = math.radians(start_deg)
         with World(settings, effects=effects) as world:
             c = world.client
             plate, surface = self._build_plate(c, model, coeffs, seed)
@@ -218,14 +259,22 @@ class SlideRig(Rig):
             r = np.array(c.getMatrixFromQuaternion(link_orn)).reshape(3, 3)
             return r.T @ (p - np.asarray(link_pos))
 
-        # Settle with the plate held still, then tilt.
+        # Settle with the plate held still, then tilt. A slider that creeps more than the onset speed over the
+        # settle's last 10 ms, or has gone a tenth of the confirming distance, is sliding already: start lower.
         c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=0.0, force=motor_force)
-        for _ in range(int(self.settle_s / dt)):
+        placed = before_end = relative_along_slope()
+        settle_steps = int(self.settle_s / dt)
+        window = max(1, int(round(0.01 / dt)))
+        for i in range(settle_steps):
             world.step()
+            if i == settle_steps - 1 - window:
+                before_end = relative_along_slope()
         rel0 = relative_along_slope()
+        if start > 0 and (placed[0] - rel0[0] > 0.1 * self.confirm_mm * 1e-3
+                          or (before_end[0] - rel0[0]) / (window * dt) > self.onset_speed_mm_s * 1e-3):
+            raise _SlidAtStart
         c.setJointMotorControl2(plate, 0, c.VELOCITY_CONTROL, targetVelocity=rate, force=motor_force)
         onset_angle = None
-        window = max(1, int(round(0.01 / dt)))
         history = [0.0] * window  # displacement over the last 10 ms, for the sliding speed
         steps = 0
         max_steps = int((math.radians(self.max_angle_deg) - start) / rate / dt) + 1

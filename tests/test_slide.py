@@ -33,6 +33,33 @@ def test_glued_beans_slide_at_atan_mu():
         assert obs.values["slide_angle_deg"] == pytest.approx(math.degrees(math.atan(0.452)), abs=0.5)
 
 
+def test_a_start_above_the_onset_starts_again_lower_and_reads_the_same():
+    # Placed at 30 deg, above atan(0.452) = 24.32, the glued beans slide while they settle: a reading then would be
+    # the start angle. The rig starts again 5 deg lower (25: still above, again) and at 20 reads the onset from
+    # below; the glued beans break away within 0.05 deg of the same angle from any start below it (above), so
+    # the same 0.5 deg tolerance as the test before.
+    obs = SlideRig(start_angle_deg=30.0).run(_params(0.452), seed=0)
+    assert obs.ok, obs.reason
+    assert obs.metadata["restarted_from_deg"] == [30.0, 25.0]
+    assert obs.values["slide_angle_deg"] == pytest.approx(math.degrees(math.atan(0.452)), abs=0.5)
+
+
+def test_a_model_run_starts_near_the_coulomb_onset_and_reads_as_from_the_bench_start():
+    # What diagnose's runs of a slide take (Rig.sped_up_for): the tilt starts COULOMB_START_MARGIN_DEG below
+    # atan(mu_s), here 21.3 deg instead of 5, and the angle is the bench start's within 0.1 deg (starts 0-22 deg
+    # read 24.29-24.33); the simulated tilt is what it saves.
+    from rigs.slide import COULOMB_START_MARGIN_DEG
+    bench = SlideRig(start_angle_deg=5.0, tilt_rate_deg_s=2.0)
+    fast = bench.sped_up_for(_params(0.452))
+    assert fast.start_angle_deg == pytest.approx(round(math.degrees(math.atan(0.452)) - COULOMB_START_MARGIN_DEG, 1))
+    a, b = bench.run(_params(0.452), seed=0), fast.run(_params(0.452), seed=0)
+    assert a.ok and b.ok and "restarted_from_deg" not in b.metadata
+    assert b.values["slide_angle_deg"] == pytest.approx(a.values["slide_angle_deg"], abs=0.1)
+    assert b.metadata["simulated_s"] < 0.4 * a.metadata["simulated_s"]
+    # A block or a sled on a bed does not break away at the same angle from any start: they keep theirs.
+    assert SlideRig(slider="block").sped_up_for(_params(0.452)).start_angle_deg == 0.0
+
+
 def test_slide_rig_contract():
     check_rig(SlideRig(start_angle_deg=20.0, n_beans=2), _params(0.452), seeds=(0,))
 

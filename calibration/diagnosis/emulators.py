@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_grid
-from calibration.diagnosis.simulate import simulate_conditions
+from calibration.diagnosis.simulate import model_rig, simulate_conditions
 from calibration.errors import CalibrationFailure
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.mean_emulator import TINY, ConditionEmulator, pooled_run_scatter, replicates_agree_exactly
@@ -86,8 +86,8 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
 def _batch(plan: Plan, runner: Runner, conds, params, seeds) -> dict:
     """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
     index = [(j, cond) for j in range(len(params)) for cond in conds]
-    rigs = {cond: cond.make_rig(plan.setup_overrides) for cond in conds}
-    specs = [RunSpec.of(rigs[cond], params[j], seed, point=i) for i, (j, cond) in enumerate(index)
+    specs = [RunSpec.of(model_rig(cond, params[j], plan.setup_overrides), params[j], seed, point=i)
+             for i, (j, cond) in enumerate(index)
              for seed in seeds]
     done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
     return {key: done.at(i) for i, key in enumerate(index)}

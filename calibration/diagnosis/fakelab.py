@@ -66,7 +66,8 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
         raise InputError(f"repeats x conditions = {repeats * len(conditions)}: must be <= 1000 (each lab seed owns 1000 "
                          "run seeds)")
     simulated = simulate_conditions(conditions, params, runner, repeats=repeats, first_seed=100_000 + 1000 * seed,
-                                    setup_overrides=setup_overrides, seed_stride=len(conditions))
+                                    setup_overrides=setup_overrides, seed_stride=len(conditions),
+                                    bench_setup=True)
     rng = np.random.default_rng(seed)
     groups, failed = {}, 0
     for cond in conditions:
