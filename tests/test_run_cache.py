@@ -152,3 +152,30 @@ def test_the_same_run_twice_in_one_batch_is_computed_once(tmp_path):
     assert runs.computed == 1 and runs.cached == 0 and sorted(seen) == [0, 1]
     assert runs.observations[0] is runs.observations[1] and runs.observations[0].ok
     assert len((tmp_path / "runs.csv").read_text().strip().splitlines()) == 3   # header and both rows
+
+
+def test_readings_of_one_run_share_its_simulation_and_each_reads_its_own(tmp_path):
+    """A reading offset changes how the bench reads a drop, not the drop: the base run and the runs read with
+    offsets of 0, 5.4 and 12 mm are one simulation (one computed, the rest from it) and each rebound is the
+    base rebound plus its offset, exactly; the CSV rows and the observations carry each spec's parameters."""
+    rig = DropRig(bean=SPHERE, drop_height_mm=50.0)
+    offsets = (5.4, 12.0)
+    specs = [RunSpec.of(rig, PARAMS, 0)] + [
+        RunSpec.of(rig, PARAMS.with_values({"effects.rebound_reading_offset.offset_mm": o}), 0, point=i + 1)
+        for i, o in enumerate(offsets)]
+    runner = Runner(tmp_path / "cache", jobs=1, progress=False)
+    runs = runner.run(specs, out_csv=tmp_path / "runs.csv")
+    assert runs.computed == 1
+    base = runs.observations[0].values["rebound_mm"]
+    for obs, o in zip(runs.observations[1:], offsets):
+        assert obs.values["rebound_mm"] == base + o
+        assert obs.params["effects.rebound_reading_offset.offset_mm"] == o
+    rows = (tmp_path / "runs.csv").read_text().strip().splitlines()
+    assert len(rows) == 4 and "effects.rebound_reading_offset.offset_mm" in rows[0]
+    # From the cache the next time, the same readings.
+    again = runner.run(specs[::-1])
+    assert again.computed == 0
+    assert [o.values for o in again.observations] == [o.values for o in runs.observations][::-1]
+    # The same as the rig reads it run directly (Rig.run applies the reading itself).
+    direct = rig.run(PARAMS.with_values({"effects.rebound_reading_offset.offset_mm": 12.0}), seed=0)
+    assert direct.values["rebound_mm"] == pytest.approx(runs.observations[2].values["rebound_mm"], abs=1e-9)

@@ -30,7 +30,7 @@ from calibration.data.tables import rows_to_csv
 from calibration.errors import InputError
 from calibration.log import logger
 from calibration.run.cache import RunCache
-from calibration.run.spec import RunSpec, execute, grid_specs  # noqa: F401  (grid_specs: re-exported)
+from calibration.run.spec import RunSpec, execute, grid_specs, read_as_bench  # noqa: F401  (grid_specs: re-exported)
 from rigs import RIGS, Observation
 from rigs.contract import package_version
 
@@ -175,6 +175,9 @@ class Runner:
         columns = batch_columns(specs)
         label = label or " + ".join(dict.fromkeys(s.rig for s in specs)) + " runs"
         version = package_version()
+        # What the engine runs and caches is each spec's physical run; what the caller gets back (and the CSV
+        # shows) is that run as the spec's bench reads it (a reading offset), so readings share their runs.
+        bench_specs, specs = specs, [s.physical() for s in specs]
         keys = [s.key(version) for s in specs]
         observations: list[Observation | None] = [self.cache.get(k, s) for k, s in zip(keys, specs)]
         # The same run asked twice in one batch (two observables of one heap matched as two tests) is computed
@@ -198,8 +201,8 @@ class Runner:
             # file whose name says it is unfinished, and OUT appears (whole, through a rename) only at the end.
             out_csv = Path(out_csv)
             partial = out_csv.with_name(out_csv.name + ".partial")
-            done_rows = [observation_row(specs[i], o, observables) for i, o in enumerate(observations)
-                         if o is not None]
+            done_rows = [observation_row(bench_specs[i], read_as_bench(bench_specs[i], o), observables)
+                         for i, o in enumerate(observations) if o is not None]
             write_atomically(partial, rows_to_csv(done_rows, columns))
             header_needed = not done_rows
             append = open(partial, "a", newline="")
@@ -222,19 +225,21 @@ class Runner:
                 computed += 1
                 for j in (i, *copies.get(i, ())):
                     observations[j] = obs
+                    read = read_as_bench(bench_specs[j], obs)
                     if append is not None:
-                        text = rows_to_csv([observation_row(specs[j], obs, observables)], columns)
+                        text = rows_to_csv([observation_row(bench_specs[j], read, observables)], columns)
                         append.write(text if header_needed else text.split("\n", 1)[1])
                         append.flush()
                         header_needed = False
                     bar.update(1)
                     if on_result is not None:
-                        on_result(j, obs)
+                        on_result(j, read)
             bar.close()
         finally:
             if append is not None:
                 append.close()
-        runs = Runs(specs=specs, observations=observations, computed=computed, cached=cached)
+        runs = Runs(specs=bench_specs, observations=[read_as_bench(b, o) for b, o in zip(bench_specs, observations)],
+                    computed=computed, cached=cached)
         if out_csv is not None:
             write_atomically(out_csv, runs.csv_text())
             if partial is not None:

@@ -5,6 +5,7 @@ process or worker it lands.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import json
@@ -68,12 +69,40 @@ class RunSpec:
         return cls(rig=rig.name, setup=rig.setup(), params=params.as_dict(), seed=int(seed), point=point,
                    effect_modules=tuple(REGISTRY.modules))
 
+    def physical(self) -> "RunSpec":
+        """The run the engine makes: this spec without its measurement effects (a reading offset changes how
+        the bench reads a run, not the run), so every reading of one run shares one simulation and one cache
+        entry; ``read_as_bench`` puts the readings back."""
+        kept = {k: v for k, v in self.params.items() if not _measurement_key(k)}
+        return self if len(kept) == len(self.params) else dataclasses.replace(self, params=kept)
+
     def key(self, version: str | None = None) -> str:
         payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
                               "version": version or package_version(), "code": code_fingerprint(),
                               "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
                              sort_keys=True, default=str)
         return hashlib.sha256(payload.encode()).hexdigest()
+
+
+def _measurement_key(key: str) -> bool:
+    """Whether a dotted parameter key belongs to a measurement effect (effects.NAME.KEY of kind measurement)."""
+    if not key.startswith("effects."):
+        return False
+    return REGISTRY.get(key.split(".")[1]).kind == "measurement"
+
+
+def read_as_bench(spec: RunSpec, obs: Observation) -> Observation:
+    """The observation of ``spec.physical()`` as ``spec``'s bench reads it: its measurement effects applied to
+    the values (Effect.reads), its parameters ``spec``'s. The run itself is unchanged."""
+    if spec.physical() is spec:
+        return obs
+    from beans.effects import build_effects
+    values = dict(obs.values)
+    if obs.ok:
+        for effect in build_effects(ContactParams.from_dict(spec.params).effect_values()):
+            if effect.kind == "measurement":
+                values = effect.reads(spec.rig, values)
+    return dataclasses.replace(obs, values=values, params=dict(spec.params))
 
 
 def grid_specs(rig: Rig, params: ContactParams, points: list[dict[str, float]], repeats: int,
