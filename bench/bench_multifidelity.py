@@ -31,6 +31,8 @@ FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.roll
 parser = argparse.ArgumentParser()
 parser.add_argument("--low", default="small-heaps",
                     help="the cheap fidelity: small-heaps (250 beans) or spheres:N (1000 beans of an N-sphere bean)")
+parser.add_argument("--replicated", type=int, default=3, choices=range(0, 9),
+                    help="how many of the 8 points run a second seed (the waves' first wave: 3)")
 parser.add_argument("--jobs", type=int, default=2)
 parser.add_argument("--cache", default="/tmp/bench-waves-vlab-cache")
 parser.add_argument("--out", default=None)
@@ -41,7 +43,8 @@ steel = load_steel(None)
 base = ContactParams(ContactPair(0.5, 0.5, 0.05), ContactPair(*(steel[f"bean_steel.{k}"] for k in
                                                                   ("restitution", "static_friction", "rolling_friction"))))
 points = space_filling(WAVE_PRESETS["paper"]["wave_sizes"][0], ascent_box(), 0)
-points = np.concatenate([points, points[:3]])
+REPLICATED = args.replicated  # the first points run twice (a heap's sd at each fidelity)
+points = np.concatenate([points, points[:REPLICATED]])
 runner = Runner(args.cache, jobs=args.jobs)
 out = {"points": points.tolist(), "seeds": [WAVE_SEED0 + i for i in range(len(points))], "angles": {}, "wall_s": {}}
 full_rig = matched_tests(experiment, WAVE_PRESETS["paper"]["repose"])[0].rig
@@ -65,10 +68,10 @@ for preset, rig in (("low", low_rig), ("paper", full_rig)):
         write_atomically(args.out, dumps(out))
 small, full = (np.array([np.nan if v is None else v for v in out["angles"][k]]) for k in ("low", "paper"))
 ok = np.isfinite(small) & np.isfinite(full)
-n = len(points) - 3
+n = len(points) - REPLICATED
 # Point means (the replicated points have two runs at each fidelity).
-ms = np.array([np.nanmean([small[i], small[i + n]]) if i < 3 else small[i] for i in range(n)])
-mf = np.array([np.nanmean([full[i], full[i + n]]) if i < 3 else full[i] for i in range(n)])
+ms = np.array([np.nanmean([small[i], small[i + n]]) if i < REPLICATED else small[i] for i in range(n)])
+mf = np.array([np.nanmean([full[i], full[i + n]]) if i < REPLICATED else full[i] for i in range(n)])
 good = np.isfinite(ms) & np.isfinite(mf)
 r = float(np.corrcoef(ms[good], mf[good])[0, 1])
 b, a = np.polyfit(ms[good], mf[good], 1)
@@ -77,7 +80,8 @@ out.update({"correlation_of_point_means": r, "line": {"a": float(a), "b": float(
             "residual_sd": float(np.sqrt((resid ** 2).sum() / max(1, good.sum() - 2)))},
             "offset_mean": float(np.mean(mf[good] - ms[good])), "offset_sd": float(np.std(mf[good] - ms[good], ddof=1)),
             # One heap's sd from the three replicated points: sqrt(mean(d^2) / 2) over their differences d.
-            "heap_sd": {k: float(np.sqrt(np.nanmean([(v[i] - v[i + n]) ** 2 for i in range(3)]) / 2))
+            "heap_sd": {k: float(np.sqrt(np.nanmean([(v[i] - v[i + n]) ** 2 for i in range(REPLICATED)]) / 2))
+                        if REPLICATED else None
                         for k, v in (("low", small), ("paper", full))}})
 if args.out:
     write_atomically(args.out, dumps(out))

@@ -191,7 +191,7 @@ def test_measurement_effects_change_the_reading_not_the_run():
     assert read.values["restitution_eq7"] == pytest.approx((read.values["rebound_mm"] / 200.0) ** 0.5)
     from beans.effects import REGISTRY
     assert "rebound_reading_offset" in REGISTRY.names()
-    assert "rebound_reading_offset" not in REGISTRY.default_candidates()  # opt-in until its rates are measured
+    assert "rebound_reading_offset" in REGISTRY.default_candidates()  # its rates measured (BENCHMARKS.md)
 
 
 class _Run:

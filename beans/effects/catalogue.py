@@ -28,8 +28,9 @@ class VelocityDependentRestitution(Effect):
         "a constant offset in reading the rebound height (from the bean's top instead of its bottom adds about one "
         "bean thickness) also makes the rebound ratio fall with height relative to the model, and diagnose takes "
         "one for the other (BENCHMARKS.md: +8 mm named this effect in 2 of 10 labs at 5 heights x 10 replicates, "
-        "in most at 7 x 15); check how the rebound is read, or drop from 20 mm as well and add the candidate "
-        "rebound_reading_offset: with a 20 mm drop diagnose told the two apart in 8 and 10 of 10 labs")
+        "in most at 7 x 15); check how the rebound is read, or drop from 20 mm as well: with the candidate "
+        "rebound_reading_offset (in the default set) and a 20 mm drop diagnose told the two apart in 8 and 10 of "
+        "10 labs")
     parameters = {
         "k": EffectParameter("dimensionless", 0.0, 0.6, 0.25, "exponent of the speed law (0: off; 1/4 elastic-plastic)"),
         "v_ref_m_s": EffectParameter("m/s", 0.1, 10.0, 1.0, "speed at which e equals the base restitution"),
@@ -167,7 +168,10 @@ class LoadDependentFriction(Effect):
 class ReboundReadingOffset(Effect):
     name = "rebound_reading_offset"
     kind = "measurement"
-    default_candidate = False  # opt-in (--effects) until its rates are measured with the default bean
+    # In the default set since its rates were measured with the default bean (BENCHMARKS.md, 10 labs a case): on
+    # 120-700 mm drops it turns a confident wrong naming of an offset (2/10 at 5 x 10, 7/10 at 7 x 15) into
+    # `ambiguous` with the 20 mm drop recommended, after which each is named (restitution 10/10, offset 7/10).
+    # Its runs are the base model's read again (RunSpec.physical), so it costs no simulation.
     summary = "every rebound read offset_mm too high: H2 + offset (e.g. the bean's top read instead of its bottom)"
     explanation = (
         "Not physics: a way of reading the drop test's video. Reading the rebound at the bean's top (or its centre) "
