@@ -181,6 +181,23 @@ def test_speed_dependent_restitution_is_not_confidently_taken_for_a_reading_offs
     assert result.verdict in ("ambiguous", "effect")
 
 
+def test_a_rebound_scale_error_is_the_restitution_by_another_name(cache):
+    """Every rebound read 10 % high (the video's scale off): on one-sphere drops (rebound ~ e^2 H) the base
+    model's recalibrated restitution absorbs it, e up by sqrt(1.1) = 4.9 % (within 1 %: the lab's noise on ten
+    replicates a height and Bullet's restitution law being close to, not exactly, e^2), so the scale candidate
+    fits no better than the base model and nothing is named: why it is not in the default set (its docstring)."""
+    truth = BASE.with_values({"effects.rebound_reading_scale.scale_pct": 10.0})
+    result = diagnose(one_sphere_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+                      candidates=["rebound_reading_scale"], repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    assert result.verdict == "none", result.verdict
+    e_truth = BASE.bean_steel.restitution
+    assert result.base["params"]["bean_steel.restitution"] == pytest.approx(e_truth * 1.1 ** 0.5, rel=0.01)
+    row = result.ranking[0]
+    assert row["p_value"] > 0.01 / 1     # the likelihood ratio against the base model: no evidence
+    from beans.effects import REGISTRY
+    assert "rebound_reading_scale" not in REGISTRY.default_candidates()
+
+
 def test_measurement_effects_change_the_reading_not_the_run():
     """The same seed with and without the offset: the same bounce, the reading 8 mm higher, eq. (7) from it."""
     from calibration.data.setups import build

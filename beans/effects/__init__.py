@@ -11,9 +11,9 @@ A user adds an effect by subclassing :class:`Effect` in a Python file of their o
 """
 from beans.effects.base import Effect, EffectParameter
 from beans.effects.catalogue import (BUILTIN_EFFECTS, AirDrag, Cohesion, LoadDependentFriction, ReboundReadingOffset,
-                                     VelocityDependentRestitution, ViscousRollingResistance)
+                                     ReboundReadingScale, VelocityDependentRestitution, ViscousRollingResistance)
 from beans.effects.registry import BUILTIN_NAMES, REGISTRY, EffectRegistry, build_effects
 
 __all__ = ["Effect", "EffectParameter", "BUILTIN_EFFECTS", "AirDrag", "Cohesion", "LoadDependentFriction",
-           "ReboundReadingOffset", "VelocityDependentRestitution", "ViscousRollingResistance", "BUILTIN_NAMES",
+           "ReboundReadingOffset", "ReboundReadingScale", "VelocityDependentRestitution", "ViscousRollingResistance", "BUILTIN_NAMES",
            "REGISTRY", "EffectRegistry", "build_effects"]

@@ -1,4 +1,4 @@
-"""The built-in catalogue: the physical effects the base contact model lacks, and one of reading (a reading offset),
+"""The built-in catalogue: the physical effects the base contact model lacks, and two of reading (an offset and a scale),
 each with its physics, its signature in the bench tests and a reference."""
 from __future__ import annotations
 
@@ -202,5 +202,41 @@ class ReboundReadingOffset(Effect):
         return out
 
 
+class ReboundReadingScale(Effect):
+    name = "rebound_reading_scale"
+    kind = "measurement"
+    # Opt-in, by measurement: on drops alone it is the restitution by another name (tests/test_diagnose.py: a
+    # hidden 10 % scale on one-sphere drops is recalibrated into the restitution and named nothing), so it can
+    # never explain a drop set; in the default set it would only widen every other candidate's threshold.
+    default_candidate = False
+    summary = "every rebound read scale_pct per cent too high: H2 (1 + scale/100) (a video's mm per pixel off)"
+    explanation = (
+        "Not physics: a way of reading the drop test's video. A rebound read against a scale that is off (the "
+        "ruler in a different plane from the bean, a lens's distortion) is off by the same factor at every height. "
+        "For a bean whose rebound is close to e^2 H, that is exactly a change of restitution: recalibrating the "
+        "restitution absorbs it, and no set of drops can tell the two apart. It shows only where the restitution "
+        "is pinned by something the scale does not touch (a rebound measured another way). Check the scale with a "
+        "ruler in the bean's own plane; the calibrated bean-steel restitution carries the error otherwise.")
+    reference = "A measurement model, not a publication: check the drop video's scale in the bean's plane."
+    look_alikes = "a different bean-steel restitution (the same on every drop set)"
+    parameters = {
+        "scale_pct": EffectParameter("%", 0.0, 20.0, 5.0, "how much every rebound is read too high (0: off)"),
+    }
+    strength = "scale_pct"
+
+    def before_step(self, world):
+        pass  # nothing happens to the bean
+
+    def reads(self, rig, values):
+        if "rebound_mm" not in values:
+            return values
+        out = dict(values)
+        factor = 1.0 + self.values["scale_pct"] / 100.0
+        out["rebound_mm"] = values["rebound_mm"] * factor
+        if "restitution_eq7" in values:
+            out["restitution_eq7"] = values["restitution_eq7"] * math.sqrt(factor)  # eq. (7): e = sqrt(H2 / H1)
+        return out
+
+
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,
-                   ReboundReadingOffset)
+                   ReboundReadingOffset, ReboundReadingScale)
