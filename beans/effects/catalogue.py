@@ -171,7 +171,8 @@ class ReboundReadingOffset(Effect):
     # In the default set since its rates were measured with the default bean (BENCHMARKS.md, 10 labs a case): on
     # 120-700 mm drops it turns a confident wrong naming of an offset (2/10 at 5 x 10, 7/10 at 7 x 15) into
     # `ambiguous` with the 20 mm drop recommended, after which each is named (restitution 10/10, offset 7/10).
-    # Its runs are the base model's read again (RunSpec.physical), so it costs no simulation.
+    # Its runs are the base model's read again (RunSpec.physical): on a 7 x 15 drop set 174 new runs of 3373 (the
+    # restitution values of its own grid), on slides and rolls none.
     summary = "every rebound read offset_mm too high: H2 + offset (e.g. the bean's top read instead of its bottom)"
     explanation = (
         "Not physics: a way of reading the drop test's video. Reading the rebound at the bean's top (or its centre) "
