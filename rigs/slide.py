@@ -173,7 +173,7 @@ class SlideRig(Rig):
         """This rig started COULOMB_START_MARGIN_DEG below the onset Coulomb friction predicts for ``params``
         (never below its own start): the same reading in less simulated tilt (the restart guards it). Glued
         beans on steel only: a block's box-box contact and a sled on a bed break away later from a higher start."""
-        if self.slider != "beans" or self.bean_bean_contacts or type(self) is not SlideRig:
+        if self.slider != "beans" or self.bean_bean_contacts:
             return self
         predicted = math.degrees(math.atan(params.bean_steel.static_friction)) - COULOMB_START_MARGIN_DEG
         start = round(min(max(self.start_angle_deg, predicted), self.max_angle_deg - 1.0), 1)

@@ -192,8 +192,9 @@ def test_a_rebound_scale_error_is_the_restitution_by_another_name(cache):
     assert result.verdict == "none", result.verdict
     e_truth = BASE.bean_steel.restitution
     assert result.base["params"]["bean_steel.restitution"] == pytest.approx(e_truth * 1.1 ** 0.5, rel=0.01)
+    from calibration.stats.rules import FAMILY_ALPHA
     row = result.ranking[0]
-    assert row["p_value"] > 0.01 / 1     # the likelihood ratio against the base model: no evidence
+    assert row["p_value"] > FAMILY_ALPHA / 1   # the likelihood ratio against the base model (one candidate): no evidence
     from beans.effects import REGISTRY
     assert "rebound_reading_scale" not in REGISTRY.default_candidates()
 

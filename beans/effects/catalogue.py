@@ -165,9 +165,31 @@ class LoadDependentFriction(Effect):
             c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
 
 
-class ReboundReadingOffset(Effect):
-    name = "rebound_reading_offset"
+class _ReboundReading(Effect):
+    """A way of reading the drop test's rebound (a measurement effect): nothing happens to the bean; the read
+    rebound is ``read(true rebound)`` and eq. (7)'s restitution is recomputed from it."""
+
     kind = "measurement"
+
+    def before_step(self, world):
+        pass  # nothing happens to the bean
+
+    def read(self, rebound_mm: float) -> float:  # pragma: no cover - every reading effect overrides it
+        raise NotImplementedError
+
+    def reads(self, rig, values):
+        if "rebound_mm" not in values:
+            return values
+        out = dict(values)
+        out["rebound_mm"] = self.read(values["rebound_mm"])
+        if "restitution_eq7" in values and values["restitution_eq7"] > 0:
+            height = values["rebound_mm"] / values["restitution_eq7"] ** 2  # H1 back from eq. (7): e = sqrt(H2/H1)
+            out["restitution_eq7"] = math.sqrt(out["rebound_mm"] / height)
+        return out
+
+
+class ReboundReadingOffset(_ReboundReading):
+    name = "rebound_reading_offset"
     # In the default set since its rates were measured with the default bean (BENCHMARKS.md, 10 labs a case): on
     # 120-700 mm drops it turns a confident wrong naming of an offset (2/10 at 5 x 10, 7/10 at 7 x 15) into
     # `ambiguous` with the 20 mm drop recommended, after which each is named (restitution 10/10, offset 7/10).
@@ -189,23 +211,12 @@ class ReboundReadingOffset(Effect):
     }
     strength = "offset_mm"
 
-    def before_step(self, world):
-        pass  # nothing happens to the bean
-
-    def reads(self, rig, values):
-        if "rebound_mm" not in values:
-            return values
-        out = dict(values)
-        out["rebound_mm"] = values["rebound_mm"] + self.values["offset_mm"]
-        if "restitution_eq7" in values and values["restitution_eq7"] > 0:
-            height = values["rebound_mm"] / values["restitution_eq7"] ** 2  # H1 back from eq. (7)
-            out["restitution_eq7"] = math.sqrt(out["rebound_mm"] / height)
-        return out
+    def read(self, rebound_mm: float) -> float:
+        return rebound_mm + self.values["offset_mm"]
 
 
-class ReboundReadingScale(Effect):
+class ReboundReadingScale(_ReboundReading):
     name = "rebound_reading_scale"
-    kind = "measurement"
     # Opt-in, by measurement: on drops alone it is the restitution by another name (tests/test_diagnose.py: a
     # hidden 10 % scale on one-sphere drops is recalibrated into the restitution and named nothing), so it can
     # never explain a drop set; in the default set it would only widen every other candidate's threshold.
@@ -225,18 +236,8 @@ class ReboundReadingScale(Effect):
     }
     strength = "scale_pct"
 
-    def before_step(self, world):
-        pass  # nothing happens to the bean
-
-    def reads(self, rig, values):
-        if "rebound_mm" not in values:
-            return values
-        out = dict(values)
-        factor = 1.0 + self.values["scale_pct"] / 100.0
-        out["rebound_mm"] = values["rebound_mm"] * factor
-        if "restitution_eq7" in values:
-            out["restitution_eq7"] = values["restitution_eq7"] * math.sqrt(factor)  # eq. (7): e = sqrt(H2 / H1)
-        return out
+    def read(self, rebound_mm: float) -> float:
+        return rebound_mm * (1.0 + self.values["scale_pct"] / 100.0)
 
 
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,
