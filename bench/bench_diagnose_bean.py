@@ -6,10 +6,12 @@ catalogue effect as a candidate. The emulator runs are the same in every trial o
 design and seeds), so after the first trial a trial costs its lab runs and the fits.
 
 Cases: vdr (velocity-dependent restitution k 0.25, drops 120-700 mm), none (drops), air_drag (cd 0.47, its
-physical size, drops), offset (outside the catalogue: every measured rebound +8 mm, a reading offset), vrr
-(viscous rolling resistance beta 1 /s, rolls at releases 25-100 mm and inclines 15-45 deg), ldf (load-dependent
-friction n 0.1, slides with 0-300 g laid on the carrier), cohesion (strength 0.5 bean weights, those slides and
-drops at 50, 120, 360 mm).
+physical size, drops), offset (every measured rebound +8 mm, a reading offset: outside the catalogue until
+2026-12-21, now its rebound_reading_offset candidate), vrr (viscous rolling resistance beta 1 /s, rolls at
+releases 25-100 mm and inclines 15-45 deg), ldf (load-dependent friction n 0.1, slides with 0-300 g laid on the
+carrier), cohesion (strength 0.5 bean weights, those slides and drops at 50, 120, 360 mm), bench_vrr and
+bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads and the rolls; viscous rolling
+resistance hidden, acting on the rolls only, or nothing hidden).
 
 Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
 [--follow-up N];
@@ -26,26 +28,31 @@ from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
 
 from tests.helpers import TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
 LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 120, 360)]
-CASES = {  # truth, conditions, offset added to measured rebounds (mm), the effect that should be named
-    "vdr": (BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25}), DROPS, 0.0,
-            "velocity_dependent_restitution"),
-    "none": (BASE, DROPS, 0.0, None),
-    "air_drag": (BASE.with_values({"effects.air_drag.cd": 0.47}), DROPS, 0.0, None),
-    "offset": (BASE, DROPS, 8.0, None),
-    "vrr": (BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0}), ROLLS, 0.0,
-            "viscous_rolling_resistance"),
-    "ldf": (BASE.with_values({"effects.load_dependent_friction.n": 0.1}), SLIDES, 0.0, "load_dependent_friction"),
-    "cohesion": (BASE.with_values({"effects.cohesion.strength": 0.5}), SLIDES + LOW_DROPS, 0.0, "cohesion"),
+# A whole bench in one set (issue 29 item 4): four drop heights of the 7-height design (their runs shared with the
+# drop cases), the slides with loads and the rolls.
+BENCH = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 300, 500, 700)] + SLIDES + ROLLS
+CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
+    # effect that should be named
+    "vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, DROPS, 0.0, "velocity_dependent_restitution"),
+    "none": ({}, DROPS, 0.0, None),
+    "air_drag": ({"effects.air_drag.cd": 0.47}, DROPS, 0.0, None),
+    "offset": ({}, DROPS, 8.0, None),
+    "vrr": ({"effects.viscous_rolling_resistance.beta_1_s": 1.0}, ROLLS, 0.0, "viscous_rolling_resistance"),
+    "ldf": ({"effects.load_dependent_friction.n": 0.1}, SLIDES, 0.0, "load_dependent_friction"),
+    "cohesion": ({"effects.cohesion.strength": 0.5}, SLIDES + LOW_DROPS, 0.0, "cohesion"),
+    "bench_vrr": ({"effects.viscous_rolling_resistance.beta_1_s": 1.0}, BENCH, 0.0, "viscous_rolling_resistance"),
+    "bench_none": ({}, BENCH, 0.0, None),
 }
 
 
 FOLLOW_UP_SEED = 500   # a follow-up's lab seed is the trial's + this (disjoint from labs 1-499)
 
 
-def lab_groups(case: str, conditions: list, seed: int, runner: Runner, replicates: int) -> tuple[dict, int]:
+def lab_groups(case: str, conditions: list, seed: int, runner: Runner, replicates: int,
+               base=BASE) -> tuple[dict, int]:
     """The virtual lab's measured values of ``case`` at ``conditions``: {(condition, observable): [values]}."""
-    truth, _, offset, _ = CASES[case]
-    measured = fake_lab(truth, conditions, runner, repeats=replicates, seed=seed)
+    hidden, _, offset, _ = CASES[case]
+    measured = fake_lab(base.with_values(hidden), conditions, runner, repeats=replicates, seed=seed)
     groups = {(cond, obs): list(values + (offset if obs == "rebound_mm" else 0.0))
               for (cond, obs), values in measured.groups.items()}
     return groups, measured.failed_runs
@@ -71,7 +78,7 @@ def outcome(report) -> dict:
 
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
-          follow_up: int = 0) -> dict:
+          follow_up: int = 0, base=BASE) -> dict:
     """One virtual lab diagnosed; with ``follow_up`` > 0 and an ambiguous verdict, the lab then measures the first
     ``follow_up`` recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed
     again, as a user would after reading the recommendation."""
@@ -79,17 +86,17 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
     if heights and conditions is DROPS:
         conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
     start = time.perf_counter()
-    groups, failed = lab_groups(case, conditions, seed, runner, replicates)
+    groups, failed = lab_groups(case, conditions, seed, runner, replicates, base)
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
-    report = diagnose(meas, BASE, runner, repeats=2, per_axis=4, candidates=candidates)
+    report = diagnose(meas, base, runner, repeats=2, per_axis=4, candidates=candidates)
     out = {"case": case, "seed": seed, **outcome(report), "earlier_rule": earlier_rule(report), "lab_failed": failed}
     if follow_up and report.verdict == "ambiguous" and report.recommendation:
         extra = [Condition(r["rig"], tuple(sorted(r["setup"].items()))) for r in report.recommendation[:follow_up]]
-        more, more_failed = lab_groups(case, extra, seed + FOLLOW_UP_SEED, runner, replicates)
+        more, more_failed = lab_groups(case, extra, seed + FOLLOW_UP_SEED, runner, replicates, base)
         merged = MeasurementSet({k: np.array(v) for k, v in {**groups, **more}.items()},
                                 f"virtual lab {case} {seed} and its follow-up")
         out["follow_up"] = {"conditions": [c.label() for c in extra], "lab_failed": more_failed,
-                            **outcome(diagnose(merged, BASE, runner, repeats=2, per_axis=4, candidates=candidates))}
+                            **outcome(diagnose(merged, base, runner, repeats=2, per_axis=4, candidates=candidates))}
     out["wall_s"] = round(time.perf_counter() - start, 1)
     return out
 
@@ -144,13 +151,20 @@ if __name__ == "__main__":
     parser.add_argument("--candidates", help="comma-separated effects (default: the whole catalogue)")
     parser.add_argument("--follow-up", type=int, default=0, metavar="N",
                         help="after an ambiguous verdict, measure the first N recommended conditions and diagnose again")
+    parser.add_argument("--params", metavar="PARAMS.json",
+                        help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "
+                             "0.5, 0, 0, which no drop, slide or roll of one bean or a glued slider touches). With the "
+                             "params.json of a beancal diagnose, its --cache holds these trials' emulator runs too")
     args = parser.parse_args()
     runner = Runner(args.cache, jobs=args.jobs, progress=False)
+    if args.params:
+        from calibration.data import load_params
+        BASE = load_params(args.params).without_effects()
     for case in args.cases:
         rows = []
         for seed in range(args.first, args.first + args.trials):
             rows.append(trial(case, seed, runner, args.candidates.split(",") if args.candidates else None,
                               [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates,
-                              args.follow_up))
+                              args.follow_up, BASE))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)

@@ -100,20 +100,32 @@ def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_pat
     assert result.settings["p_threshold"] == pytest.approx(0.005)
 
 
-def test_hidden_rolling_resistance_is_found_with_the_default_twelve_sphere_bean(tmp_path):
-    """The roll set with the 12-sphere bean: three roll conditions (releases 25 and 100 mm at 30 deg, 50 mm at
-    45 deg), ten lab replicates, hidden viscous rolling resistance beta = 1 /s (the distance rolled grows less
-    than in proportion to the release). A roll is deterministic at most conditions (two seeds agree exactly), so
-    the scatter asks for no more seeds and the candidate's 3 x 3 grid is refined to 5 x 5 where its emulators miss
-    their own points. Lab seed 1; bench/bench_diagnose_bean.py case vrr has the rate (8/10 on six conditions)."""
+def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_twelve_sphere_bean(tmp_path):
+    """Rolls and drops of the 12-sphere bean in one set: three roll conditions (releases 25 and 100 mm at 30 deg,
+    50 mm at 45 deg) and three drops (120, 400, 700 mm), ten lab replicates, hidden viscous rolling resistance
+    beta = 1 /s (the distance rolled grows less than in proportion to the release). A roll is deterministic at most
+    conditions (two seeds agree exactly), so the scatter asks for no more seeds and the candidate's 3 x 3 grid is
+    refined to 5 x 5 where its emulators miss their own points; a drop scatters, so its seeds grow instead. The
+    drops pin the restitution (within 6 %: a 12-sphere drop's mean of ten is ~5 % uncertain and rebound ~ e^2) and,
+    the effect screened out of them, keep the base model's held-out error. Lab seed 1;
+    bench/bench_diagnose_bean.py cases vrr (six rolls) and bench_vrr (a whole bench) have the rates."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = TWELVE_BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
     conditions = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(r))))
                   for r, b in ((25, 30), (100, 30), (50, 45))]
+    conditions += [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 400, 700)]
     meas = _twelve_sphere_lab(truth, conditions, 10, 1, runner)
     result = diagnose(meas, TWELVE_BASE, runner, candidates=["viscous_rolling_resistance"], repeats=2, per_axis=3)
-    _assert_named_beyond_noise(result, "viscous_rolling_resistance")
+    assert result.verdict == "effect" and result.best == "viscous_rolling_resistance", (result.verdict, result.best)
+    # Rig by rig: pooled, the drops' noise (a mean of ten drops ~5 % uncertain, a roll's ~1 %) can leave no held-out
+    # misfit beyond noise to cut (measured: the pooled reduction 0 where the rolls' error fell by most of it).
+    before, after = _heldout_by_rig(result)["roll"]
+    assert after <= 0.5 * before
     assert result.settings["design_points"]["viscous_rolling_resistance / roll"] == 25
+    assert result.settings["repeats_used"]["base / drop"] > 2
+    named = result.ranking[0]
+    assert named["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
+    _assert_untouched_where_it_cannot_act(result, "drop")
 
 
 def test_a_named_effect_comes_with_what_looks_like_it():
@@ -242,3 +254,39 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     assert d.points_limited(keys, design, exact, good)          # every condition exact: as before
     assert d.points_limited(keys, design, mixed, poor)          # exact and poorly interpolated somewhere
     assert not d.points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated
+
+
+
+def _heldout_by_rig(result):
+    """{rig: (held-out error of the base model, of the named effect)}."""
+    named = next(r for r in result.ranking if r["effect"] == result.best)
+    return {rig: (e, named["heldout_error_by_rig"][rig]) for rig, e in result.base["heldout_error_by_rig"].items()}
+
+
+def _assert_untouched_where_it_cannot_act(result, rig):
+    """An effect screened out of ``rig`` builds no emulators there, so that rig's recalibration and held-out
+    predictions are the base model's to the last digit: its chi-square separates (no emulator error is shared
+    across rigs), and its base parameter is fitted on its own conditions alone."""
+    assert not result.settings["screen"][result.best][rig]["acts"]
+    assert result.settings["design_points"][f"{result.best} / {rig}"] == 0
+    before, after = _heldout_by_rig(result)[rig]
+    assert after == pytest.approx(before, rel=1e-3)
+
+
+def test_a_whole_bench_at_once_names_the_effect_where_it_acts(cache):
+    """One set with drops and rolls (issue 29 item 4), viscous rolling resistance hidden (it acts on rolls only),
+    the candidates of both rigs: the effect is named; with it in the model the drops pin the restitution (within
+    3 %: ten replicates of 10 % noise at five heights) and keep their held-out error, while the rolls' falls by
+    half or more. The rate over seeded labs with the 12-sphere bean (drops, slides and rolls): BENCHMARKS.md,
+    bench/bench_diagnose_bean.py case bench_vrr."""
+    truth = BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
+    meas = one_sphere_lab(truth, DROPS + ROLLS, 10, 7, cache)
+    result = diagnose(meas, BASE, Runner(cache, jobs=2, progress=False), repeats=1, per_axis=4, seed=0,
+                      candidates=["viscous_rolling_resistance", "velocity_dependent_restitution", "cohesion"],
+                      setup_overrides=SPHERE)
+    assert result.verdict == "effect" and result.best == "viscous_rolling_resistance", (result.verdict, result.best)
+    named = next(r for r in result.ranking if r["effect"] == result.best)
+    assert named["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.03)
+    before, after = _heldout_by_rig(result)["roll"]
+    assert after <= 0.5 * before
+    _assert_untouched_where_it_cannot_act(result, "drop")

@@ -185,3 +185,26 @@ def test_deterministic_runs_are_never_predicted_surer_than_the_emulator_misses_i
         assert var.min() >= emulator.misfit_var_
         coverage.append(float(np.mean(np.abs(truth - mean) <= 2 * np.sqrt(var))))
     assert np.median(coverage) >= 0.6
+
+
+@pytest.mark.parametrize("replicated", [True, False])
+def test_the_fast_posterior_is_scikit_learns(replicated):
+    """``predict`` evaluates the fitted GP's posterior itself (a diagnosis calls it millions of times; the
+    estimator's input validation was most of the cost): the same mean and sd as
+    ``GaussianProcessRegressor.predict`` to rounding, in 2-D, with replicates (a known noise per point) and
+    without (the white-noise probe first), and between the design points as well as at them."""
+    rng = np.random.default_rng(3)
+    design = np.array(np.meshgrid(np.linspace(0.3, 0.6, 4), np.linspace(0.0, 1.0, 4))).reshape(2, -1).T
+    groups = [100 * (1 + t[0] + 0.5 * t[1] ** 2) * np.exp(rng.normal(0, 0.1, 3 if replicated else 1))
+              for t in design]
+    emu = ConditionEmulator(["a", "s"], [(0.3, 0.6), (0.0, 1.0)], transform_log=True, seed=0).fit(design, groups)
+    assert emu._posterior is not None
+    points = np.column_stack([rng.uniform(0.3, 0.6, 50), rng.uniform(0.0, 1.0, 50)])
+    points = np.vstack([points, design])
+    units = emu._unit(points)
+    mine_m, mine_s = emu._posterior.mean_std(units)
+    sk_m, sk_s = emu.gp_.predict(units, return_std=True)
+    assert np.allclose(mine_m, sk_m, rtol=1e-10, atol=1e-12)
+    assert np.allclose(mine_s, sk_s, rtol=1e-7, atol=1e-10)
+    m, v = emu.predict(points[0])
+    assert m == pytest.approx(sk_m[0] * emu.scale_ + emu.mu_, rel=1e-12)

@@ -132,3 +132,30 @@ def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp
                         repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     rise = with_it.score(ModelSpec.candidate(offset))["chi2"] - d.score(ModelSpec.candidate(offset))["chi2"]
     assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, abs=1.0)
+
+
+def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambiguous():
+    """Lab 6 of the 7 x 15 restitution-law labs (BENCHMARKS.md, 2026-12-21): the reading offset chi2 11.3, the true
+    law 15.5 on 5 dof (its own fit p 0.008 < FIT_P_MIN), both far better than the base model. The offset alone
+    passed every test, and was named with confidence; a rival whose likelihood ratio is as significant and whose
+    chi-square is within CLEARLY_BETTER_CHI2 is a look-alike, so the verdict is `ambiguous` between the two. A rival
+    more than CLEARLY_BETTER_CHI2 worse, or one whose likelihood ratio is not significant, leaves the effect named."""
+    from scipy import stats
+
+    from calibration.diagnosis.ranking import verdict_of
+    from calibration.stats.rules import CLEARLY_BETTER_CHI2
+
+    def row(effect, chi2, p_value, dof=5):
+        return {"effect": effect, "chi2": chi2, "p_value": p_value, "fit_p_value": float(stats.chi2.sf(chi2, dof)),
+                "heldout_misfit": 0.0, "heldout_misfit_base": 0.2}
+
+    offset, law = row("rebound_reading_offset", 11.3, 2.9e-7), row("velocity_dependent_restitution", 15.5, 2.6e-6)
+    assert law["fit_p_value"] < 0.01 < offset["fit_p_value"]
+    assert verdict_of([offset, law], 2, base_p=1e-6) == (
+        "ambiguous", None, ["rebound_reading_offset", "velocity_dependent_restitution"])
+    far = row("velocity_dependent_restitution", 11.3 + CLEARLY_BETTER_CHI2 + 0.1, 2.6e-6)
+    assert verdict_of([offset, far], 2, base_p=1e-6) == ("effect", "rebound_reading_offset", [])
+    weak = row("air_drag", 12.0, 0.02)          # improves on the base model, not significantly (0.02 > 0.01 / 2)
+    assert verdict_of([offset, weak], 2, base_p=1e-6) == ("effect", "rebound_reading_offset", [])
+    assert verdict_of([weak], 1, base_p=0.5) == ("none", None, [])
+    assert verdict_of([weak], 1, base_p=0.001) == ("unexplained", None, [])

@@ -38,14 +38,21 @@ def _first_crossing(x: np.ndarray, y: np.ndarray, level: float) -> float | None:
     return float(math.exp(math.log(x[i - 1]) + t * (math.log(x[i]) - math.log(x[i - 1]))))
 
 
-def heldout_misfit(errors, noise_variances) -> float:
+def heldout_misfit(errors, noise_variances, rigs=None) -> float:
     """The held-out error beyond what noise alone gives: sqrt(max(mean(e^2 - noise^2), 0)), e the relative
     held-out errors, noise^2 the variance of each from the measured mean's se and the emulator. With 10
     replicates a condition the measured means alone are 8-12 % uncertain, so even the true model's held-out
     error is ~10 % and the raw error of a right effect falls by a fraction of what it explains; this is the part
-    a model is answerable for (an unbiased estimate of its mean squared discrepancy, clipped at 0)."""
-    excess = float(np.mean(np.square(errors) - np.asarray(noise_variances)))
-    return math.sqrt(max(excess, 0.0))
+    a model is answerable for (an unbiased estimate of its mean squared discrepancy, clipped at 0).
+
+    With ``rigs`` (each condition's rig) the excess is clipped at 0 rig by rig before it is pooled: on a whole
+    bench's set the drops' noise (a mean of ten 12-sphere drops ~5-10 % uncertain) overshoots their errors as often
+    as not, and pooled unclipped it cancelled the rolls' 8 % misfit (measured: base model "beyond noise 0.0 %" with
+    the rolls' held-out error 8.0 %, so no candidate could show a reduction). One rig alone: the same number."""
+    e2, noise = np.square(np.asarray(errors, float)), np.asarray(noise_variances, float)
+    labels = np.zeros(len(e2), int) if rigs is None else np.unique(np.asarray(rigs), return_inverse=True)[1]
+    excess = sum(max(float(np.sum(e2[labels == g] - noise[labels == g])), 0.0) for g in np.unique(labels))
+    return math.sqrt(excess / len(e2))
 
 
 def heldout_error_by_rig(per_condition: list[dict]) -> dict:
@@ -184,5 +191,6 @@ def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
     params = plan.base.with_values(theta).with_values(model.fixed_values())
     return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2_all, "n": n, "k": k,
             "bic": chi2_all + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
-            "heldout_misfit": heldout_misfit(errors, noise), "heldout": per_condition,
+            "heldout_misfit": heldout_misfit(errors, noise, [c["rig"] for c in per_condition]),
+            "heldout": per_condition,
             "heldout_error_by_rig": heldout_error_by_rig(per_condition)}

@@ -12,9 +12,9 @@ model (held-out misfit not larger: the guard against a fit that does not general
 with a margin (an earlier rule asked a 30 % cut) cannot be met with such data even by the true model: on drop
 sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut the held-out misfit 1-13 %
 (BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
-BIC order). Verdicts: ``effect`` (one candidate explains and clearly beats the next: a chi-square lower by at
-least 4.6, a likelihood ratio of 10); ``ambiguous``
-(several explain, about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
+BIC order). Verdicts: ``effect`` (one candidate explains and clearly beats the next whose likelihood ratio is
+significant: a chi-square lower by at least 4.6, a likelihood ratio of 10); ``ambiguous``
+(several improve on the base model about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
 explains, and the base model's chi-square is consistent with noise, p > 0.01); ``unexplained`` (the base model
 fails, p <= 0.01, and no candidate explains). The chi-squares count the emulators' errors with their correlation
 across conditions (common seeds).
@@ -60,6 +60,28 @@ def _clearly_better(first: dict, second: dict) -> bool:
     return second["chi2"] - first["chi2"] >= CLEARLY_BETTER_CHI2
 
 
+def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, str | None, list[str]]:
+    """(verdict, the named effect or None, the candidates an ambiguous verdict is between) from the ranking (sorted
+    by chi-square) of ``tested`` candidates and the base model's fit p.
+
+    The runner-up a named effect must beat clearly is the next candidate, in chi-square order, whose likelihood
+    ratio against the base model is significant, whether or not it passes the other two conditions: a rival that
+    improves on the base model about as much but misses the fit threshold by a little is a look-alike, not ruled
+    out. Measured (BENCHMARKS.md, 2026-12-21): a hidden restitution law at 7 x 15 drops, lab 6, the reading offset
+    chi2 11.3 and the true law 15.5 on 5 dof (own fit p 0.008), so the offset alone "explained" and was named
+    with confidence."""
+    explaining = [r for r in ranking if explains(r, tested)]
+    if not explaining:
+        return ("none" if base_p > FIT_P_MIN else "unexplained"), None, []
+    first = explaining[0]
+    after = ranking[ranking.index(first) + 1:]
+    rival = next((r for r in after if "note" not in r and r["p_value"] < FAMILY_ALPHA / max(tested, 1)), None)
+    if rival is None or _clearly_better(first, rival):
+        return "effect", first["effect"], []
+    between = [first["effect"], rival["effect"]]
+    return "ambiguous", None, between + [r["effect"] for r in explaining if r["effect"] not in between]
+
+
 def explains(candidate: dict, tested: int) -> bool:
     """The module docstring's three conditions, with ``tested`` candidates sharing FAMILY_ALPHA."""
     return (candidate["p_value"] < FAMILY_ALPHA / max(tested, 1) and candidate["fit_p_value"] > FIT_P_MIN
@@ -102,18 +124,12 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                         "reduction": 1 - s["heldout_misfit"] / misfit if misfit > 0 else 0.0})
     ranking.sort(key=lambda r: r["chi2"])
     tested = sum(1 for r in ranking if "note" not in r)
-    explaining = [r for r in ranking if explains(r, tested)]
-    if not explaining:
-        verdict, best = ("none" if base_p > FIT_P_MIN else "unexplained"), None
-    elif len(explaining) == 1 or _clearly_better(*explaining[:2]):
-        verdict, best = "effect", explaining[0]["effect"]
-    else:
-        verdict, best = "ambiguous", None
+    verdict, best, between = verdict_of(ranking, tested, base_p)
     return {"verdict": verdict, "best": best, "ranking": ranking,
             "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
                      "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
                      "heldout_error_by_rig": base_score["heldout_error_by_rig"], "heldout": base_score["heldout"]},
-            "ambiguous_between": [r["effect"] for r in explaining] if verdict == "ambiguous" else [],
+            "ambiguous_between": between,
             "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "design_points": {f"{effect or 'base'} / {rig}": n

@@ -136,22 +136,61 @@ class ConditionEmulator:
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
             self.gp_.fit(X, yn)
+        self._posterior = _Posterior.of(self.gp_)
         return self
+
+    def _mean_std(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The GP's posterior mean and sd at points on the unit cube (P, d), normalised scale."""
+        posterior = getattr(self, "_posterior", None)
+        if posterior is not None:
+            return posterior.mean_std(units)
+        return self.gp_.predict(units, return_std=True)
 
     def predict(self, theta) -> tuple[float, float]:
         """(mean, variance of the mean) on the emulator's scale at one parameter point; the variance at least
         that of the mean of the common seeds (module docstring)."""
-        m, s = self.gp_.predict(self._unit(theta)[None, :], return_std=True)
+        m, s = self._mean_std(self._unit(theta)[None, :])
         return (float(m[0]) * self.scale_ + self.mu_,
                 max((float(s[0]) * self.scale_) ** 2, self.common_var_, self.misfit_var_))
 
     def predict_many(self, thetas) -> tuple[np.ndarray, np.ndarray]:
         """(means, variances of the means) at many parameter points (P, d), as ``predict`` at each."""
-        m, s = self.gp_.predict(self._unit(np.asarray(thetas, float)), return_std=True)
+        m, s = self._mean_std(self._unit(np.asarray(thetas, float)))
         return m * self.scale_ + self.mu_, np.maximum((s * self.scale_) ** 2, max(self.common_var_, self.misfit_var_))
 
     def natural(self, value: float) -> float:
         return math.exp(value) if self.log else value
+
+
+class _Posterior:
+    """A fitted scikit-learn GP's posterior (Rasmussen & Williams, Alg. 2.1) for its constant x RBF kernel,
+    evaluated without the estimator's input validation. A diagnosis's fits call ``predict`` ~2 million times on a
+    whole bench's set (15 conditions, 7 models, leave-one-out); there the validation (feature names, dataframe
+    checks) was 60 % of the 11 minutes (cProfile, 2026-12-21). Same formulas, same numbers (to rounding:
+    tests/test_mean_emulator.py compares them with ``GaussianProcessRegressor.predict``)."""
+
+    def __init__(self, constant, length_scale, x_train, alpha, cholesky):
+        self.constant, self.length_scale = constant, length_scale
+        self.x_train, self.alpha, self.cholesky = x_train, alpha, cholesky
+
+    @classmethod
+    def of(cls, gp) -> "_Posterior | None":
+        """The posterior of ``gp``, or None for a kernel of another form (the estimator's own predict then)."""
+        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Product
+        kernel = gp.kernel_
+        if not (isinstance(kernel, Product) and isinstance(kernel.k1, ConstantKernel) and isinstance(kernel.k2, RBF)
+                and not gp.normalize_y and np.ndim(gp.alpha_) == 1):
+            return None
+        return cls(float(kernel.k1.constant_value), np.atleast_1d(np.asarray(kernel.k2.length_scale, float)),
+                   np.asarray(gp.X_train_, float), np.asarray(gp.alpha_, float), np.asarray(gp.L_, float))
+
+    def mean_std(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = (units[:, None, :] - self.x_train[None, :, :]) / self.length_scale
+        k = self.constant * np.exp(-0.5 * np.einsum("pnd,pnd->pn", d, d))
+        from scipy.linalg import solve_triangular
+        v = solve_triangular(self.cholesky, k.T, lower=True, check_finite=False)
+        var = self.constant - np.einsum("np,np->p", v, v)
+        return k @ self.alpha, np.sqrt(np.maximum(var, 0.0))
 
 
 class QuadraticEmulator:
