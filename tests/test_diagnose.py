@@ -123,8 +123,7 @@ def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_tw
     assert after <= 0.5 * before
     assert result.settings["design_points"]["viscous_rolling_resistance / roll"] == 25
     assert result.settings["repeats_used"]["base / drop"] > 2
-    named = result.ranking[0]
-    assert named["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
+    assert _named(result)["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
     _assert_untouched_where_it_cannot_act(result, "drop")
 
 
@@ -204,9 +203,9 @@ def test_a_rebound_scale_error_is_the_restitution_by_another_name(cache):
     assert result.verdict == "none", result.verdict
     e_truth = BASE.bean_steel.restitution
     assert result.base["params"]["bean_steel.restitution"] == pytest.approx(e_truth * 1.1 ** 0.5, rel=0.01)
-    from calibration.stats.rules import FAMILY_ALPHA
+    from calibration.diagnosis.ranking import p_threshold
     row = result.ranking[0]
-    assert row["p_value"] > FAMILY_ALPHA / 1   # the likelihood ratio against the base model (one candidate): no evidence
+    assert row["p_value"] > p_threshold(1)   # the likelihood ratio against the base model (one candidate): no evidence
     from beans.effects import REGISTRY
     assert "rebound_reading_scale" not in REGISTRY.default_candidates()
 
@@ -256,17 +255,22 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     assert not d.points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated
 
 
+def _named(result) -> dict:
+    """The named effect's row of the ranking (it may rank below a candidate that failed the held-out guard)."""
+    return next(r for r in result.ranking if r["effect"] == result.best)
+
 
 def _heldout_by_rig(result):
     """{rig: (held-out error of the base model, of the named effect)}."""
-    named = next(r for r in result.ranking if r["effect"] == result.best)
-    return {rig: (e, named["heldout_error_by_rig"][rig]) for rig, e in result.base["heldout_error_by_rig"].items()}
+    after = _named(result)["heldout_error_by_rig"]
+    return {rig: (e, after[rig]) for rig, e in result.base["heldout_error_by_rig"].items()}
 
 
 def _assert_untouched_where_it_cannot_act(result, rig):
     """An effect screened out of ``rig`` builds no emulators there, so that rig's recalibration and held-out
-    predictions are the base model's to the last digit: its chi-square separates (no emulator error is shared
-    across rigs), and its base parameter is fitted on its own conditions alone."""
+    predictions are the base model's: its chi-square separates (no emulator error is shared across rigs), and its
+    base parameter is fitted on its own conditions alone. Within 1e-3 relative, not exactly: the optimiser stops
+    at its tolerance in a space with one or two more parameters."""
     assert not result.settings["screen"][result.best][rig]["acts"]
     assert result.settings["design_points"][f"{result.best} / {rig}"] == 0
     before, after = _heldout_by_rig(result)[rig]
@@ -285,8 +289,7 @@ def test_a_whole_bench_at_once_names_the_effect_where_it_acts(cache):
                       candidates=["viscous_rolling_resistance", "velocity_dependent_restitution", "cohesion"],
                       setup_overrides=SPHERE)
     assert result.verdict == "effect" and result.best == "viscous_rolling_resistance", (result.verdict, result.best)
-    named = next(r for r in result.ranking if r["effect"] == result.best)
-    assert named["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.03)
+    assert _named(result)["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.03)
     before, after = _heldout_by_rig(result)["roll"]
     assert after <= 0.5 * before
     _assert_untouched_where_it_cannot_act(result, "drop")

@@ -10,9 +10,8 @@ def test_one_rigs_noise_does_not_cancel_another_rigs_misfit():
     """The held-out misfit (the held-out error beyond noise) is clipped at 0 rig by rig before it is pooled. The
     numbers are like the README's whole-bench set: four drops 8.7 % off (RMS) whose noise is larger (a mean of ten
     12-sphere drops ~10 % uncertain, and the emulators' error at the held-out fit), six rolls 8 % off and known to
-    ~1.5 %. Pooled unclipped the
-    drops' negative excess cancels the rolls' misfit; clipped per rig it stays (and one rig alone gives the same
-    number either way)."""
+    ~1.5 %. Pooled unclipped the drops' negative excess cancels the rolls' misfit; clipped per rig it stays (and
+    one rig alone gives the same number either way)."""
     drops, rolls = [0.09, -0.08, 0.10, -0.08], [0.08, -0.07, 0.09, -0.08, 0.08, -0.09]
     drop_noise, roll_noise = [0.15 ** 2] * 4, [0.015 ** 2] * 6
     errors, noise = drops + rolls, drop_noise + roll_noise

@@ -75,16 +75,27 @@ def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, st
         return ("none" if base_p > FIT_P_MIN else "unexplained"), None, []
     first = explaining[0]
     after = ranking[ranking.index(first) + 1:]
-    rival = next((r for r in after if "note" not in r and r["p_value"] < FAMILY_ALPHA / max(tested, 1)), None)
+    rival = next((r for r in after if significant(r, tested)), None)
     if rival is None or _clearly_better(first, rival):
         return "effect", first["effect"], []
     between = [first["effect"], rival["effect"]]
     return "ambiguous", None, between + [r["effect"] for r in explaining if r["effect"] not in between]
 
 
+def p_threshold(tested: int) -> float:
+    """The likelihood-ratio p below which one of ``tested`` candidates improves significantly on the base model
+    (FAMILY_ALPHA shared among them: Bonferroni)."""
+    return FAMILY_ALPHA / max(tested, 1)
+
+
+def significant(candidate: dict, tested: int) -> bool:
+    """Whether ``candidate``'s likelihood ratio against the base model passes ``p_threshold`` (condition 1)."""
+    return "note" not in candidate and candidate["p_value"] < p_threshold(tested)
+
+
 def explains(candidate: dict, tested: int) -> bool:
     """The module docstring's three conditions, with ``tested`` candidates sharing FAMILY_ALPHA."""
-    return (candidate["p_value"] < FAMILY_ALPHA / max(tested, 1) and candidate["fit_p_value"] > FIT_P_MIN
+    return (significant(candidate, tested) and candidate["fit_p_value"] > FIT_P_MIN
             and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
 
 
@@ -130,7 +141,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                      "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
                      "heldout_error_by_rig": base_score["heldout_error_by_rig"], "heldout": base_score["heldout"]},
             "ambiguous_between": between,
-            "settings": {"candidates_tested": tested, "p_threshold": FAMILY_ALPHA / max(tested, 1), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
+            "settings": {"candidates_tested": tested, "p_threshold": p_threshold(tested), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "design_points": {f"{effect or 'base'} / {rig}": n
                                            for (effect, rig), n in d.design_points.items()},

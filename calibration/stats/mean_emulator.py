@@ -22,6 +22,7 @@ import math
 import warnings
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from calibration.stats.rules import summarize
 
@@ -166,7 +167,7 @@ class _Posterior:
     """A fitted scikit-learn GP's posterior (Rasmussen & Williams, Alg. 2.1) for its constant x RBF kernel,
     evaluated without the estimator's input validation. A diagnosis's fits call ``predict`` ~2 million times on a
     whole bench's set (15 conditions, 7 models, leave-one-out); there the validation (feature names, dataframe
-    checks) was 60 % of the 11 minutes (cProfile, 2026-12-21). Same formulas, same numbers (to rounding:
+    checks) took 379 of the 582 s spent in the estimator's predict (cProfile, 2026-12-21, BENCHMARKS.md). Same formulas, same numbers (to rounding:
     tests/test_mean_emulator.py compares them with ``GaussianProcessRegressor.predict``)."""
 
     def __init__(self, constant, length_scale, x_train, alpha, cholesky):
@@ -187,7 +188,6 @@ class _Posterior:
     def mean_std(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = (units[:, None, :] - self.x_train[None, :, :]) / self.length_scale
         k = self.constant * np.exp(-0.5 * np.einsum("pnd,pnd->pn", d, d))
-        from scipy.linalg import solve_triangular
         v = solve_triangular(self.cholesky, k.T, lower=True, check_finite=False)
         var = self.constant - np.einsum("np,np->p", v, v)
         return k @ self.alpha, np.sqrt(np.maximum(var, 0.0))
