@@ -4,13 +4,12 @@ Each case: a virtual lab (the default 12-sphere bean, lab seed --lab-seed, its d
 7-condition set of one rig with a hidden effect; ``diagnose`` runs on it with every default candidate, from an
 empty cache of its own, on --jobs workers. Recorded: the wall time (lab runs excluded: they are the bench's, not
 the diagnosis's), the runs simulated, the verdict, and per candidate and rig the screen's shift (in measured se)
-and the emulator runs it was given (0 when screened out; from the settings' design points and seeds: coarse
-points x first seeds + refined points x 1, a condition each).
+and the emulator runs it was given (0 when screened out; the report's own count of its sequential design's runs).
 
 Cases: drops (7 heights 120-1000 mm x 15, velocity-dependent restitution k 0.25), slides (7 loads 0-300 g x 10,
 load-dependent friction n 0.05), rolls (7 releases/inclines x 10, viscous rolling resistance 1 /s).
 
-Usage: python -m bench.bench_diagnose_cost [CASE ...] [--jobs 2] [--lab-seed 1] [--out FILE.json]
+Usage: python -m bench.bench_diagnose_cost [CASE ...] [--jobs 2] [--lab-seed 1] [--out FILE.json] [--keep-cache DIR]
 """
 import argparse
 import json
@@ -39,12 +38,17 @@ parser.add_argument("cases", nargs="*", default=list(CASES), choices=list(CASES)
 parser.add_argument("--jobs", type=int, default=2)
 parser.add_argument("--lab-seed", type=int, default=1)
 parser.add_argument("--out", default=None)
+parser.add_argument("--keep-cache", default=None, metavar="DIR",
+                    help="keep each case's (empty at the start) cache as DIR/CASE instead of deleting it")
 args = parser.parse_args()
 
 
 def emulator_runs(settings: dict, effect: str, rig: str, conditions: int) -> int:
-    """Runs of one model's emulators on one rig, from the report's settings."""
+    """Runs of one model's emulators on one rig, from the report's settings (their own count since the
+    sequential design; before it, from the grid's points and seeds)."""
     key = f"{effect} / {rig}"
+    if "emulator_runs" in settings:
+        return settings["emulator_runs"].get(key, 0)
     points, seeds = settings["design_points"].get(key, 0), settings["repeats_used"].get(key, 0)
     if not points:
         return 0
@@ -58,7 +62,9 @@ for case in args.cases:
     lab_cache = Path(tempfile.mkdtemp(prefix=f"cost-lab-{case}-"))
     meas = fake_lab(truth, conditions, Runner(lab_cache, jobs=args.jobs, progress=False), repeats=replicates,
                     seed=args.lab_seed)
-    cache = Path(tempfile.mkdtemp(prefix=f"cost-{case}-"))
+    cache = Path(args.keep_cache) / case if args.keep_cache else Path(tempfile.mkdtemp(prefix=f"cost-{case}-"))
+    if args.keep_cache and cache.exists():
+        raise SystemExit(f"--keep-cache: {cache} exists; the wall is measured from an empty cache")
     t = time.perf_counter()
     report = diagnose(meas, BASE, Runner(cache, jobs=args.jobs, progress=False))
     wall = time.perf_counter() - t
@@ -79,7 +85,8 @@ for case in args.cases:
                      "candidates": per_candidate, "conditions": len(conditions), "replicates": replicates,
                      "jobs": args.jobs, "lab_seed": args.lab_seed}
     print(json.dumps({case: results[case]}), flush=True)
-    shutil.rmtree(cache, ignore_errors=True)
+    if not args.keep_cache:
+        shutil.rmtree(cache, ignore_errors=True)
     shutil.rmtree(lab_cache, ignore_errors=True)
     if args.out:
         write_atomically(args.out, json.dumps(results, indent=1))

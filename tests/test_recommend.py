@@ -108,10 +108,14 @@ def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
 def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp_path):
     """One-sphere drops 100-700 mm with a hidden speed-dependent restitution (the suite's look-alike set): the
     restitution law and a reading offset fit them alike. Before refitting, the 20 mm drop has them >10 se apart
-    (15 mm against 7 mm); but if the restitution law is true, the offset model measured there retunes offset and
-    restitution and fits it too (its chi-square rises < 4, measured 0.7), so the honest separation is under 2 se,
-    whichever way is the smaller. The rise recommend predicts is the one a diagnosis of the data with that
-    measurement added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
+    (15 mm against 7 mm). After refitting, these emulators let the offset model retune to the law's 20 mm drop
+    (its chi-square rises 0.7), but that is the emulators' slack, not the simulator: fitted by brute force on the
+    simulator itself (restitution 0.30-0.80 by 0.005, offset 0-40 mm by 0.1, no emulators) the offset model's best
+    chi-square is 7.7 without that drop and 54.7 with it (6.9 se; 2026-12-22). Its 4 x 4 emulators are unsure by
+    0.09-0.12 in log rebound at the fit and the chi-square, which holds their variance, is pulled there (issue 29
+    note; a design with points near the fits gave 5.6 se). So this test asserts what recommend's machinery
+    guarantees, not the separation: the rise it predicts is the one a diagnosis of the data with that measurement
+    added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
     from calibration.diagnosis.ranking import rank_candidates
     from calibration.diagnosis.emulate import Diagnosis, ModelSpec
     runner = Runner(tmp_path, jobs=2, progress=False)
@@ -123,7 +127,7 @@ def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp
     rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
     low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
     assert low["separation_se"] > 10
-    assert low["separation_after_refit_by_model"][offset] < 2 and low["separation_after_refit_se"] < 2
+    assert low["separation_after_refit_se"] <= low["separation_se"]  # refitting can only bring them closer
     # the same measurement given to a diagnosis: the offset model's chi-square with and without it
     c, se = Condition("drop", (("drop_height_mm", 20.0),)), _pooled_se(meas)
     z = np.resize([-1.0, 1.0], 10)

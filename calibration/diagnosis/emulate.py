@@ -26,8 +26,9 @@ class Diagnosis:
         self.plan = make_plan(measurements, base, repeats=repeats, per_axis=per_axis, seed=seed,
                               setup_overrides=setup_overrides, max_repeats=max_repeats)
         self.runner = runner
-        self.repeats_used: dict = {}   # (effect, rig) -> seeds a design point got
+        self.repeats_used: dict = {}   # (effect, rig) -> the most seeds a design point got (condition by condition)
         self.design_points: dict = {}  # (effect, rig) -> points of its emulators' grid (more when refined)
+        self.emulator_runs: dict = {}  # (effect, rig) -> run specs its emulators asked for (cached or simulated)
         self._emulator_memo: dict = {}
         self._screen_memo: dict = {}
 
@@ -87,11 +88,13 @@ class Diagnosis:
                     built.update({k: base[k] for k in self.plan.rig_keys(rig)})
                     self.repeats_used[(model.effect, rig)] = 0
                     self.design_points[(model.effect, rig)] = 0
+                    self.emulator_runs[(model.effect, rig)] = 0
                     continue
                 made = emulation.rig_emulators(self.plan, self.runner, model, rig)
                 built.update(made.emulators)
                 self.repeats_used[(model.effect, rig)] = made.repeats
                 self.design_points[(model.effect, rig)] = made.design_points
+                self.emulator_runs[(model.effect, rig)] = made.runs
             self._emulator_memo[key] = built
         return self._emulator_memo[key]
 

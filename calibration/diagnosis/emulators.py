@@ -2,8 +2,9 @@
 
 Each condition gets an emulator of its mean (calibration/stats/mean_emulator.py: a Gaussian process over the
 replicate means at a grid of design points; its variance is that of the mean). One batch of runs per rig: every
-design point x condition x seed, the same seeds everywhere (common random numbers). Seeds are added while the
-emulated means are less sure than the measurements; deterministic runs get a finer grid instead.
+design point x condition x seed, the same seeds everywhere (common random numbers). Seeds are added, condition by
+condition, while the emulated means are less sure than the measurements; deterministic runs get a finer grid
+instead.
 """
 from __future__ import annotations
 
@@ -26,8 +27,9 @@ class RigEmulators:
     """One rig's emulators of one model and how they were made."""
 
     emulators: dict              # (condition, observable) -> ConditionEmulator (with .correlation_)
-    repeats: int                 # seeds each design point got
+    repeats: int                 # the most seeds a design point got (at the condition that needed most)
     design_points: int           # points of the grid (more when refined)
+    runs: int = 0                # run specs its emulators asked for (cached or simulated)
 
 
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
@@ -55,9 +57,9 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
 
 
 def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> RigEmulators:
-    """The emulators of every condition of ``rig`` for ``model``. Seeds are added, up to ``plan.max_repeats`` a
-    point, until the emulated mean is three times as sure as the measurement (run sd / sqrt(repeats) <= measured
-    se / 3) at every condition of the rig."""
+    """The emulators of every condition of ``rig`` for ``model``. Seeds are added condition by condition, up to
+    ``plan.max_repeats`` a point, until the emulated mean is three times as sure as the measurement (run sd /
+    sqrt(repeats) <= measured se / 3) there."""
     names, bounds = [RIG_PARAMETER[rig]], [plan.base_bounds[RIG_PARAMETER[rig]]]
     if model.effect is not None:
         names.append(model.strength_key)
@@ -68,27 +70,41 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     conds = list(dict.fromkeys(c for c, _ in keys))
     fixed = model.fixed_values()
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in design]
-    runs, repeats = {}, 0
-    target = plan.repeats
-    while repeats < target:
-        runs.update(_batch(plan, runner, conds, params, range(repeats, target)))
-        repeats = target
-        target = min(plan.max_repeats, max(target, repeats_needed(plan, keys, design, runs, repeats)))
+    # Seeds condition by condition (a point's conditions are separate runs): on a 7-roll set one incline scatters
+    # 14 % where the other six are exact, and seeding every condition alike gave load-dependent friction 8 copies
+    # of each exact run (896 of its 1127 runs, BENCHMARKS.md "Seeds where they are needed").
+    runs: dict = {}
+    made = 0
+    seeds = dict.fromkeys(conds, 0)
+    target = dict.fromkeys(conds, plan.repeats)
+    while any(seeds[c] < target[c] for c in conds):
+        grow = {c: range(seeds[c], target[c]) for c in conds if seeds[c] < target[c]}
+        for key, observations in _batch(plan, runner, grow, params).items():
+            runs[key] = runs.get(key, []) + observations
+        seeds.update({c: target[c] for c in grow})
+        made += len(params) * sum(len(r) for r in grow.values())
+        for c in conds:
+            needed = repeats_needed(plan, [k for k in keys if k[0] == c], design, runs, seeds[c])
+            target[c] = min(plan.max_repeats, max(target[c], needed))
+    repeats = max(seeds.values())
     emulators = fit_emulators(plan, keys, names, bounds, design, runs)
     if model.effect is not None and points_limited(plan, keys, design, runs, emulators):
+        coarse_points = len(design)
         design, runs = _refined(plan, runner, bounds, names, fixed, conds, design, runs)
+        made += (len(design) - coarse_points) * len(conds)
         emulators = fit_emulators(plan, keys, names, bounds, design, runs)
     for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
         emulators[key].correlation_ = dict(zip(keys, row))
-    return RigEmulators(emulators, repeats, len(design))
+    return RigEmulators(emulators, repeats, len(design), made)
 
 
-def _batch(plan: Plan, runner: Runner, conds, params, seeds) -> dict:
-    """{(design index, condition): [observation, ...]}: every design point x condition x seed as one batch."""
-    index = [(j, cond) for j in range(len(params)) for cond in conds]
+def _batch(plan: Plan, runner: Runner, seeds: dict, params) -> dict:
+    """{(design index, condition): [observation, ...]}: every design point x condition x its seeds (``seeds``:
+    {condition: range of seeds}) as one batch."""
+    index = [(j, cond) for j in range(len(params)) for cond in seeds]
     specs = [RunSpec.of(model_rig(cond, params[j], plan.setup_overrides), params[j], seed, point=i)
              for i, (j, cond) in enumerate(index)
-             for seed in seeds]
+             for seed in seeds[cond]]
     done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
     return {key: done.at(i) for i, key in enumerate(index)}
 
@@ -127,7 +143,7 @@ def _refined(plan: Plan, runner: Runner, bounds, names, fixed, conds, design, ru
     failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition."""
     fine = design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1)
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in fine]
-    fresh = _batch(plan, runner, conds, params, range(1))
+    fresh = _batch(plan, runner, dict.fromkeys(conds, range(1)), params)
     merged = {}
     for j, theta in enumerate(fine):
         coarse = [i for i, c in enumerate(design) if np.allclose(c, theta, rtol=1e-9, atol=1e-12)]

@@ -145,6 +145,8 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                          "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
                          "design_points": {f"{effect or 'base'} / {rig}": n
                                            for (effect, rig), n in d.design_points.items()},
+                         "emulator_runs": {f"{effect or 'base'} / {rig}": n
+                                           for (effect, rig), n in d.emulator_runs.items()},
                          "screen": {name: {rig: r.to_dict() for rig, r in d.screen(ModelSpec.candidate(name)).items()}
                                     for name in candidates},
                          "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}

@@ -1,0 +1,61 @@
+"""Where a diagnosis's emulator runs go (calibration/diagnosis/emulators.py), on a stand-in runner: no physics,
+so the design's bookkeeping is tested exactly and in milliseconds."""
+import math
+
+import numpy as np
+
+from beans import ContactPair, ContactParams
+from calibration import Condition, MeasurementSet
+from calibration.diagnosis.emulators import rig_emulators
+from calibration.diagnosis.plan import ModelSpec, make_plan
+from rigs.contract import Observation
+
+EXACT = Condition("roll", (("incline_deg", 30.0), ("release_mm", 25.0)))
+EXACT_TOO = Condition("roll", (("incline_deg", 30.0), ("release_mm", 100.0)))
+SCATTERED = Condition("roll", (("incline_deg", 15.0), ("release_mm", 50.0)))
+
+
+class _StandInRunner:
+    """Answers a roll spec without simulating: 4 x release / (1 + rolling friction) mm, exact, and at the 50 mm
+    release with a 7 % scatter that depends on the seed alone (common random numbers)."""
+
+    def __init__(self):
+        self.specs = []
+
+    def run(self, specs, label=None):
+        self.specs.extend(specs)
+        observations = []
+        for s in specs:
+            mu_r = s.params["bean_steel.rolling_friction"]
+            value = 4.0 * s.setup["release_mm"] / (1.0 + mu_r)
+            if s.setup["release_mm"] == 50.0:
+                value *= 1.0 + 0.07 * math.sin(12.9898 * (s.seed + 1))
+            observations.append(Observation("roll", {"roll_distance_mm": value}, s.params, s.seed, s.setup, "test"))
+        return _Runs(specs, observations)
+
+
+class _Runs:
+    def __init__(self, specs, observations):
+        self.specs, self.observations = specs, observations
+
+    def at(self, point):
+        return [o for s, o in zip(self.specs, self.observations) if s.point == point]
+
+
+def test_seeds_go_only_to_the_condition_that_scatters():
+    """A 7-roll set had one incline scattering 14 % and six exact; seeding every condition alike gave each exact
+    run 8 identical copies (896 of load-dependent friction's 1127 runs, BENCHMARKS.md). Measured means known to
+    ~1 % ask for (3 x 7 % / 1 %)^2 seeds at the scattered condition, capped at the budget of 8; the exact conditions
+    keep the 2 they started with. Base model: 7 points on its line, so 2 x 7 x 2 + 7 x 8 runs."""
+    base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05))
+    spread = 1 + 0.01 * math.sqrt(10) * np.array([-1.0, 1.0] * 5)      # se of the mean 1 %
+    meas = MeasurementSet({(EXACT, "roll_distance_mm"): 95.0 * spread, (EXACT_TOO, "roll_distance_mm"): 380.0 * spread,
+                           (SCATTERED, "roll_distance_mm"): 190.0 * spread}, "stand-in rolls")
+    plan = make_plan(meas, base, repeats=2, per_axis=4)
+    runner = _StandInRunner()
+    made = rig_emulators(plan, runner, ModelSpec(None, {}), "roll")
+    per = {}
+    for s in runner.specs:
+        per.setdefault(s.setup["release_mm"], set()).add(s.seed)
+    assert per == {25.0: {0, 1}, 100.0: {0, 1}, 50.0: set(range(8))}
+    assert made.runs == len(runner.specs) == 2 * 7 * 2 + 7 * 8 and made.repeats == 8 and made.design_points == 7
