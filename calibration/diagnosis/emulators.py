@@ -72,7 +72,8 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in design]
     # Seeds condition by condition (a point's conditions are separate runs): on a 7-roll set one incline scatters
     # 14 % where the other six are exact, and seeding every condition alike gave load-dependent friction 8 copies
-    # of each exact run (896 of its 1127 runs, BENCHMARKS.md "Seeds where they are needed").
+    # of each exact run (576 of its 1127 runs were copies beyond the first two, BENCHMARKS.md "Seeds where they
+    # are needed").
     runs: dict = {}
     made = 0
     seeds = dict.fromkeys(conds, 0)
