@@ -4,7 +4,7 @@ Each case: a virtual lab (the default 12-sphere bean, lab seed --lab-seed, its d
 7-condition set of one rig with a hidden effect; ``diagnose`` runs on it with every default candidate, from an
 empty cache of its own, on --jobs workers. Recorded: the wall time (lab runs excluded: they are the bench's, not
 the diagnosis's), the runs simulated, the verdict, and per candidate and rig the screen's shift (in measured se)
-and the emulator runs it was given (0 when screened out; the report's own count of its sequential design's runs).
+and the emulator runs it was given (0 when screened out; the report's own count, seeds condition by condition).
 
 Cases: drops (7 heights 120-1000 mm x 15, velocity-dependent restitution k 0.25), slides (7 loads 0-300 g x 10,
 load-dependent friction n 0.05), rolls (7 releases/inclines x 10, viscous rolling resistance 1 /s).
@@ -44,8 +44,8 @@ args = parser.parse_args()
 
 
 def emulator_runs(settings: dict, effect: str, rig: str, conditions: int) -> int:
-    """Runs of one model's emulators on one rig, from the report's settings (their own count since the
-    sequential design; before it, from the grid's points and seeds)."""
+    """Runs of one model's emulators on one rig, from the report's settings (their own count since seeds go
+    condition by condition, 2026-12-22; before, from the grid's points and seeds)."""
     key = f"{effect} / {rig}"
     if "emulator_runs" in settings:
         return settings["emulator_runs"].get(key, 0)

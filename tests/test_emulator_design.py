@@ -1,5 +1,5 @@
 """Where a diagnosis's emulator runs go (calibration/diagnosis/emulators.py), on a stand-in runner: no physics,
-so the design's bookkeeping is tested exactly and in milliseconds."""
+so the design's bookkeeping is tested exactly, in seconds (the GP fits)."""
 import math
 
 import numpy as np
@@ -45,8 +45,8 @@ class _Runs:
 def test_seeds_go_only_to_the_condition_that_scatters():
     """A 7-roll set had one incline scattering 14 % and six exact; seeding every condition alike gave each exact
     run 8 identical copies (576 of load-dependent friction's 1127 runs were copies, BENCHMARKS.md). Measured means
-    known to ~1 % ask for (3 x 7 % / 1 %)^2 seeds at the scattered condition, capped at the budget of 8; the exact conditions
-    keep the 2 they started with. Base model: 7 points on its line, so 2 x 7 x 2 + 7 x 8 runs."""
+    known to ~1 % ask for (3 x 7 % / 1 %)^2 seeds at the scattered condition, capped at the budget of 8; the
+    exact conditions keep the 2 they started with. Base model: 7 points on its line, so 2 x 7 x 2 + 7 x 8 runs."""
     base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05))
     spread = 1 + 0.01 * math.sqrt(10) * np.array([-1.0, 1.0] * 5)      # se of the mean 1 %
     meas = MeasurementSet({(EXACT, "roll_distance_mm"): 95.0 * spread, (EXACT_TOO, "roll_distance_mm"): 380.0 * spread,

@@ -105,7 +105,7 @@ def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
 
 
 @pytest.mark.slow  # a diagnosis's emulators
-def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp_path):
+def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path):
     """One-sphere drops 100-700 mm with a hidden speed-dependent restitution (the suite's look-alike set): the
     restitution law and a reading offset fit them alike. Before refitting, the 20 mm drop has them >10 se apart
     (15 mm against 7 mm). After refitting, these emulators let the offset model retune to the law's 20 mm drop
@@ -127,7 +127,7 @@ def test_a_model_that_can_refit_to_a_new_measurement_is_not_told_apart_by_it(tmp
     rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
     low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
     assert low["separation_se"] > 10
-    assert low["separation_after_refit_se"] <= low["separation_se"]  # refitting can only bring them closer
+    assert low["separation_after_refit_se"] <= low["separation_se"]  # refitted they are closer (0.8 against > 10)
     # the same measurement given to a diagnosis: the offset model's chi-square with and without it
     c, se = Condition("drop", (("drop_height_mm", 20.0),)), _pooled_se(meas)
     z = np.resize([-1.0, 1.0], 10)
