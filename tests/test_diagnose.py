@@ -172,10 +172,14 @@ LOOK_ALIKES = ["velocity_dependent_restitution", "rebound_reading_offset"]
 
 
 def test_a_reading_offset_is_named_when_it_is_what_the_lab_did(cache):
-    """Every rebound read 8 mm high (a measurement model, not physics): with the offset among the candidates it
-    is named, and the look-alike it is confused with, speed-dependent restitution, is not."""
+    """Every rebound read 8 mm high (a measurement model, not physics), with the 20 mm drop that diagnose
+    recommends for this look-alike pair among the heights: with the offset among the candidates it is named, and
+    the look-alike it is confused with, speed-dependent restitution, is not. On 100-700 mm alone an 8 mm offset on
+    a one-sphere bean is at the detection limit (this lab: `none`, LR p 0.02 once the offset's emulators are the
+    base model's read exactly; before, their 2-D GP's slack named it), which is why the 20 mm drop is asked for."""
     truth = BASE.with_values({"effects.rebound_reading_offset.offset_mm": 8.0})
-    result = diagnose(one_sphere_lab(truth, DROPS, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
+    with_low = [Condition("drop", (("drop_height_mm", 20.0),)), *DROPS]
+    result = diagnose(one_sphere_lab(truth, with_low, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
                       candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     assert result.verdict == "effect" and result.best == "rebound_reading_offset"
     assert result.ranking[0]["heldout_error"] < result.ranking[0]["heldout_error_base"]

@@ -208,3 +208,47 @@ def test_the_fast_posterior_is_scikit_learns(replicated):
     assert np.allclose(mine_s, sk_s, rtol=1e-7, atol=1e-10)
     m, v = emu.predict(points[0])
     assert m == pytest.approx(sk_m[0] * emu.scale_ + emu.mu_, rel=1e-12)
+
+
+def test_every_reading_effect_reads_each_run_along_the_line_it_declares():
+    """The line a diagnosis composes with the base model's emulator (Effect.affine_reading) is the reading the
+    runs get (Effect.reads): for every measurement effect of the catalogue, on a rebound of 37.5 mm from 400 mm,
+    at three strengths, to rounding. Physics effects declare no reading."""
+    from beans.effects import REGISTRY
+    measurement = [REGISTRY.get(n) for n in REGISTRY.names() if REGISTRY.get(n).kind == "measurement"]
+    assert {cls.name for cls in measurement} >= {"rebound_reading_offset", "rebound_reading_scale"}
+    run = {"rebound_mm": 37.5, "restitution_eq7": math.sqrt(37.5 / 400.0)}
+    for cls in measurement:
+        for strength in (0.0, 0.5 * cls.parameters[cls.strength].high, cls.parameters[cls.strength].high):
+            read = cls(**{cls.strength: strength}).reads("drop", run)
+            slope, intercept = cls.affine_reading("rebound_mm", strength)
+            assert read["rebound_mm"] == pytest.approx(slope * 37.5 + intercept, rel=1e-12)
+            assert read["restitution_eq7"] == pytest.approx(math.sqrt(read["rebound_mm"] / 400.0), rel=1e-12)
+            assert cls.affine_reading("restitution_eq7", strength) is None   # derived, never measured
+    physics = [REGISTRY.get(n) for n in REGISTRY.names() if REGISTRY.get(n).kind == "physics"]
+    assert physics and all(cls.affine_reading("rebound_mm", 1.0) is None for cls in physics)
+
+
+def test_a_read_mean_is_the_true_mean_read_with_its_variance_carried_through():
+    """The composed emulator of a reading offset b on a log-scale mean x: log(x + b) with variance
+    (x / (x + b))^2 var(log x) (delta method), at once for many points; the same by Monte Carlo through the true
+    mean's Gaussian posterior (20 000 draws: within 3 %, the draws' own error ~1 % plus the delta method's
+    curvature at a 5 % sd). A scale s adds log(1 + s) and leaves the variance; offset 0 is the true mean itself."""
+    from calibration.stats.mean_emulator import ReadingEmulator
+    true = ConditionEmulator(["e"], [(0.3, 0.6)], transform_log=True, seed=0).fit(THETA, _runs(4, 0.1, 2))
+    offset = ReadingEmulator(true, "offset_mm", (0.0, 30.0), lambda b: (1.0, b))
+    scale = ReadingEmulator(true, "scale_pct", (0.0, 20.0), lambda s: (1.0 + s / 100.0, 0.0 * s))
+    points = np.array([[0.35, 0.0], [0.45, 8.0], [0.55, 30.0]])
+    m_true, v_true = true.predict_many(points[:, :1])
+    m, v = offset.predict_many(points)
+    x = np.exp(m_true)
+    assert m == pytest.approx(np.log(x + points[:, 1]), rel=1e-12)
+    assert v == pytest.approx((x / (x + points[:, 1])) ** 2 * v_true, rel=1e-12)
+    assert offset.predict(points[0]) == pytest.approx((m_true[0], v_true[0]), rel=1e-12)
+    rng = np.random.default_rng(0)
+    for (mt, vt, b), vd in zip(zip(m_true, v_true, points[:, 1]), v):
+        draws = np.log(np.exp(mt + math.sqrt(vt) * rng.standard_normal(20000)) + b)
+        assert draws.var() == pytest.approx(vd, rel=0.03)
+    ms, vs = scale.predict_many(np.column_stack([points[:, 0], np.full(3, 10.0)]))  # every rebound 10 % high
+    assert ms == pytest.approx(m_true + math.log(1.1), rel=1e-12) and vs == pytest.approx(v_true, rel=1e-12)
+    assert offset.names == ["e", "offset_mm"] and offset.log

@@ -108,14 +108,15 @@ def test_with_the_twelve_sphere_bean_the_runs_own_error_is_counted(tmp_path):
 def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path):
     """One-sphere drops 100-700 mm with a hidden speed-dependent restitution (the suite's look-alike set): the
     restitution law and a reading offset fit them alike. Before refitting, the 20 mm drop has them >10 se apart
-    (15 mm against 7 mm). After refitting, these emulators let the offset model retune to the law's 20 mm drop
-    (its chi-square rises 0.7), but that is the emulators' slack, not the simulator: fitted by brute force on the
-    simulator itself (restitution 0.30-0.80 by 0.005, offset 0-40 mm by 0.1, no emulators) the offset model's best
-    chi-square is 7.7 without that drop and 54.7 with it (6.9 se; 2026-12-22). Its 4 x 4 emulators are unsure by
-    0.09-0.12 in log rebound at the fit and the chi-square, which holds their variance, is pulled there (issue 29
-    note; a design with points near the fits gave 5.6 se). So this test asserts what recommend's machinery
-    guarantees, not the separation: the rise it predicts is the one a diagnosis of the data with that measurement
-    added finds, within 1 (the two stand-in measurements differ only in their replicate values)."""
+    (15 mm against 7 mm); refitted, the offset model still cannot reach the law's 20 mm drop. The published-number
+    check here is a brute-force fit on the simulator itself (restitution 0.30-0.80 by 0.005, offset 0-40 mm by
+    0.1, no emulators; 2026-12-22): the offset model's best chi-square 7.7 without that drop and 54.7 with it, a
+    rise of 47.0 = (6.86 se)^2. The offset's emulators are the base model's read exactly
+    (mean_emulator.ReadingEmulator), so recommend's after-refit separation must be that to 0.5 se (the emulators'
+    own error at 4 points a side); with a 2-D GP of the reading it was 0.8 se, the GP's slack. And the rise
+    recommend predicts is the one a diagnosis of the data with that measurement added finds, within 5 % (measured
+    2.7 %: recommend's stand-in is the law's emulated mean at its fit, the test's the simulated mean of ten runs at
+    the ranked parameters, and recommend's emulators span all its candidate conditions)."""
     from calibration.diagnosis.ranking import rank_candidates
     from calibration.diagnosis.emulate import Diagnosis, ModelSpec
     runner = Runner(tmp_path, jobs=2, progress=False)
@@ -127,7 +128,8 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
     low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
     assert low["separation_se"] > 10
-    assert low["separation_after_refit_se"] <= low["separation_se"]  # refitted they are closer (0.8 against > 10)
+    assert low["separation_after_refit_se"] <= low["separation_se"]  # refitted they are closer
+    assert low["separation_after_refit_se"] == pytest.approx(6.86, abs=0.5)
     # the same measurement given to a diagnosis: the offset model's chi-square with and without it
     c, se = Condition("drop", (("drop_height_mm", 20.0),)), _pooled_se(meas)
     z = np.resize([-1.0, 1.0], 10)
@@ -135,7 +137,7 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     with_it = Diagnosis(MeasurementSet({**meas.groups, (c, "rebound_mm"): values}, "lab + 20 mm"), BASE, runner,
                         repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     rise = with_it.score(ModelSpec.candidate(offset))["chi2"] - d.score(ModelSpec.candidate(offset))["chi2"]
-    assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, abs=1.0)
+    assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, rel=0.05)
 
 
 def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambiguous():

@@ -65,6 +65,14 @@ class Effect:
         return values
 
     @classmethod
+    def affine_reading(cls, observable: str, strength):
+        """(slope, intercept) of how this effect reads ``observable`` at ``strength`` (a number or an array):
+        every run's reading is slope * true + intercept, so the mean of the readings is the reading of the mean
+        and a diagnosis composes the base model's emulator with it instead of emulating the reading (no runs,
+        no second axis to learn). None for an observable the effect leaves alone (every physics effect's)."""
+        return None
+
+    @classmethod
     def describe(cls) -> dict:
         return {"name": cls.name, "kind": cls.kind, "default_candidate": cls.default_candidate,
                 "summary": cls.summary, "explanation": cls.explanation,

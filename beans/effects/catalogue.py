@@ -174,8 +174,20 @@ class _ReboundReading(Effect):
     def before_step(self, world):
         pass  # nothing happens to the bean
 
-    def read(self, rebound_mm: float) -> float:  # pragma: no cover - every reading effect overrides it
+    @classmethod
+    def rebound_line(cls, strength):  # pragma: no cover - every reading effect overrides it
+        """(slope, intercept) of the read rebound against the true one at ``strength``."""
         raise NotImplementedError
+
+    @classmethod
+    def affine_reading(cls, observable, strength):
+        # restitution_eq7 is derived from the rebound (reads() recomputes it), never measured: only the rebound
+        # is read, and it is read along a line.
+        return cls.rebound_line(strength) if observable == "rebound_mm" else None
+
+    def read(self, rebound_mm: float) -> float:
+        slope, intercept = self.rebound_line(self.values[self.strength])
+        return slope * rebound_mm + intercept
 
     def reads(self, rig, values):
         if "rebound_mm" not in values:
@@ -193,8 +205,9 @@ class ReboundReadingOffset(_ReboundReading):
     # In the default set since its rates were measured with the default bean (BENCHMARKS.md, 10 labs a case): on
     # 120-700 mm drops it turns a confident wrong naming of an offset (2/10 at 5 x 10, 7/10 at 7 x 15) into
     # `ambiguous` with the 20 mm drop recommended, after which each is named (restitution 10/10, offset 7/10).
-    # Its runs are the base model's read again (RunSpec.physical): on a 7 x 15 drop set 174 new runs of 3373 (the
-    # restitution values of its own grid), on slides and rolls none.
+    # Its emulators are the base model's read along its line (affine_reading; mean_emulator.ReadingEmulator): no
+    # runs of its own (a 2-D GP of the reading cost 174 runs of 3373 on a 7 x 15 drop set and was unsure by up to
+    # 0.8 in log rebound where the rebound is small, which pulled its fits there).
     summary = "every rebound read offset_mm too high: H2 + offset (e.g. the bean's top read instead of its bottom)"
     explanation = (
         "Not physics: a way of reading the drop test's video. Reading the rebound at the bean's top (or its centre) "
@@ -211,8 +224,9 @@ class ReboundReadingOffset(_ReboundReading):
     }
     strength = "offset_mm"
 
-    def read(self, rebound_mm: float) -> float:
-        return rebound_mm + self.values["offset_mm"]
+    @classmethod
+    def rebound_line(cls, strength):
+        return 1.0, strength  # strength: offset_mm
 
 
 class ReboundReadingScale(_ReboundReading):
@@ -236,8 +250,9 @@ class ReboundReadingScale(_ReboundReading):
     }
     strength = "scale_pct"
 
-    def read(self, rebound_mm: float) -> float:
-        return rebound_mm * (1.0 + self.values["scale_pct"] / 100.0)
+    @classmethod
+    def rebound_line(cls, strength):
+        return 1.0 + strength / 100.0, 0.0 * strength  # strength: scale_pct
 
 
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,

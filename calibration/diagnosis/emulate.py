@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
+from beans.effects import REGISTRY
 from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis import emulators as emulation
 from calibration.diagnosis import fit as fitting
@@ -86,6 +87,14 @@ class Diagnosis:
                 if model.effect is not None and not self.screen(model)[rig].acts:
                     base = self.emulators(ModelSpec(None, {}))
                     built.update({k: base[k] for k in self.plan.rig_keys(rig)})
+                    self.repeats_used[(model.effect, rig)] = 0
+                    self.design_points[(model.effect, rig)] = 0
+                    self.emulator_runs[(model.effect, rig)] = 0
+                    continue
+                if model.effect is not None and REGISTRY.get(model.effect).kind == "measurement":
+                    # A reading needs no emulator of its own: the base model's, read along the effect's line.
+                    base = self.emulators(ModelSpec(None, {}))
+                    built.update(emulation.read_emulators(model, {k: base[k] for k in self.plan.rig_keys(rig)}))
                     self.repeats_used[(model.effect, rig)] = 0
                     self.design_points[(model.effect, rig)] = 0
                     self.emulator_runs[(model.effect, rig)] = 0

@@ -14,11 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from beans.effects import REGISTRY
 from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_grid
 from calibration.diagnosis.simulate import model_rig, simulate_conditions
 from calibration.errors import CalibrationFailure
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.mean_emulator import TINY, ConditionEmulator, pooled_run_scatter, replicates_agree_exactly
+from calibration.stats.mean_emulator import (TINY, ConditionEmulator, ReadingEmulator, pooled_run_scatter,
+                                             replicates_agree_exactly)
 from rigs import log_scale
 
 
@@ -97,6 +99,21 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
         emulators[key].correlation_ = dict(zip(keys, row))
     return RigEmulators(emulators, repeats, len(design), made)
+
+
+def read_emulators(model: ModelSpec, true_means: dict) -> dict:
+    """A measurement effect's emulators of one rig: each observable it reads, the base model's emulator
+    (``true_means``: {key: emulator}) composed with its reading (mean_emulator.ReadingEmulator); the others, the
+    base model's as they are (its strength does not enter)."""
+    effect = REGISTRY.get(model.effect)
+    out = {}
+    for key, emu in true_means.items():
+        if effect.affine_reading(key[1], 0.0) is None:
+            out[key] = emu
+        else:
+            out[key] = ReadingEmulator(emu, model.strength_key, model.strength_bounds(),
+                                       lambda strength, obs=key[1]: effect.affine_reading(obs, strength))
+    return out
 
 
 def _batch(plan: Plan, runner: Runner, seeds: dict, params) -> dict:

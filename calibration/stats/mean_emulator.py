@@ -163,6 +163,44 @@ class ConditionEmulator:
         return math.exp(value) if self.log else value
 
 
+class ReadingEmulator:
+    """A condition's mean *as a bench reads it* (a measurement effect's reading), composed from the emulator of the
+    true mean: the reading is a line in the true value (``Effect.affine_reading``), the same line for every run, so
+    the read mean is that line at the true mean -- exactly, with no runs and no second axis to learn. On the log
+    scale the variance follows by the delta method: d log(a x + b) / d log x = a x / (a x + b).
+
+    Emulating the read mean over (base parameter, strength) with a 2-D GP instead made the fits wrong where the
+    true rebound is small: log(rebound + offset) is sharply curved in the offset there, the kernel learnt on a
+    4 x 4 start had length 0.10 along it and the 20 mm drop's emulator was unsure by 0.57-0.81 in log rebound,
+    which pulled a fit that holds the emulators' variance in its chi-square to that corner (BENCHMARKS.md,
+    "Measurement effects composed, not emulated")."""
+
+    def __init__(self, true_mean, strength_name: str, strength_bounds, line):
+        """true_mean: the emulator of the true mean (same interface); line(strength) -> (slope, intercept)."""
+        self.true_mean, self.line = true_mean, line
+        self.names = [*true_mean.names, strength_name]
+        self.bounds = np.vstack([true_mean.bounds, np.asarray(strength_bounds, float)[None, :]])
+        self.log = true_mean.log
+        self.correlation_ = getattr(true_mean, "correlation_", {})
+
+    def predict_many(self, thetas) -> tuple[np.ndarray, np.ndarray]:
+        thetas = np.atleast_2d(np.asarray(thetas, float))
+        m, v = self.true_mean.predict_many(thetas[:, :-1])
+        slope, intercept = (np.broadcast_to(np.asarray(t, float), m.shape) for t in self.line(thetas[:, -1]))
+        if not self.log:
+            return slope * m + intercept, slope ** 2 * v
+        x = np.exp(m)
+        read = np.maximum(slope * x + intercept, TINY)
+        return np.log(read), (slope * x / read) ** 2 * v
+
+    def predict(self, theta) -> tuple[float, float]:
+        m, v = self.predict_many(np.asarray(theta, float)[None, :])
+        return float(m[0]), float(v[0])
+
+    def natural(self, value: float) -> float:
+        return math.exp(value) if self.log else value
+
+
 class _Posterior:
     """A fitted scikit-learn GP's posterior (Rasmussen & Williams, Alg. 2.1) for its constant x RBF kernel,
     evaluated without the estimator's input validation. A diagnosis's fits call ``predict`` ~2 million times on a
