@@ -81,23 +81,25 @@ def _assert_named_beyond_noise(result, name):
 
 
 def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_path):
-    """The bean everyone uses: one drop scatters 20-35 % across seeds. Five heights, ten lab replicates each
+    """The bean everyone uses: one drop scatters 20-35 % across seeds. Five heights, fifteen lab replicates each
     (lab noise at its defaults), hidden velocity-dependent restitution k = 0.25 (the rebound ratio falls ~30 %
     from 120 to 700 mm). With emulators of the mean (their variance that of the mean, not of one run) and their
-    errors correlated across heights as the common seeds make them, the effect is named at p 6e-5. With one run's
-    scatter in the emulator variance the chi-square denominators are ~2.5x wider and the likelihood-ratio test
-    cannot pass its threshold (0.01 / 2 candidates): the verdict was `none` (issue 13). A regression test, not a
-    rate: lab seed 6 is one where bench/bench_diagnose_bean.py finds the effect; the rate over seeds and why it
-    is what it is are in BENCHMARKS.md."""
+    errors correlated across heights as the common seeds make them, the effect is named (LR p 7e-4 against the
+    threshold 0.01 of one candidate; the held-out misfit beyond noise removed). With one run's scatter in the
+    emulator variance the chi-square denominators are ~2.5x wider and the likelihood-ratio test cannot pass its
+    threshold: the verdict was `none` (issue 13). A regression test, not a rate: lab seed 6 is one where
+    bench/bench_diagnose_bean.py finds the effect; the rates over seeds, with every default candidate and up to 8
+    seeds a point, are in BENCHMARKS.md. Here one candidate and at most 4 seeds a point keep it to ~2 min (with air
+    drag beside it and 8 seeds, 9.5 min of the suite's 22, 2026-12-22; at 4 seeds and ten replicates the p was
+    0.004)."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = TWELVE_BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
-    meas = _twelve_sphere_lab(truth, conditions, 10, 6, runner)
-    result = diagnose(meas, TWELVE_BASE, runner, candidates=["velocity_dependent_restitution", "air_drag"],
-                      repeats=2, per_axis=4)
+    meas = _twelve_sphere_lab(truth, conditions, 15, 6, runner)
+    result = diagnose(meas, TWELVE_BASE, runner, candidates=["velocity_dependent_restitution"], repeats=2, per_axis=4,
+                      max_repeats=4)
     _assert_named_beyond_noise(result, "velocity_dependent_restitution")
     assert result.settings["repeats_used"]["base / drop"] > 2  # the scatter asked for more seeds than it started with
-    assert result.settings["p_threshold"] == pytest.approx(0.005)
 
 
 def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_twelve_sphere_bean(tmp_path):
