@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
+from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
 from tests.helpers import TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
 LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 120, 360)]
@@ -70,7 +71,7 @@ def outcome(report) -> dict:
                                           for rig, e in report.base["heldout_error_by_rig"].items()},
             "ranking": [{k: r[k] for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit", "reduction",
                                            "heldout_error")} for r in report.ranking],
-            "ambiguous_between": report.ambiguous_between,
+            "ambiguous_between": report.ambiguous_between, "recommended_between": report.recommended_between,
             "recommendation": [{k: r.get(k) for k in ("condition", "relative_difference", "separation_se",
                                                       "separation_after_refit_se", "separation_after_refit_by_model")}
                                for r in report.recommendation or []],
@@ -79,9 +80,10 @@ def outcome(report) -> dict:
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
           follow_up: int = 0, base=BASE) -> dict:
-    """One virtual lab diagnosed; with ``follow_up`` > 0 and an ambiguous verdict, the lab then measures the first
-    ``follow_up`` recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed
-    again, as a user would after reading the recommendation."""
+    """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, or a named
+    effect not yet confirmed: recommend.pair_to_tell_apart), the lab then measures the first ``follow_up``
+    recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed again, as a user
+    would after reading the recommendation."""
     _, conditions, _, _ = CASES[case]
     if heights and conditions is DROPS:
         conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
@@ -90,7 +92,7 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
     report = diagnose(meas, base, runner, repeats=2, per_axis=4, candidates=candidates)
     out = {"case": case, "seed": seed, **outcome(report), "earlier_rule": earlier_rule(report), "lab_failed": failed}
-    if follow_up and report.verdict == "ambiguous" and report.recommendation:
+    if follow_up and report.recommendation:
         extra = [Condition(r["rig"], tuple(sorted(r["setup"].items()))) for r in report.recommendation[:follow_up]]
         more, more_failed = lab_groups(case, extra, seed + FOLLOW_UP_SEED, runner, replicates, base)
         merged = MeasurementSet({k: np.array(v) for k, v in {**groups, **more}.items()},
@@ -131,6 +133,16 @@ def summary(case: str, rows: list[dict]) -> dict:
             out["named_after_follow_up"] = sum(r["verdict"] == "effect" and r["best"] == expected for r in after) / n
             out["confident_wrong_after_follow_up"] = sum(r["verdict"] == "effect" and r["best"] != expected
                                                          for r in after) / n
+            # A named effect to confirm (issue 29 item 5): how often the recommended condition, measured, leaves it
+            # named with its held-out misfit beyond noise at most CONFIRMED_MISFIT_SHARE of the base model's, and
+            # how often its held-out error itself then falls by half.
+            confirming = [r for r in rows if "follow_up" in r and r["verdict"] == "effect"]
+            if confirming:
+                still = [r["follow_up"] for r in confirming
+                         if r["follow_up"]["verdict"] == "effect" and r["follow_up"]["best"] == expected]
+                out["confirming_follow_ups"] = len(confirming)
+                out["confirmed_after_follow_up"] = sum(f["reduction"] >= 1 - CONFIRMED_MISFIT_SHARE for f in still)
+                out["heldout_error_halved_after_follow_up"] = sum(f["heldout_error_drop"] >= 0.5 for f in still)
         by_rig = [r["heldout_error_drop_by_rig"] for r in right if "heldout_error_drop_by_rig" in r]
         if by_rig:
             out["median_heldout_error_drop_by_rig_when_named"] = {
@@ -150,7 +162,8 @@ if __name__ == "__main__":
     parser.add_argument("--replicates", type=int, default=10, help="replicates a condition in the virtual lab")
     parser.add_argument("--candidates", help="comma-separated effects (default: the whole catalogue)")
     parser.add_argument("--follow-up", type=int, default=0, metavar="N",
-                        help="after an ambiguous verdict, measure the first N recommended conditions and diagnose again")
+                        help="after a recommendation (an ambiguous verdict, or a named effect not yet confirmed), "
+                             "measure the first N recommended conditions and diagnose again")
     parser.add_argument("--params", metavar="PARAMS.json",
                         help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "
                              "0.5, 0, 0, which no drop, slide or roll of one bean or a glued slider touches). With the "

@@ -165,3 +165,59 @@ def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambig
     assert verdict_of([offset, weak], 2, base_p=1e-6) == ("effect", "rebound_reading_offset", [])
     assert verdict_of([weak], 1, base_p=0.5) == ("none", None, [])
     assert verdict_of([weak], 1, base_p=0.001) == ("unexplained", None, [])
+
+
+def _named(heldout_error, heldout_error_base, verdict="effect", reduction=0.29):
+    row = {"effect": "velocity_dependent_restitution", "heldout_error": heldout_error,
+           "heldout_error_base": heldout_error_base, "reduction": reduction, "params": {}}
+    return {"verdict": verdict, "best": "velocity_dependent_restitution" if verdict == "effect" else None,
+            "ranking": [row], "ambiguous_between": [], "base": {"params": {}}}
+
+
+def test_a_named_effect_is_confirmed_by_a_condition_when_its_heldout_error_has_not_halved():
+    """Issue 29 item 5: at 6 heights x 10 drops a named law cut the held-out error only 30.0 -> 23.9 %, its part
+    beyond noise by 29 %. A named effect whose misfit beyond noise is still above half the base model's gets the
+    condition where it and the base model disagree most; one at or below half is confirmed and gets none (the
+    noise's part of the held-out error no model removes: on a whole bench the drops' noise kept the pooled error
+    at 6.8 -> 4.6 % where the misfit fell 95 %); `none` has detection limits instead."""
+    from calibration.diagnosis.recommend import BASE_MODEL, pair_to_tell_apart
+    from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
+    assert CONFIRMED_MISFIT_SHARE == 0.5
+    assert pair_to_tell_apart(_named(0.239, 0.300)) == ("velocity_dependent_restitution", BASE_MODEL)
+    assert pair_to_tell_apart(_named(0.046, 0.068, reduction=0.95)) is None     # halved beyond noise: confirmed
+    assert pair_to_tell_apart(_named(0.150, 0.300, reduction=0.49)) is not None
+    assert pair_to_tell_apart(_named(0.239, 0.300, verdict="none")) is None
+    ambiguous = {**_named(0.1, 0.3, verdict="ambiguous"), "ambiguous_between": ["a", "b", "c"]}
+    assert pair_to_tell_apart(ambiguous) == ("a", "b")
+
+
+def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_path):
+    """The law against the base model, both at restitution 0.5 (one-sphere bean, deterministic): below v_ref =
+    1 m/s (a 20 mm drop hits at 0.63 m/s) the two are the same bounce, so 20 mm tells them nothing (difference 0
+    to rounding); from 1000 mm (4.4 m/s) the law's restitution is (4.4)^-0.25 of the base's and the rebound,
+    ~e^2, (4.4)^-0.5 = 0.48 of it (within 10 %: Bullet scales the restitution at the step of impact, at a speed a
+    little below sqrt(2 g H), and a one-sphere rebound is e^2 H only approximately). So 1000 mm is recommended
+    first, and the report says why it is asked for."""
+    from calibration.diagnosis.recommend import BASE_MODEL
+    from calibration.diagnosis.render import diagnose_text
+    meas = _replicated(DROPS, "rebound_mm")
+    law = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    ranked = {**_named(0.239, 0.300), "ranking": [{**_named(0.239, 0.300)["ranking"][0], "params": law.as_dict()}],
+              "base": {"params": BASE.as_dict()}}
+    rec = recommend_conditions(meas, ranked, Runner(tmp_path, jobs=2, progress=False), setup_overrides=SPHERE,
+                               between=("velocity_dependent_restitution", BASE_MODEL))
+    by = {r["condition"]: r for r in rec}
+    assert rec[0]["condition"] == "drop drop_height_mm=1000"
+    high, low = by["drop drop_height_mm=1000"], by["drop drop_height_mm=20"]
+    assert high["velocity_dependent_restitution"] / high[BASE_MODEL] == pytest.approx(4.43 ** -0.5, rel=0.1)
+    assert low["velocity_dependent_restitution"] == pytest.approx(low[BASE_MODEL], rel=1e-9)
+    text = diagnose_text({**ranked, "where_it_fails": [], "recommendation": rec,
+                          "recommended_between": ["velocity_dependent_restitution", BASE_MODEL],
+                          "base": {**ranked["base"], "chi2": 20.0, "dof": 4, "p_value": 0.001,
+                                   "heldout_error": 0.3, "heldout_misfit": 0.2},
+                          "ranking": [{**ranked["ranking"][0], "heldout_misfit": 0.14, "delta_bic": -5.0,
+                                       "p_value": 1e-4}],
+                          "settings": {"calibrated": ["bean_steel.restitution"]}})
+    assert ("velocity_dependent_restitution is named but not yet confirmed: its held-out error fell only 30.0 % -> "
+            "23.9 %, the part beyond noise by 29 % (confirmed from 50 %)") in text
+    assert "drop drop_height_mm=1000: rebound_mm" in text and f"with {BASE_MODEL}" in text

@@ -24,7 +24,7 @@ from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis.compare import compare
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.ranking import detection_limits, rank_candidates
-from calibration.diagnosis.recommend import recommend_conditions
+from calibration.diagnosis.recommend import pair_to_tell_apart, recommend_conditions
 from calibration.errors import InputError
 from calibration.log import logger
 from calibration.run.runner import Runner
@@ -34,7 +34,8 @@ from rigs.contract import package_version
 @dataclass(frozen=True)
 class DiagnosisReport:
     """Which missing effect explains the misfit: the verdict, the ranked candidates, the recalibrated base model,
-    where the base model fails (in words), and, for an ambiguous verdict, where to measure next."""
+    where the base model fails (in words), and, for an ambiguous verdict or a named effect not yet confirmed, where
+    to measure next."""
 
     verdict: str                 # "effect", "none", "ambiguous" or "unexplained"
     best: str | None
@@ -45,6 +46,7 @@ class DiagnosisReport:
     where_it_fails: list = field(default_factory=list)
     measurements: str = ""
     recommendation: list | None = None
+    recommended_between: list | None = None  # the two models the recommendation tells apart (recommend.py)
     power: list | None = None    # for a verdict "none": the smallest strength of each candidate these data detect
     version: str = field(default_factory=package_version)
 
@@ -72,6 +74,7 @@ class DiagnosisReport:
                "where_it_fails": self.where_it_fails, "version": self.version, "measurements": self.measurements}
         if self.recommendation is not None:
             out["recommendation"] = self.recommendation
+            out["recommended_between"] = self.recommended_between
         if self.power is not None:
             out["power"] = self.power
         return out
@@ -84,7 +87,8 @@ class DiagnosisReport:
                                               "p_value")}
                            for r in self.ranking]}
         full = self.to_dict()
-        out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "power", "base", "settings")
+        out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "recommended_between", "power", "base",
+                                         "settings")
                     if k in full})
         return out
 
@@ -127,12 +131,15 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
     ranked = rank_candidates(d, candidates)
     recommendation = power = None
-    if ranked["verdict"] == "ambiguous":
-        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides, diagnosis=d)
+    between = pair_to_tell_apart(ranked)
+    if between is not None:
+        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides, diagnosis=d,
+                                              between=between)
     if ranked["verdict"] == "none":
         power = detection_limits(d, ranked)
     return DiagnosisReport(**ranked, where_it_fails=[s["text"] for s in where.base.summary["where_it_fails"]],
-                           measurements=measurements.source, recommendation=recommendation, power=power)
+                           measurements=measurements.source, recommendation=recommendation, power=power,
+                           recommended_between=None if between is None else list(between))
 
 
 def _duration(seconds: float) -> str:

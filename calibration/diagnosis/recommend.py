@@ -28,7 +28,7 @@ from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
 from calibration.stats.mean_emulator import TINY, pooled_run_scatter
-from calibration.stats.rules import CLEARLY_BETTER_CHI2, standard_error
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE, standard_error
 from rigs import log_scale
 
 # Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s, g). Drops from
@@ -42,6 +42,33 @@ CONDITION_SPANS = {"drop": {"drop_height_mm": (20.0, 1000.0)}, "bed_drop": {"dro
                    "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
 REPEATS = 4          # seeds per candidate condition and model (the same seeds for both: their difference is sharp)
 SHOW = 3             # conditions recommended
+BASE_MODEL = "base model"  # the name the base model goes by in a pair told apart (a named effect, to confirm it)
+
+
+def _spec(name: str) -> ModelSpec:
+    return ModelSpec(None, {}) if name == BASE_MODEL else ModelSpec.candidate(name)
+
+
+def _fitted_params(ranked: dict, name: str) -> dict:
+    """A model's recalibrated parameters in ``ranked`` (rank_candidates's result)."""
+    if name == BASE_MODEL:
+        return ranked["base"]["params"]
+    return next(r for r in ranked["ranking"] if r["effect"] == name)["params"]
+
+
+def pair_to_tell_apart(ranked: dict) -> tuple[str, str] | None:
+    """The two models one more condition should tell apart, or None: under `ambiguous` the two leading
+    candidates; under `effect`, when the named effect's held-out misfit beyond noise is still above
+    CONFIRMED_MISFIT_SHARE of the base model's (its ``reduction`` below 1 - that), the named effect and the base
+    model (the condition that would confirm it). `none` has its detection limits instead, and `unexplained` no
+    candidate worth confirming."""
+    if ranked["verdict"] == "ambiguous":
+        return tuple(ranked["ambiguous_between"][:2])
+    if ranked["verdict"] == "effect":
+        top = next(r for r in ranked["ranking"] if r["effect"] == ranked["best"])
+        if top["reduction"] < 1.0 - CONFIRMED_MISFIT_SHARE:
+            return ranked["best"], BASE_MODEL
+    return None
 
 
 def candidate_conditions(measurements: MeasurementSet, setup_overrides: dict | None = None) -> list[Condition]:
@@ -120,7 +147,7 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
     a, b = models
     rises = {}
     for rival, truth in ((b, a), (a, b)):
-        spec_r, spec_t = ModelSpec.candidate(rival), ModelSpec.candidate(truth)
+        spec_r, spec_t = _spec(rival), _spec(truth)
         theta_t, _ = d.best_fit(spec_t, measured)
         _, chi_before = d.best_fit(spec_r, measured)
         rises[rival] = {}
@@ -132,9 +159,11 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
 
 
 def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Runner, *,
-                         setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None) -> list[dict]:
-    """The ``SHOW`` conditions that tell the two leading candidates of ``ranked`` (``rank_candidates``'s result
-    with ``ambiguous_between``) apart best, with both predictions, their relative difference and (with replicated
+                         setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None,
+                         between: tuple[str, str] | None = None) -> list[dict]:
+    """The ``SHOW`` conditions that tell two models apart best: ``between`` (names of candidates in ``ranked``, or
+    BASE_MODEL), by default the two leading candidates of ``ranked`` (``rank_candidates``'s result with
+    ``ambiguous_between``), with both predictions, their relative difference and (with replicated
     measurements) their separation in standard errors of a measured mean.
 
     With ``diagnosis`` (the emulate.Diagnosis that ranked them) the separation is also given *after refitting*,
@@ -148,9 +177,8 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
     (the parameters' covariance from the fit, and the prediction's gradient) was tried: it predicted a rise of 34
     where refitting gave 0.7 (BENCHMARKS.md).
     """
-    a, b = ranked["ambiguous_between"][:2]
-    rows = {name: next(r for r in ranked["ranking"] if r["effect"] == name) for name in (a, b)}
-    pa, pb = (ContactParams.from_dict(rows[name]["params"]) for name in (a, b))
+    a, b = between if between is not None else ranked["ambiguous_between"][:2]
+    pa, pb = (ContactParams.from_dict(_fitted_params(ranked, name)) for name in (a, b))
     candidates = candidate_conditions(measurements, setup_overrides)
     if not candidates:
         return []

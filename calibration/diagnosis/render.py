@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from calibration.stats.rules import CLEARLY_BETTER_CHI2
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE
 
 
 def compare_text(out: dict) -> str:
@@ -111,25 +111,40 @@ def diagnose_text(result: dict) -> str:
     if result.get("ambiguous_between"):
         lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
                   "measure next where they disagree most:"]
-        a, b = result["ambiguous_between"][:2]
-        recommended = result.get("recommendation", [])
-        for r in recommended:
-            unit = r["observable"].rsplit("_", 1)[-1]
-            apart = f"{r['relative_difference'] * 100:.0f} % apart"
-            if r.get("separation_se") is not None:
-                apart += f"; {r['separation_se']:.1f} standard errors of a mean of your replicates"
-            if r.get("separation_after_refit_se") is not None:
-                apart += f", {r['separation_after_refit_se']:.1f} once both models are refitted to it"
-            lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b} "
-                         f"({apart})")
-        best = max((r["separation_after_refit_se"] for r in recommended
-                    if r.get("separation_after_refit_se") is not None), default=None)
-        if best is not None and best ** 2 < CLEARLY_BETTER_CHI2:
-            lines += [f"  no single condition in the spans separates them by fit once both are refitted (the best by "
-                      f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one); "
-                      "these are ranked by how far apart the two predict them before refitting, which the held-out "
-                      "check tests"]
+        lines += _recommendation_text(result, *result["ambiguous_between"][:2])
+    elif result.get("recommendation") and result.get("recommended_between"):
+        a, b = result["recommended_between"][:2]
+        top = next(r for r in result["ranking"] if r["effect"] == a)
+        lines += ["", f"{a} is named but not yet confirmed: its held-out error fell only "
+                      f"{100 * top['heldout_error_base']:.1f} % -> {100 * top['heldout_error']:.1f} %, the part "
+                      f"beyond noise by {100 * top['reduction']:.0f} % (confirmed from "
+                      f"{100 * (1 - CONFIRMED_MISFIT_SHARE):.0f} %); measure next where it and the {b} disagree most:"]
+        lines += _recommendation_text(result, a, b)
     return "\n".join(lines)
+
+def _recommendation_text(result: dict, a: str, b: str) -> list[str]:
+    """The recommended conditions that tell models ``a`` and ``b`` apart, one line each, and what the best of
+    them can do once both are refitted."""
+    lines = []
+    recommended = result.get("recommendation", [])
+    for r in recommended:
+        unit = r["observable"].rsplit("_", 1)[-1]
+        apart = f"{r['relative_difference'] * 100:.0f} % apart"
+        if r.get("separation_se") is not None:
+            apart += f"; {r['separation_se']:.1f} standard errors of a mean of your replicates"
+        if r.get("separation_after_refit_se") is not None:
+            apart += f", {r['separation_after_refit_se']:.1f} once both models are refitted to it"
+        lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b} "
+                     f"({apart})")
+    best = max((r["separation_after_refit_se"] for r in recommended
+                if r.get("separation_after_refit_se") is not None), default=None)
+    if best is not None and best ** 2 < CLEARLY_BETTER_CHI2:
+        lines += [f"  no single condition in the spans separates them by fit once both are refitted (the best by "
+                  f"{best:.1f} se, a chi-square gap of {best ** 2:.1f} where {CLEARLY_BETTER_CHI2:g} names one); "
+                  "these are ranked by how far apart the two predict them before refitting, which the held-out "
+                  "check tests"]
+    return lines
+
 
 def _screen_text(screen: dict) -> list[str]:
     """The candidates screened out of a rig (diagnosis/screen.py), with the shift that put them out."""

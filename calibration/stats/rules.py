@@ -28,6 +28,12 @@ FIT_P_MIN = 0.01
 TREND_ALPHA = 0.05
 SCATTER_ALPHA = 0.01
 
+# A named effect whose held-out misfit (the held-out error beyond what the noise explains: no model can remove the
+# noise's part) is still above this share of the base model's is named but not yet confirmed: diagnose then
+# recommends the condition where it and the base model disagree most (issue 29 item 5: at 6 heights x 10 drops a
+# named restitution law cut the held-out error only 30.0 -> 23.9 %, its misfit beyond noise by 29 %).
+CONFIRMED_MISFIT_SHARE = 0.5
+
 # diagnose's screen (diagnosis/screen.py): seeds of each measured condition at the base values and at a candidate's
 # strongest setting; a candidate acts on a rig when the 95 % bound on its shifts there, in the uncertainty a fit
 # gives each condition and summed in quadrature, reaches SCREEN_MIN_SHIFT (below it no chi-square moves by 1).
