@@ -174,19 +174,26 @@ def _named(heldout_error, heldout_error_base, verdict="effect", reduction=0.29):
             "ranking": [row], "ambiguous_between": [], "base": {"params": {}}}
 
 
-def test_a_named_effect_is_confirmed_by_a_condition_when_its_heldout_error_has_not_halved():
+def test_which_two_models_the_next_condition_should_tell_apart():
     """Issue 29 item 5: at 6 heights x 10 drops a named law cut the held-out error only 30.0 -> 23.9 %, its part
     beyond noise by 29 %. A named effect whose misfit beyond noise is still above half the base model's gets the
     condition where it and the base model disagree most; one at or below half is confirmed and gets none (the
     noise's part of the held-out error no model removes: on a whole bench the drops' noise kept the pooled error
-    at 6.8 -> 4.6 % where the misfit fell 95 %); `none` has detection limits instead."""
+    at 6.8 -> 4.6 % where the misfit fell 95 %). Under `none` the candidate nearest to being named (lowest LR p of
+    those that act) is set against the base model; `unexplained` gets nothing."""
     from calibration.diagnosis.recommend import BASE_MODEL, pair_to_tell_apart
     from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
     assert CONFIRMED_MISFIT_SHARE == 0.5
     assert pair_to_tell_apart(_named(0.239, 0.300)) == ("velocity_dependent_restitution", BASE_MODEL)
     assert pair_to_tell_apart(_named(0.046, 0.068, reduction=0.95)) is None     # halved beyond noise: confirmed
     assert pair_to_tell_apart(_named(0.150, 0.300, reduction=0.49)) is not None
-    assert pair_to_tell_apart(_named(0.239, 0.300, verdict="none")) is None
+    nothing = _named(0.239, 0.300, verdict="none")
+    nothing["ranking"] = [{"effect": "air_drag", "p_value": 0.2}, {"effect": "cohesion", "p_value": 0.04},
+                          {"effect": "load_dependent_friction", "p_value": 1.0, "note": "cannot act on these tests"}]
+    assert pair_to_tell_apart(nothing) == ("cohesion", BASE_MODEL)   # the nearest to being named, of those that act
+    nothing["ranking"] = nothing["ranking"][2:]
+    assert pair_to_tell_apart(nothing) is None
+    assert pair_to_tell_apart({**_named(0.239, 0.300), "verdict": "unexplained"}) is None
     ambiguous = {**_named(0.1, 0.3, verdict="ambiguous"), "ambiguous_between": ["a", "b", "c"]}
     assert pair_to_tell_apart(ambiguous) == ("a", "b")
 
@@ -221,3 +228,13 @@ def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_p
     assert ("velocity_dependent_restitution is named but not yet confirmed: its held-out error fell only 30.0 % -> "
             "23.9 %, the part beyond noise by 29 % (confirmed from 50 %)") in text
     assert "drop drop_height_mm=1000: rebound_mm" in text and f"with {BASE_MODEL}" in text
+    nothing = diagnose_text({**ranked, "verdict": "none", "best": None, "where_it_fails": [], "recommendation": rec,
+                             "recommended_between": ["velocity_dependent_restitution", BASE_MODEL],
+                             "base": {**ranked["base"], "chi2": 5.0, "dof": 4, "p_value": 0.3,
+                                      "heldout_error": 0.1, "heldout_misfit": 0.0},
+                             "ranking": [{**ranked["ranking"][0], "heldout_misfit": 0.0, "delta_bic": 1.0,
+                                          "p_value": 0.041}],
+                             "settings": {"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025}})
+    assert ("nearest to being named: velocity_dependent_restitution (p = 0.041, named below 0.0025); if it is "
+            f"there, it shows most where it and the {BASE_MODEL} disagree:") in nothing
+    assert "drop drop_height_mm=1000: rebound_mm" in nothing

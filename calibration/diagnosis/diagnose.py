@@ -133,8 +133,10 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     recommendation = power = None
     between = pair_to_tell_apart(ranked)
     if between is not None:
-        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides, diagnosis=d,
-                                              between=between)
+        # Under `none` ranked by the separation before refitting only: refitting needs both models' emulators at
+        # every candidate condition (~370 more runs of a 12-sphere drop set), a lot for a verdict of nothing.
+        recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides,
+                                              diagnosis=None if ranked["verdict"] == "none" else d, between=between)
     if ranked["verdict"] == "none":
         power = detection_limits(d, ranked)
     return DiagnosisReport(**ranked, where_it_fails=[s["text"] for s in where.base.summary["where_it_fails"]],

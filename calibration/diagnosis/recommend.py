@@ -60,14 +60,20 @@ def pair_to_tell_apart(ranked: dict) -> tuple[str, str] | None:
     """The two models one more condition should tell apart, or None: under `ambiguous` the two leading
     candidates; under `effect`, when the named effect's held-out misfit beyond noise is still above
     CONFIRMED_MISFIT_SHARE of the base model's (its ``reduction`` below 1 - that), the named effect and the base
-    model (the condition that would confirm it). `none` has its detection limits instead, and `unexplained` no
-    candidate worth confirming."""
+    model (the condition that would confirm it); under `none`, the candidate nearest to being named (the lowest
+    likelihood-ratio p of those that act) and the base model (the condition that would show it if it is there:
+    at 6 heights x 10 drops a hidden restitution law k 0.25 came out `none` in 8 of 10 labs, BENCHMARKS.md).
+    `unexplained` has no candidate worth confirming."""
     if ranked["verdict"] == "ambiguous":
         return tuple(ranked["ambiguous_between"][:2])
     if ranked["verdict"] == "effect":
         top = next(r for r in ranked["ranking"] if r["effect"] == ranked["best"])
         if top["reduction"] < 1.0 - CONFIRMED_MISFIT_SHARE:
             return ranked["best"], BASE_MODEL
+    if ranked["verdict"] == "none":
+        acting = [r for r in ranked["ranking"] if "note" not in r]
+        if acting:
+            return min(acting, key=lambda r: r["p_value"])["effect"], BASE_MODEL
     return None
 
 

@@ -112,6 +112,13 @@ def diagnose_text(result: dict) -> str:
         lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
                   "measure next where they disagree most:"]
         lines += _recommendation_text(result, *result["ambiguous_between"][:2])
+    elif result.get("recommendation") and result.get("recommended_between") and result["verdict"] == "none":
+        a, b = result["recommended_between"][:2]
+        top = next(r for r in result["ranking"] if r["effect"] == a)
+        lines += ["", f"nearest to being named: {a} (p = {top['p_value']:.2g}, named below "
+                      f"{result['settings'].get('p_threshold', 0.01):.2g}); if it is there, it shows most where it "
+                      f"and the {b} disagree:"]
+        lines += _recommendation_text(result, a, b)
     elif result.get("recommendation") and result.get("recommended_between"):
         a, b = result["recommended_between"][:2]
         top = next(r for r in result["ranking"] if r["effect"] == a)
