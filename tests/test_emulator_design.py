@@ -59,3 +59,16 @@ def test_seeds_go_only_to_the_condition_that_scatters():
         per.setdefault(s.setup["release_mm"], set()).add(s.seed)
     assert per == {25.0: {0, 1}, 100.0: {0, 1}, 50.0: set(range(8))}
     assert made.runs == len(runner.specs) == 2 * 7 * 2 + 7 * 8 and made.repeats == 8 and made.design_points == 7
+
+
+def test_a_reading_costs_no_planned_runs():
+    """The cost a diagnosis announces before its runs: a reading effect's emulators are the base model's read
+    (emulators.read_emulators), so the offset and the scale add nothing, where a physical effect adds its
+    4 x 4 grid at every condition (16 x 3 drops x 2 seeds at first, x 8 at most)."""
+    base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05))
+    drops = [Condition("drop", (("drop_height_mm", h),)) for h in (120.0, 400.0, 700.0)]
+    meas = MeasurementSet({(c, "rebound_mm"): np.array([20.0, 22.0, 18.0]) for c in drops}, "stand-in drops")
+    plan = make_plan(meas, base, repeats=2, per_axis=4)
+    assert plan.planned_runs(["rebound_reading_offset", "rebound_reading_scale"]) == plan.planned_runs([])
+    first, most = plan.planned_runs([])
+    assert plan.planned_runs(["velocity_dependent_restitution"]) == (first + 16 * 3 * 2, most + 16 * 3 * 8)

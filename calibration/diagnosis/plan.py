@@ -115,6 +115,8 @@ class Plan:
         ``acting`` ({effect: the rigs its screen says it acts on}) only those rigs count for an effect."""
         first, most = {}, {}
         for effect in [None, *candidates]:
+            if effect is not None and REGISTRY.get(effect).kind == "measurement":
+                continue  # a reading is the base model's emulator read (emulators.read_emulators): no runs
             for rig in self.rigs:
                 if effect is not None and acting is not None and rig not in acting.get(effect, ()):
                     continue
