@@ -27,10 +27,11 @@ class VelocityDependentRestitution(Effect):
     look_alikes = (
         "a constant offset in reading the rebound height (from the bean's top instead of its bottom adds about one "
         "bean thickness) also makes the rebound ratio fall with height relative to the model, and diagnose takes "
-        "one for the other (BENCHMARKS.md: +8 mm named this effect in 2 of 10 labs at 5 heights x 10 replicates, "
-        "in most at 7 x 15); check how the rebound is read, or drop from 20 mm as well: with the candidate "
-        "rebound_reading_offset (in the default set) and a 20 mm drop diagnose told the two apart in 8 and 10 of "
-        "10 labs")
+        "one for the other (BENCHMARKS.md: without the offset candidate +8 mm was named this effect in 2 of 10 "
+        "labs at 5 heights x 10 replicates, in most at 7 x 15); check how the rebound is read, or drop from 20 mm "
+        "as well: with the candidate rebound_reading_offset (in the default set) and a 20 mm drop added after an "
+        "`ambiguous` verdict, diagnose named this effect in 9 of 10 labs and the offset in 5 of 10, and took one "
+        "for the other in 1 of 10 (7 heights x 15, 2026-12-22)")
     parameters = {
         "k": EffectParameter("dimensionless", 0.0, 0.6, 0.25, "exponent of the speed law (0: off; 1/4 elastic-plastic)"),
         "v_ref_m_s": EffectParameter("m/s", 0.1, 10.0, 1.0, "speed at which e equals the base restitution"),
