@@ -80,8 +80,9 @@ def outcome(report) -> dict:
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
           follow_up: int = 0, base=BASE) -> dict:
-    """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, or a named
-    effect not yet confirmed: recommend.pair_to_tell_apart), the lab then measures the first ``follow_up``
+    """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, a named
+    effect not yet confirmed, or `none` with a candidate that acts: recommend.pair_to_tell_apart), the lab then
+    measures the first ``follow_up``
     recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed again, as a user
     would after reading the recommendation."""
     _, conditions, _, _ = CASES[case]
@@ -162,7 +163,8 @@ if __name__ == "__main__":
     parser.add_argument("--replicates", type=int, default=10, help="replicates a condition in the virtual lab")
     parser.add_argument("--candidates", help="comma-separated effects (default: the whole catalogue)")
     parser.add_argument("--follow-up", type=int, default=0, metavar="N",
-                        help="after a recommendation (an ambiguous verdict, or a named effect not yet confirmed), "
+                        help="after a recommendation (an ambiguous verdict, a named effect not yet confirmed, or "
+                             "none with a candidate that acts), "
                              "measure the first N recommended conditions and diagnose again")
     parser.add_argument("--params", metavar="PARAMS.json",
                         help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "

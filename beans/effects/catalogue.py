@@ -253,7 +253,7 @@ class ReboundReadingScale(_ReboundReading):
 
     @classmethod
     def rebound_line(cls, strength):
-        return 1.0 + strength / 100.0, 0.0 * strength  # strength: scale_pct
+        return 1.0 + strength / 100.0, 0.0  # strength: scale_pct
 
 
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,

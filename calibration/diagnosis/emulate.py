@@ -79,22 +79,20 @@ class Diagnosis:
 
     def emulators(self, model: ModelSpec) -> dict:
         """The model's emulators, built (and their runs made) on first use. On a rig the effect was screened out
-        of, the base model's serve (its strength does not enter them) and cost no runs."""
+        of, the base model's serve (its strength does not enter them) and cost no runs; a reading effect's are the
+        base model's read along its line, also at no run."""
         key = _model_key(model)
         if key not in self._emulator_memo:
             built = {}
             for rig in self.plan.rigs:
-                if model.effect is not None and not self.screen(model)[rig].acts:
+                screened_out = model.effect is not None and not self.screen(model)[rig].acts
+                reading = model.effect is not None and REGISTRY.get(model.effect).kind == "measurement"
+                if screened_out or reading:
+                    # No runs of its own: the base model's emulators serve, as they are where the effect cannot
+                    # act, and read along the effect's line where it is a reading (emulators.read_emulators).
                     base = self.emulators(ModelSpec(None, {}))
-                    built.update({k: base[k] for k in self.plan.rig_keys(rig)})
-                    self.repeats_used[(model.effect, rig)] = 0
-                    self.design_points[(model.effect, rig)] = 0
-                    self.emulator_runs[(model.effect, rig)] = 0
-                    continue
-                if model.effect is not None and REGISTRY.get(model.effect).kind == "measurement":
-                    # A reading needs no emulator of its own: the base model's, read along the effect's line.
-                    base = self.emulators(ModelSpec(None, {}))
-                    built.update(emulation.read_emulators(model, {k: base[k] for k in self.plan.rig_keys(rig)}))
+                    own = {k: base[k] for k in self.plan.rig_keys(rig)}
+                    built.update(own if screened_out else emulation.read_emulators(model, own))
                     self.repeats_used[(model.effect, rig)] = 0
                     self.design_points[(model.effect, rig)] = 0
                     self.emulator_runs[(model.effect, rig)] = 0

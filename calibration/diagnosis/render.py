@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE, FAMILY_ALPHA
 
 
 def compare_text(out: dict) -> str:
@@ -104,7 +104,7 @@ def diagnose_text(result: dict) -> str:
             lines += [f"  rule out first: {cls.look_alikes}"]
     if result.get("power"):
         lines += ["", "what these data would have detected (80 % of the time at the verdict's p < "
-                      f"{result['settings'].get('p_threshold', 0.01):.2g}), the smallest strength:"]
+                      f"{result['settings'].get('p_threshold', FAMILY_ALPHA):.2g}), the smallest strength:"]
         lines += [f"  {_detection_text(entry)}" for entry in result["power"]]
         lines += ["  (a wider range of the condition, e.g. drop heights to 1000 mm, also sharpens the test: an effect",
                   "  that grows with speed or distance shows most at the ends)"]
@@ -112,22 +112,22 @@ def diagnose_text(result: dict) -> str:
         lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
                   "measure next where they disagree most:"]
         lines += _recommendation_text(result, *result["ambiguous_between"][:2])
-    elif result.get("recommendation") and result.get("recommended_between") and result["verdict"] == "none":
-        a, b = result["recommended_between"][:2]
-        top = next(r for r in result["ranking"] if r["effect"] == a)
-        lines += ["", f"nearest to being named: {a} (p = {top['p_value']:.2g}, named below "
-                      f"{result['settings'].get('p_threshold', 0.01):.2g}); if it is there, it shows most where it "
-                      f"and the {b} disagree:"]
-        lines += _recommendation_text(result, a, b)
     elif result.get("recommendation") and result.get("recommended_between"):
         a, b = result["recommended_between"][:2]
         top = next(r for r in result["ranking"] if r["effect"] == a)
-        lines += ["", f"{a} is named but not yet confirmed: its held-out error fell only "
-                      f"{100 * top['heldout_error_base']:.1f} % -> {100 * top['heldout_error']:.1f} %, the part "
-                      f"beyond noise by {100 * top['reduction']:.0f} % (confirmed from "
-                      f"{100 * (1 - CONFIRMED_MISFIT_SHARE):.0f} %); measure next where it and the {b} disagree most:"]
+        if result["verdict"] == "none":
+            lines += ["", f"nearest to being named: {a} (p = {top['p_value']:.2g}, named below "
+                          f"{result['settings'].get('p_threshold', FAMILY_ALPHA):.2g}); if it is there, it shows most "
+                          f"where it and the {b} disagree:"]
+        else:
+            lines += ["", f"{a} is named but not yet confirmed: its held-out error fell only "
+                          f"{100 * top['heldout_error_base']:.1f} % -> {100 * top['heldout_error']:.1f} %, the part "
+                          f"beyond noise by {100 * top['reduction']:.0f} % (confirmed from "
+                          f"{100 * (1 - CONFIRMED_MISFIT_SHARE):.0f} %); measure next where it and the {b} disagree "
+                          "most:"]
         lines += _recommendation_text(result, a, b)
     return "\n".join(lines)
+
 
 def _recommendation_text(result: dict, a: str, b: str) -> list[str]:
     """The recommended conditions that tell models ``a`` and ``b`` apart, one line each, and what the best of
