@@ -12,6 +12,7 @@ import traceback
 
 from calibration.cli import calibrate, lab, rsm, run
 from calibration.cli.common import UsageError, keys_epilog
+from calibration.stats.blas import on_one_blas_thread
 from calibration.errors import CalibrationFailure, InputError
 from calibration.log import to_stderr
 from rigs.contract import package_version
@@ -36,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@on_one_blas_thread
 def main(argv=None) -> int:
     """Run one command; the one place errors become exit codes (set BEANCAL_DEBUG=1 for tracebacks)."""
     args = build_parser().parse_args(argv)

@@ -27,6 +27,7 @@ from calibration.diagnosis.ranking import detection_limits, rank_candidates
 from calibration.diagnosis.recommend import pair_to_tell_apart, recommend_conditions
 from calibration.errors import InputError
 from calibration.log import logger
+from calibration.stats.blas import on_one_blas_thread
 from calibration.run.runner import Runner
 from rigs.contract import package_version
 
@@ -93,6 +94,7 @@ class DiagnosisReport:
         return out
 
 
+@on_one_blas_thread
 def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner, *, candidates: list[str] | None = None,
              repeats: int = 2, per_axis: int = 4, seed: int = 0, setup_overrides: dict | None = None,
              max_repeats: int | None = None) -> DiagnosisReport:

@@ -40,10 +40,11 @@ def _first_crossing(x: np.ndarray, y: np.ndarray, level: float) -> float | None:
 
 def heldout_misfit(errors, noise_variances, rigs=None) -> float:
     """The held-out error beyond what noise alone gives: sqrt(max(mean(e^2 - noise^2), 0)), e the relative
-    held-out errors, noise^2 the variance of each from the measured mean's se and the emulator. With 10
-    replicates a condition the measured means alone are 8-12 % uncertain, so even the true model's held-out
-    error is ~10 % and the raw error of a right effect falls by a fraction of what it explains; this is the part
-    a model is answerable for (an unbiased estimate of its mean squared discrepancy, clipped at 0).
+    held-out errors, noise^2 the variance of each from the measured mean's se, the emulator and the left-out
+    fit's parameters (score: parameter_covariance). With 10 replicates a condition the measured means alone
+    are 8-12 % uncertain, so even the true model's held-out error is ~10 % and the raw error of a right effect
+    falls by a fraction of what it explains; this is the part a model is answerable for (an unbiased estimate of
+    its mean squared discrepancy, clipped at 0).
 
     With ``rigs`` (each condition's rig) the excess is clipped at 0 rig by rig before it is pooled: on a whole
     bench's set the drops' noise (a mean of ten 12-sphere drops ~5-10 % uncertain) overshoots their errors as often
@@ -72,41 +73,62 @@ def condition_variance(y: float, se: float, log: bool) -> float:
     return se ** 2 + floor ** 2
 
 
-def residuals(plan: Plan, theta_all, names, emulators, use, measured=None):
-    """(r, C) of ``chi2``: r the emulated minus the measured means, C the measured means' variances (independent
-    replicates) + the floor + the emulators' errors, correlated across a rig's conditions (common seeds:
-    ``emulators.seed_correlation``). A run whose bean bounces high at one height tends to at every height (the
-    orientation at impact), so much of an emulator's error is a common level that the base parameter absorbs;
-    treating the errors as independent would count it against every shape."""
-    values = dict(zip(names, theta_all))
+def residuals_many(plan: Plan, thetas, names, emulators, use, measured=None):
+    """(r, C) of the chi-square r' C^-1 r at parameter points (P, len(names)): r (P, K) the emulated minus the
+    measured means, C (P, K, K) the measured means' variances (independent replicates) + the floor + the
+    emulators' errors, correlated across a rig's conditions (common seeds: ``emulators.seed_correlation``). A run
+    whose bean bounces high at one height tends to at every height (the orientation at impact), so much of an
+    emulator's error is a common level that the base parameter absorbs; treating the errors as independent would
+    count it against every shape. Each emulator is called once for all points (a fit's finite-difference gradient
+    is P = parameters + 1 points)."""
+    thetas = np.atleast_2d(np.asarray(thetas, float))
+    column = {n: i for i, n in enumerate(names)}
     keys = [key for key, _ in plan.groups if key in use]
-    r = np.empty(len(keys))
-    sd_emu = np.empty(len(keys))
+    r = np.empty((len(thetas), len(keys)))
+    sd_emu = np.empty_like(r)
     diag = np.empty(len(keys))
     for i, key in enumerate(keys):
         emu = emulators[key]
-        m, var = emu.predict(np.array([values[n] for n in emu.names]))
+        m, var = emu.predict_many(thetas[:, [column[n] for n in emu.names]])
         y, se = (plan.measured if measured is None else measured)[key]
-        r[i], sd_emu[i], diag[i] = m - y, math.sqrt(var), condition_variance(y, se, emu.log)
+        r[:, i], sd_emu[:, i], diag[i] = m - y, np.sqrt(var), condition_variance(y, se, emu.log)
     corr = np.array([[emulators[a].correlation_.get(b, 0.0) for b in keys] for a in keys])
-    return r, np.diag(diag) + corr * np.outer(sd_emu, sd_emu)
+    return r, np.diag(diag)[None] + corr[None] * sd_emu[:, :, None] * sd_emu[:, None, :]
 
 
-def chi2(theta_all, plan: Plan, names, emulators, use, measured=None) -> float:
-    """chi2 = r' C^-1 r over the conditions in ``use`` (``residuals``)."""
-    r, cov = residuals(plan, theta_all, names, emulators, use, measured)
-    return float(r @ np.linalg.solve(cov, r))
+_STEP = math.sqrt(np.finfo(float).eps)  # scipy's forward-difference step, relative to max(1, |x|)
+
+
+def chi2_and_gradient(theta_all, plan: Plan, names, emulators, use, bounds, measured=None) -> tuple[float, np.ndarray]:
+    """The chi-square r' C^-1 r (``residuals_many``) and its forward-difference gradient from one batched
+    evaluation of the parameters + 1 points (the step and its flip at an upper bound as scipy's L-BFGS-B takes
+    them by itself, which costs one emulator call per point and condition: most of a diagnosis's fitting time
+    before)."""
+    x = np.asarray(theta_all, float)
+    h = _STEP * np.maximum(1.0, np.abs(x))
+    h = np.where(x + h > bounds[:, 1], -h, h)
+    fixed = bounds[:, 1] <= bounds[:, 0]  # a parameter held (a screened-out strength): no step, no slope
+    h[fixed] = 1.0
+    points = np.vstack([x, x + np.diag(np.where(fixed, 0.0, h))])
+    r, cov = residuals_many(plan, points, names, emulators, use, measured)
+    values = np.einsum("pk,pk->p", r, np.linalg.solve(cov, r[:, :, None])[:, :, 0])
+    return float(values[0]), np.where(fixed, 0.0, (values[1:] - values[0]) / h)
+
+
+def _fit_bounds(plan: Plan, model: ModelSpec, emulators, use) -> tuple[list, np.ndarray]:
+    """The names and bounds a fit over ``use`` moves: the plan's, with a strength screened out of every rig used
+    (screen.py) held at zero -- it moves nothing, so it stays there, not at whatever start the optimiser kept."""
+    names, bounds = plan.names_bounds(model)
+    if model.effect is not None and not any(model.strength_key in emulators[k].names for k in use):
+        bounds = bounds.copy()
+        bounds[-1] = 0.0
+    return names, bounds
 
 
 def fit(plan: Plan, model: ModelSpec, emulators, use, measured=None, starts=None) -> tuple[dict, float]:
     """The model's best parameters over the conditions in ``use`` and their chi-square (L-BFGS-B from the centre,
     five seeded random starts and, with an effect, zero strength)."""
-    names, bounds = plan.names_bounds(model)
-    if model.effect is not None and not any(model.strength_key in emulators[k].names for k in use):
-        # Screened out of every rig used (screen.py): the strength moves nothing, so it stays at zero, not at
-        # whatever start the optimiser happened to keep.
-        bounds = bounds.copy()
-        bounds[-1] = 0.0
+    names, bounds = _fit_bounds(plan, model, emulators, use)
     if starts is None:
         rng = np.random.default_rng(plan.seed)
         starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
@@ -117,11 +139,55 @@ def fit(plan: Plan, model: ModelSpec, emulators, use, measured=None, starts=None
             starts.append(s)
     best = None
     for x0 in starts:
-        res = optimize.minimize(chi2, np.clip(x0, bounds[:, 0], bounds[:, 1]),
-                                args=(plan, names, emulators, use, measured), method="L-BFGS-B", bounds=bounds)
+        res = optimize.minimize(chi2_and_gradient, np.clip(x0, bounds[:, 0], bounds[:, 1]), jac=True,
+                                args=(plan, names, emulators, use, bounds, measured), method="L-BFGS-B",
+                                bounds=bounds)
         if best is None or res.fun < best.fun:
             best = res
     return dict(zip(names, map(float, best.x))), float(best.fun)
+
+
+def parameter_covariance(plan: Plan, theta: dict, names, bounds, emulators, use, step: float = 1e-3) -> np.ndarray:
+    """The covariance of parameters fitted over the conditions in ``use`` (Gauss-Newton: (J' C^-1 J + P)^-1, J
+    the emulated means' derivatives by central differences of ``step`` x each range, C the fit's covariance from
+    ``residuals_many``). P is a box prior: each parameter's range as a uniform's variance (range^2 / 12), so a direction
+    the conditions cannot pin is as uncertain as the box, not infinitely. A parameter with no range (a screened-out
+    strength held at 0) gets zero variance."""
+    x = np.array([theta[n] for n in names], float)
+    width = bounds[:, 1] - bounds[:, 0]
+    free = np.flatnonzero(width > 0)
+    cov = np.zeros((len(names), len(names)))
+    if not free.size:
+        return cov
+    hi = np.repeat(x[None, :], free.size, axis=0)
+    lo = hi.copy()
+    rows = np.arange(free.size)
+    hi[rows, free] = np.minimum(x[free] + step * width[free], bounds[free, 1])
+    lo[rows, free] = np.maximum(x[free] - step * width[free], bounds[free, 0])
+    r, c = residuals_many(plan, np.vstack([x, hi, lo]), names, emulators, use)
+    jac = ((r[1:1 + free.size] - r[1 + free.size:]) / (hi[rows, free] - lo[rows, free])[:, None]).T
+    information = jac.T @ np.linalg.solve(c[0], jac) + np.diag(12.0 / width[free] ** 2)
+    cov[np.ix_(free, free)] = np.linalg.inv(information)
+    return cov
+
+
+def prediction_variance(emu, theta: dict, names, cov: np.ndarray, step: float = 1e-3) -> float:
+    """g' cov g: the variance of ``emu``'s mean (on its own scale) from the parameters' uncertainty ``cov``
+    (``parameter_covariance``), g its gradient by central differences scaled to each parameter's sd."""
+    x = np.array([theta[n] for n in names], float)
+    sd = np.sqrt(np.diag(cov))
+    moved = np.flatnonzero((sd > 0) & np.isin(names, emu.names))
+    if not moved.size:
+        return 0.0
+    column = {n: i for i, n in enumerate(names)}
+    h = step * sd[moved]
+    points = np.repeat(x[None, :], 2 * moved.size, axis=0)
+    points[np.arange(moved.size), moved] += h
+    points[moved.size + np.arange(moved.size), moved] -= h
+    m, _ = emu.predict_many(points[:, [column[n] for n in emu.names]])
+    grad = np.zeros(len(names))
+    grad[moved] = (m[:moved.size] - m[moved.size:]) / (2 * h)
+    return float(grad @ cov @ grad)
 
 
 def _predict(emu, theta_values) -> float:
@@ -164,6 +230,18 @@ def detectable_strength(plan: Plan, model: ModelSpec, emus_base: dict, emus: dic
     return out
 
 
+def _warm_starts(theta: dict, model: ModelSpec) -> list:
+    """Where a leave-one-out fit starts: the full fit's optimum (one condition fewer moves it a little) and, with
+    an effect, the same at zero strength (where the base model lives, in case the condition left out was the
+    one that asked for the effect). Two starts instead of the full fit's seven."""
+    x = np.array(list(theta.values()), float)
+    if model.effect is None:
+        return [x]
+    zero = x.copy()
+    zero[-1] = 0.0
+    return [x, zero]
+
+
 def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
     """The model fitted to every condition (chi-square, BIC) and its leave-one-condition-out held-out error."""
     keys = [k for k, _ in plan.groups]
@@ -174,16 +252,22 @@ def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
         if key[0].rig not in plan.heldout_rigs:
             continue
         emu = emulators[key]
-        theta_loo, _ = fit(plan, model, emulators, set(keys) - {key})
+        others = set(keys) - {key}
+        theta_loo, _ = fit(plan, model, emulators, others, starts=_warm_starts(theta, model))
         pred = _predict(emu, theta_loo)
         mean = float(np.mean(measured))
         errors.append((pred - mean) / mean)
-        # What noise alone would give: the measured mean's relative se and the emulator's error at the
-        # held-out parameters (both relative on the log scale; made relative otherwise).
+        # What noise alone would give: the measured mean's relative se, the emulator's error at the held-out
+        # parameters, and those parameters' own uncertainty from the other conditions (a model with a strength
+        # more predicts less sharply; without this term an exact emulator made the bigger model look worse;
+        # all relative on the log scale, made relative otherwise).
         _, var = emu.predict(np.array([theta_loo[n] for n in emu.names]))
+        names, bounds = _fit_bounds(plan, model, emulators, others)
+        var_theta = prediction_variance(emu, theta_loo, names,
+                                        parameter_covariance(plan, theta_loo, names, bounds, emulators, others))
         _, se = plan.measured[key]
         scale = 1.0 if emu.log else max(abs(mean), 1e-12)
-        noise.append((se ** 2 + var) / scale ** 2)
+        noise.append((se ** 2 + var + var_theta) / scale ** 2)
         per_condition.append({"rig": key[0].rig, "condition": key[0].label(), "observable": key[1], "measured": mean,
                               "predicted_heldout": pred, "relative_error": (pred - mean) / mean,
                               "noise_relative_sd": math.sqrt(noise[-1])})

@@ -26,6 +26,7 @@ from typing import Callable
 
 import numpy as np
 
+from calibration.stats.blas import on_one_blas_thread
 from calibration.stats.designs import maximin_subset, space_filling  # noqa: F401  (re-exported)
 from calibration.stats.mean_emulator import ConditionEmulator, QuadraticEmulator, heldout_check
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
@@ -180,6 +181,7 @@ def _as_runs(value, targets: list) -> dict:
     return out
 
 
+@on_one_blas_thread
 def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
