@@ -81,7 +81,7 @@ def outcome(report) -> dict:
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
           follow_up: int = 0, base=BASE) -> dict:
     """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, a named
-    effect not yet confirmed, or `none` with a candidate that acts: recommend.pair_to_tell_apart), the lab then
+    effect not yet confirmed, or `none` with a candidate that acts: recommend.models_to_tell_apart), the lab then
     measures the first ``follow_up``
     recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed again, as a user
     would after reading the recommendation."""

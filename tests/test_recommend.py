@@ -180,22 +180,26 @@ def test_which_two_models_the_next_condition_should_tell_apart():
     condition where it and the base model disagree most; one at or below half is confirmed and gets none (the
     noise's part of the held-out error no model removes: on a whole bench the drops' noise kept the pooled error
     at 6.8 -> 4.6 % where the misfit fell 95 %). Under `none` the candidate nearest to being named (lowest LR p of
-    those that act) is set against the base model; `unexplained` gets nothing."""
-    from calibration.diagnosis.recommend import BASE_MODEL, pair_to_tell_apart
+    those that act) is set against the base model and the next nearest (its likeliest look-alike); `unexplained`
+    gets nothing."""
+    from calibration.diagnosis.recommend import BASE_MODEL, models_to_tell_apart
     from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
     assert CONFIRMED_MISFIT_SHARE == 0.5
-    assert pair_to_tell_apart(_named(0.239, 0.300)) == ("velocity_dependent_restitution", BASE_MODEL)
-    assert pair_to_tell_apart(_named(0.046, 0.068, reduction=0.95)) is None     # halved beyond noise: confirmed
-    assert pair_to_tell_apart(_named(0.150, 0.300, reduction=0.49)) is not None
+    assert models_to_tell_apart(_named(0.239, 0.300)) == ("velocity_dependent_restitution", BASE_MODEL)
+    assert models_to_tell_apart(_named(0.046, 0.068, reduction=0.95)) is None     # halved beyond noise: confirmed
+    assert models_to_tell_apart(_named(0.150, 0.300, reduction=0.49)) is not None
     nothing = _named(0.239, 0.300, verdict="none")
     nothing["ranking"] = [{"effect": "air_drag", "p_value": 0.2}, {"effect": "cohesion", "p_value": 0.04},
                           {"effect": "load_dependent_friction", "p_value": 1.0, "note": "cannot act on these tests"}]
-    assert pair_to_tell_apart(nothing) == ("cohesion", BASE_MODEL)   # the nearest to being named, of those that act
-    nothing["ranking"] = nothing["ranking"][2:]
-    assert pair_to_tell_apart(nothing) is None
-    assert pair_to_tell_apart({**_named(0.239, 0.300), "verdict": "unexplained"}) is None
+    # the nearest to being named, of those that act, against the base model and the next nearest
+    assert models_to_tell_apart(nothing) == ("cohesion", BASE_MODEL, "air_drag")
+    nothing["ranking"] = nothing["ranking"][1:]
+    assert models_to_tell_apart(nothing) == ("cohesion", BASE_MODEL)   # no other acting candidate
+    nothing["ranking"] = nothing["ranking"][1:]
+    assert models_to_tell_apart(nothing) is None
+    assert models_to_tell_apart({**_named(0.239, 0.300), "verdict": "unexplained"}) is None
     ambiguous = {**_named(0.1, 0.3, verdict="ambiguous"), "ambiguous_between": ["a", "b", "c"]}
-    assert pair_to_tell_apart(ambiguous) == ("a", "b")
+    assert models_to_tell_apart(ambiguous) == ("a", "b")
 
 
 def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_path):
@@ -238,3 +242,52 @@ def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_p
     assert ("nearest to being named: velocity_dependent_restitution (p = 0.041, named below 0.0025); if it is "
             f"there, it shows most where it and the {BASE_MODEL} disagree:") in nothing
     assert "drop drop_height_mm=1000: rebound_mm" in nothing
+
+
+def test_under_none_the_condition_also_tells_the_candidate_from_its_look_alike(tmp_path):
+    """The law (e0 0.85, k 0.25) against the base model (restitution 0.6) and a reading offset made to read the
+    law's 20 mm rebound exactly (one-sphere bean, deterministic, rebound ~e^2 H): at 20 mm (0.63 m/s, below the
+    law's 1 m/s) the law's rebound is (0.85 / 0.6)^2 = 2.0 of the base's (log 0.70) and the offset's is the same
+    number; at 1000 mm (4.43 m/s) the law's e is 0.85 x 4.43^-0.25 = 0.585 and its rebound 0.95 of the base's (log
+    -0.05; within 0.03: the one-sphere rebound is e^2 H to ~2 % at both heights, measured 14.6 and 343 mm against
+    14.5 and 343). Against the base model alone 20 mm separates most; against both rivals it separates nothing
+    from the offset, so 1000 mm comes first, and each row gives its smallest separation over the two rivals."""
+    from calibration.diagnosis.recommend import BASE_MODEL
+    from calibration.diagnosis.simulate import simulate_conditions
+    meas = _replicated(DROPS, "rebound_mm")
+    runner = Runner(tmp_path, jobs=2, progress=False)
+    law = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25, "bean_steel.restitution": 0.85})
+    low = Condition("drop", (("drop_height_mm", 20.0),))
+    at_20 = {name: simulate_conditions([low], params, runner.quiet(), repeats=1, setup_overrides=SPHERE)[low][0]
+             for name, params in (("law", law), ("base", BASE))}
+    offset_mm = at_20["law"].values["rebound_mm"] - at_20["base"].values["rebound_mm"]
+    look_alike = BASE.with_values({"effects.rebound_reading_offset.offset_mm": offset_mm})
+    ranked = {"verdict": "none", "base": {"params": BASE.as_dict()},
+              "ranking": [{"effect": "velocity_dependent_restitution", "params": law.as_dict()},
+                          {"effect": "rebound_reading_offset", "params": look_alike.as_dict()}]}
+    pair = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE,
+                                between=("velocity_dependent_restitution", BASE_MODEL))
+    three = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE,
+                                 between=("velocity_dependent_restitution", BASE_MODEL, "rebound_reading_offset"))
+    assert pair[0]["condition"] == "drop drop_height_mm=20" and three[0]["condition"] == "drop drop_height_mm=1000"
+    by = {r["condition"]: r for r in pair}
+    assert math.log(by["drop drop_height_mm=20"]["velocity_dependent_restitution"]
+                    / by["drop drop_height_mm=20"][BASE_MODEL]) == pytest.approx(0.70, abs=0.03)
+    by = {r["condition"]: r for r in three}
+    high, low_row = by["drop drop_height_mm=1000"], by["drop drop_height_mm=20"]
+    assert low_row["rebound_reading_offset"] == pytest.approx(low_row["velocity_dependent_restitution"], rel=1e-9)
+    assert low_row["separation_se"] == pytest.approx(0.0, abs=1e-6)
+    assert math.log(high["velocity_dependent_restitution"] / high[BASE_MODEL]) == pytest.approx(-0.05, abs=0.03)
+    assert high["separation_se"] == min(high["separation_by_rival"].values()) > 0
+    from calibration.diagnosis.render import diagnose_text
+    text = diagnose_text({**ranked, "best": None, "where_it_fails": [], "recommendation": three,
+                          "recommended_between": ["velocity_dependent_restitution", BASE_MODEL,
+                                                  "rebound_reading_offset"],
+                          "base": {**ranked["base"], "chi2": 5.0, "dof": 4, "p_value": 0.3, "heldout_error": 0.1,
+                                   "heldout_misfit": 0.0},
+                          "ranking": [{**r, "p_value": p, "heldout_error": 0.1, "heldout_misfit": 0.0,
+                                       "delta_bic": 1.0, "reduction": 0.0} for r, p in zip(ranked["ranking"], (0.04, 0.2))],
+                          "settings": {"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025}})
+    assert (f"where it and the {BASE_MODEL} disagree and rebound_reading_offset (the next nearest) cannot mimic "
+            "it:") in text
+    assert "with rebound_reading_offset (" in text

@@ -24,7 +24,7 @@ from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis.compare import compare
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.ranking import detection_limits, rank_candidates
-from calibration.diagnosis.recommend import pair_to_tell_apart, recommend_conditions
+from calibration.diagnosis.recommend import models_to_tell_apart, recommend_conditions
 from calibration.errors import InputError
 from calibration.log import logger
 from calibration.stats.blas import on_one_blas_thread
@@ -47,7 +47,7 @@ class DiagnosisReport:
     where_it_fails: list = field(default_factory=list)
     measurements: str = ""
     recommendation: list | None = None
-    recommended_between: list | None = None  # the two models the recommendation tells apart (recommend.py)
+    recommended_between: list | None = None  # the model told apart, then its rivals (recommend.py)
     power: list | None = None    # for a verdict "none": the smallest strength of each candidate these data detect
     version: str = field(default_factory=package_version)
 
@@ -133,7 +133,7 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
     where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
     ranked = rank_candidates(d, candidates)
     recommendation = power = None
-    between = pair_to_tell_apart(ranked)
+    between = models_to_tell_apart(ranked)
     if between is not None:
         # Under `none` ranked by the separation before refitting only: refitting needs both models' emulators at
         # every candidate condition (~370 more runs of a 12-sphere drop set), a lot for a verdict of nothing.

@@ -56,14 +56,16 @@ def _fitted_params(ranked: dict, name: str) -> dict:
     return next(r for r in ranked["ranking"] if r["effect"] == name)["params"]
 
 
-def pair_to_tell_apart(ranked: dict) -> tuple[str, str] | None:
-    """The two models one more condition should tell apart, or None: under `ambiguous` the two leading
-    candidates; under `effect`, when the named effect's held-out misfit beyond noise is still above
-    CONFIRMED_MISFIT_SHARE of the base model's (its ``reduction`` below 1 - that), the named effect and the base
-    model (the condition that would confirm it); under `none`, the candidate nearest to being named (the lowest
-    likelihood-ratio p of those that act) and the base model (the condition that would show it if it is there:
-    at 6 heights x 10 drops a hidden restitution law k 0.25 came out `none` in 8 of 10 labs, BENCHMARKS.md).
-    `unexplained` has no candidate worth confirming."""
+def models_to_tell_apart(ranked: dict) -> tuple[str, ...] | None:
+    """The models one more condition should tell apart (the first against each of the others), or None: under
+    `ambiguous` the two leading candidates; under `effect`, when the named effect's held-out misfit beyond noise
+    is still above CONFIRMED_MISFIT_SHARE of the base model's (its ``reduction`` below 1 - that), the named effect
+    and the base model (the condition that would confirm it); under `none`, the candidate nearest to being named
+    (the lowest likelihood-ratio p of those that act) against the base model (the condition that would show it if
+    it is there: at 6 heights x 10 drops a hidden restitution law k 0.25 came out `none` in 8 of 10 labs,
+    BENCHMARKS.md) and against the next nearest, its likeliest look-alike: with the base model alone the
+    condition chosen was often the 20 mm drop, where a reading offset differs from the base model as much as the
+    law does, and one lab then named the offset. `unexplained` has no candidate worth confirming."""
     if ranked["verdict"] == "ambiguous":
         return tuple(ranked["ambiguous_between"][:2])
     if ranked["verdict"] == "effect":
@@ -71,9 +73,9 @@ def pair_to_tell_apart(ranked: dict) -> tuple[str, str] | None:
         if top["reduction"] < 1.0 - CONFIRMED_MISFIT_SHARE:
             return ranked["best"], BASE_MODEL
     if ranked["verdict"] == "none":
-        acting = [r for r in ranked["ranking"] if "note" not in r]
+        acting = sorted((r for r in ranked["ranking"] if "note" not in r), key=lambda r: r["p_value"])
         if acting:
-            return min(acting, key=lambda r: r["p_value"])["effect"], BASE_MODEL
+            return (acting[0]["effect"], BASE_MODEL, *[r["effect"] for r in acting[1:2]])
     return None
 
 
@@ -166,11 +168,12 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
 
 def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Runner, *,
                          setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None,
-                         between: tuple[str, str] | None = None) -> list[dict]:
-    """The ``SHOW`` conditions that tell two models apart best: ``between`` (names of candidates in ``ranked``, or
-    BASE_MODEL), by default the two leading candidates of ``ranked`` (``rank_candidates``'s result with
-    ``ambiguous_between``), with both predictions, their relative difference and (with replicated
-    measurements) their separation in standard errors of a measured mean.
+                         between: tuple[str, ...] | None = None) -> list[dict]:
+    """The ``SHOW`` conditions that tell models apart best: the first of ``between`` (names of candidates in
+    ``ranked``, or BASE_MODEL) from each of the others (its rivals), by default the two leading candidates of
+    ``ranked`` (``rank_candidates``'s result with ``ambiguous_between``), with every model's prediction, the
+    relative difference and (with replicated measurements) the separation in standard errors of a measured mean,
+    each the smallest over the rivals (a condition must tell the first from every rival).
 
     With ``diagnosis`` (the emulate.Diagnosis that ranked them) the separation is also given *after refitting*,
     and it ranks the conditions (``_rank``): a new measurement is fitted by both models, and a model that can move its
@@ -183,38 +186,54 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
     (the parameters' covariance from the fit, and the prediction's gradient) was tried: it predicted a rise of 34
     where refitting gave 0.7 (BENCHMARKS.md).
     """
-    a, b = between if between is not None else ranked["ambiguous_between"][:2]
-    pa, pb = (ContactParams.from_dict(_fitted_params(ranked, name)) for name in (a, b))
+    a, *rivals = between if between is not None else ranked["ambiguous_between"][:2]
     candidates = candidate_conditions(measurements, setup_overrides)
     if not candidates:
         return []
     quiet = runner.quiet()
-    ra = simulate_conditions(candidates, pa, quiet, repeats=REPEATS, setup_overrides=setup_overrides)
-    rb = simulate_conditions(candidates, pb, quiet, repeats=REPEATS, setup_overrides=setup_overrides)
+    runs = {name: simulate_conditions(candidates, ContactParams.from_dict(_fitted_params(ranked, name)), quiet,
+                                      repeats=REPEATS, setup_overrides=setup_overrides) for name in (a, *rivals)}
     out, kept = [], []
     for c in candidates:
         obs = MEASURED_OBSERVABLES[c.rig][0]
-        pairs = [(x.values[obs], y.values[obs]) for x, y in zip(ra[c], rb[c]) if x.ok and y.ok]   # same seed
-        if not pairs:
-            continue
-        va, vb = [p[0] for p in pairs], [p[1] for p in pairs]
-        ma, mb = float(np.mean(va)), float(np.mean(vb))
-        diff, diff_se = _paired_difference(va, vb, log_scale(obs))
         se = _measured_se(measurements, c.rig, obs)
-        row = {"condition": c.label(), "rig": c.rig, "setup": c.as_dict(), "observable": obs, a: ma, b: mb,
-               "relative_difference": abs(ma - mb) / max(abs(ma), abs(mb), 1e-12),
-               "paired_difference": diff, "paired_difference_se": diff_se,   # log scale for log_scale observables
-               "separation_se": _separation(diff, diff_se, se), "runs": len(pairs)}
+        row = {"condition": c.label(), "rig": c.rig, "setup": c.as_dict(), "observable": obs}
+        by_rival = []
+        for rival in rivals:
+            pairs = [(x.values[obs], y.values[obs]) for x, y in zip(runs[a][c], runs[rival][c])
+                     if x.ok and y.ok]   # same seed
+            if not pairs:
+                break
+            va, vb = [p[0] for p in pairs], [p[1] for p in pairs]
+            ma, mb = float(np.mean(va)), float(np.mean(vb))
+            diff, diff_se = _paired_difference(va, vb, log_scale(obs))
+            row.update({a: ma, rival: mb})
+            by_rival.append({"rival": rival, "relative_difference": abs(ma - mb) / max(abs(ma), abs(mb), 1e-12),
+                             "paired_difference": diff, "paired_difference_se": diff_se,  # log scale if log_scale
+                             "separation_se": _separation(diff, diff_se, se), "runs": len(pairs)})
+        if len(by_rival) < len(rivals):
+            continue
+        known = [r for r in by_rival if r["separation_se"] is not None]
+        nearest = (min(known, key=lambda r: r["separation_se"]) if len(known) == len(by_rival)
+                   else min(by_rival, key=lambda r: r["relative_difference"]))
+        row.update({k: v for k, v in nearest.items() if k != "rival"})
+        if len(rivals) > 1:
+            row["separation_by_rival"] = {r["rival"]: r["separation_se"] for r in by_rival}
         out.append(row)
         kept.append(c)
     refit = diagnosis is not None and any(r["separation_se"] is not None for r in out)
     if refit:
-        rises = _refit_rises(measurements, (a, b), kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
-                             setup_overrides)
-        for c, r in zip(kept, out):
+        after = [{} for _ in kept]
+        for rival in rivals:
+            rises = _refit_rises(measurements, (a, rival), kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
+                                 setup_overrides)
+            for i, c in enumerate(kept):
+                for name in (a, rival):  # the first model's rise: the least over its rivals taken as the truth
+                    after[i][name] = min(after[i].get(name, math.inf), math.sqrt(rises[name][c]))
+        for r, by_model in zip(out, after):
             # each model refitted with the other's emulated mean there as a new measurement: how far apart it stays
-            r["separation_after_refit_by_model"] = {name: math.sqrt(rises[name][c]) for name in (a, b)}
-            r["separation_after_refit_se"] = min(r["separation_after_refit_by_model"].values())
+            r["separation_after_refit_by_model"] = by_model
+            r["separation_after_refit_se"] = min(by_model.values())
     out.sort(key=_rank)
     return out[:SHOW]
 

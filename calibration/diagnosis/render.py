@@ -113,25 +113,26 @@ def diagnose_text(result: dict) -> str:
                   "measure next where they disagree most:"]
         lines += _recommendation_text(result, *result["ambiguous_between"][:2])
     elif result.get("recommendation") and result.get("recommended_between"):
-        a, b = result["recommended_between"][:2]
+        a, b, *look_alikes = result["recommended_between"]
         top = next(r for r in result["ranking"] if r["effect"] == a)
         if result["verdict"] == "none":
+            also = f" and {look_alikes[0]} (the next nearest) cannot mimic it" if look_alikes else ""
             lines += ["", f"nearest to being named: {a} (p = {top['p_value']:.2g}, named below "
                           f"{result['settings'].get('p_threshold', FAMILY_ALPHA):.2g}); if it is there, it shows most "
-                          f"where it and the {b} disagree:"]
+                          f"where it and the {b} disagree{also}:"]
         else:
             lines += ["", f"{a} is named but not yet confirmed: its held-out error fell only "
                           f"{100 * top['heldout_error_base']:.1f} % -> {100 * top['heldout_error']:.1f} %, the part "
                           f"beyond noise by {100 * top['reduction']:.0f} % (confirmed from "
                           f"{100 * (1 - CONFIRMED_MISFIT_SHARE):.0f} %); measure next where it and the {b} disagree "
                           "most:"]
-        lines += _recommendation_text(result, a, b)
+        lines += _recommendation_text(result, a, b, *look_alikes)
     return "\n".join(lines)
 
 
-def _recommendation_text(result: dict, a: str, b: str) -> list[str]:
-    """The recommended conditions that tell models ``a`` and ``b`` apart, one line each, and what the best of
-    them can do once both are refitted."""
+def _recommendation_text(result: dict, a: str, b: str, *others: str) -> list[str]:
+    """The recommended conditions that tell model ``a`` from ``b`` (and ``others``), one line each, and what the
+    best of them can do once both are refitted."""
     lines = []
     recommended = result.get("recommendation", [])
     for r in recommended:
@@ -141,7 +142,8 @@ def _recommendation_text(result: dict, a: str, b: str) -> list[str]:
             apart += f"; {r['separation_se']:.1f} standard errors of a mean of your replicates"
         if r.get("separation_after_refit_se") is not None:
             apart += f", {r['separation_after_refit_se']:.1f} once both models are refitted to it"
-        lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b} "
+        rest = "".join(f", {r[o]:.4g} with {o}" for o in others if o in r)
+        lines.append(f"  {r['condition']}: {r['observable']} {r[a]:.4g} {unit} with {a}, {r[b]:.4g} with {b}{rest} "
                      f"({apart})")
     best = max((r["separation_after_refit_se"] for r in recommended
                 if r.get("separation_after_refit_se") is not None), default=None)
