@@ -14,7 +14,7 @@ bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads
 resistance hidden, acting on the rolls only, or nothing hidden).
 
 Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
-[--follow-up N] [--check-coarse];
+[--follow-up N];
 one JSON line a trial on stdout,
 then a summary line per case.
 """
@@ -75,33 +75,11 @@ def outcome(report) -> dict:
             "recommendation": [{k: r.get(k) for k in ("condition", "relative_difference", "separation_se",
                                                       "separation_after_refit_se", "separation_after_refit_by_model")}
                                for r in report.recommendation or []],
-            "repeats_used": report.settings["repeats_used"],
-            "coarse_kept": {r["effect"]: r["chi2"] for r in report.ranking if "emulators" in r}}
-
-
-def check_coarse(meas, base, runner: Runner, candidates=None) -> dict:
-    """The premise of ranking._coarse_order, checked on one lab: each candidate the ranking left on its coarse
-    start, refined afterwards (more runs, cached across labs) -- is its refined chi-square still at least
-    CLEARLY_BETTER_CHI2 above the best refined candidate's, i.e. could refining it not have changed the verdict?"""
-    from beans.effects import REGISTRY
-    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-    from calibration.diagnosis.ranking import rank_candidates
-    from calibration.stats.rules import CLEARLY_BETTER_CHI2
-    names = REGISTRY.default_candidates() if candidates is None else candidates
-    d = Diagnosis(meas, base, runner, repeats=2, per_axis=4)
-    ranked = rank_candidates(d, names)
-    best = min((r["chi2"] for r in ranked["ranking"] if "note" not in r and "emulators" not in r), default=None)
-    out = {}
-    for r in ranked["ranking"]:
-        if "emulators" in r:
-            refined = d.score(ModelSpec.candidate(r["effect"]), refine=True)["chi2"]
-            out[r["effect"]] = {"coarse": r["chi2"], "refined": refined, "best_refined": best,
-                                "still_out": bool(refined >= best + CLEARLY_BETTER_CHI2)}
-    return out
+            "repeats_used": report.settings["repeats_used"]}
 
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
-          follow_up: int = 0, base=BASE, coarse_check: bool = False) -> dict:
+          follow_up: int = 0, base=BASE) -> dict:
     """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, a named
     effect not yet confirmed, or `none` with a candidate that acts: recommend.models_to_tell_apart), the lab then
     measures the first ``follow_up``
@@ -115,8 +93,6 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
     report = diagnose(meas, base, runner, repeats=2, per_axis=4, candidates=candidates)
     out = {"case": case, "seed": seed, **outcome(report), "earlier_rule": earlier_rule(report), "lab_failed": failed}
-    if coarse_check:
-        out["coarse_check"] = check_coarse(meas, base, runner, candidates)
     if follow_up and report.recommendation:
         extra = [Condition(r["rig"], tuple(sorted(r["setup"].items()))) for r in report.recommendation[:follow_up]]
         more, more_failed = lab_groups(case, extra, seed + FOLLOW_UP_SEED, runner, replicates, base)
@@ -194,9 +170,6 @@ if __name__ == "__main__":
                         help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "
                              "0.5, 0, 0, which no drop, slide or roll of one bean or a glued slider touches). With the "
                              "params.json of a beancal diagnose, its --cache holds these trials' emulator runs too")
-    parser.add_argument("--check-coarse", action="store_true",
-                        help="refine, after each diagnosis, the candidates it scored on their coarse start, and "
-                             "record whether refining could have changed the verdict (ranking._coarse_order)")
     args = parser.parse_args()
     runner = Runner(args.cache, jobs=args.jobs, progress=False)
     if args.params:
@@ -207,6 +180,6 @@ if __name__ == "__main__":
         for seed in range(args.first, args.first + args.trials):
             rows.append(trial(case, seed, runner, args.candidates.split(",") if args.candidates else None,
                               [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates,
-                              args.follow_up, BASE, args.check_coarse))
+                              args.follow_up, BASE))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)

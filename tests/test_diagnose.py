@@ -299,33 +299,3 @@ def test_a_whole_bench_at_once_names_the_effect_where_it_acts(cache):
     before, after = _heldout_by_rig(result)["roll"]
     assert after <= 0.5 * before
     _assert_untouched_where_it_cannot_act(result, "drop")
-
-
-def test_refined_grids_go_only_to_candidates_that_could_still_matter(cache):
-    """A one-sphere slider is deterministic, so every acting candidate's coarse grid would be refined (33 more
-    points a condition at a 4 x 4 start). Hidden load-dependent friction (n 0.1) on five loads: cohesion, the
-    other candidate that acts on a slide, has a chi-square on its coarse grid already CLEARLY_BETTER_CHI2 above
-    the named effect's and keeps its coarse grid (its 165 refined runs saved). The rule takes the coarse
-    chi-square for a lower bound of the refined one; checked here by refining it afterwards: it stays that far
-    above, so refining it could not have changed the verdict (measured 57.37 coarse, 57.39 refined, against
-    0.33)."""
-    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-    from calibration.diagnosis.ranking import rank_candidates
-    from calibration.stats.rules import CLEARLY_BETTER_CHI2
-    slides = [Condition("slide", (("added_load_g", float(g)), ("start_angle_deg", 20.0), ("tilt_rate_deg_s", 10.0)))
-              for g in (0, 30, 100, 200, 300)]
-    truth = BASE.with_values({"effects.load_dependent_friction.n": 0.1})
-    meas = one_sphere_lab(truth, slides, 5, 4, cache)
-    d = Diagnosis(meas, BASE, Runner(cache, jobs=2, progress=False), repeats=2, per_axis=4, seed=0,
-                  setup_overrides=SPHERE)
-    ranked = rank_candidates(d, CANDIDATES)
-    assert ranked["verdict"] == "effect" and ranked["best"] == "load_dependent_friction"
-    named = ranked["ranking"][0]
-    assert named["effect"] == "load_dependent_friction" and "emulators" not in named
-    assert d.design_points[("load_dependent_friction", "slide")] == 49
-    kept = [r for r in ranked["ranking"] if "emulators" in r]
-    assert [r["effect"] for r in kept] == ["cohesion"], [(r["effect"], r["chi2"]) for r in ranked["ranking"]]
-    assert d.design_points[("cohesion", "slide")] == 16 and d.emulator_runs[("cohesion", "slide")] == 16 * 5
-    refined = d.score(ModelSpec.candidate("cohesion"), refine=True)["chi2"]
-    assert refined >= named["chi2"] + CLEARLY_BETTER_CHI2, (kept[0]["chi2"], refined, named["chi2"])
-    assert d.design_points[("cohesion", "slide")] == 49

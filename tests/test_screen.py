@@ -93,31 +93,3 @@ def test_an_effect_screened_out_everywhere_is_fitted_at_zero_strength(cache):
                   Runner(cache, jobs=1, progress=False), repeats=1, per_axis=3, setup_overrides=SPHERE)
     theta, _ = d.best_fit(ModelSpec.candidate("air_drag"))
     assert theta["effects.air_drag.cd"] == 0.0
-
-
-def test_deterministic_conditions_get_one_seed_a_design_point(cache):
-    """A one-sphere slider is deterministic: the screen's three seeds read alike at the base values and at
-    load-dependent friction's strongest, so the emulators' design points get one seed each, not the plan's two (a second seed
-    of an exact run repeats the first), and the emulators know the runs are exact."""
-    params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
-    meas = _slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=10.0)  # short runs
-    d = Diagnosis(meas, params, Runner(cache, jobs=2, progress=False), repeats=2, per_axis=3,
-                  setup_overrides=SPHERE)
-    effect = ModelSpec.candidate("load_dependent_friction")
-    assert d.exact(ModelSpec(None, {})) == set(meas.conditions()) == d.exact(effect)
-    emus = d.emulators(effect)
-    d.emulators(ModelSpec(None, {}))
-    assert d.repeats_used[("load_dependent_friction", "slide")] == 1 and d.repeats_used[(None, "slide")] == 1
-    assert all(e.misfit_var_ > 0 for e in emus.values())  # exact runs: the smoother's misfit floors the variance
-    # 3 x 3 coarse points, then refined to 5 x 5 (every condition exact), one run a point and condition.
-    assert (d.design_points[("load_dependent_friction", "slide")] == 25
-            and d.emulator_runs[("load_dependent_friction", "slide")] == 25 * 3)
-
-
-def test_a_scattering_drop_is_not_taken_for_deterministic(tmp_path):
-    """The default 12-sphere bean's rebound depends on its orientation at impact (the seed): its screen seeds
-    differ, so a drop keeps the plan's seeds."""
-    conds = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 300, 500)]
-    meas = MeasurementSet({(c, "rebound_mm"): 20.0 * (1 + 0.2 * np.array([-1.0, 1.0] * 5)) for c in conds}, "drops")
-    d = Diagnosis(meas, TWELVE_BASE, Runner(tmp_path, jobs=2, progress=False))
-    assert d.exact(ModelSpec(None, {})) == set()

@@ -15,7 +15,7 @@ from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis import emulators as emulation
 from calibration.diagnosis import fit as fitting
 from calibration.diagnosis.plan import MAX_REPEATS, ModelSpec, make_plan  # noqa: F401  (re-exported)
-from calibration.diagnosis.screen import RigScreen, exact_conditions, screen_model, strongest
+from calibration.diagnosis.screen import RigScreen, screen_model
 from calibration.run.runner import Runner
 
 
@@ -32,9 +32,6 @@ class Diagnosis:
         self.emulator_runs: dict = {}  # (effect, rig) -> run specs its emulators asked for (cached or simulated)
         self._emulator_memo: dict = {}
         self._screen_memo: dict = {}
-        self._score_memo: dict = {}
-        self._coarse_only: set = set()  # model keys whose coarse grids stand (ranking: they could not matter)
-        self._refinable: set = set()    # model keys whose coarse grids would be refined (emulators.points_limited)
 
     # The plan's values, as the callers read them.
     meas = property(lambda self: self.plan.meas)
@@ -76,32 +73,15 @@ class Diagnosis:
             self._screen_memo[key] = screen_model(self.plan, self.runner, model)
         return self._screen_memo[key]
 
-    def exact(self, model: ModelSpec) -> set:
-        """The conditions where the screen's seeds agreed exactly, at the base values and (with an effect) at the
-        effect's strongest setting: deterministic across the model's range, one seed a design point
-        (screen.exact_conditions; the screen's runs, read from the cache)."""
-        key = ("exact", *_model_key(model))
-        if key not in self._screen_memo:
-            out = exact_conditions(self.plan, self.runner.quiet(), self.plan.base)
-            if model.effect is not None:
-                out &= exact_conditions(self.plan, self.runner.quiet(), strongest(self.plan, model))
-            self._screen_memo[key] = out
-        return self._screen_memo[key]
-
     def acts(self, model: ModelSpec) -> bool:
         """Whether the effect can move any measured condition (the base model always can)."""
         return model.effect is None or any(s.acts for s in self.screen(model).values())
 
-    def emulators(self, model: ModelSpec, refine: bool | None = None) -> dict:
+    def emulators(self, model: ModelSpec) -> dict:
         """The model's emulators, built (and their runs made) on first use. On a rig the effect was screened out
         of, the base model's serve (its strength does not enter them) and cost no runs; a reading effect's are the
-        base model's read along its line, also at no run. ``refine``: whether deterministic runs get the refined
-        grid (emulators.rig_emulators); by default they do, unless ``keep_coarse`` said otherwise."""
-        if refine is None:
-            refine = _model_key(model) not in self._coarse_only
-        key = (*_model_key(model), refine)
-        if not refine and (*_model_key(model), True) in self._emulator_memo:
-            return self._emulator_memo[(*_model_key(model), True)]  # refined already: no reason to go back
+        base model's read along its line, also at no run."""
+        key = _model_key(model)
         if key not in self._emulator_memo:
             built = {}
             for rig in self.plan.rigs:
@@ -117,30 +97,13 @@ class Diagnosis:
                     self.design_points[(model.effect, rig)] = 0
                     self.emulator_runs[(model.effect, rig)] = 0
                     continue
-                made = emulation.rig_emulators(self.plan, self.runner, model, rig, refine=refine,
-                                               exact=self.exact(model))
-                if made.refinable:
-                    self._refinable.add(_model_key(model))
+                made = emulation.rig_emulators(self.plan, self.runner, model, rig)
                 built.update(made.emulators)
                 self.repeats_used[(model.effect, rig)] = made.repeats
                 self.design_points[(model.effect, rig)] = made.design_points
                 self.emulator_runs[(model.effect, rig)] = made.runs
             self._emulator_memo[key] = built
-            if not refine and _model_key(model) not in self._refinable:
-                self._emulator_memo[(*_model_key(model), True)] = built  # nothing to refine: these are final
         return self._emulator_memo[key]
-
-    def refinable(self, model: ModelSpec) -> bool:
-        """Whether the model's coarse emulators (``emulators(model, refine=False)``, built by then) would get a
-        refined grid on some rig."""
-        return _model_key(model) in self._refinable
-
-    def keep_coarse(self, model: ModelSpec) -> None:
-        """From now on the model's emulators are its coarse ones (built by then), wherever they are asked for."""
-        self._coarse_only.add(_model_key(model))
-
-    def kept_coarse(self, model: ModelSpec) -> bool:
-        return _model_key(model) in self._coarse_only
 
     def best_fit(self, model: ModelSpec, keys=None, values: dict | None = None) -> tuple[dict, float]:
         """The model's best parameters and chi-square over ``keys`` (default: every measured condition), with the
@@ -161,14 +124,9 @@ class Diagnosis:
         return fitting.detectable_strength(self.plan, model, self.emulators(ModelSpec(None, {})),
                                            self.emulators(model), base_theta, replicate_factors, alpha)
 
-    def score(self, model: ModelSpec, refine: bool | None = None) -> dict:
-        """``fit.score`` with this diagnosis's emulators of ``model`` (``refine`` as in ``emulators``), made once
-        for each set of emulators."""
-        emulators = self.emulators(model, refine)
-        key = (*_model_key(model), id(emulators))
-        if key not in self._score_memo:
-            self._score_memo[key] = fitting.score(self.plan, model, emulators)
-        return self._score_memo[key]
+    def score(self, model: ModelSpec) -> dict:
+        """``fit.score`` with this diagnosis's emulators of ``model``."""
+        return fitting.score(self.plan, model, self.emulators(model))
 
 
 def _model_key(model: ModelSpec) -> tuple:

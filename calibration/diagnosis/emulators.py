@@ -32,27 +32,13 @@ class RigEmulators:
     repeats: int                 # the most seeds a design point got (at the condition that needed most)
     design_points: int           # points of the grid (more when refined)
     runs: int = 0                # run specs its emulators asked for (cached or simulated)
-    refinable: bool = False      # the grid would be refined (points_limited) but was not asked to be
 
 
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     """Correlation across conditions of the runs' deviations from their design point's mean, pooled over the
     design points, pairing runs by seed (every condition and point has the same seeds): how much an emulator's
     error at one condition goes with its error at another. Complete seeds only, so the matrix is a correlation
-    matrix (positive semi-definite); the identity when fewer than three seeds pair up. Conditions with no seeds'
-    error keep identity rows: those run with one seed a point (deterministic: rig_emulators), and those whose
-    seeds agree exactly, whose deviations are the engine's rounding (1e-10 of a 12-sphere roll distance),
-    normalised into correlations of 0.4-0.9 between exact rolls before, which made a base model's chi-square 16.5
-    where its emulators' own errors gave 3.3."""
-    seeded = [i for i, (cond, obs) in enumerate(keys)
-              if any(len(runs[(j, cond)]) > 1 for j in range(n_points))
-              and not replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
-                                                for j in range(n_points)], log_scale(obs))]
-    if len(seeded) < len(keys):
-        out = np.eye(len(keys))
-        if len(seeded) > 1:
-            out[np.ix_(seeded, seeded)] = seed_correlation([keys[i] for i in seeded], n_points, runs)
-        return out
+    matrix (positive semi-definite); the identity when fewer than three seeds pair up."""
     deviations = []
     for j in range(n_points):
         by_seed = [{o.seed: o.values[obs] for o in runs[(j, cond)] if o.ok} for cond, obs in keys]
@@ -72,15 +58,10 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     return corr
 
 
-def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str, refine: bool = True,
-                  exact: set = frozenset()) -> RigEmulators:
+def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> RigEmulators:
     """The emulators of every condition of ``rig`` for ``model``. Seeds are added condition by condition, up to
     ``plan.max_repeats`` a point, until the emulated mean is three times as sure as the measurement (run sd /
-    sqrt(repeats) <= measured se / 3) there; a condition in ``exact`` (deterministic where the screen ran it:
-    screen.exact_conditions) gets one seed a point. Deterministic runs that the coarse grid interpolates poorly
-    get the refined grid (``_refined``). Without ``refine`` (an effect's coarse start, ranking._coarse_order)
-    neither more seeds nor more points are given: the emulators of the first seeds on the coarse grid come back,
-    ``refinable`` set when more of either would have been."""
+    sqrt(repeats) <= measured se / 3) there."""
     names, bounds = [RIG_PARAMETER[rig]], [plan.base_bounds[RIG_PARAMETER[rig]]]
     if model.effect is not None:
         names.append(model.strength_key)
@@ -98,14 +79,8 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str, refine
     runs: dict = {}
     made = 0
     seeds = dict.fromkeys(conds, 0)
-    # A second seed of a deterministic run repeats the first (one 12-sphere roll in seven scatters; a glued
-    # slider never): where the screen's seeds agreed exactly at both ends of the strength range, one seed a point.
-    target = {c: 1 if c in exact else plan.repeats for c in conds}
-    more_seeds = False  # the scatter asks for more seeds than the coarse start has (not given without ``refine``)
+    target = dict.fromkeys(conds, plan.repeats)
     while any(seeds[c] < target[c] for c in conds):
-        if made and not refine:
-            more_seeds = True
-            break
         grow = {c: range(seeds[c], target[c]) for c in conds if seeds[c] < target[c]}
         for key, observations in _batch(plan, runner, grow, params).items():
             runs[key] = runs.get(key, []) + observations
@@ -115,17 +90,15 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str, refine
             needed = repeats_needed(plan, [k for k in keys if k[0] == c], design, runs, seeds[c])
             target[c] = min(plan.max_repeats, max(target[c], needed))
     repeats = max(seeds.values())
-    emulators = fit_emulators(plan, keys, names, bounds, design, runs, exact)
-    limited = points_limited(plan, keys, design, runs, emulators, exact)
-    if limited and refine:
+    emulators = fit_emulators(plan, keys, names, bounds, design, runs)
+    if model.effect is not None and points_limited(plan, keys, design, runs, emulators):
         coarse_points = len(design)
         design, runs = _refined(plan, runner, bounds, names, fixed, conds, design, runs)
         made += (len(design) - coarse_points) * len(conds)
-        emulators = fit_emulators(plan, keys, names, bounds, design, runs, exact)
+        emulators = fit_emulators(plan, keys, names, bounds, design, runs)
     for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
         emulators[key].correlation_ = dict(zip(keys, row))
-    return RigEmulators(emulators, repeats, len(design), made,
-                        refinable=model.effect is not None and not refine and (limited or more_seeds))
+    return RigEmulators(emulators, repeats, len(design), made)
 
 
 def read_emulators(model: ModelSpec, true_means: dict) -> dict:
@@ -154,45 +127,39 @@ def _batch(plan: Plan, runner: Runner, seeds: dict, params) -> dict:
     return {key: done.at(i) for i, key in enumerate(index)}
 
 
-def fit_emulators(plan: Plan, keys, names, bounds, design, runs, exact: set = frozenset()) -> dict:
-    """{key: ConditionEmulator} of one rig's conditions from the runs at ``design`` (those in ``exact`` known to
-    be deterministic)."""
+def fit_emulators(plan: Plan, keys, names, bounds, design, runs) -> dict:
+    """{key: ConditionEmulator} of one rig's conditions from the runs at ``design``."""
     out = {}
     for key in keys:
         cond, obs = key
         groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
         if sum(len(g) for g in groups) < 3:
             raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
-        out[key] = ConditionEmulator(names, bounds, log_scale(obs), plan.seed, common_seeds=True).fit(
-            design, groups, known_exact=cond in exact)
+        out[key] = ConditionEmulator(names, bounds, log_scale(obs), plan.seed, common_seeds=True).fit(design, groups)
     return out
 
 
-def points_limited(plan: Plan, keys, design, runs, emulators, exact: set = frozenset()) -> bool:
+def points_limited(plan: Plan, keys, design, runs, emulators) -> bool:
     """Whether more design points, not more seeds, would make these emulators surer: the seeds agree exactly
     at every condition (a glued slider, a one-sphere bean), or at some condition they agree exactly and the
     emulator misses its own design points by more than a third of the measured se there (the accuracy the
     seeds are chosen for). A 12-sphere bean's roll is deterministic at most conditions, and on a 4 x 4 grid
     the viscous-rolling-resistance emulators missed their points by 8-13 % against a measured 1-2 %: the
     roll case came out `ambiguous` in 8 of 10 labs."""
-    agree = [cond in exact or replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
-                                                        for j in range(len(design))], log_scale(obs))
-             for cond, obs in keys]
-    if all(agree):
+    exact = [replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
+                                       for j in range(len(design))], log_scale(obs)) for cond, obs in keys]
+    if all(exact):
         return True
     return any(is_exact and emulators[key].misfit_var_ > (plan.measured[key][1] / 3) ** 2
-               for key, is_exact in zip(keys, agree))
+               for key, is_exact in zip(keys, exact))
 
 
 def _refined(plan: Plan, runner: Runner, bounds, names, fixed, conds, design, runs):
     """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
-    them and keep their runs), one seed at each new point; the base model's line gets a point between each two
-    of its own. On a 4 x 4 grid the strength axis has 4 levels, too few for a sharply curved effect
-    (load-dependent friction failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition.
-    On its 5-point line the base model's 12-sphere roll emulators missed their points by 10 % against measured
-    means known to 1-2 %, and the base model then fitted rolls it predicted 15 % wrong (chi-square p 0.5)."""
-    fine = (design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1) if len(names) > 1
-            else design_grid(bounds, 2 * len(design) - 1))  # the base model's line: a point between each two
+    them and keep their seeds, which tell the emulator the runs are exact), one seed at each new point. On a
+    4 x 4 grid the strength axis has 4 levels, too few for a sharply curved effect (load-dependent friction
+    failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition."""
+    fine = design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1)
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in fine]
     fresh = _batch(plan, runner, dict.fromkeys(conds, range(1)), params)
     merged = {}

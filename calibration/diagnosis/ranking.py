@@ -99,30 +99,13 @@ def explains(candidate: dict, tested: int) -> bool:
             and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
 
 
-def _coarse_order(d: Diagnosis, candidates: list[str]) -> list[str]:
-    """The candidates, those that act in the order of their chi-square on their coarse start (the first seeds on
-    the coarse grid: emulators.rig_emulators without ``refine``), then those screened out.
-
-    What a coarse start lacks goes only to candidates that could still matter: more seeds where runs scatter (up
-    to 8 a point on drops, 896 runs a candidate on a 7-height set) and refined grids where runs are exact (33
-    more points a condition on rolls and slides). Scored best first, a candidate whose coarse chi-square is
-    already CLEARLY_BETTER_CHI2 above the best refined one keeps its coarse start, as it could be neither named
-    nor a named effect's rival. That takes the coarse chi-square for a lower bound of the refined one: the coarse
-    emulators are less sure, and their variance is in the chi-square's covariance (tested in
-    tests/test_diagnose.py, measured in BENCHMARKS.md, "Refinement where it can matter")."""
-    acting = [n for n in candidates if d.acts(ModelSpec.candidate(n))]
-    coarse = {n: d.score(ModelSpec.candidate(n), refine=False)["chi2"] for n in acting}
-    return sorted(acting, key=coarse.get) + [n for n in candidates if n not in coarse]
-
-
 def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
     """Score the base model and every candidate with ``d``; the ranking, the verdict and the base model's fit."""
     base_score = d.score(ModelSpec(None, {}))
     dof = max(base_score["n"] - base_score["k"], 1)
     base_p = float(stats.chi2.sf(base_score["chi2"], dof))
     ranking = []
-    refined_best = math.inf  # the lowest chi-square of a candidate scored on its final emulators so far
-    for name in _coarse_order(d, candidates):
+    for name in candidates:
         spec = ModelSpec.candidate(name)
         if not d.acts(spec):
             # Even at full strength it moves no measured condition by a measured se (screen.py): it cannot
@@ -139,14 +122,7 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                                     f"{shift:.2g} measured se (screened with "
                                     f"{sum(r.runs for r in d.screen(spec).values())} runs)"})
             continue
-        s = d.score(spec, refine=False)
-        coarse = d.refinable(spec)
-        if coarse and s["chi2"] < refined_best + CLEARLY_BETTER_CHI2:
-            s, coarse = d.score(spec), False
-        if coarse:
-            d.keep_coarse(spec)
-        else:
-            refined_best = min(refined_best, s["chi2"])
+        s = d.score(spec)
         lr = max(base_score["chi2"] - s["chi2"], 0.0)
         p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
         misfit = base_score["heldout_misfit"]
@@ -157,11 +133,6 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                         "delta_bic": s["bic"] - base_score["bic"], "p_value": p_value, "chi2": s["chi2"],
                         "heldout": s["heldout"],
                         "reduction": 1 - s["heldout_misfit"] / misfit if misfit > 0 else 0.0})
-        if coarse:
-            ranking[-1]["emulators"] = (f"coarse start kept (its first seeds on the coarse grid): chi-square "
-                                        f"{s['chi2']:.1f} on it, at least {CLEARLY_BETTER_CHI2:g} above the best "
-                                        f"refined candidate's {refined_best:.1f}, so more seeds or points could not "
-                                        "make it a rival")
     ranking.sort(key=lambda r: r["chi2"])
     tested = sum(1 for r in ranking if "note" not in r)
     verdict, best, between = verdict_of(ranking, tested, base_p)

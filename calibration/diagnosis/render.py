@@ -88,10 +88,6 @@ def diagnose_text(result: dict) -> str:
         lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
                      f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
     lines += _screen_text(result["settings"].get("screen", {}))
-    coarse = [r for r in result["ranking"] if "emulators" in r]
-    if coarse:
-        lines += ["", "scored on their coarse emulator grids (ranking._coarse_order):"]
-        lines += [f"  {r['effect']}: {r['emulators']}" for r in coarse]
     if result["verdict"] == "effect":
         from beans.effects import REGISTRY
         cls = REGISTRY.get(result["best"])

@@ -23,7 +23,7 @@ from calibration.diagnosis.fit import condition_variance
 from calibration.diagnosis.plan import ModelSpec, Plan
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
-from calibration.stats.mean_emulator import TINY, replicates_agree_exactly
+from calibration.stats.mean_emulator import TINY
 from calibration.stats.rules import SCREEN_MIN_SHIFT, SCREEN_SEEDS, summarize
 from rigs import log_scale
 
@@ -62,33 +62,12 @@ def shift_bound(off: list, on: list, observable: str) -> float | None:
     return max(abs(s.ci95[0]), abs(s.ci95[1]))
 
 
-def exact_conditions(plan: Plan, runner: Runner, params, seeds: int = SCREEN_SEEDS) -> set:
-    """The measured conditions whose ``seeds`` runs at ``params`` (the screen's own runs, so read from the cache)
-    read exactly alike on every measured observable: deterministic there (a glued slider, most 12-sphere rolls),
-    so an emulator's design points need one seed, not two (emulators.rig_emulators). A condition with a failed
-    run is not taken to be exact."""
-    runs = simulate_conditions(list(plan.meas.conditions()), params, runner, repeats=seeds,
-                               setup_overrides=plan.setup_overrides)
-    out = set()
-    for cond, observations in runs.items():
-        if len(observations) < 2 or not all(o.ok for o in observations):
-            continue
-        if all(replicates_agree_exactly([[o.values[obs] for o in observations]], log_scale(obs))
-               for c, obs in plan.rig_keys(cond.rig) if c == cond):
-            out.add(cond)
-    return out
-
-
-def strongest(plan: Plan, model: ModelSpec):
-    """The base parameters with ``model``'s effect at the top of its strength range (what the screen runs)."""
-    return plan.base.with_values({**model.fixed_values(), model.strength_key: model.strength_bounds()[1]})
-
-
 def screen_model(plan: Plan, runner: Runner, model: ModelSpec, seeds: int = SCREEN_SEEDS) -> dict[str, RigScreen]:
     """{rig: RigScreen} for ``model``'s effect at the top of its strength range against the base model."""
     conds = list(plan.meas.conditions())
+    strongest = plan.base.with_values({**model.fixed_values(), model.strength_key: model.strength_bounds()[1]})
     off = simulate_conditions(conds, plan.base, runner, repeats=seeds, setup_overrides=plan.setup_overrides)
-    on = simulate_conditions(conds, strongest(plan, model), runner, repeats=seeds, setup_overrides=plan.setup_overrides)
+    on = simulate_conditions(conds, strongest, runner, repeats=seeds, setup_overrides=plan.setup_overrides)
     out = {}
     for rig in plan.rigs:
         keys = plan.rig_keys(rig)

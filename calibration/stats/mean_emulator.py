@@ -87,15 +87,12 @@ class ConditionEmulator:
     def _unit(self, theta):
         return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
 
-    def fit(self, thetas, groups, run_sd: float | None = None, sd_upper: float | None = None,
-            known_exact: bool = False):
+    def fit(self, thetas, groups, run_sd: float | None = None, sd_upper: float | None = None):
         """run_sd: one run's scatter on the emulator's scale, known from elsewhere; used when no design point
         has replicates (instead of the white-noise term, which can collapse when the points are few).
         sd_upper: take for one run's scatter the upper confidence bound of this level (e.g. 0.8) of the scatter
         the replicates measure, not the estimate itself: three replicate pairs (3 dof) put s anywhere in
-        0.2-1.8 sigma (95 %), and an s of 0.3 sigma made a history match rule out the truth (I 9.2 at it).
-        known_exact: the runs are known to be deterministic from runs elsewhere (diagnose's screen), so one seed
-        a point was run: treated as replicates that agree exactly."""
+        0.2-1.8 sigma (95 %), and an s of 0.3 sigma made a history match rule out the truth (I 9.2 at it)."""
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
         keep = [i for i, g in enumerate(groups) if len(g)]
@@ -108,7 +105,7 @@ class ConditionEmulator:
         d = X.shape[1]
         mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
         sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
-        deterministic = known_exact or replicates_agree_exactly([groups[i] for i in keep], self.log)
+        deterministic = replicates_agree_exactly([groups[i] for i in keep], self.log)
         if deterministic:
             # Replicates that agree exactly (a glued slider, a one-sphere bean) say the runs are deterministic, not
             # that the mean is known exactly between design points: a noise-free GP bends its length scales to
