@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from calibration.diagnosis.fit import chi2_and_gradient, fit, parameter_covariance, prediction_variance
+from calibration.diagnosis.fit import FLOOR, chi2_and_gradient, fit, parameter_covariance, prediction_variance
 
 
 class _Line:
@@ -58,7 +58,7 @@ def test_the_fit_is_weighted_least_squares_and_its_gradient_the_analytic_one():
     emus = dict(zip(keys, EMUS))
     x = np.array(SLOPES)
     c = np.array([e.c for e in EMUS])
-    w = np.diag([1 / (se ** 2 + 0.01 ** 2) for se in SE])
+    w = np.diag([1 / (se ** 2 + FLOOR ** 2) for se in SE])
     theta = np.array([0.2, 0.7])
     value, grad = chi2_and_gradient(theta, plan, ["a", "s"], emus, set(keys), WIDE)
     r = c + x @ theta - np.array(y)
@@ -82,7 +82,7 @@ def test_parameter_covariance_is_the_least_squares_one():
     plan, keys = _plan([0.0] * 6)
     emus = dict(zip(keys, EMUS))
     x = np.array(SLOPES)
-    w = np.diag([1 / (se ** 2 + 0.01 ** 2) for se in SE])
+    w = np.diag([1 / (se ** 2 + FLOOR ** 2) for se in SE])
     cov = parameter_covariance(plan, {"a": 0.3, "s": 0.5}, ["a", "s"], WIDE, emus, set(keys))
     assert cov == pytest.approx(np.linalg.inv(x.T @ w @ x + np.diag([12 / 40 ** 2] * 2)), rel=1e-6)
     narrow = np.array([[0.0, 1.0], [0.0, 0.0]])  # s held at 0 (a screened-out strength), a in [0, 1]
