@@ -72,3 +72,28 @@ def test_a_reading_costs_no_planned_runs():
     assert plan.planned_runs(["rebound_reading_offset", "rebound_reading_scale"]) == plan.planned_runs([])
     first, most = plan.planned_runs([])
     assert plan.planned_runs(["velocity_dependent_restitution"]) == (first + 16 * 3 * 2, most + 16 * 3 * 8)
+
+
+def test_exact_conditions_carry_no_correlation_from_rounding():
+    """Two seeds of a 12-sphere roll agree to ~1e-10 of the distance (the engine's rounding). Normalised, such
+    deviations had become correlations of 0.43-0.88 between exact rolls, and a base model's chi-square 16.5 where
+    its emulators' own errors gave 3.3 (BENCHMARKS.md "Runs where they can matter"). Exact conditions keep identity
+    rows; two conditions that scatter with the seed keep their measured correlation (built as one seed's
+    relative scatter at both, so close to 1)."""
+    from calibration.diagnosis.emulators import seed_correlation
+
+    def run(value, seed):
+        return Observation("roll", {"roll_distance_mm": value}, {}, seed, {}, "test")
+
+    keys = [(c, "roll_distance_mm") for c in (EXACT, EXACT_TOO, SCATTERED, "second scattered")]
+    runs = {}
+    for j in range(4):
+        for seed in range(4):
+            rounding, scatter = 1e-10 * (seed - 1.5), 0.05 * math.sin(12.9898 * (seed + 1))
+            values = (100.0 + j) * (1 + rounding), (400.0 + j) * (1 + rounding), \
+                     (200.0 + j) * (1 + scatter), (150.0 + j) * (1 + scatter)
+            for (cond, _), v in zip(keys, values):
+                runs.setdefault((j, cond), []).append(run(v, seed))
+    corr = seed_correlation(keys, 4, runs)
+    assert np.array_equal(corr[:2], np.eye(4)[:2]) and np.array_equal(corr[:, :2], np.eye(4)[:, :2])
+    assert corr[2, 3] == corr[3, 2] > 0.99

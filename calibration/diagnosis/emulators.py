@@ -38,7 +38,20 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     """Correlation across conditions of the runs' deviations from their design point's mean, pooled over the
     design points, pairing runs by seed (every condition and point has the same seeds): how much an emulator's
     error at one condition goes with its error at another. Complete seeds only, so the matrix is a correlation
-    matrix (positive semi-definite); the identity when fewer than three seeds pair up."""
+    matrix (positive semi-definite); the identity when fewer than three seeds pair up. Conditions whose seeds
+    agree exactly (or ran one seed a point) keep identity rows: their deviations are the engine's rounding
+    (1e-10 of a 12-sphere roll distance), which normalised became correlations of 0.4-0.9 between exact rolls
+    and made a base model's chi-square 16.5 where its emulators' own errors gave 3.3 (BENCHMARKS.md "Runs where
+    they can matter")."""
+    seeded = [i for i, (cond, obs) in enumerate(keys)
+              if any(len(runs[(j, cond)]) > 1 for j in range(n_points))
+              and not replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
+                                                for j in range(n_points)], log_scale(obs))]
+    if len(seeded) < len(keys):
+        out = np.eye(len(keys))
+        if len(seeded) > 1:
+            out[np.ix_(seeded, seeded)] = seed_correlation([keys[i] for i in seeded], n_points, runs)
+        return out
     deviations = []
     for j in range(n_points):
         by_seed = [{o.seed: o.values[obs] for o in runs[(j, cond)] if o.ok} for cond, obs in keys]
@@ -91,7 +104,7 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
             target[c] = min(plan.max_repeats, max(target[c], needed))
     repeats = max(seeds.values())
     emulators = fit_emulators(plan, keys, names, bounds, design, runs)
-    if model.effect is not None and points_limited(plan, keys, design, runs, emulators):
+    if points_limited(plan, keys, design, runs, emulators):
         coarse_points = len(design)
         design, runs = _refined(plan, runner, bounds, names, fixed, conds, design, runs)
         made += (len(design) - coarse_points) * len(conds)
@@ -158,8 +171,11 @@ def _refined(plan: Plan, runner: Runner, bounds, names, fixed, conds, design, ru
     """For deterministic runs: the grid refined to 2 per_axis - 1 points a side (the coarse points are among
     them and keep their seeds, which tell the emulator the runs are exact), one seed at each new point. On a
     4 x 4 grid the strength axis has 4 levels, too few for a sharply curved effect (load-dependent friction
-    failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition."""
-    fine = design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1)
+    failed its own fit in 2 of 10 virtual labs); 7 x 7 costs 33 more runs a condition. The base model's line
+    gets a point between each two of its own: on its line the 12-sphere roll emulators missed their exact
+    points by 10 % against measured means known to 1-2 %."""
+    fine = (design_grid(bounds, 2 * plan.per_axis - 1, strength_axis=1) if len(names) > 1
+            else design_grid(bounds, 2 * len(design) - 1))
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in fine]
     fresh = _batch(plan, runner, dict.fromkeys(conds, range(1)), params)
     merged = {}
