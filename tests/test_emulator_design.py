@@ -46,7 +46,8 @@ def test_seeds_go_only_to_the_condition_that_scatters():
     """A 7-roll set had one incline scattering 14 % and six exact; seeding every condition alike gave each exact
     run 8 identical copies (576 of load-dependent friction's 1127 runs were copies, BENCHMARKS.md). Measured means
     known to ~1 % ask for (3 x 7 % / 1 %)^2 seeds at the scattered condition, capped at the budget of 8; the
-    exact conditions keep the 2 they started with. Base model: 7 points on its line, so 2 x 7 x 2 + 7 x 8 runs."""
+    exact conditions keep 2 at the ends of the line (which say they are exact) and 1 elsewhere (a copy of an exact
+    run teaches nothing). Base model: 7 points on its line, so 2 x (2 x 2 + 5 x 1) + 7 x 8 runs."""
     base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05))
     spread = 1 + 0.01 * math.sqrt(10) * np.array([-1.0, 1.0] * 5)      # se of the mean 1 %
     meas = MeasurementSet({(EXACT, "roll_distance_mm"): 95.0 * spread, (EXACT_TOO, "roll_distance_mm"): 380.0 * spread,
@@ -56,9 +57,16 @@ def test_seeds_go_only_to_the_condition_that_scatters():
     made = rig_emulators(plan, runner, ModelSpec(None, {}), "roll")
     per = {}
     for s in runner.specs:
-        per.setdefault(s.setup["release_mm"], set()).add(s.seed)
-    assert per == {25.0: {0, 1}, 100.0: {0, 1}, 50.0: set(range(8))}
-    assert made.runs == len(runner.specs) == 2 * 7 * 2 + 7 * 8 and made.repeats == 8 and made.design_points == 7
+        point = round(s.params["bean_steel.rolling_friction"], 9)
+        per.setdefault(s.setup["release_mm"], {}).setdefault(point, set()).add(s.seed)
+    ends = min(per[25.0]), max(per[25.0])
+    for release in (25.0, 100.0):
+        assert {p: seeds for p, seeds in per[release].items() if p in ends} == dict.fromkeys(ends, {0, 1})
+        assert {p: seeds for p, seeds in per[release].items() if p not in ends} == dict.fromkeys(
+            set(per[release]) - set(ends), {0})
+    assert all(seeds == set(range(8)) for seeds in per[50.0].values()) and len(per[50.0]) == 7
+    assert made.runs == len(runner.specs) == 2 * (2 * 2 + 5 * 1) + 7 * 8 and made.repeats == 8
+    assert made.design_points == 7
 
 
 def test_a_reading_costs_no_planned_runs():

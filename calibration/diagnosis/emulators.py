@@ -74,7 +74,8 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
 def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> RigEmulators:
     """The emulators of every condition of ``rig`` for ``model``. Seeds are added condition by condition, up to
     ``plan.max_repeats`` a point, until the emulated mean is three times as sure as the measurement (run sd /
-    sqrt(repeats) <= measured se / 3) there."""
+    sqrt(repeats) <= measured se / 3) there; a condition whose runs are exact at the grid's corners keeps one
+    seed at its other points (``_start``)."""
     names, bounds = [RIG_PARAMETER[rig]], [plan.base_bounds[RIG_PARAMETER[rig]]]
     if model.effect is not None:
         names.append(model.strength_key)
@@ -89,10 +90,14 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     # 14 % where the other six are exact, and seeding every condition alike gave load-dependent friction 8 copies
     # of each exact run (576 of its 1127 runs were copies beyond the first two, BENCHMARKS.md "Seeds where they
     # are needed").
-    runs: dict = {}
-    made = 0
-    seeds = dict.fromkeys(conds, 0)
+    runs, made, exact = _start(plan, runner, keys, conds, design, params)
+    seeds = dict.fromkeys(conds, plan.repeats)
     target = dict.fromkeys(conds, plan.repeats)
+    for c in conds:
+        if c in exact:
+            continue  # deterministic: more seeds teach nothing (more points may: points_limited)
+        needed = repeats_needed(plan, [k for k in keys if k[0] == c], design, runs, seeds[c])
+        target[c] = min(plan.max_repeats, max(target[c], needed))
     while any(seeds[c] < target[c] for c in conds):
         grow = {c: range(seeds[c], target[c]) for c in conds if seeds[c] < target[c]}
         for key, observations in _batch(plan, runner, grow, params).items():
@@ -100,6 +105,8 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
         seeds.update({c: target[c] for c in grow})
         made += len(params) * sum(len(r) for r in grow.values())
         for c in conds:
+            if c in exact:
+                continue
             needed = repeats_needed(plan, [k for k in keys if k[0] == c], design, runs, seeds[c])
             target[c] = min(plan.max_repeats, max(target[c], needed))
     repeats = max(seeds.values())
@@ -112,6 +119,36 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     for key, row in zip(keys, seed_correlation(keys, len(design), runs)):
         emulators[key].correlation_ = dict(zip(keys, row))
     return RigEmulators(emulators, repeats, len(design), made)
+
+
+def probe_points(design) -> list[int]:
+    """The design points whose first seeds tell whether a condition's runs are deterministic: the grid's corners
+    (the ends of a base model's line), where its parameters are furthest apart."""
+    design = np.asarray(design, float)
+    at_edge = np.isclose(design, design.min(axis=0)) | np.isclose(design, design.max(axis=0))
+    return [int(j) for j in np.flatnonzero(at_edge.all(axis=1))]
+
+
+def _start(plan: Plan, runner: Runner, keys, conds, design, params) -> tuple[dict, int, set]:
+    """(runs, run specs asked for, the conditions kept at one seed): every condition with ``plan.repeats`` seeds at every design point, except
+    where its seeds at the probe points (the grid's corners) agree exactly: a deterministic condition (most
+    12-sphere rolls, every glued slider) keeps one seed at the other points, since a copy of an exact run teaches
+    nothing (on a 7-roll set, 16 of a candidate's 65 runs at each exact incline were such copies). The copies
+    left at the corners are what tells the emulator the runs are exact. A condition that scatters gets the same
+    seeds as ever, in a second batch."""
+    probes = probe_points(design)
+    cells = [(j, cond, range(plan.repeats if j in probes else 1)) for j in range(len(design)) for cond in conds]
+    runs = _batch_cells(plan, runner, cells, params)
+    made = sum(len(r) for _, _, r in cells)
+    scattering = [c for c in conds if not all(
+        replicates_agree_exactly([[o.values[obs] for o in runs[(j, c)] if o.ok] for j in range(len(design))],
+                                 log_scale(obs)) for cond, obs in keys if cond == c)]
+    top_up = [(j, c, range(1, plan.repeats)) for j in range(len(design)) if j not in probes for c in scattering]
+    if top_up and plan.repeats > 1:
+        for key, observations in _batch_cells(plan, runner, top_up, params).items():
+            runs[key] = runs[key] + observations
+        made += sum(len(r) for _, _, r in top_up)
+    return runs, made, set(conds) - set(scattering) if plan.repeats > 1 else set()
 
 
 def read_emulators(model: ModelSpec, true_means: dict) -> dict:
@@ -132,12 +169,17 @@ def read_emulators(model: ModelSpec, true_means: dict) -> dict:
 def _batch(plan: Plan, runner: Runner, seeds: dict, params) -> dict:
     """{(design index, condition): [observation, ...]}: every design point x condition x its seeds (``seeds``:
     {condition: range of seeds}) as one batch."""
-    index = [(j, cond) for j in range(len(params)) for cond in seeds]
+    return _batch_cells(plan, runner, [(j, cond, seeds[cond]) for j in range(len(params)) for cond in seeds], params)
+
+
+def _batch_cells(plan: Plan, runner: Runner, cells, params) -> dict:
+    """{(design index, condition): [observation, ...]} for ``cells`` [(design index, condition, range of seeds)]
+    as one batch (one rig's conditions)."""
     specs = [RunSpec.of(model_rig(cond, params[j], plan.setup_overrides), params[j], seed, point=i)
-             for i, (j, cond) in enumerate(index)
-             for seed in seeds[cond]]
-    done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")  # conds: one rig's
-    return {key: done.at(i) for i, key in enumerate(index)}
+             for i, (j, cond, seeds) in enumerate(cells)
+             for seed in seeds]
+    done = runner.run(specs, label=f"diagnose {specs[0].rig} emulator runs")
+    return {(j, cond): done.at(i) for i, (j, cond, _) in enumerate(cells)}
 
 
 def fit_emulators(plan: Plan, keys, names, bounds, design, runs) -> dict:

@@ -133,7 +133,10 @@ class ConditionEmulator:
             # Deterministic runs: the white-noise level is what the smooth mean misses at its own design points,
             # so no prediction is surer than that (the error of an emulator of exact runs is its misfit).
             self.misfit_var_ = float(sd) ** 2 if deterministic else 0.0
-            alpha = np.maximum((sd / self.scale_) ** 2 / counts, TINY)
+            # A copy of a deterministic run is the same run: it does not average the wiggles the white-noise term
+            # holds, so every point of exact runs counts once (one seed at most points, two where exactness was
+            # checked: emulators.probe_points).
+            alpha = np.maximum((sd / self.scale_) ** 2 / (1.0 if deterministic else counts), TINY)
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
             self.gp_.fit(X, yn)
