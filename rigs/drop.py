@@ -157,11 +157,15 @@ class DropRig(Rig):
             world.step()
             if step % STATE_CHECK_STEPS == 0:  # NaN, off the plate or a blow-up: a failed run
                 world.bean_states(plate_box_min, plate_box_max)
-            pos, low, energy = state.read()
-            if check_energy and energy > energy0 * 1.02 + 1e-9:
-                raise SimulationFailure(
-                    f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
-            if first_contact_step is None:
+            # In free fall nothing is read but the energy, and that only as the blow-up check (every
+            # STATE_CHECK_STEPS steps, like the state): reading it at every step was a quarter of a drop's cost.
+            falling = first_contact_step is None
+            if not falling or step % STATE_CHECK_STEPS == 0:
+                pos, low, energy = state.read()
+                if check_energy and energy > energy0 * 1.02 + 1e-9:
+                    raise SimulationFailure(
+                        f"energy rose to {energy / energy0:.3f} x its initial value at t = {step * dt:.4f} s")
+            if falling:
                 if any(cp[9] > 0 for cp in c.getContactPoints(bean)):  # the bean touches only the target
                     first_contact_step = step
                     # After the first impact the bean can rise at most back to H1: that flight time

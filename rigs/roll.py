@@ -6,7 +6,7 @@ m g S sin(beta) = m g (S cos(beta) + L) X, gives X = S sin(beta) / (S cos(beta) 
 
 Here S is measured along the slope from the foot to the bean's contact point, and L from the foot to the
 bean's centre of mass when it stops. "Stopped" means its speed stayed below 0.5 mm/s (and its spin below
-0.05 rad/s) for 0.1 s; a bean still moving at ``max_time_s``, one that stops on the incline, or one that leaves
+0.05 rad/s) for 0.1 s, read every millisecond; a bean still moving at ``max_time_s``, one that stops on the incline, or one that leaves
 the plane is a failed run, not a number.
 
 Release orientation: long axis horizontal and across the slope (the bench's), spun about that axis by a seeded
@@ -107,14 +107,19 @@ class RollRig(Rig):
             hold_steps = int(STOP_HOLD_S / dt)
             still = 0
             box = ([-slope_len - 0.05, -0.15, -0.01], [plane_len, 0.15, 1.0])  # incline and plane, generously
+            pos = com
+            # The stop is checked where the state is (every STATE_CHECK_STEPS steps, 1 ms): checked at every step,
+            # the reads cost as much as the engine's step (bench/bench_rig_speed.py), and a bean slower than
+            # 0.5 mm/s moves under 1 um in the steps between two checks.
             for step in range(1, steps_max + 1):
                 world.step()
-                if step % STATE_CHECK_STEPS == 0:  # NaN, off the incline and plane, or a blow-up: a failed run
-                    world.bean_states(*box)
-                pos, _ = c.getBasePositionAndOrientation(bean)
-                lin, ang = c.getBaseVelocity(bean)
-                if math.hypot(*lin) < STOP_SPEED_M_S and math.hypot(*ang) < STOP_SPIN_RAD_S:
-                    still += 1
+                if step % STATE_CHECK_STEPS:
+                    continue
+                positions, velocities = world.bean_states(*box)  # NaN, off the plane, a blow-up: a failed run
+                pos = positions[0]
+                _, ang = c.getBaseVelocity(bean)
+                if math.hypot(*velocities[0]) < STOP_SPEED_M_S and math.hypot(*ang) < STOP_SPIN_RAD_S:
+                    still += STATE_CHECK_STEPS
                     if still >= hold_steps:
                         break
                 else:

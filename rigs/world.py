@@ -48,6 +48,18 @@ with quiet_c_stdout():
     from pybullet_utils import bullet_client
 
 
+class _Client(bullet_client.BulletClient):
+    """A BulletClient that keeps the functions it binds to its physics server. The stock client builds a new
+    functools.partial (and calls inspect.isbuiltin) on every attribute lookup, which was 10 % of a slide run's
+    wall time and 11 % of a drop's (127846 lookups in one slide; bench/bench_rig_speed.py)."""
+
+    def __getattr__(self, name):
+        attribute = super().__getattr__(name)
+        if name != "disconnect":  # the stock client marks itself closed when disconnect is looked up
+            self.__dict__[name] = attribute
+        return attribute
+
+
 # How often a single-bean rig checks its bean's state (World.bean_states): every step tripled the drop rig's cost;
 # a blow-up found ten steps late is still a failed run, and no number is read from a state that was not checked
 # before the run ends.
@@ -195,7 +207,7 @@ class World:
 
     def __enter__(self) -> "World":
         with quiet_c_stdout():
-            c = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+            c = _Client(connection_mode=pybullet.DIRECT)
         s = self.settings
         c.resetSimulation()
         c.setGravity(0.0, 0.0, -s.gravity_m_s2)

@@ -21,6 +21,19 @@ def test_two_worlds_do_not_interfere_and_closing_frees():
         a.client
 
 
+def test_a_world_binds_each_engine_function_once_and_still_disconnects():
+    """The world's client keeps the functions it binds to its server (a new binding on every lookup was 10 % of
+    a slide run), each bound to its own server, and closing still disconnects it."""
+    import pybullet
+    with World() as a, World() as b:
+        assert a.client.stepSimulation is a.client.stepSimulation
+        assert a.client.getNumBodies is not b.client.getNumBodies
+        a.client.createMultiBody(1e-3, a.client.createCollisionShape(a.client.GEOM_SPHERE, radius=0.01))
+        assert (a.client.getNumBodies(), b.client.getNumBodies()) == (1, 0)
+        server = a.client._client
+    assert not pybullet.isConnected(physicsClientId=server)
+
+
 def test_settings_validation_names_field():
     with pytest.raises(ValueError, match="time_step_s"):
         WorldSettings(time_step_s=0.5)
