@@ -77,9 +77,12 @@ def test_reproduce_with_waves_reports_the_set_beside_the_paper(tmp_path):
     small = {"levels": 3, "repeats": 1}
     data = json.loads(json.dumps(Experiment.paper().data))
     data["bench"]["repose"]["repose_deg"] = 14.0
+    # Three verification heaps, of which two must be measurable: a 30-bean heap is chaotic in the steel values it
+    # is given, and when a 1e-11 change of the roll's readings (459f3c8) moved the steel fit, verification seed 9000
+    # spread too flat to read (bit for bit the same heap on the old code at those values).
     result = reproduce(Experiment(data, "tiny"), Runner(tmp_path / "cache", jobs=1, progress=False), out=tmp_path,
                        preset="smoke", steel_overrides={k: small for k in STEEL}, method="waves",
-                       bean_overrides={"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 2}).to_dict()
+                       bean_overrides={"repose": TINY_REPOSE, "wave_sizes": (6, 4), "verify_repeats": 3}).to_dict()
     assert result["method"] == "waves" and result["bean"]["method"] == "waves"
     quantities = [r["quantity"] for r in result["side_by_side"]]
     assert sum("(waves: point in the set)" in q for q in quantities) == 3
