@@ -135,7 +135,8 @@ def _start(plan: Plan, runner: Runner, keys, conds, design, params) -> tuple[dic
     12-sphere rolls, every glued slider) keeps one seed at the other points, since a copy of an exact run teaches
     nothing (on a 7-roll set, 16 of a candidate's 65 runs at each exact incline were such copies). The copies
     left at the corners are what tells the emulator the runs are exact. A condition that scatters gets the same
-    seeds as ever, in a second batch."""
+    seeds as ever, in a second batch. Not caught: a condition exact at every corner but scattering between them
+    (it keeps one seed there); how often that happens was not measured."""
     probes = probe_points(design)
     cells = [(j, cond, range(plan.repeats if j in probes else 1)) for j in range(len(design)) for cond in conds]
     runs = _batch_cells(plan, runner, cells, params)
