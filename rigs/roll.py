@@ -6,8 +6,8 @@ m g S sin(beta) = m g (S cos(beta) + L) X, gives X = S sin(beta) / (S cos(beta) 
 
 Here S is measured along the slope from the foot to the bean's contact point, and L from the foot to the
 bean's centre of mass when it stops. "Stopped" means its speed stayed below 0.5 mm/s (and its spin below
-0.05 rad/s) for 0.1 s, read every millisecond; a bean still moving at ``max_time_s``, one that stops on the incline, or one that leaves
-the plane is a failed run, not a number.
+0.05 rad/s) for 0.1 s, read every STATE_CHECK_STEPS steps (1 ms at the default step); a bean still moving at
+``max_time_s``, one that stops on the incline, or one that leaves the plane is a failed run, not a number.
 
 Release orientation: long axis horizontal and across the slope (the bench's), spun about that axis by a seeded
 random angle; ``orientation=random`` draws the whole orientation from the seed instead.
@@ -108,7 +108,7 @@ class RollRig(Rig):
             still = 0
             box = ([-slope_len - 0.05, -0.15, -0.01], [plane_len, 0.15, 1.0])  # incline and plane, generously
             pos = com
-            # The stop is checked where the state is (every STATE_CHECK_STEPS steps, 1 ms): checked at every step,
+            # The stop is checked where the state is (every STATE_CHECK_STEPS steps): checked at every step,
             # the reads cost as much as the engine's step (bench/bench_rig_speed.py), and a bean slower than
             # 0.5 mm/s moves under 1 um in the steps between two checks.
             for step in range(1, steps_max + 1):

@@ -34,6 +34,14 @@ class RigEmulators:
     runs: int = 0                # run specs its emulators asked for (cached or simulated)
 
 
+def runs_exact(runs: dict, key, n_points: int) -> bool:
+    """Whether the successful runs of one (condition, observable) agree exactly across seeds at every design
+    point that has two (mean_emulator.replicates_agree_exactly, on the emulator's scale)."""
+    cond, obs = key
+    return replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(n_points)],
+                                    log_scale(obs))
+
+
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     """Correlation across conditions of the runs' deviations from their design point's mean, pooled over the
     design points, pairing runs by seed (every condition and point has the same seeds): how much an emulator's
@@ -43,10 +51,8 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     (1e-10 of a 12-sphere roll distance), which normalised became correlations of 0.4-0.9 between exact rolls
     and made a base model's chi-square 16.5 where its emulators' own errors gave 3.3 (BENCHMARKS.md "Runs where
     they can matter")."""
-    seeded = [i for i, (cond, obs) in enumerate(keys)
-              if any(len(runs[(j, cond)]) > 1 for j in range(n_points))
-              and not replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
-                                                for j in range(n_points)], log_scale(obs))]
+    seeded = [i for i, key in enumerate(keys)
+              if any(len(runs[(j, key[0])]) > 1 for j in range(n_points)) and not runs_exact(runs, key, n_points)]
     if len(seeded) < len(keys):
         out = np.eye(len(keys))
         if len(seeded) > 1:
@@ -130,8 +136,8 @@ def probe_points(design) -> list[int]:
 
 
 def _start(plan: Plan, runner: Runner, keys, conds, design, params) -> tuple[dict, int, set]:
-    """(runs, run specs asked for, the conditions kept at one seed): every condition with ``plan.repeats`` seeds at every design point, except
-    where its seeds at the probe points (the grid's corners) agree exactly: a deterministic condition (most
+    """(runs, run specs asked for, the conditions kept at one seed): every condition with ``plan.repeats`` seeds
+    at every design point, except where its seeds at the probe points (the grid's corners) agree exactly: a deterministic condition (most
     12-sphere rolls, every glued slider) keeps one seed at the other points, since a copy of an exact run teaches
     nothing (on a 7-roll set, 16 of a candidate's 65 runs at each exact incline were such copies). The copies
     left at the corners are what tells the emulator the runs are exact. A condition that scatters gets the same
@@ -141,15 +147,14 @@ def _start(plan: Plan, runner: Runner, keys, conds, design, params) -> tuple[dic
     cells = [(j, cond, range(plan.repeats if j in probes else 1)) for j in range(len(design)) for cond in conds]
     runs = _batch_cells(plan, runner, cells, params)
     made = sum(len(r) for _, _, r in cells)
-    scattering = [c for c in conds if not all(
-        replicates_agree_exactly([[o.values[obs] for o in runs[(j, c)] if o.ok] for j in range(len(design))],
-                                 log_scale(obs)) for cond, obs in keys if cond == c)]
+    # With one seed a point no pair can agree: every condition counts as scattering and nothing is topped up.
+    scattering = [c for c in conds if not all(runs_exact(runs, key, len(design)) for key in keys if key[0] == c)]
     top_up = [(j, c, range(1, plan.repeats)) for j in range(len(design)) if j not in probes for c in scattering]
-    if top_up and plan.repeats > 1:
+    if plan.repeats > 1 and top_up:
         for key, observations in _batch_cells(plan, runner, top_up, params).items():
             runs[key] = runs[key] + observations
         made += sum(len(r) for _, _, r in top_up)
-    return runs, made, set(conds) - set(scattering) if plan.repeats > 1 else set()
+    return runs, made, set(conds) - set(scattering)
 
 
 def read_emulators(model: ModelSpec, true_means: dict) -> dict:
@@ -202,8 +207,7 @@ def points_limited(plan: Plan, keys, design, runs, emulators) -> bool:
     seeds are chosen for). A 12-sphere bean's roll is deterministic at most conditions, and on a 4 x 4 grid
     the viscous-rolling-resistance emulators missed their points by 8-13 % against a measured 1-2 %: the
     roll case came out `ambiguous` in 8 of 10 labs."""
-    exact = [replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok]
-                                       for j in range(len(design))], log_scale(obs)) for cond, obs in keys]
+    exact = [runs_exact(runs, key, len(design)) for key in keys]
     if all(exact):
         return True
     return any(is_exact and emulators[key].misfit_var_ > (plan.measured[key][1] / 3) ** 2
