@@ -144,6 +144,8 @@ class World:
         self.effects = list(effects)
         self.beans: list[BeanHandle] = []
         self.steel_bodies: list[int] = []
+        self.steel_order: dict[int, int] = {}  # body -> registration index (effects filter contacts by it)
+        self.steel_links: dict[int, tuple[int, ...]] = {}  # body -> its base (-1) and links (effects' reach test)
         self.steel_restitution = 1.0
         self._client = None
 
@@ -165,6 +167,8 @@ class World:
         return handle
 
     def register_steel(self, body: int, coefficients) -> None:
+        self.steel_order[body] = len(self.steel_bodies)
+        self.steel_links[body] = tuple(range(-1, self.client.getNumJoints(body)))
         self.steel_bodies.append(body)
         self.steel_restitution = coefficients.steel_restitution
 

@@ -23,6 +23,40 @@ def test_zero_strength_is_identical_to_the_base_model(name):
         assert rig.run(on, seed=1).ok
 
 
+def test_the_effects_fast_contact_queries_find_what_a_query_per_part_finds(monkeypatch):
+    """Effects ask the engine for a bean's steel contacts once (not once a part) and skip the closest-point query
+    for a part whose bounding box is out of reach: at every step of a 12-sphere roll (two parts, the incline and
+    the plane, the bean on both at the foot) the contacts, in the same order, and every part with a point
+    within the largest cohesion range (2 mm) are those the per-part queries give, and the skip happened; on a
+    slide too, whose plate's collision shape is a hinged link, not the part's base (its base box is empty)."""
+    import rigs.world as world_module
+    from beans.effects.base import _contacts_with_steel, _steel_within
+    reach = REGISTRY.get("cohesion").parameters["range_mm"].high * 1e-3
+    seen = {"steps": 0, "skipped": 0, "both": 0}
+    step = world_module.World.step
+
+    def checked_step(world):
+        c = world.client
+        for bean in world.beans:
+            per_part = [p for s in world.steel_bodies for p in c.getContactPoints(bean.body, s)]
+            assert _contacts_with_steel(world, bean) == per_part
+            near = _steel_within(world, bean, reach)
+            within = [s for s in world.steel_bodies if c.getClosestPoints(bean.body, s, reach)]
+            assert set(within) <= set(near)
+            seen["skipped"] += len(world.steel_bodies) - len(near)
+            seen["both"] += len({p[2] for p in per_part}) == 2
+        seen["steps"] += 1
+        step(world)
+
+    monkeypatch.setattr(world_module.World, "step", checked_step)
+    sticky = BASE.with_values({"effects.cohesion.strength": 0.5})
+    assert RollRig(release_mm=25.0).run(sticky, seed=2).ok
+    assert seen["steps"] > 1000 and seen["skipped"] > seen["steps"] / 2 and seen["both"] > 0
+    seen.update(steps=0, skipped=0)
+    assert SlideRig(start_angle_deg=20.0).run(sticky, seed=2).ok
+    assert seen["steps"] > 100 and seen["skipped"] == 0
+
+
 def test_effects_change_what_their_signature_says():
     vdr = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     low, high = (DropRig(bean=SPHERE, drop_height_mm=h) for h in (100.0, 700.0))

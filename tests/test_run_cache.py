@@ -179,3 +179,25 @@ def test_readings_of_one_run_share_its_simulation_and_each_reads_its_own(tmp_pat
     # The same as the rig reads it run directly (Rig.run applies the reading itself).
     direct = rig.run(PARAMS.with_values({"effects.rebound_reading_offset.offset_mm": 12.0}), seed=0)
     assert direct.values["rebound_mm"] == pytest.approx(runs.observations[2].values["rebound_mm"], abs=1e-9)
+
+
+def test_an_effect_switched_off_shares_the_base_models_run(tmp_path):
+    """A candidate's grid has a row at strength 0, where the effect is never built into the world: those runs
+    are the base model's, so the runner simulates one and serves it to every spec (each with its own parameters,
+    another setting of the inactive effect included); the premise checked too: run directly, the rig gives the
+    base model's numbers exactly with the effect at strength 0. An effect at a strength above 0 is its own run."""
+    rig = DropRig(bean=SPHERE, drop_height_mm=50.0)
+    off = [{"effects.air_drag.cd": 0.0}, {"effects.cohesion.strength": 0.0, "effects.cohesion.range_mm": 1.5},
+           {"effects.velocity_dependent_restitution.k": 0.0, "effects.rebound_reading_offset.offset_mm": 3.0}]
+    specs = [RunSpec.of(rig, PARAMS, 0)] + [RunSpec.of(rig, PARAMS.with_values(v), 0, point=i + 1)
+                                            for i, v in enumerate(off)]
+    on = RunSpec.of(rig, PARAMS.with_values({"effects.air_drag.cd": 1.2}), 0, point=9)
+    runs = Runner(tmp_path / "cache", jobs=1, progress=False).run(specs + [on])
+    assert runs.computed == 2
+    base = runs.observations[0].values
+    assert [o.values for o in runs.observations[1:3]] == [base, base]
+    assert runs.observations[3].values["rebound_mm"] == base["rebound_mm"] + 3.0  # read with its offset
+    assert [o.params for o in runs.observations] == [s.params for s in specs + [on]]
+    assert runs.observations[4].values["rebound_mm"] < base["rebound_mm"]  # drag at Cd 1.2 is another run
+    for values in off[:2]:
+        assert rig.run(PARAMS.with_values(values), seed=0).values == rig.run(PARAMS, seed=0).values

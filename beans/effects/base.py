@@ -83,9 +83,33 @@ class Effect:
 
 
 def _contacts_with_steel(world, bean) -> list:
-    """Contact points of a bean with any steel part (PyBullet tuples)."""
+    """Contact points of a bean with any steel part (PyBullet tuples), part by part in the order the rig
+    registered them. One query for all of the bean's contacts, then filtered: a query per part cost an effect
+    as much again as the step it acts in (bench/bench_rig_speed.py); the points, and their order, are those
+    the per-part queries give (tests/test_effects.py)."""
+    points = world.client.getContactPoints(bean.body)
+    if not points:
+        return []
+    order = world.steel_order
+    steel = [p for p in points if p[2] in order]  # p[2]: the other body (the bean is always bodyA here)
+    if len(order) > 1:
+        steel.sort(key=lambda p: order[p[2]])  # stable: within a part, the engine's own order
+    return steel
+
+
+def _steel_within(world, bean, reach_m: float) -> list:
+    """The steel parts with a link whose bounding box lies within reach_m of the bean's: the only ones a
+    closest-point query with that reach can find a point on (PyBullet's getAABB is computed from the current
+    pose, not the last step's; a part's collision shape may sit on a link, as the slide's hinged plate does).
+    A rolling bean is far from the incline once it is on the plane; asking there cost a query a step."""
     c = world.client
-    points = []
+    lo, hi = c.getAABB(bean.body)
+    near = []
     for steel in world.steel_bodies:
-        points.extend(c.getContactPoints(bean.body, steel))
-    return points
+        for link in world.steel_links[steel]:
+            slo, shi = c.getAABB(steel, link)  # parts move (the slide's tilting plate): read each step
+            if (slo[0] - hi[0] <= reach_m and lo[0] - shi[0] <= reach_m and slo[1] - hi[1] <= reach_m
+                    and lo[1] - shi[1] <= reach_m and slo[2] - hi[2] <= reach_m and lo[2] - shi[2] <= reach_m):
+                near.append(steel)
+                break
+    return near

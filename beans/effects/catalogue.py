@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
-from beans.effects.base import Effect, EffectParameter, _contacts_with_steel
+from beans.effects.base import Effect, EffectParameter, _contacts_with_steel, _steel_within
 
 
 class VelocityDependentRestitution(Effect):
@@ -72,9 +71,9 @@ class ViscousRollingResistance(Effect):
         for bean in world.beans:
             if not _contacts_with_steel(world, bean):
                 continue
-            ang = np.asarray(c.getBaseVelocity(bean.body)[1])
-            torque = -beta * bean.mass_kg * bean.radius_m ** 2 * ang
-            c.applyExternalTorque(bean.body, -1, torque.tolist(), c.WORLD_FRAME)
+            wx, wy, wz = c.getBaseVelocity(bean.body)[1]
+            k = -beta * bean.mass_kg * bean.radius_m ** 2  # floats, not 3-arrays: numpy's per-call cost is the step's
+            c.applyExternalTorque(bean.body, -1, [k * wx, k * wy, k * wz], c.WORLD_FRAME)
 
 
 class AirDrag(Effect):
@@ -98,10 +97,10 @@ class AirDrag(Effect):
         c = world.client
         k = 0.5 * self.values["air_density_kg_m3"] * self.values["cd"]
         for bean in world.beans:
-            lin = np.asarray(c.getBaseVelocity(bean.body)[0])
-            force = -k * math.pi * bean.equivalent_radius_m ** 2 * np.linalg.norm(lin) * lin
+            vx, vy, vz = c.getBaseVelocity(bean.body)[0]
+            f = -k * math.pi * bean.equivalent_radius_m ** 2 * math.sqrt(vx * vx + vy * vy + vz * vz)
             pos = c.getBasePositionAndOrientation(bean.body)[0]
-            c.applyExternalForce(bean.body, -1, force.tolist(), pos, c.WORLD_FRAME)
+            c.applyExternalForce(bean.body, -1, [f * vx, f * vy, f * vz], pos, c.WORLD_FRAME)
 
 
 class Cohesion(Effect):
@@ -126,16 +125,16 @@ class Cohesion(Effect):
         force = self.values["strength"] * world.gravity_m_s2
         reach = self.values["range_mm"] * 1e-3
         for bean in world.beans:
-            for steel in world.steel_bodies:
+            for steel in _steel_within(world, bean, reach):
                 points = c.getClosestPoints(bean.body, steel, reach)
                 if not points:
                     continue
                 # Shared by every point within range (a compound's spheres each give one): adhesion acts over
                 # the whole contact, and one point load on a many-contact slider pivots it before it slides.
-                share = force * bean.beans_mass_kg / len(points)  # a multiple of the beans' weight, not a carrier's
+                share = -force * bean.beans_mass_kg / len(points)  # a multiple of the beans' weight, not a carrier's
                 for p in points:
-                    f = -share * np.asarray(p[7])  # p[7]: the normal from steel (B) to bean (A)
-                    c.applyExternalForce(bean.body, -1, f.tolist(), p[5], c.WORLD_FRAME)
+                    nx, ny, nz = p[7]  # the normal from steel (B) to bean (A)
+                    c.applyExternalForce(bean.body, -1, [share * nx, share * ny, share * nz], p[5], c.WORLD_FRAME)
 
 
 class LoadDependentFriction(Effect):

@@ -71,9 +71,13 @@ class RunSpec:
 
     def physical(self) -> "RunSpec":
         """The run the engine makes: this spec without its measurement effects (a reading offset changes how
-        the bench reads a run, not the run), so every reading of one run shares one simulation and one cache
-        entry; ``read_as_bench`` puts the readings back."""
-        kept = {k: v for k, v in self.params.items() if not _measurement_key(k)}
+        the bench reads a run, not the run) and without the effects that are off (strength 0: never
+        instantiated, beans/effects), so every reading of one run shares one simulation and one cache entry,
+        and so does every candidate's run at strength 0 with the base model's (a diagnosis's grids all have
+        that row: 263 of 1682 runs of a 7-roll set were the base model's again); ``read_as_bench`` puts the
+        spec's parameters and readings back."""
+        off = _effects_off(self.params)
+        kept = {k: v for k, v in self.params.items() if not (_measurement_key(k) or _effect_name(k) in off)}
         return self if len(kept) == len(self.params) else dataclasses.replace(self, params=kept)
 
     def key(self, version: str | None = None) -> str:
@@ -84,11 +88,22 @@ class RunSpec:
         return hashlib.sha256(payload.encode()).hexdigest()
 
 
+def _effect_name(key: str) -> str | None:
+    """NAME of a dotted effect key effects.NAME.KEY; None for a base key."""
+    return key.split(".")[1] if key.startswith("effects.") else None
+
+
 def _measurement_key(key: str) -> bool:
     """Whether a dotted parameter key belongs to a measurement effect (effects.NAME.KEY of kind measurement)."""
-    if not key.startswith("effects."):
-        return False
-    return REGISTRY.get(key.split(".")[1]).kind == "measurement"
+    name = _effect_name(key)
+    return name is not None and REGISTRY.get(name).kind == "measurement"
+
+
+def _effects_off(params: dict) -> set[str]:
+    """The effects in ``params`` whose strength parameter is 0: build_effects leaves them out of the world, so
+    their other keys cannot change the run either."""
+    return {name for key, value in params.items() if (name := _effect_name(key)) is not None
+            and key == f"effects.{name}.{REGISTRY.get(name).strength}" and value == 0}
 
 
 def read_as_bench(spec: RunSpec, obs: Observation) -> Observation:
