@@ -57,8 +57,7 @@ EFFECTS = {"viscous_rolling_resistance": {"effects.viscous_rolling_resistance.be
 def _measure(checkout: Path, runs: int, effects: dict) -> dict:
     env = {**os.environ, "PYTHONPATH": str(checkout), "OPENBLAS_NUM_THREADS": "1"}
     done = subprocess.run([sys.executable, "-c", _CHILD, str(runs), json.dumps(effects)], cwd=checkout, env=env,
-                          check=True,
-                          capture_output=True, text=True)
+                          check=True, capture_output=True, text=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 

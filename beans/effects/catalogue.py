@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-
 from beans.effects.base import Effect, EffectParameter, _contacts_with_steel, _steel_within
 
 

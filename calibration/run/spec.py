@@ -100,10 +100,10 @@ def _measurement_key(key: str) -> bool:
 
 
 def _effects_off(params: dict) -> set[str]:
-    """The effects in ``params`` whose strength parameter is 0: build_effects leaves them out of the world, so
-    their other keys cannot change the run either."""
-    return {name for key, value in params.items() if (name := _effect_name(key)) is not None
-            and key == f"effects.{name}.{REGISTRY.get(name).strength}" and value == 0}
+    """The effects in ``params`` that are off (``Effect.active``: strength 0): build_effects leaves them out of
+    the world, so none of their keys can change the run."""
+    return {name for name, values in ContactParams.from_dict(params).effect_values().items()
+            if not REGISTRY.get(name)(**values).active}
 
 
 def read_as_bench(spec: RunSpec, obs: Observation) -> Observation:
