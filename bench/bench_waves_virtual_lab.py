@@ -10,8 +10,16 @@ With ``--preset paper`` the heaps are the bench's 1000 beans (issue 28, item 5);
 of a heap's readings the lab reports and the waves match (default the angle alone; e.g.
 repose_deg,bulk_density_kg_m3,lift_90_out_mm: the same heaps, no extra runs); ``--truth`` the lab's bean-bean values.
 
+At full scale a lab is hours of heaps (~4-8 CPU min each), more than a session: the runs made so far are kept in git
+as a ledger (bench/ledgers/waves-virtual-lab.json.gz, bench/run_ledger.py) and a later session resumes with
+    python -m bench.run_ledger unpack bench/ledgers/waves-virtual-lab.json.gz CACHE
+    python -m bench.bench_waves_virtual_lab ... --cache CACHE       # simulates only the runs not in the ledger
+    python -m bench.run_ledger pack CACHE bench/ledgers/waves-virtual-lab.json.gz
+The first wave's heaps are the same runs in every lab (its design and seeds depend on no data).
+
 Usage: python -m bench.bench_waves_virtual_lab [--lab-seed N] [--tests bed_drop,bed_slide] [--jobs 2]
-       [--preset small-heaps|paper] [--heap-readings OBS,OBS] [--truth E,MUS,MUR] [--cache DIR] [--out FILE.json]
+       [--preset small-heaps|paper] [--heap-readings OBS,OBS] [--truth E,MUS,MUR] [--lab-heaps N]
+       [--verify-repeats N] [--cache DIR] [--out FILE.json]
 """
 import argparse
 import time
@@ -46,6 +54,9 @@ parser.add_argument("--jobs", type=int, default=2)
 parser.add_argument("--preset", default="small-heaps", choices=sorted(WAVE_PRESETS), help="heap size of lab and waves")
 parser.add_argument("--heap-readings", default="repose_deg", help="the heap's readings the lab reports (comma-separated)")
 parser.add_argument("--truth", default=",".join(map(str, TRUTH_BB)), help="the lab's bean-bean e, mu_s, mu_r")
+parser.add_argument("--lab-heaps", type=int, default=10, help="heaps the lab measures at the truth")
+parser.add_argument("--verify-repeats", type=int, default=None,
+                    help="verification heaps at each calibration's point (default: the preset's)")
 parser.add_argument("--cache", default="/tmp/bench-waves-vlab-cache")
 parser.add_argument("--out", default=None, help="write the results here as JSON")
 args = parser.parse_args()
@@ -54,7 +65,8 @@ runner = Runner(args.cache, jobs=args.jobs, progress=True)
 TRUTH_BB = tuple(float(v) for v in args.truth.split(","))
 truth = ContactParams(ContactPair(*TRUTH_BB), ContactPair(*(STEEL[k] for k in STEEL)))
 HEAP = WAVE_PRESETS[args.preset]["repose"]
-CONDITIONS["repose"] = (Condition("repose", tuple(sorted(HEAP.items()))), 10)
+CONDITIONS["repose"] = (Condition("repose", tuple(sorted(HEAP.items()))), args.lab_heaps)
+overrides = {} if args.verify_repeats is None else {"verify_repeats": args.verify_repeats}
 readings = [r for r in args.heap_readings.split(",") if r]
 extra = [t for t in args.tests.split(",") if t]
 groups, lab = {}, {}
@@ -76,14 +88,18 @@ box = ascent_box()
 results = {"truth": dict(zip(FACTORS, TRUTH_BB)), "steel": STEEL, "lab_seed": args.lab_seed, "lab": lab,
            "preset": args.preset, "heap_readings": readings,
            "lab_wall_s": lab_s, "box": box.tolist(), "runs": {}}
-# First the angle alone (the paper's one bean-bean test), then every chosen reading and test jointly.
+# Every chosen reading and test jointly first (the answer item 5 asks for, kept if the run is cut short), then the
+# angle alone (the paper's one bean-bean test, the heap-only range the joint one is measured against). The first
+# wave's design and seeds depend on neither the data nor the lab, so its heaps are one set of runs for both and
+# for every lab sharing the cache.
 joint = " + ".join([", ".join(readings), *extra])
-for label, keep in (("the angle alone", {("repose", "repose_deg")}),
-                    (joint, {(k[0].rig, k[1]) for k in groups})):
+for label, keep in ((joint, {(k[0].rig, k[1]) for k in groups}),
+                    ("the angle alone", {("repose", "repose_deg")})):
     if label != "the angle alone" and keep == {("repose", "repose_deg")}:
         continue
     meas = MeasurementSet({k: v for k, v in groups.items() if (k[0].rig, k[1]) in keep}, f"virtual lab {args.lab_seed}")
-    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset=args.preset, measurements=meas, seed=0)
+    res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset=args.preset, measurements=meas, seed=0,
+                               overrides=overrides)
     inside = bool(res.match.contains(np.array(TRUTH_BB))[0])
     ranges = res.set["ranges"]
     results["runs"][label] = {
@@ -102,4 +118,4 @@ for label, keep in (("the angle alone", {("repose", "repose_deg")}),
 runs = list(results["runs"].values())
 if len(runs) == 2:
     print("range shrink (joint / alone): " + ", ".join(
-        f"{k.split('.')[1]} {runs[1]['range_share'][k] / runs[0]['range_share'][k]:.2f}" for k in FACTORS))
+        f"{k.split('.')[1]} {runs[0]['range_share'][k] / runs[1]['range_share'][k]:.2f}" for k in FACTORS))

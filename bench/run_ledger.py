@@ -1,0 +1,76 @@
+"""A run cache's finished runs as one small file that can live in git, and back: long benchmarks resumed across
+machines and sessions.
+
+A full-scale heap takes ~4-8 CPU minutes and its cache entry ~250 kB, most of it the side photo and the beans'
+positions (kept for figures). The ledger keeps every run's values, status, reason and what it was run with, and of
+its metadata all but the bulky entries (``BULKY``); ``unpack`` writes them back as cache entries under the same
+content addresses, so a benchmark run again with the same code finds them and simulates only what is missing. An
+unpacked entry says so in its metadata (``from_ledger``); figures that need a photo or positions must rerun.
+
+The content address covers the code that computes a run (``calibration.run.spec``), so a ledger serves only the
+code it was made with: after an edit of beans/ or rigs/ its runs are simply not found.
+
+Usage: python -m bench.run_ledger pack CACHE_DIR LEDGER.json.gz [--rig repose]
+       python -m bench.run_ledger unpack LEDGER.json.gz CACHE_DIR
+"""
+import argparse
+import gzip
+import json
+from pathlib import Path
+
+from beans.atomic import atomic_path
+from calibration.run.cache import RunCache
+from rigs import Observation
+
+BULKY = ("side_image_png_b64", "heap")  # the photo and the beans' positions: most of a heap's entry
+
+
+def pack(cache_dir: Path, ledger: Path, rig: str | None = None) -> int:
+    entries = {}
+    for path in sorted(cache_dir.glob("*/*.json")):
+        entry = json.loads(path.read_text())
+        obs = entry["observation"]
+        if rig and obs["rig"] != rig:
+            continue
+        obs["metadata"] = {k: v for k, v in obs["metadata"].items() if k not in BULKY}
+        entries[entry["key"]] = obs
+    with atomic_path(ledger) as tmp, gzip.open(tmp, "wt") as fh:
+        json.dump(entries, fh, sort_keys=True)
+    return len(entries)
+
+
+def unpack(ledger: Path, cache_dir: Path) -> tuple[int, int]:
+    """(written, already there): an entry the cache holds is left as it is."""
+    cache = RunCache(cache_dir)
+    with gzip.open(ledger, "rt") as fh:
+        entries = json.load(fh)
+    written = kept = 0
+    for key, obs in entries.items():
+        if cache.get(key) is not None:
+            kept += 1
+            continue
+        cache.put(key, Observation(**{**obs, "metadata": {**obs["metadata"], "from_ledger": True}}))
+        written += 1
+    return written, kept
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("pack", help="a cache's runs into a ledger")
+    p.add_argument("cache", type=Path)
+    p.add_argument("ledger", type=Path)
+    p.add_argument("--rig", default=None, help="only this rig's runs")
+    u = sub.add_parser("unpack", help="a ledger's runs into a cache")
+    u.add_argument("ledger", type=Path)
+    u.add_argument("cache", type=Path)
+    args = parser.parse_args()
+    if args.command == "pack":
+        print(f"{pack(args.cache, args.ledger, args.rig)} runs packed into {args.ledger}")
+    else:
+        written, kept = unpack(args.ledger, args.cache)
+        print(f"{written} runs written into {args.cache} ({kept} were there)")
+
+
+if __name__ == "__main__":
+    main()
