@@ -9,7 +9,8 @@ Usage: python -m bench.waves_labs_table LAB.json [LAB.json ...]
 import argparse
 import json
 
-FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
+from calibration.paper.bean import FACTORS
+
 HALVING = 0.50  # issue 28 item 5: each range <= 50 % of its heap-only range
 
 

@@ -29,11 +29,11 @@ from scipy.optimize import linprog
 from calibration.diagnosis.fakelab import DEFAULT_NOISE
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.waves.calibrate import ascent_box
+from calibration.waves.targets import RUNS_PER_POINT
 
 QUADRATIC_TERMS = 10  # 1 + 3 linear + 3 squares + 3 interactions
-HALVING = 0.50
-# (rig observable) -> (lab replicates, model runs a point), as bench_waves_virtual_lab and the waves make them.
-REPLICATES = {"repose": (10, 1), "bed_drop": (30, 8), "bed_slide": (20, 4), "hopper": (10, 1)}
+# Lab replicates a rig, as bench_waves_virtual_lab measures them (the model's runs a point: the waves' RUNS_PER_POINT).
+LAB_REPLICATES = {"repose": 10, "bed_drop": 30, "bed_slide": 20, "hopper": 10}
 HEAP = ["repose repose_deg", "repose bulk_density_kg_m3", "repose lift_90_out_mm", "repose heap_height_mm"]
 SETS = {
     "the angle alone": ["repose repose_deg"],
@@ -51,7 +51,7 @@ def slab(reading: dict, name: str, points: int, lab_exact: bool = False) -> tupl
     rig, obs = name.split()[:2]
     obs, _, shrink = obs.partition("/")
     sd = reading["run_sd"] / (float(shrink) if shrink else 1.0)
-    n_lab, per_point = REPLICATES[rig]
+    n_lab, per_point = LAB_REPLICATES[rig], RUNS_PER_POINT[rig]
     v_obs = 0.0 if lab_exact else (sd ** 2 + DEFAULT_NOISE.get(obs, 0.0) ** 2) / n_lab
     v_em = sd ** 2 / per_point * QUADRATIC_TERMS / points
     return np.asarray(reading["effects"], float) / 2, IMPLAUSIBILITY_CUTOFF * np.sqrt(v_obs + v_em)
