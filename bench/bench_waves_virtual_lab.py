@@ -26,26 +26,12 @@ import time
 
 import numpy as np
 
-from beans import ContactPair, ContactParams
 from beans.atomic import write_atomically
-from calibration import Condition, MeasurementSet, Runner, fake_lab
+from bench.waves_lab import FACTORS, STEEL, TRUTH_BB, keep_only, lab_measurements, lab_truth
+from calibration import Runner
 from calibration.data.experiment import Experiment
 from calibration.data.jsonio import dumps
 from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean_waves
-
-TRUTH_BB = (0.45, 0.50, 0.10)
-STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
-FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
-FAST = WAVE_PRESETS["small-heaps"]["repose"]
-CONDITIONS = {  # rig -> (condition, lab replicates)
-    "repose": (Condition("repose", tuple(sorted(FAST.items()))), 10),
-    "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
-    # A 12-bean sled on a 60 mm bed: onset 41.8 +- 6.2 deg at bean-bean friction 0.3, 52.1 +- 4.5 at 0.6 (six
-    # seeds); a 4-bean sled on 40 mm moves only ~5 deg over the box with a 10 deg sd. Up to 75 deg: at 0.6 two of
-    # six 12-bean sleds had not slid by 60.
-    "bed_slide": (Condition("bed_slide", (("bed_size_mm", 60.0), ("max_angle_deg", 75.0), ("n_beans", 12),
-                                          ("tilt_rate_deg_s", 10.0))), 20),
-}
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--lab-seed", type=int, default=1)
@@ -63,26 +49,13 @@ args = parser.parse_args()
 
 runner = Runner(args.cache, jobs=args.jobs, progress=True)
 TRUTH_BB = tuple(float(v) for v in args.truth.split(","))
-truth = ContactParams(ContactPair(*TRUTH_BB), ContactPair(*(STEEL[k] for k in STEEL)))
-HEAP = WAVE_PRESETS[args.preset]["repose"]
-CONDITIONS["repose"] = (Condition("repose", tuple(sorted(HEAP.items()))), args.lab_heaps)
 overrides = {} if args.verify_repeats is None else {"verify_repeats": args.verify_repeats}
 readings = [r for r in args.heap_readings.split(",") if r]
 extra = [t for t in args.tests.split(",") if t]
-groups, lab = {}, {}
 t0 = time.perf_counter()
-for rig in ["repose", *extra]:
-    cond, reps = CONDITIONS[rig]
-    measured = fake_lab(truth, [cond], runner, repeats=reps, seed=args.lab_seed)
-    failed = measured.failed_runs
-    for (c, obs), values in measured.groups.items():
-        if rig == "repose" and obs not in readings:
-            continue      # a heap's other readings: matched only when asked for
-        groups[(c, obs)] = values
-        lab[f"{rig} {obs}"] = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))),
-                               "n": len(values), "failed": failed}
-        print(f"lab {rig} {obs}: {values.mean():.4g} +- {lab[f'{rig} {obs}']['se']:.2g} (se, n {len(values)}, "
-              f"failed {failed})", flush=True)
+all_measured, lab = lab_measurements(lab_truth(TRUTH_BB), runner, lab_seed=args.lab_seed, preset=args.preset,
+                                     tests=extra, readings=readings, lab_heaps=args.lab_heaps,
+                                     log=lambda line: print(line, flush=True))
 lab_s = time.perf_counter() - t0
 box = ascent_box()
 results = {"truth": dict(zip(FACTORS, TRUTH_BB)), "steel": STEEL, "lab_seed": args.lab_seed, "lab": lab,
@@ -93,11 +66,11 @@ results = {"truth": dict(zip(FACTORS, TRUTH_BB)), "steel": STEEL, "lab_seed": ar
 # wave's design and seeds depend on neither the data nor the lab, so its heaps are one set of runs for both and
 # for every lab sharing the cache.
 joint = " + ".join([", ".join(readings), *extra])
-for label, keep in ((joint, {(k[0].rig, k[1]) for k in groups}),
+for label, keep in ((joint, {(k[0].rig, k[1]) for k in all_measured.groups}),
                     ("the angle alone", {("repose", "repose_deg")})):
     if label != "the angle alone" and keep == {("repose", "repose_deg")}:
         continue
-    meas = MeasurementSet({k: v for k, v in groups.items() if (k[0].rig, k[1]) in keep}, f"virtual lab {args.lab_seed}")
+    meas = keep_only(all_measured, keep)
     res = calibrate_bean_waves(Experiment.paper(), STEEL, runner, preset=args.preset, measurements=meas, seed=0,
                                overrides=overrides)
     inside = bool(res.match.contains(np.array(TRUTH_BB))[0])

@@ -137,6 +137,16 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     import csv as csvmod
     header = next(csvmod.reader(open(j["set"]["points_csv"])))
     assert header[-2:] == [f"I {t['name']}" for t in saved["targets"]]
+    # The waves alone (match_bean_waves, what a lab stopping before its verification keeps) are the same runs and
+    # give the same set, from the cache without a run of their own.
+    from calibration.data.measurements import load_measurements
+    from calibration.data.params import load_steel
+    from calibration.waves import match_bean_waves
+    cached = sorted((tmp_path / "cache").rglob("*"))
+    alone = match_bean_waves(Experiment.load(exp), load_steel(None), runner, preset="smoke", measurements=load_measurements(csv),
+                             overrides={"runs_per_point": {"bed_drop": 4}})
+    assert alone.summary()["ranges"] == j["set"]["ranges"] and alone.batches.runs == sum(sizes) * (1 + 4)
+    assert alone.summary()["fraction"] == j["set"]["fraction"] and sorted((tmp_path / "cache").rglob("*")) == cached
     # A steel rig's measurement cannot inform bean-bean values: refused before any run.
     bad = tmp_path / "bad.csv"
     bad.write_text("rig,observable,value,replicate,drop_height_mm\ndrop,rebound_mm,20.0,1,360\n")

@@ -176,6 +176,49 @@ def _config(preset: str, overrides: dict | None) -> dict:
     return cfg
 
 
+@dataclass
+class WavesMatch:
+    """The waves of a bean-bean calibration before any verification: the history match, the targets it matched,
+    the bounds, the configuration, and the runs it made (``_Batches``: failures, design table, run count)."""
+
+    match: object               # stats.history_matching's result
+    tests: list                 # the MatchedTests, the heap's angle first
+    bounds: np.ndarray
+    config: dict
+    batches: _Batches
+
+    def summary(self) -> dict:
+        """The set, its ranges and principal axes and the identifiability sentences (what a lab keeps when it
+        stops before the verification heaps)."""
+        ranges = self.match.ranges()
+        axes = principal_axes(self.match)
+        text, free = identifiability_text(axes, ranges, self.bounds,
+                                          used={(t.rig.name, t.observable) for t in self.tests})
+        share = {k: (ranges[k][1] - ranges[k][0]) / (self.bounds[i, 1] - self.bounds[i, 0])
+                 for i, k in enumerate(FACTORS)}
+        return {"fraction": self.match.fraction, "ranges": ranges, "range_share": share,
+                "stop_reason": self.match.stop_reason, "runs": self.batches.runs, "failures": self.batches.failures,
+                "waves": [w.to_dict() for w in self.match.waves], "identifiability": text, "free": free, "axes": axes}
+
+
+def match_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "paper",
+                     out_dir=None, overrides: dict | None = None, seed: int = 0, bench_sd_deg: float | None = None,
+                     bench_repeats: int = 10, measurements=None) -> WavesMatch:
+    """The waves of ``calibrate_bean_waves`` (same arguments, same runs and seeds) without the verification of a
+    point: the set of bean-bean parameters the measurements do not rule out."""
+    cfg = _config(preset, overrides)
+    bounds = np.asarray(cfg.get("bounds", ascent_box()), float)
+    tests = matched_tests(experiment, cfg["repose"], measurements, cfg.get("runs_per_point"), bench_sd_deg,
+                          bench_repeats)
+    batches = _Batches(tests, bean_bean_base(steel_values(steel)), runner, out_dir)
+    try:
+        match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
+                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True)
+    except ValueError as exc:
+        raise CalibrationFailure(f"waves: {exc}") from None
+    return WavesMatch(match, tests, bounds, cfg, batches)
+
+
 def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner: Runner, *, preset: str = "paper", out_dir=None,
                          overrides: dict | None = None, seed: int = 0, bench_sd_deg: float | None = None,
                          bench_repeats: int = 10, measurements=None) -> WavesCalibration:
@@ -191,19 +234,13 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
         "runs_per_point": {rig: n}}.
     """
     started = time.perf_counter()
-    cfg = _config(preset, overrides)
-    bounds = np.asarray(cfg.get("bounds", ascent_box()), float)
-    tests = matched_tests(experiment, cfg["repose"], measurements, cfg.get("runs_per_point"), bench_sd_deg,
-                          bench_repeats)
+    waves = match_bean_waves(experiment, steel, runner, preset=preset, out_dir=out_dir, overrides=overrides,
+                             seed=seed, bench_sd_deg=bench_sd_deg, bench_repeats=bench_repeats,
+                             measurements=measurements)
+    match, tests, bounds, cfg, batches = waves.match, waves.tests, waves.bounds, waves.config, waves.batches
     primary = tests[0]
     measured = primary.target.value
     steel = steel_values(steel)
-    batches = _Batches(tests, bean_bean_base(steel), runner, out_dir)
-    try:
-        match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
-                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True)
-    except ValueError as exc:
-        raise CalibrationFailure(f"waves: {exc}") from None
     if not len(match.plausible):
         raise CalibrationFailure(f"waves: {match.stop_reason}; the measurements (the bench angle {measured} deg"
                                  f"{' and the other tests' if len(tests) > 1 else ''}) are out of the model's reach "
@@ -213,9 +250,8 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
     n_verify = int(cfg["verify_repeats"])
     notes: list[str] = not_a_calibration_note(preset, primary.rig.n_seeds)
     verification, other_tests = _verify_point(batches, point, n_verify, measured, notes)
-    ranges = match.ranges()
-    axes = principal_axes(match)
-    sentences, free = identifiability_text(axes, ranges, bounds, used={(t.rig.name, t.observable) for t in tests})
+    summary = waves.summary()
+    ranges, axes, sentences, free = summary["ranges"], summary["axes"], summary["identifiability"], summary["free"]
     points_csv = None if out_dir is None else _write_plausible_points(match, tests, out_dir)
     return WavesCalibration(
         preset=preset, measured_deg=measured, setup=primary.rig.setup(), steel=dict(steel), params=params,
@@ -223,7 +259,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
         set={"fraction": match.fraction, "ranges": ranges, "points_csv": points_csv, "cutoff": IMPLAUSIBILITY_CUTOFF,
              "bench_sd_deg": match.obs_sd, "bounds": bounds.tolist()},
         identifiability={"axes": axes, "text": sentences, "free": free},
-        verification=verification, other_verifications=other_tests, waves=[w.to_dict() for w in match.waves],
+        verification=verification, other_verifications=other_tests, waves=summary["waves"],
         runs=batches.runs, wall_s=time.perf_counter() - started,
         stop_reason=match.stop_reason, failures=batches.failures, notes=notes,
         settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,

@@ -1,0 +1,61 @@
+"""The virtual lab of issue 28 item 5, in one place: its bean-steel values, its default truth, the bean-bean tests
+it can make (the heap at a waves preset's size, the aimed bed drop, the 12-bean sled) and its measurements.
+bench_waves_virtual_lab (the waves and their verification) and waves_joint_set (the waves' set from a cache,
+without verification) both make their lab here, so the same lab seed gives the same measurements in both."""
+import numpy as np
+
+from beans import ContactPair, ContactParams
+from calibration import Condition, MeasurementSet, Runner, fake_lab
+from calibration.paper.bean import FACTORS
+from calibration.waves.calibrate import WAVE_PRESETS
+
+TRUTH_BB = (0.45, 0.50, 0.10)
+STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
+JOINT_READINGS = ("repose_deg", "bulk_density_kg_m3", "lift_90_out_mm", "heap_height_mm")
+BED_TESTS = {  # rig -> (condition, lab replicates)
+    "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
+    # A 12-bean sled on a 60 mm bed: onset 41.8 +- 6.2 deg at bean-bean friction 0.3, 52.1 +- 4.5 at 0.6 (six
+    # seeds); a 4-bean sled on 40 mm moves only ~5 deg over the box with a 10 deg sd. Up to 75 deg: at 0.6 two of
+    # six 12-bean sleds had not slid by 60.
+    "bed_slide": (Condition("bed_slide", (("bed_size_mm", 60.0), ("max_angle_deg", 75.0), ("n_beans", 12),
+                                          ("tilt_rate_deg_s", 10.0))), 20),
+}
+
+
+def lab_truth(truth_bb=TRUTH_BB) -> ContactParams:
+    """The lab's parameters: bean-bean ``truth_bb`` (e, mu_s, mu_r) and the lab's bean-steel values."""
+    return ContactParams(ContactPair(*truth_bb), ContactPair(*(STEEL[k] for k in STEEL)))
+
+
+def heap_condition(preset: str) -> Condition:
+    """The heap the lab pours: the waves preset's."""
+    return Condition("repose", tuple(sorted(WAVE_PRESETS[preset]["repose"].items())))
+
+
+def lab_measurements(truth: ContactParams, runner: Runner, *, lab_seed: int, preset: str, tests=(),
+                     readings=("repose_deg",), lab_heaps: int = 10, log=None) -> tuple[MeasurementSet, dict]:
+    """The lab's measurements (its heaps' ``readings`` and each bed test in ``tests``, each rig its own fake_lab
+    call with the lab seed) and a summary {"rig observable": mean, se, n, failed}; ``log`` gets one line a group."""
+    groups, lab = {}, {}
+    for rig, (cond, reps) in [("repose", (heap_condition(preset), lab_heaps)), *((t, BED_TESTS[t]) for t in tests)]:
+        measured = fake_lab(truth, [cond], runner, repeats=reps, seed=lab_seed)
+        for (c, obs), values in measured.groups.items():
+            if rig == "repose" and obs not in readings:
+                continue      # a heap's other readings: matched only when asked for
+            groups[(c, obs)] = values
+            entry = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))),
+                     "n": len(values), "failed": measured.failed_runs}
+            lab[f"{rig} {obs}"] = entry
+            if log:
+                log(f"lab {rig} {obs}: {entry['mean']:.4g} +- {entry['se']:.2g} (se, n {len(values)}, "
+                    f"failed {measured.failed_runs})")
+    return MeasurementSet(groups, f"virtual lab {lab_seed}"), lab
+
+
+def keep_only(meas: MeasurementSet, keep: set) -> MeasurementSet:
+    """The groups of ``meas`` whose (rig, observable) is in ``keep``."""
+    return MeasurementSet({k: v for k, v in meas.groups.items() if (k[0].rig, k[1]) in keep}, meas.source)
+
+
+__all__ = ["BED_TESTS", "FACTORS", "JOINT_READINGS", "STEEL", "TRUTH_BB", "heap_condition", "keep_only",
+           "lab_measurements", "lab_truth"]
