@@ -11,10 +11,12 @@ physical size, drops), offset (every measured rebound +8 mm, a reading offset: o
 releases 25-100 mm and inclines 15-45 deg), ldf (load-dependent friction n 0.1, slides with 0-300 g laid on the
 carrier), cohesion (strength 0.5 bean weights, those slides and drops at 50, 120, 360 mm), bench_vrr and
 bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads and the rolls; viscous rolling
-resistance hidden, acting on the rolls only, or nothing hidden).
+resistance hidden, acting on the rolls only, or nothing hidden), silo_cohesion and silo_none (small silo
+discharges, SILOS: cohesion to steel at 2 bean weights hidden, or nothing; from SILO_BASE, the paper's bean-bean
+values, since the silo's base parameter is bean-bean rolling friction).
 
 Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
-[--follow-up N];
+[--follow-up N] [--grid N];
 one JSON line a trial on stdout,
 then a summary line per case.
 """
@@ -24,6 +26,7 @@ import time
 
 import numpy as np
 
+from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
 from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
@@ -32,6 +35,13 @@ LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 12
 # A whole bench in one set (issue 29 item 4): four drop heights of the 7-height design (their runs shared with the
 # drop cases), the slides with loads and the rolls.
 BENCH = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 300, 500, 700)] + SLIDES + ROLLS
+# Small silo discharges of the 12-sphere bean (100 beans, a 50 mm silo; a discharge ~6 s of a core, ~20 s with
+# cohesion's per-step queries), orifices 4.7-5.6 bean diameters; the paper's bean-bean values, bean-steel as
+# tests/test_hopper.py.
+SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("silo_diameter_mm", 50.0)))
+         for d in (32.0, 35.0, 38.0)]
+SILO_BASE = ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.4826, 0.449, 0.0715))
+CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE}  # cases whose base is not --params / BASE
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
     # effect that should be named
     "vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, DROPS, 0.0, "velocity_dependent_restitution"),
@@ -43,6 +53,8 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "cohesion": ({"effects.cohesion.strength": 0.5}, SLIDES + LOW_DROPS, 0.0, "cohesion"),
     "bench_vrr": ({"effects.viscous_rolling_resistance.beta_1_s": 1.0}, BENCH, 0.0, "viscous_rolling_resistance"),
     "bench_none": ({}, BENCH, 0.0, None),
+    "silo_cohesion": ({"effects.cohesion.strength": 2.0}, SILOS, 0.0, "cohesion"),
+    "silo_none": ({}, SILOS, 0.0, None),
 }
 
 
@@ -79,19 +91,20 @@ def outcome(report) -> dict:
 
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
-          follow_up: int = 0, base=BASE) -> dict:
+          follow_up: int = 0, base=BASE, grid: int = 4) -> dict:
     """One virtual lab diagnosed; with ``follow_up`` > 0 and a recommendation (an ambiguous verdict, a named
     effect not yet confirmed, or `none` with a candidate that acts: recommend.models_to_tell_apart), the lab then
     measures the first ``follow_up``
     recommended conditions (the same replicates, its own seeds) and the whole set is diagnosed again, as a user
     would after reading the recommendation."""
     _, conditions, _, _ = CASES[case]
+    base = CASE_BASE.get(case, base)
     if heights and conditions is DROPS:
         conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
     start = time.perf_counter()
     groups, failed = lab_groups(case, conditions, seed, runner, replicates, base)
     meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
-    report = diagnose(meas, base, runner, repeats=2, per_axis=4, candidates=candidates)
+    report = diagnose(meas, base, runner, repeats=2, per_axis=grid, candidates=candidates)
     out = {"case": case, "seed": seed, **outcome(report), "earlier_rule": earlier_rule(report), "lab_failed": failed}
     if follow_up and report.recommendation:
         extra = [Condition(r["rig"], tuple(sorted(r["setup"].items()))) for r in report.recommendation[:follow_up]]
@@ -99,7 +112,7 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
         merged = MeasurementSet({k: np.array(v) for k, v in {**groups, **more}.items()},
                                 f"virtual lab {case} {seed} and its follow-up")
         out["follow_up"] = {"conditions": [c.label() for c in extra], "lab_failed": more_failed,
-                            **outcome(diagnose(merged, base, runner, repeats=2, per_axis=4, candidates=candidates))}
+                            **outcome(diagnose(merged, base, runner, repeats=2, per_axis=grid, candidates=candidates))}
     out["wall_s"] = round(time.perf_counter() - start, 1)
     return out
 
@@ -166,6 +179,7 @@ if __name__ == "__main__":
                         help="after a recommendation (an ambiguous verdict, a named effect not yet confirmed, or "
                              "none with a candidate that acts), "
                              "measure the first N recommended conditions and diagnose again")
+    parser.add_argument("--grid", type=int, default=4, help="emulator design points per parameter axis (default 4)")
     parser.add_argument("--params", metavar="PARAMS.json",
                         help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "
                              "0.5, 0, 0, which no drop, slide or roll of one bean or a glued slider touches). With the "
@@ -180,6 +194,6 @@ if __name__ == "__main__":
         for seed in range(args.first, args.first + args.trials):
             rows.append(trial(case, seed, runner, args.candidates.split(",") if args.candidates else None,
                               [float(h) for h in args.heights.split(",")] if args.heights else None, args.replicates,
-                              args.follow_up, BASE))
+                              args.follow_up, BASE, args.grid))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)

@@ -81,3 +81,35 @@ def test_the_discharge_curve_is_what_the_observables_say(small_discharge):
     assert obs.values["flow_rate_g_s"] == pytest.approx(np.polyfit(t[steady], n[steady], 1)[0] * mass_g)
     solid = obs.values["bulk_density_kg_m3"] / rig.bean.density_kg_m3
     assert 0.45 < solid < 0.70, solid    # as the repose rig's fill (test_repose.py says why)
+
+
+def _silo_set(rig: str, setups: list[tuple], observable: str, values=(1.0, 1.1, 0.9)):
+    import numpy as np
+
+    from calibration import Condition, MeasurementSet
+    return MeasurementSet({(Condition(rig, setup), observable): np.array(values) for setup in setups}, "in memory")
+
+
+def test_diagnose_plans_a_silo_set_on_bean_bean_rolling_friction():
+    """The silo's data recalibrate bean-bean rolling friction (its flow rate's largest response across the box)
+    in the window every rolling friction gets (0.4x to 2.5x the start), each orifice a condition to hold out."""
+    from calibration.diagnosis.plan import make_plan
+    setups = [(("n_seeds", 200), ("orifice_diameter_mm", d), ("silo_diameter_mm", 60.0)) for d in (32.0, 36.0, 42.0)]
+    plan = make_plan(_silo_set("hopper", setups, "flow_rate_g_s", (80.0, 84.0, 78.0)), PAPER)
+    assert plan.base_keys == ["bean_bean.rolling_friction"] and plan.heldout_rigs == ["hopper"]
+    lo, hi = plan.base_bounds["bean_bean.rolling_friction"]
+    # 0.4x the start; the top is not 2.5x (0.23) but the most PyBullet's per-body rolling friction can give with
+    # the paper's bean-steel values: r_s = (rho_bs - r_b f_s) / f_b >= 0 makes it 2 mu_s,bb mu_r,bs / mu_s,bs.
+    assert lo == pytest.approx(0.4 * 0.092) and hi == pytest.approx(2 * 0.53 * 0.0715 / 0.449, rel=1e-9)
+    from beans.coefficients import UnrepresentableContact, solve_body_coefficients
+    solve_body_coefficients(PAPER.with_values({"bean_bean.rolling_friction": hi}), 2.86e-3)
+    with pytest.raises(UnrepresentableContact):
+        solve_body_coefficients(PAPER.with_values({"bean_bean.rolling_friction": hi * 1.001}), 2.86e-3)
+
+
+def test_diagnose_refuses_a_heap_set_and_says_why_and_what_to_use():
+    from calibration.diagnosis.plan import make_plan
+    from calibration.errors import InputError
+    setups = [(("n_seeds", n),) for n in (150, 200, 250)]
+    with pytest.raises(InputError, match=r"got repose \(repose: a heap gives one angle .*--method waves"):
+        make_plan(_silo_set("repose", setups, "repose_deg", (30.0, 31.0, 29.0)), PAPER)

@@ -2,9 +2,10 @@
 which conditions can be held out, the emulator grids and what their runs cost.
 
 For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
-from drop tests, static friction from slide tests, rolling friction from roll tests) and the effect's strength
-are recalibrated on the measurements; each measured condition gets an emulator of its mean response over a grid
-of those parameters (1-D for the base model, 2-D with an effect: ``design_grid``).
+from drop tests, static friction from slide tests, rolling friction from roll tests, bean-bean rolling friction
+from silo discharges) and the effect's strength are recalibrated on the measurements; each measured condition
+gets an emulator of its mean response over a grid of those parameters (1-D for the base model, 2-D with an
+effect: ``design_grid``).
 """
 from __future__ import annotations
 
@@ -13,14 +14,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from beans import ContactParams
+from beans.coefficients import UnrepresentableContact, solve_body_coefficients
 from beans.effects import REGISTRY
 from calibration.data.measurements import MeasurementSet
 from calibration.errors import InputError
 from calibration.stats.mean_emulator import mean_and_se
-from rigs import log_scale
+from rigs import RIGS, log_scale
 
+# The one base parameter each rig's data recalibrate. The silo's: its flow rate and retained beans respond most
+# to bean-bean rolling friction across the ascent box (BENCHMARKS, "What each bean-bean observable says": flow
+# rate -0.122 log against -0.068 for static friction and +0.016 for restitution, retained beans +45 against +15
+# and +18).
 RIG_PARAMETER = {"drop": "bean_steel.restitution", "slide": "bean_steel.static_friction",
-                 "roll": "bean_steel.rolling_friction"}
+                 "roll": "bean_steel.rolling_friction", "hopper": "bean_bean.rolling_friction"}
+# Rigs diagnose refuses, and why (the message says it).
+NOT_DIAGNOSED = {
+    "repose": "a heap gives one angle per 5.5-minute run with a scatter as large as its response across the box, "
+              "and emulators per condition need hundreds of runs; calibrate the bean-bean set with "
+              "`beancal calibrate bean --method waves` and compare the heap with `beancal compare`",
+}
 MIN_HELDOUT_CONDITIONS = 3
 MAX_REPEATS = 8  # the run budget: seeds a design point may get while the emulated mean is less sure than the data
 
@@ -32,6 +44,34 @@ def parameter_bounds(key: str, value: float) -> tuple[float, float]:
     if key.endswith("static_friction"):
         return 0.6 * value, 1.6 * value
     return 0.4 * value, 2.5 * value
+
+
+def representable_bounds(key: str, bounds: tuple[float, float], base: ContactParams) -> tuple[float, float]:
+    """``bounds`` of ``key`` narrowed to the values PyBullet can represent, the base's other parameters held, in a
+    world where beans touch beans (the engine has one coefficient set a body; beans.coefficients'
+    solve_body_coefficients is the judge). A silo's window of bean-bean rolling friction 0.4x-2.5x the paper's
+    0.092 reached 0.23 where, with bean-steel rolling friction 0.0715, nothing above 0.169 is representable: 2 of
+    its 5 design points would be failed runs (measured, 60 of 265 runs). Every rolling term of the engine's rules
+    scales with the rolling radius, so the edge is the same for every radius but for the solver's absolute
+    tolerance (1e-15 m); judged at a 1 m radius, that tolerance is negligible and the edge holds for a bean's
+    few millimetres. A base that is itself unrepresentable keeps its bounds: its runs fail and say why."""
+    def representable(v: float) -> bool:
+        try:
+            solve_body_coefficients(base.with_values({key: v}), 1.0, bean_bean_contacts=True)
+        except UnrepresentableContact:
+            return False
+        return True
+
+    def edge(inside: float, outside: float) -> float:
+        for _ in range(50):  # bisection to ~1e-15 of the window
+            mid = 0.5 * (inside + outside)
+            inside, outside = (mid, outside) if representable(mid) else (inside, mid)
+        return inside
+
+    value, (lo, hi) = base.get(key), bounds
+    if not representable(value):
+        return lo, hi
+    return (lo if representable(lo) else edge(value, lo)), (hi if representable(hi) else edge(value, hi))
 
 
 @dataclass
@@ -142,16 +182,23 @@ def make_plan(measurements: MeasurementSet, base: ContactParams, *, repeats=2, p
     rigs = sorted({c.rig for (c, _), _ in groups})
     unsupported = [r for r in rigs if r not in RIG_PARAMETER]
     if unsupported:
-        raise InputError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}")
+        why = "; ".join(f"{r}: {NOT_DIAGNOSED[r]}" for r in unsupported if r in NOT_DIAGNOSED)
+        raise InputError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}"
+                         + (f" ({why})" if why else ""))
     base_keys = [RIG_PARAMETER[r] for r in rigs]
     counts = {r: sum(1 for (c, _), _ in groups if c.rig == r) for r in rigs}
     heldout_rigs = [r for r, n in counts.items() if n >= MIN_HELDOUT_CONDITIONS]
     if not heldout_rigs:
         raise InputError(f"diagnose needs at least {MIN_HELDOUT_CONDITIONS} conditions of one rig to hold some "
                          f"out; got {counts}")
+    bounds = {k: parameter_bounds(k, base.get(k)) for k in base_keys}
+    for rig in rigs:  # a rig whose beans touch beans needs every pair representable at once
+        if RIGS[rig].bean_bean_contacts:
+            key = RIG_PARAMETER[rig]
+            bounds[key] = representable_bounds(key, bounds[key], base)
     return Plan(meas=measurements, base=base, groups=groups,
                 measured={key: mean_and_se(values, log_scale(key[1])) for key, values in groups},
-                rigs=rigs, base_keys=base_keys, base_bounds={k: parameter_bounds(k, base.get(k)) for k in base_keys},
+                rigs=rigs, base_keys=base_keys, base_bounds=bounds,
                 heldout_rigs=heldout_rigs, repeats=repeats,
                 max_repeats=max(repeats, MAX_REPEATS if max_repeats is None else max_repeats),
                 per_axis=per_axis, seed=seed, setup_overrides=setup_overrides)
