@@ -26,21 +26,19 @@ import time
 
 import numpy as np
 
-from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
 from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
-from tests.helpers import TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
+from tests.helpers import SILO_PARAMS as SILO_BASE, TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS
+from tests.helpers import TWELVE_SLIDES as SLIDES
 LOW_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (50, 120, 360)]
 # A whole bench in one set (issue 29 item 4): four drop heights of the 7-height design (their runs shared with the
 # drop cases), the slides with loads and the rolls.
 BENCH = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 300, 500, 700)] + SLIDES + ROLLS
 # Small silo discharges of the 12-sphere bean (100 beans, a 50 mm silo; a discharge ~6 s of a core, ~20 s with
-# cohesion's per-step queries), orifices 4.7-5.6 bean diameters; the paper's bean-bean values, bean-steel as
-# tests/test_hopper.py.
+# cohesion's per-step queries), orifices 4.7-5.6 bean diameters; from tests.helpers.SILO_PARAMS.
 SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("silo_diameter_mm", 50.0)))
          for d in (32.0, 35.0, 38.0)]
-SILO_BASE = ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.4826, 0.449, 0.0715))
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE}  # cases whose base is not --params / BASE
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
     # effect that should be named

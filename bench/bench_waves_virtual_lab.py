@@ -27,11 +27,12 @@ import time
 import numpy as np
 
 from beans.atomic import write_atomically
-from bench.waves_lab import FACTORS, STEEL, TRUTH_BB, keep_only, lab_measurements, lab_truth
+from bench.waves_lab import STEEL, TRUTH_BB, keep_only, lab_measurements, lab_truth
 from calibration import Runner
 from calibration.data.experiment import Experiment
 from calibration.data.jsonio import dumps
-from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean_waves
+from calibration.paper.bean import FACTORS
+from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean_waves, range_shares
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--lab-seed", type=int, default=1)
@@ -77,7 +78,7 @@ for label, keep in ((joint, {(k[0].rig, k[1]) for k in all_measured.groups}),
     ranges = res.set["ranges"]
     results["runs"][label] = {
         "fraction": res.set["fraction"], "ranges": ranges, "truth_in_set": inside,
-        "range_share": {k: (ranges[k][1] - ranges[k][0]) / (box[i, 1] - box[i, 0]) for i, k in enumerate(FACTORS)},
+        "range_share": range_shares(ranges, res.set["bounds"]),
         "point": {k: res.params[k] for k in FACTORS}, "verification": res.to_dict()["verification"], "waves": res.waves,
         "runs": res.runs, "wall_s": res.wall_s, "stop_reason": res.stop_reason, "failures": len(res.failures),
         "identifiability": res.identifiability["text"]}

@@ -6,7 +6,6 @@ import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, fake_lab
-from calibration.paper.bean import FACTORS
 from calibration.waves.calibrate import WAVE_PRESETS
 
 TRUTH_BB = (0.45, 0.50, 0.10)
@@ -57,5 +56,5 @@ def keep_only(meas: MeasurementSet, keep: set) -> MeasurementSet:
     return MeasurementSet({k: v for k, v in meas.groups.items() if (k[0].rig, k[1]) in keep}, meas.source)
 
 
-__all__ = ["BED_TESTS", "FACTORS", "JOINT_READINGS", "STEEL", "TRUTH_BB", "heap_condition", "keep_only",
+__all__ = ["BED_TESTS", "JOINT_READINGS", "STEEL", "TRUTH_BB", "heap_condition", "keep_only",
            "lab_measurements", "lab_truth"]

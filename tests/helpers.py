@@ -42,6 +42,9 @@ STEEL_KEYS_ALL = tuple(STEEL)
 
 # -- the 12-sphere labs' designs (bench/bench_diagnose_bean.py and tests/test_recommend.py) ----------------------
 TWELVE_BASE = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.47, 0.45, 0.09))
+# Where beans touch beans (the silo: tests/test_hopper.py, bench_diagnose_bean's silo cases): the paper's
+# bean-bean values and a bean-steel set from the paper's calibration.
+SILO_PARAMS = ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.4826, 0.449, 0.0715))
 TWELVE_DROPS = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 250, 400, 550, 700)]
 TWELVE_ROLLS = [Condition("roll", (("incline_deg", float(b)), ("release_mm", float(s))))
                 for s, b in ((25, 30), (50, 30), (75, 30), (100, 30), (50, 15), (50, 45))]

@@ -5,11 +5,9 @@ import math
 
 import pytest
 
-from beans import ContactPair, ContactParams
 from rigs import HopperRig, RIGS
 from rigs.hopper import beverloo_flow_g_s
-
-PAPER = ContactParams(ContactPair(0.39, 0.53, 0.092), ContactPair(0.4826, 0.449, 0.0715))
+from tests.helpers import SILO_PARAMS as PAPER
 
 
 def test_the_24_gon_orifice_has_the_area_of_a_circle_0_29_percent_wider():
@@ -83,7 +81,7 @@ def test_the_discharge_curve_is_what_the_observables_say(small_discharge):
     assert 0.45 < solid < 0.70, solid    # as the repose rig's fill (test_repose.py says why)
 
 
-def _silo_set(rig: str, setups: list[tuple], observable: str, values=(1.0, 1.1, 0.9)):
+def _measurement_set(rig: str, setups: list[tuple], observable: str, values=(1.0, 1.1, 0.9)):
     import numpy as np
 
     from calibration import Condition, MeasurementSet
@@ -92,10 +90,11 @@ def _silo_set(rig: str, setups: list[tuple], observable: str, values=(1.0, 1.1, 
 
 def test_diagnose_plans_a_silo_set_on_bean_bean_rolling_friction():
     """The silo's data recalibrate bean-bean rolling friction (its flow rate's largest response across the box)
-    in the window every rolling friction gets (0.4x to 2.5x the start), each orifice a condition to hold out."""
+    in the window every rolling friction gets (from 0.4x the start) cut at what PyBullet can represent, each
+    orifice a condition to hold out."""
     from calibration.diagnosis.plan import make_plan
     setups = [(("n_seeds", 200), ("orifice_diameter_mm", d), ("silo_diameter_mm", 60.0)) for d in (32.0, 36.0, 42.0)]
-    plan = make_plan(_silo_set("hopper", setups, "flow_rate_g_s", (80.0, 84.0, 78.0)), PAPER)
+    plan = make_plan(_measurement_set("hopper", setups, "flow_rate_g_s", (80.0, 84.0, 78.0)), PAPER)
     assert plan.base_keys == ["bean_bean.rolling_friction"] and plan.heldout_rigs == ["hopper"]
     lo, hi = plan.base_bounds["bean_bean.rolling_friction"]
     # 0.4x the start; the top is not 2.5x (0.23) but the most PyBullet's per-body rolling friction can give with
@@ -112,4 +111,4 @@ def test_diagnose_refuses_a_heap_set_and_says_why_and_what_to_use():
     from calibration.errors import InputError
     setups = [(("n_seeds", n),) for n in (150, 200, 250)]
     with pytest.raises(InputError, match=r"got repose \(repose: a heap gives one angle .*--method waves"):
-        make_plan(_silo_set("repose", setups, "repose_deg", (30.0, 31.0, 29.0)), PAPER)
+        make_plan(_measurement_set("repose", setups, "repose_deg", (30.0, 31.0, 29.0)), PAPER)

@@ -176,6 +176,13 @@ def _config(preset: str, overrides: dict | None) -> dict:
     return cfg
 
 
+def range_shares(ranges: dict, bounds) -> dict:
+    """{parameter: the width of its range in the set over the width of its bounds} (the share of the box each
+    parameter keeps: what issue 28's halving is judged on)."""
+    bounds = np.asarray(bounds, float)
+    return {k: (ranges[k][1] - ranges[k][0]) / (bounds[i, 1] - bounds[i, 0]) for i, k in enumerate(FACTORS)}
+
+
 @dataclass
 class WavesMatch:
     """The waves of a bean-bean calibration before any verification: the history match, the targets it matched,
@@ -194,9 +201,7 @@ class WavesMatch:
         axes = principal_axes(self.match)
         text, free = identifiability_text(axes, ranges, self.bounds,
                                           used={(t.rig.name, t.observable) for t in self.tests})
-        share = {k: (ranges[k][1] - ranges[k][0]) / (self.bounds[i, 1] - self.bounds[i, 0])
-                 for i, k in enumerate(FACTORS)}
-        return {"fraction": self.match.fraction, "ranges": ranges, "range_share": share,
+        return {"fraction": self.match.fraction, "ranges": ranges, "range_share": range_shares(ranges, self.bounds),
                 "stop_reason": self.match.stop_reason, "runs": self.batches.runs, "failures": self.batches.failures,
                 "waves": [w.to_dict() for w in self.match.waves], "identifiability": text, "free": free, "axes": axes}
 
