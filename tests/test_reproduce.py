@@ -72,7 +72,8 @@ def test_the_report_says_what_ran_and_how_to_calibrate_for_real(checked):
     assert re.search(r"\| BC \| 459\.99 \| 455\.99 \*\*differs\*\* \|", report)
     # Every verification row carries a CI column beside its error.
     rows = [line for line in report.splitlines() if line.startswith(("| drop |", "| slide |", "| roll |", "| repose |"))]
-    assert len(rows) == 4 and all(line.count("|") == 10 for line in rows)
+    assert len(rows) == 4 and all(line.count("|") == 11 for line in rows)
+    assert all(line.endswith(("| passed |", "| **FAILED** |", "| - |")) for line in rows)
     saved = json.loads((out / "reproduce.json").read_text())
     assert saved["params"] == result["params"] and saved["version"] and saved["bean"] is None
     # Figures: the steel curves, the check and the paper's Table 4 surfaces; every link resolves.
@@ -105,7 +106,7 @@ def test_the_json_of_the_cli_has_the_check(tmp_path, capsys, monkeypatch):
 
     class Stub:
         def to_dict(self):
-            return {"method": "check", "params": {"a": 1.0}, "params_source": {"a": "x"}, "verification": {},
+            return {"method": "check", "params": {"a": 1.0}, "params_source": {"a": "x"}, "verification": {}, "warnings": [],
                     "bean_bean_check": {"n": 4}, "version": "v"}
 
     def fake(experiment, runner, **kw):
@@ -116,3 +117,4 @@ def test_the_json_of_the_cli_has_the_check(tmp_path, capsys, monkeypatch):
     printed = json.loads(capsys.readouterr().out)
     assert printed["bean_bean_check"] == {"n": 4} and printed["params_source"] == {"a": "x"}
     assert calls["method"] == "check" and calls["preset"] == "paper" and calls["bean_bean_check"] is None
+    assert calls["seed_stream"] == 0 and printed["warnings"] == []

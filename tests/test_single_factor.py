@@ -6,7 +6,8 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
-from calibration.paper.steel import calibrate_steel, fit_quadratic, invert_quadratic
+from calibration.paper.steel import calibrate_steel
+from calibration.stats.curve_root import fit_quadratic, invert_quadratic
 from calibration.data.experiment import Experiment
 from calibration.run.runner import Runner
 from rigs import DropRig, RollRig, SlideRig
@@ -126,7 +127,7 @@ def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_er
     """The default 12-sphere bean's drops scatter 20-35 % a run: 10 verification drops leave the mean ~8 % unsure.
     With a target of 10 % of the bench value (looser than the paper's 3.5 %, to keep this test a few seconds) the
     step adds drops until the 95 % CI half-width is within it (or the cap), all from the same seed series."""
-    from calibration.paper.steel import VERIFY_SEED0, StepDefinition, _verify
+    from calibration.paper.steel import VERIFY_ROUND, StepDefinition, _verify, steel_seed
     from calibration.data.setups import build_rig
     from calibration.stats.rules import summarize
     rig = build_rig("drop", {"drop_height_mm": 360.0})
@@ -137,5 +138,6 @@ def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_er
     first = summarize(values[:6])
     s = summarize(values)
     assert first.sd / first.mean > 0.1                          # it does scatter
-    assert len(values) > 6 and [sp.seed for sp in specs] == list(range(VERIFY_SEED0, VERIFY_SEED0 + len(specs)))
+    assert len(values) > 6 and [sp.seed for sp in specs] == [steel_seed(0, 0, VERIFY_ROUND, 0, j)
+                                                             for j in range(len(specs))]
     assert (s.ci95[1] - s.ci95[0]) / 2 <= 0.10 * 71.0 * 1.15    # within the target (15 % for the sd's own noise)

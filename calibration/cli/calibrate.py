@@ -36,6 +36,7 @@ def add_parsers(sub, cal_sub) -> None:
                        help="calibrate with this effect active (its parameters as given, defaults otherwise)")
     steel.add_argument("--effect-module", action="append", default=[], metavar="FILE.py",
                        help=EFFECT_MODULE_HELP)
+    _add_seed_stream(steel)
     add_run_options(steel)
     add_json_option(steel)
     steel.set_defaults(handler=cmd_calibrate_steel)
@@ -99,9 +100,17 @@ def add_reproduce_parser(sub) -> None:
                      help=f"heaps of the bench's 1000 beans at the paper's bean-bean values (~5.5 min a heap on one "
                           f"core), 1-{MAX_CHECK_HEAPS}; default {DEFAULT_CHECK_HEAPS} with --method check, 0 (none) "
                           "with the calibrations")
+    _add_seed_stream(rep)
     add_run_options(rep)
     add_json_option(rep, "params and verification")
     rep.set_defaults(handler=cmd_reproduce)
+
+
+def _add_seed_stream(parser) -> None:
+    from calibration.paper.steel import MAX_SEED_STREAM
+    parser.add_argument("--seed-stream", type=int, default=0, metavar="N",
+                        help=f"which disjoint block of seeds the bean-steel runs take, 0-{MAX_SEED_STREAM} (default 0): "
+                             "the same calibration on another stream shows how far its answer moves with the seeds")
 
 
 def cmd_calibrate_steel(args) -> int:
@@ -109,9 +118,10 @@ def cmd_calibrate_steel(args) -> int:
     from calibration.data.params import effect_values as full_effect_values
     from calibration.data.params import load_effect_modules, parse_effect
     from calibration.paper.render import format_steel
-    from calibration.paper.steel import calibrate_steel, paper_steps
+    from calibration.paper.steel import calibrate_steel, check_seed_stream, paper_steps
     runner = runner_from(args)
     with input_errors():
+        check_seed_stream(args.seed_stream)
         load_effect_modules(args.effect_module)
         effect_values = None
         if args.with_effect:
@@ -119,10 +129,13 @@ def cmd_calibrate_steel(args) -> int:
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)  # every bench value the steps need, checked before any run
     out = output_dir(args.out, "--out")
-    result = calibrate_steel(experiment, runner, out_dir=out, effect_values=effect_values)
+    result = calibrate_steel(experiment, runner, out_dir=out, effect_values=effect_values,
+                             seed_stream=args.seed_stream)
     public = result.save(out)
     if args.json:
         print_json({"params": public["params"], "steps": [_public_step(s) for s in public["steps"]],
+                    "sequential": public["sequential"], "consistent": public["consistent"],
+                    "warnings": public["warnings"], "seed_stream": public["seed_stream"],
                     "version": public["version"], "out": str(out)})
     else:
         print(format_steel(public, out))
@@ -130,8 +143,8 @@ def cmd_calibrate_steel(args) -> int:
 
 
 def _public_step(step: dict) -> dict:
-    keys = ("param", "value", "r2", "measured", "verification_mean", "verification_std", "relative_error",
-            "verification", "status", "message", "range", "curve")
+    keys = ("param", "value", "ci95", "interval", "r2", "measured", "verification_mean", "verification_std",
+            "relative_error", "verification", "verdict", "reason", "status", "message", "range", "curve", "rounds")
     return {k: step[k] for k in keys}
 
 
@@ -206,9 +219,10 @@ def cmd_reproduce(args) -> int:
     from calibration.data.experiment import Experiment
     from calibration.paper.render import format_summary
     from calibration.paper.reproduce import MAX_CHECK_HEAPS, reproduce
-    from calibration.paper.steel import paper_steps
+    from calibration.paper.steel import check_seed_stream, paper_steps
     runner = runner_from(args)
     with input_errors():
+        check_seed_stream(args.seed_stream)
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))
@@ -217,13 +231,14 @@ def cmd_reproduce(args) -> int:
         raise UsageError(f"--bean-bean-check = {args.bean_bean_check}: must be a number of heaps in {low}-"
                          f"{MAX_CHECK_HEAPS}" + (" with --method check (the check is its bean-bean half)" if low else ""))
     result = reproduce(experiment, runner, out=output_dir(args.out, "--out"), preset=args.preset,
-                       method=args.method, bean_bean_check=args.bean_bean_check).to_dict()
+                       method=args.method, bean_bean_check=args.bean_bean_check,
+                       seed_stream=args.seed_stream).to_dict()
     if args.json:
         extra = {}
         if result["method"] == "waves":
             extra["bean"] = {k: result["bean"][k] for k in WAVES_JSON_KEYS}
         print_json({"method": result["method"], "params": result["params"], "params_source": result["params_source"],
-                    "verification": result["verification"],
+                    "verification": result["verification"], "warnings": result["warnings"],
                     **extra, **({"bean_bean_check": result["bean_bean_check"]} if "bean_bean_check" in result else {}),
                     "version": result["version"], "report": str(Path(args.out) / "report.md")})
     else:

@@ -11,35 +11,61 @@ from calibration.plotting import plt, save_all, save_atomically
 from calibration.stats.rules import Z_95, summarize
 
 
-def calibration_curve_figure(step: dict, path) -> Path:
-    """Like the paper's Fig. 5: repeats as points, the fitted quadratic, the measurement and the solution."""
-    fig, ax = plt.subplots(figsize=(5.2, 3.8))
-    ax.plot(step["points"]["x"], step["points"]["y"], "o", ms=3, alpha=0.5, color="tab:blue", label="simulated runs")
-    ax.plot(step["level_values"], step["level_means"], "s", ms=5, color="tab:blue", label="level means")
-    lo, hi = step["range"]
+def calibration_curve_figure(step: dict, path, sequential: float | None = None) -> Path:
+    """Like the paper's Fig. 5: runs as points, the level means, the fitted quadratic, the measurement, the solution
+    with its 95 % CI (a horizontal bar) and the verification's mean with its 95 % CI; ``sequential`` marks the paper's
+    sequential answer where a later pass moved it."""
+    fig, ax = plt.subplots(figsize=(5.6, 4.0))
+    ax.plot(step["points"]["x"], step["points"]["y"], "o", ms=2.5, alpha=0.25, color="tab:blue", label="simulated runs")
+    ax.scatter(step["level_values"], step["level_means"], s=[10 + min(n, 300) / 4 for n in step["level_runs"]],
+               marker="s", color="tab:blue", zorder=3, label="level means (size: runs)")
+    lo, hi = min(step["level_values"]), max(step["level_values"])
     grid = np.linspace(lo, hi, 200)
     a, b, c = step["curve"]
     ax.plot(grid, np.polyval(step["curve"], grid), "-", color="tab:orange",
             label=f"fit {a:.4g}x² {b:+.4g}x {c:+.4g} (R² {step['r2']:.4f})")
     ax.axhline(step["measured"], color="k", ls="--", lw=1, label=f"measured {step['measured']:g}")
     used = step["value_used"]
-    marker = "*" if step["status"] == "ok" else "x"
-    ax.plot([used], [np.polyval(step["curve"], used)], marker, ms=12, color="tab:red",
-            label=(f"solution {used:.4g}" if step["status"] == "ok" else f"not calibrated ({step['status']})"))
-    ax.errorbar([used], [step["verification_mean"]], yerr=[step["verification_std"]], fmt="D", color="tab:green",
-                ms=5, capsize=3, label=f"verification {step['verification_mean']:.4g} ({100 * step['relative_error']:.1f} %)")
+    ok = step["status"] == "ok"
+    ci = step.get("ci95")
+    if ok and ci and None not in ci:
+        ax.errorbar([used], [step["measured"]], xerr=[[max(0.0, used - ci[0])], [max(0.0, ci[1] - used)]], fmt="*", ms=12,
+                    color="tab:red", capsize=4, zorder=4,
+                    label=f"solution {used:.4g} (95 % CI {ci[0]:.4g}-{ci[1]:.4g})")
+    else:
+        ax.plot([used], [np.polyval(step["curve"], used)], "*" if ok else "x", ms=12, color="tab:red",
+                label=(f"solution {used:.4g}" if ok else f"not calibrated ({step['status']})"))
+    v = step.get("verification") or {}
+    vci = v.get("ci95")
+    yerr = ([[max(0.0, step["verification_mean"] - vci[0])], [max(0.0, vci[1] - step["verification_mean"])]] if vci
+            else [[step["verification_std"]], [step["verification_std"]]])
+    failed = step.get("verdict") == "failed"
+    ax.errorbar([used], [step["verification_mean"]], yerr=yerr, fmt="D", color="tab:red" if failed else "tab:green",
+                ms=5, capsize=3, zorder=5, label=f"verification {step['verification_mean']:.4g} ± 95 % CI, n {v.get('n', '?')} "
+                                       f"({100 * step['relative_error']:.1f} %{', FAILED' if failed else ''})")
+    if sequential is not None and abs(sequential - used) > 1e-12:
+        ax.axvline(sequential, color="tab:purple", ls="-.", lw=1, label=f"the paper's sequential answer {sequential:.4g}")
     paper_value = step["paper"].get("value")
     if paper_value is not None:
         ax.axvline(paper_value, color="grey", ls=":", lw=1, label=f"paper's value {paper_value:g}")
     ax.set_xlabel(step["param"])
     ax.set_ylabel(step["observable"])
-    ax.set_title(f"{step['rig']} test: {step['param']}", fontsize=10)
-    ax.legend(fontsize=7, loc="best")
+    title = f"{step['rig']} test: {step['param']}"
+    if step.get("pass_index"):
+        title += f" (pass {step['pass_index'] + 1}: the others at their calibrated values)"
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6.5, loc="best")
     return save_atomically(fig, path)
 
+
 def steel_figures(steel, out_dir) -> list[str]:
-    """One calibration curve per bean-steel step (a SteelCalibration)."""
-    return [str(calibration_curve_figure(s.to_dict(), Path(out_dir) / f"curve-{s.param}.png")) for s in steel.steps]
+    """One calibration curve per bean-steel step of the answer (a SteelCalibration), the paper's sequential
+    value marked where a later pass moved it."""
+    first = steel.sequential
+    return [str(calibration_curve_figure(s.to_dict(), Path(out_dir) / f"curve-{s.param}.png",
+                                         sequential=first.get(s.param) if len(steel.passes) > 1 else None))
+            for s in steel.steps]
+
 
 def bean_figures(bean, out: Path) -> list[str]:
     """The steepest ascent and both response surfaces of a BeanCalibration."""

@@ -10,32 +10,78 @@ from pathlib import Path
 
 from calibration.data.paper import paper_data
 from calibration.paper.bean import FACTORS
+from calibration.paper.steel import SOLUTION_SHARE
 from calibration.stats.verification import MAX_VERIFICATION_RUNS
 from calibration.waves.render import format_waves
 
 
 def format_steel(result: dict, out) -> str:
-    """The bean-steel calibration: a row per step, with the paper's value and error beside ours."""
-    lines = [f"bean-steel single-factor calibration ({result['experiment']}, beancal {result['version']})", ""]
-    head = (f"{'parameter':28} {'range':>11} {'fitted curve (R²)':>44} {'value':>7} {'verification (95 % CI)':>28} "
-            f"{'error':>6}   {'paper: value / error':>20}")
+    """The bean-steel calibration: what failed first, then a row per step (the value with its 95 % CI, the
+    verification with its CI, the paper's value and error), the set checked on every test, and the paper's
+    sequential answer beside the consistent one where they differ."""
+    lines = [f"bean-steel single-factor calibration ({result['experiment']}, beancal {result['version']}, "
+             f"seed stream {result.get('seed_stream', 0)})", ""]
+    warnings = result.get("warnings") or []
+    if warnings:
+        lines += [f"! {w}" for w in warnings] + [""]
+    head = (f"{'parameter':28} {'value (95 % CI)':>24} {'runs':>5} {'verification (95 % CI)':>30} {'error':>6} "
+            f"{'verdict':>7}   {'paper: value / error':>20}")
     lines += [head, "-" * len(head)]
     for s in result["steps"]:
-        a, b, c = s["curve"]
-        curve = f"{a:.4g}x² {b:+.4g}x {c:+.4g} ({s['r2']:.4f})"
-        value = f"{s['value']:.4f}" if s["value"] is not None else "  -   "
-        v = s.get("verification") or {}
-        ci = v.get("ci95")
-        ver = (f"{s['verification_mean']:.2f} ({ci[0]:.2f}-{ci[1]:.2f}, n {v['n']})" if ci
-               else f"{s['verification_mean']:.2f} ± {s['verification_std']:.2f}")
-        paper = f"{s['paper']['value']:g} / {100 * s['paper']['relative_error']:.1f} %"
-        lines.append(f"{s['param']:28} {s['range'][0]:>5g}-{s['range'][1]:<5g} {curve:>44} {value:>7} {ver:>28} "
-                     f"{100 * s['relative_error']:>5.1f}%   {paper:>20}")
-        lines.append(f"{'':28} measured {s['observable']} = {s['measured']:g}")
-        if s["status"] != "ok":
-            lines.append(f"{'':28} NOT CALIBRATED ({s['status']}): {s['message']}; used {s['value_used']:.4g}")
+        lines += _steel_step_lines(s)
+    passes = result.get("passes") or []
+    if passes:
+        last = passes[-1]
+        lines += ["", f"the set checked on every test (pass {last['index'] + 1} of {len(passes)}, on the "
+                  "verifications' own seeds):"]
+        for c in last["checks"]:
+            v = c["verification"]
+            ci = v.get("ci95")
+            lines.append(f"  {c['rig']:6} {c['observable']:18} {v['mean']:.4g} "
+                         f"({'-' if not ci else f'{ci[0]:.4g}-{ci[1]:.4g}'}, n {v['n']}) against {v['bench']:g}: "
+                         f"{100 * v['relative_error']:.1f} % {'FAILED' if c['failed'] else 'ok'}")
+        first = passes[0]
+        assumed = [c for c in first["checks"] if c["assumption"] and c["paired_difference"]]
+        if assumed:
+            lines += ["", "the paper's assumptions, measured at its sequential answer (paired seeds, set - step):"]
+            for c in assumed:
+                d = c["paired_difference"]
+                ci = d.get("ci95")
+                verdict = {True: "holds", False: "DOES NOT HOLD", None: "undecided"}[c["assumption_holds"]]
+                lines.append(f"  {c['assumption']}: {d['mean']:+.3g} "
+                             f"({'-' if not ci else f'{ci[0]:+.3g} to {ci[1]:+.3g}'}, n {d['n']}) {verdict}")
+        if len(passes) > 1:
+            lines += ["", f"{'':28} {'sequential (the paper)':>24} {'consistent (pass ' + str(len(passes)) + ')':>24}"]
+            for k, v in last["params"].items():
+                lines.append(f"  {k:26} {first['params'][k]:>24.4f} {v:>24.4f}")
     lines += ["", f"result: {out / 'steel-calibration.json'}; curves: {', '.join(result['figures'])}"]
     return "\n".join(lines)
+
+
+def _steel_step_lines(s: dict) -> list[str]:
+    ci = s.get("ci95")
+    value = ("-" if s["value"] is None else
+             f"{s['value']:.4f} ({_bound(ci[0])}-{_bound(ci[1])})" if ci else f"{s['value']:.4f}")
+    v = s.get("verification") or {}
+    vci = v.get("ci95")
+    ver = (f"{s['verification_mean']:.2f} ({vci[0]:.2f}-{vci[1]:.2f}, n {v['n']})" if vci
+           else f"{s['verification_mean']:.2f} ± {s['verification_std']:.2f}")
+    paper = f"{s['paper']['value']:g} / {100 * s['paper']['relative_error']:.1f} %"
+    out = [f"{s['param']:28} {value:>24} {sum(s['level_runs']):>5} {ver:>30} {100 * s['relative_error']:>5.1f}% "
+           f"{s.get('verdict', 'passed'):>7}   {paper:>20}"]
+    a, b, c = s["curve"]
+    rounds = ", ".join(f"{r['levels']} x {r['repeats']} on {r['window'][0]:.4g}-{r['window'][1]:.4g}"
+                       for r in s.get("rounds", []))
+    out.append(f"{'':28} measured {s['observable']} = {s['measured']:g}; curve {a:.4g}x² {b:+.4g}x {c:+.4g} "
+               f"(R² {s['r2']:.4f}); sweeps {rounds}")
+    if s["status"] != "ok":
+        out.append(f"{'':28} NOT CALIBRATED ({s['status']}): {s['message']}; used {s['value_used']:.4g}")
+    return out
+
+
+def _bound(v) -> str:
+    return "open" if v is None else f"{v:.4f}"
+
 
 def format_bean(r: dict, out) -> str:
     """The bean-bean calibration: the ascent, both surfaces, both verified optima, the notes."""
@@ -107,6 +153,9 @@ def markdown_report(result: dict) -> str:
                   f"values are checked on {check['n']} heaps of {check['n_seeds']} beans, "
                   "and the paper's own CCD (Table 4) is reanalysed. How to calibrate them: "
                   "\"Calibrating the bean-bean parameters\" below."]
+    warnings = result.get("warnings") or []
+    if warnings:
+        lines[2:2] = ["**Read this first:**", ""] + [f"- {w}" for w in warnings] + [""]
     lines += ["", "## Side by side", "", "| quantity | paper | ours | difference |", "| --- | ---: | ---: | ---: |"]
     for r in result["side_by_side"]:
         d = r["difference"]
@@ -114,6 +163,7 @@ def markdown_report(result: dict) -> str:
         unit = f" {r['unit']}" if r["unit"] else ""
         lines.append(f"| {r['quantity']} | {_fmt(r['paper'])}{unit} | {_fmt(r['ours'])}{unit} | {dtxt} |")
     lines += _verification_table(result["verification"])
+    lines += _steel_section(steel)
     lines += ["", "## Parameters", "", "| key | value | source |", "| --- | ---: | --- |"]
     lines += [f"| `{k}` | {v:.4f} | {result['params_source'][k]} |" for k, v in result["params"].items()]
     if bean is not None and bean.get("method") == "waves":
@@ -142,13 +192,59 @@ def _verification_table(verification: dict) -> list[str]:
              "Each bean-steel verification started with the step's repeats and ran more until its 95 % CI "
              "half-width was at most the paper's own verification error for that test (at most "
              f"{MAX_VERIFICATION_RUNS} runs); the bean-bean entry ran the stated number of heaps.", "",
-             "| test | observable | bench | mean | sd | n | 95 % CI | error | paper's error |",
-             "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: | ---: |"]
+             "The bean-steel rows are the final parameter set re-run on each test; a test fails when its CI "
+             "excludes the bench and its error exceeds the paper's.", "",
+             "| test | observable | bench | mean | sd | n | 95 % CI | error | paper's error | verdict |",
+             "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | --- |"]
     for rig, v in verification.items():
         ci = v["ci95"]
+        verdict = {True: "**FAILED**", False: "passed"}.get(v.get("failed"), "-")
         lines.append(f"| {rig} | {v['observable']} | {v['bench']:g} | {v['mean']:.4g} | {_fmt(v['sd'], 3)} | {v['n']} | "
                      f"{'-' if ci is None else f'{ci[0]:.4g}-{ci[1]:.4g}'} | {100 * v['relative_error']:.1f} % | "
-                     f"{100 * paper[rig]:.2f} % |")
+                     f"{100 * paper[rig]:.2f} % | {verdict} |")
+    return lines
+
+
+def _steel_section(steel: dict) -> list[str]:
+    """The bean-steel answer: each value with its 95 % CI, the sweeps that gave it, the paper's assumptions
+    measured, and the paper's sequential answer beside the consistent one."""
+    passes = steel.get("passes") or []
+    lines = ["", "## Bean-steel: the values and their uncertainty", "",
+             "Each value's 95 % CI is a bootstrap over the runs of its levels (every level its own seeds), the "
+             "curve refitted and solved again each time; close levels were added around the solution until the CI, "
+             "mapped onto the response by the curve's slope, was within "
+             f"{round(100 * SOLUTION_SHARE)} % of the paper's verification error. Seed stream "
+             f"{steel.get('seed_stream', 0)}.", "",
+             "| parameter | value | 95 % CI | ± on the response | runs | sweeps | step's verification | verdict |",
+             "| --- | ---: | --- | ---: | ---: | --- | --- | --- |"]
+    for s in steel["steps"]:
+        ci, iv, v = s.get("ci95"), s.get("interval") or {}, s.get("verification") or {}
+        vci = v.get("ci95")
+        rounds = "; ".join(f"{r['levels']}×{r['repeats']} on {r['window'][0]:.4g}-{r['window'][1]:.4g}"
+                           for r in s.get("rounds", []))
+        lines.append(f"| `{s['param']}` | {_fmt(s['value'])} | "
+                     f"{'-' if not ci else f'{_fmt(ci[0])}-{_fmt(ci[1])}'} | {_fmt(iv.get('response_half_width'), 3)} | "
+                     f"{sum(s['level_runs'])} | {rounds} | {s['verification_mean']:.4g} "
+                     f"({'-' if not vci else f'{vci[0]:.4g}-{vci[1]:.4g}'}, n {v.get('n')}) | "
+                     f"{'**FAILED**: ' + s['reason'] if s.get('verdict') == 'failed' else 'passed'} |")
+    if passes:
+        assumed = [c for c in passes[0]["checks"] if c["assumption"] and c["paired_difference"]]
+        if assumed:
+            lines += ["", "The paper's assumptions, measured at its sequential answer: each test re-run at the "
+                      "whole set on its verification's seeds (paired differences, set minus step):", "",
+                      "| assumption | test | paired difference | 95 % CI | n | holds |", "| --- | --- | ---: | --- | ---: | --- |"]
+            for c in assumed:
+                d = c["paired_difference"]
+                ci = d.get("ci95")
+                lines.append(f"| {c['assumption']} | {c['rig']} | {d['mean']:+.3g} | "
+                             f"{'-' if not ci else f'{ci[0]:+.3g} to {ci[1]:+.3g}'} | {d['n']} | "
+                             f"{ {True: 'yes', False: '**no**', None: 'undecided'}[c['assumption_holds']]} |")
+        if len(passes) > 1:
+            lines += ["", f"The paper's sequential answer did not reproduce every test at once, so every step was "
+                      f"solved again with the others at their calibrated values ({len(passes)} passes; consistent: "
+                      f"{'yes' if passes[-1]['consistent'] else '**no**'}):", "",
+                      "| parameter | sequential (the paper's method) | consistent |", "| --- | ---: | ---: |"]
+            lines += [f"| `{k}` | {passes[0]['params'][k]:.4f} | {v:.4f} |" for k, v in passes[-1]["params"].items()]
     return lines
 
 
@@ -229,7 +325,10 @@ def _markdown_tail(lines: list, result: dict, steel: dict, bean: dict | None) ->
 
 def format_summary(result: dict) -> str:
     lines = [f"beancal reproduce ({_title(result)}): {result['wall_s'] / 60:.1f} min; report {result['out']}/report.md",
-             "", f"{'quantity':70} {'paper':>10} {'ours':>10} {'difference':>11}", "-" * 104]
+             ""]
+    if result.get("warnings"):
+        lines += [f"! {w}" for w in result["warnings"]] + [""]
+    lines += [f"{'quantity':70} {'paper':>10} {'ours':>10} {'difference':>11}", "-" * 104]
     for r in result["side_by_side"]:
         d = r["difference"]
         dtxt = "-" if d is None else (f"{100 * d:+.1f} %" if r["difference_kind"] == "relative" else f"{d:+.4g}")

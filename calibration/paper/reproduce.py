@@ -69,7 +69,9 @@ class Reproduction:
 
     @property
     def params_source(self) -> dict:
-        steel = {k: "calibrated here (bean-steel, single factor)" for k in self.steel.params}
+        how = ("single factor" if len(self.steel.passes) <= 1 else
+               f"single factor, solved again as a whole set: {len(self.steel.passes)} passes")
+        steel = {k: f"calibrated here (bean-steel, {how})" for k in self.steel.params}
         if self.bean is not None:
             return {**steel, **{k: f"calibrated here ({self.method}, {self.preset} preset)" for k in FACTORS}}
         heaps = f"{self.bean_bean_check.n_seeds}-bean heaps"
@@ -80,19 +82,22 @@ class Reproduction:
         """Per rig: the bench value, the model's verification runs (mean, sd, n, 95 % CI) and the relative error;
         the repose entry is the bean-bean calibration's verified point, or the check's heaps."""
         repose = self.bean.chosen if self.bean is not None else self.bean_bean_check.verification
+        # A bean-steel test's entry is the final set re-run on it (the set as a whole, not the step's own settings).
+        steel = ([(c.rig, c.verification, c.failed) for c in self.steel.passes[-1].checks] if self.steel.passes
+                 else [(s.rig, s.verification, s.verdict == "failed") for s in self.steel.steps])
         out = {}
-        for rig, v in [*((s.rig, s.verification) for s in self.steel.steps), ("repose", repose)]:
+        for rig, v, failed in [*steel, ("repose", repose, None)]:
             # One Verification type for every step, both bean-bean methods and the check: the same keys everywhere.
             out[rig] = {"observable": v.observable, "measured": v.bench, "simulated": v.mean, "bench": v.bench,
                         "mean": v.mean, "sd": v.sd, "n": v.n, "ci95": None if v.ci95 is None else list(v.ci95),
-                        "relative_error": v.relative_error}
+                        "relative_error": v.relative_error, "failed": failed}
         return out
 
     def to_dict(self) -> dict:
         return {"method": self.method, "preset": self.preset, "version": self.version, "experiment": self.experiment,
                 "out": self.out, "jobs": self.jobs, "params": self.params, "params_source": self.params_source,
                 "verification": self.verification,
-                "steel": {"params": dict(self.steel.params), "steps": [s.to_dict() for s in self.steel.steps]},
+                "steel": self.steel.to_dict(), "warnings": self.steel.warnings(),
                 "bean": None if self.bean is None else self.bean.to_dict(),
                 "figures": self.figures, "side_by_side": self.side_by_side, "paper_check": self.paper_check,
                 "full_scale_wall": FULL_SCALE_WALL, "wall_s": self.wall_s,
@@ -161,7 +166,13 @@ def _steel_rows(row, steel: dict, ref: dict) -> None:
     for s in steel["steps"]:
         short = s["param"].split(".")[1]
         p = ref["bean_steel"][short]
-        row(f"bean-steel {short.replace('_', ' ')}", p["value"], s["value"] if s["value"] is not None else s["value_used"])
+        ci = s.get("ci95")
+        interval = f" (95 % CI {ci[0]:.4g}-{ci[1]:.4g})" if ci and None not in ci else ""
+        row(f"bean-steel {short.replace('_', ' ')}{interval}", p["value"],
+            s["value"] if s["value"] is not None else s["value_used"])
+        sequential = steel.get("sequential", {}).get(s["param"])
+        if len(steel.get("passes", [])) > 1 and sequential is not None:
+            row("  the paper's sequential answer (its assumptions as stated)", p["value"], sequential)
         row(f"  response curve R² ({s['rig']} test)", p["r2"], s["r2"], rel=False)
         v = s.get("verification") or {}
         ci = v.get("ci95")
@@ -201,7 +212,7 @@ def _waves_rows(row, rows: list, bean: dict, ref: dict) -> None:
 
 def reproduce(experiment: Experiment, runner: Runner, *, out: Path, method: str = "check", preset: str = "paper",
               bean_bean_check: int | None = None, bean_overrides=None, steel_overrides=None, rig_overrides=None,
-              check_repose: dict | None = None) -> Reproduction:
+              check_repose: dict | None = None, seed_stream: int = 0) -> Reproduction:
     """The bean-steel calibration on ``experiment``, the paper check, and the bean-bean half (``method``: METHODS),
     then reproduce.json and report.md in ``out`` (finished runs are cached wherever ``runner`` keeps them; the CLI
     keeps them in OUT/cache).
@@ -210,6 +221,7 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, method: str 
         DEFAULT_CHECK_HEAPS for ``method="check"``, 0 (none) for the calibrations.
     preset : the bean-bean calibration's scale (PRESETS); the check always runs the bench's heaps.
     check_repose : setup keys over the bench's for the check's heaps (tests use tiny heaps).
+    seed_stream : the bean-steel calibration's disjoint block of seeds (``steel.steel_seed``).
     """
     from calibration.paper.figures import bean_bean_check_figure, bean_figures, steel_figures, table4_figures
     from calibration.paper.render import markdown_report
@@ -227,7 +239,7 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, method: str 
     start = time.perf_counter()
     out = Path(out)
     steel = calibrate_steel(experiment, runner, out_dir=out, steps_override=steel_overrides,
-                            rig_overrides=rig_overrides)
+                            rig_overrides=rig_overrides, seed_stream=seed_stream)
     figures = steel_figures(steel, out)
     bean = None
     if method == "waves":

@@ -1,10 +1,25 @@
-"""Single-factor calibration (the paper's bean-steel section): one parameter at a time, in the paper's order.
+"""Single-factor calibration (the paper's bean-steel section): one parameter at a time, in the paper's order,
+then the whole set checked and, where the paper's assumptions fail, solved again until it is consistent.
 
-For each parameter: a sweep of ``levels`` values x ``repeats`` seeds on the rig that is sensitive to it, the
-parameters found before fixed and those that cannot matter set to zero; a quadratic response curve through the
-level means (as the paper's eqs. 8, 9, 11); its inverse at the measured value; a verification run at the
-solution with fresh seeds and its relative error. When the measurement lies outside the simulated response, or
-the curve is not monotonic there, the step says so and suggests a range; it never extrapolates silently.
+A step (one parameter on the rig sensitive to it): a sweep of ``levels`` values x ``repeats`` seeds, the
+parameters found before fixed; a quadratic response curve through the level means (the paper's eqs. 8, 9, 11);
+its inverse at the measured value and that value's own 95 % CI (a bootstrap over the runs,
+``stats.curve_root``). Where the CI, mapped onto the response through the curve's slope, is wider than
+SOLUTION_SHARE of the paper's own verification error, a round of close levels around the solution adds as many runs
+as its scatter asks (levels near the solution weigh most: each level's mean counts by its runs). Then a
+verification at the solution with fresh seeds, flagged as failed when its CI excludes the bench and its error
+exceeds the paper's, with the likely reason and what to run.
+
+A pass: the three steps in order. The first pass is the paper's: what is not yet calibrated is zero ("the static
+and rolling friction have no effect on the height of pop-up"). Its final set is then re-run on every test on the
+verifications' own seeds (paired), which measures each such assumption; where a test misses its bench at the final
+set, the next pass solves every step again with the others at their latest values, in a window around where the
+previous pass says the answer lies, until the set reproduces all three tests at once (at most MAX_PASSES). The
+paper's sequential answer (the first pass) is kept beside the consistent one.
+
+Seeds: every level of every round of every pass has its own block (``steel_seed``): levels that share seeds share
+their orientations' luck, which the whole curve then inherits (issue 42). ``seed_stream`` moves every block, for a
+repeat of the whole calibration on disjoint seeds.
 """
 from __future__ import annotations
 
@@ -16,64 +31,72 @@ import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
-from calibration.data.paper import paper_data
 from calibration.data.limits import MAX_LEVELS, MAX_STEP_REPEATS
+from calibration.data.paper import paper_data
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.run.runner import Runner, grid_specs
+from calibration.run.runner import Runner
+from calibration.run.spec import RunSpec
+from calibration.stats.curve_root import (RootInterval, bootstrap_root, fit_quadratic, invert_quadratic,
+                                          runs_for_response_half_width)
+from calibration.stats.rules import Z_95, summarize
 from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
 from rigs.contract import package_version
-
-VERIFY_SEED0 = 1000  # verification seeds are disjoint from the sweep's 0..repeats-1
 
 # Bean-bean contacts never happen in a single-bean rig; restitution cannot be 0 (its range is (0, 1]).
 UNUSED_BEAN_BEAN = ContactPair(restitution=0.5, static_friction=0.0, rolling_friction=0.0)
 
+# The calibrated value's 95 % CI, mapped onto the response through the curve's slope, may be at most this share of
+# the paper's own verification error (3.5 / 4.8 / 4.6 % of the bench value). At the whole error (the issue's floor)
+# a verification sized to the same error fails by chance ~17 % of the time (both halves add in quadrature); at 0.7
+# ~11 %, for ~2x the drops near the solution (~550 at the 12-sphere bean's 19 mm scatter a drop).
+SOLUTION_SHARE = 0.7
+MAX_ROUNDS = 4             # a step's sweeps: the paper's levels, then up to three rounds of close levels
+CLOSE_LEVELS = 3           # a close round: the solution and one either side
+MAX_ROUND_REPEATS = 400    # runs a level of a close round (~30 s of drops on 2 cores)
+WINDOW_LEVELS = 5          # a later pass's first round: this many levels around where the last pass points
+WINDOW_SHARE = 1 / 3       # ... over this share of the step's range
+# A quadratic through five levels alone knows its value at the centre from ~1/2.4 of its runs (the variance of
+# its prediction there is 2.43 sigma^2 / N for equal levels), where close levels beside a whole-range sweep lose
+# ~1.25x: a later pass's window asks for runs accordingly (less the set check's, which are one of its levels).
+WINDOW_INFLATION = 2.4
+MAX_PASSES = 3             # the paper's pass and up to two more until the set is consistent
+# An assumed "no effect" holds where the paired differences' 95 % CI lies within this share of the allowed
+# verification error either side of 0 (an effect that small cannot move a calibration past its own CI), and fails
+# where the CI excludes 0 and reaches beyond it.
+NEGLIGIBLE_SHARE = 0.5
 
-def fit_quadratic(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """Least-squares y = a x^2 + b x + c; returns ([a, b, c], R^2) (R^2 of the points given)."""
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    coeffs = np.polyfit(x, y, 2)
-    resid = y - np.polyval(coeffs, x)
-    ss_tot = float(((y - y.mean()) ** 2).sum())
-    r2 = 1.0 - float((resid ** 2).sum()) / ss_tot if ss_tot > 0 else float("nan")
-    return coeffs, r2
+# Seeds: stream s, pass p, round r, level i, repeat j -> one seed, no two uses alike within a stream and no two
+# streams alike. Round VERIFY_ROUND holds a pass's verifications and the final-set checks that pair with them.
+MAX_SEED_STREAM = 199
+VERIFY_ROUND = 9
+_STRIDES = (10_000_000, 1_000_000, 100_000, 1_000)   # stream, pass, round, level; a repeat < 1000
 
 
-def invert_quadratic(coeffs, target: float, low: float, high: float) -> tuple[float | None, str, str]:
-    """Solve curve(x) = target on [low, high].
+def steel_seed(stream: int, pass_index: int, round_index: int, level: int, repeat: int) -> int:
+    """The seed of one run of the bean-steel calibration (see the module's docstring)."""
+    if not (0 <= stream <= MAX_SEED_STREAM and 0 <= pass_index < 10 and 0 <= round_index < 10
+            and 0 <= level < 100 and 0 <= repeat < 1000):
+        raise ValueError(f"steel_seed({stream}, {pass_index}, {round_index}, {level}, {repeat}): outside the seed "
+                         f"layout (stream 0-{MAX_SEED_STREAM}, pass and round 0-9, level 0-99, repeat 0-999)")
+    s, p, r, lv = _STRIDES
+    return stream * s + pass_index * p + round_index * r + level * lv + repeat
 
-    Returns (value, status, message) with status "ok", "outside" (the target is outside the curve's values on
-    the range; message suggests a range) or "not_monotonic" (the curve turns inside the range, so the answer
-    is not unique there).
-    """
-    a, b, c = (float(v) for v in coeffs)
-    grid = np.linspace(low, high, 2001)
-    values = np.polyval(coeffs, grid)
-    slope = 2 * a * grid + b
-    if values.min() <= target <= values.max():
-        if np.any(slope > 0) and np.any(slope < 0):
-            turn = -b / (2 * a)
-            return None, "not_monotonic", (
-                f"the fitted curve turns at {turn:.4g} inside [{low:g}, {high:g}]; the measured value is reached "
-                f"more than once or near the turning point: narrow the range to one side of {turn:.4g}")
-        roots = [r.real for r in np.roots([a, b, c - target]) if abs(r.imag) < 1e-12 and low - 1e-12 <= r.real <= high + 1e-12]
-        if not roots:  # linear curve or numerical edge: fall back on the monotonic grid
-            return float(np.interp(target, values if slope.mean() > 0 else values[::-1],
-                                   grid if slope.mean() > 0 else grid[::-1])), "ok", ""
-        return float(min(roots, key=lambda r: abs(r - (low + high) / 2))), "ok", ""
-    # Outside: estimate where the response would reach the target from the end nearest to it.
-    end = low if abs(values[0] - target) < abs(values[-1] - target) else high
-    f_end, s_end = float(np.polyval(coeffs, end)), float(2 * a * end + b)
-    estimate = end + (target - f_end) / s_end if s_end != 0 else float("nan")
-    span = high - low
-    if math.isfinite(estimate):
-        suggest = (min(low, estimate - 0.25 * span), max(high, estimate + 0.25 * span))
-        hint = f"try the range {suggest[0]:.4g}-{suggest[1]:.4g} (a linear extrapolation puts it near {estimate:.4g})"
-    else:
-        hint = "the response is flat at the range's end: this parameter may not control this observable here"
-    return None, "outside", (f"the measured value {target:g} lies outside the simulated response "
-                             f"{values.min():.4g}-{values.max():.4g} on [{low:g}, {high:g}]; {hint}")
+
+def check_seed_stream(value) -> int:
+    """A seed stream as given by a user: an integer in 0-MAX_SEED_STREAM, else InputError naming it."""
+    if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= MAX_SEED_STREAM:
+        raise InputError(f"seed_stream = {value!r}: must be an integer in 0-{MAX_SEED_STREAM} (each stream is a "
+                         "disjoint set of seeds for the whole bean-steel calibration)")
+    return value
+
+
+# What each step's rig is assumed not to feel, in the paper's words (its single-factor method rests on these).
+ASSUMPTIONS = {
+    "bean_steel.restitution": "the static and rolling friction have no effect on the rebound height",
+    "bean_steel.static_friction": "the rolling friction has no effect on the sliding angle",
+    "bean_steel.rolling_friction": "",   # the roll step runs with both others calibrated: nothing assumed
+}
 
 
 @dataclass(frozen=True)
@@ -90,11 +113,13 @@ class StepDefinition:
     repeats: int
     setup: dict           # bench setup of the rig for this experiment
     paper: dict           # the paper's value, error, curve and R² for this step
+    allowed_error: float = 0.0   # the verification error allowed (a share of the bench value; default the paper's)
+
 
 
 @dataclass(frozen=True)
 class SteelStep:
-    """The outcome of one single-factor step: the sweep, its curve, the solution and its verification."""
+    """The outcome of one single-factor step: its sweeps, the curve, the solution with its CI, the verification."""
 
     param: str
     rig: str
@@ -102,16 +127,19 @@ class SteelStep:
     range: list
     levels: int
     repeats: int
-    level_values: list
+    level_values: list        # every level of every round, in the order run
     level_means: list
-    points: dict              # every successful run: {"x": [...], "y": [...]}
+    level_runs: list          # successful runs a level
+    points: dict              # every successful run: {"x": [...], "y": [...], "seed": [...]}
+    rounds: list              # {"window": [lo, hi], "levels": n, "repeats": n} a sweep round
     failed_runs: int
-    curve: list               # [a, b, c] of a x^2 + b x + c
+    curve: list               # [a, b, c] of a x^2 + b x + c (weighted by each level's runs)
     r2: float
     status: str               # "ok", "outside" or "not_monotonic"
     message: str
     value: float | None       # the solution (None when not calibrated)
     value_used: float         # the solution, or the closest level when not calibrated (flagged)
+    interval: dict | None     # RootInterval.to_dict(): the solution's 95 % CI and its width on the response
     measured: float
     verification_mean: float
     verification_std: float
@@ -121,34 +149,134 @@ class SteelStep:
     fixed_params: dict
     setup: dict
     paper: dict
+    pass_index: int = 0
+    verdict: str = "passed"   # "passed", "failed" (CI excludes the bench and the error exceeds the paper's)
+    reason: str = ""          # why it likely failed, and what to run
     verification: Verification | None = None   # the same runs as verification_mean/_std, with their CI
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
+    @property
+    def ci95(self) -> tuple | None:
+        return None if self.interval is None else tuple(self.interval["ci95"])
+
     def to_dict(self) -> dict:
         out = asdict(self)
         out["verification"] = None if self.verification is None else self.verification.to_dict()
+        out["ci95"] = None if self.interval is None else list(self.interval["ci95"])
         return out
 
 
 @dataclass(frozen=True)
+class SetCheck:
+    """One bench test re-run at a pass's whole parameter set, on the seeds of that step's own verification.
+
+    paired : the per-seed differences (set minus step) summarised (``stats.rules.summarize``); None where the step
+        already ran at the whole set (the same runs). assumption_holds : the paired differences' 95 % CI holds 0
+        (None where nothing was assumed)."""
+
+    param: str
+    rig: str
+    observable: str
+    verification: Verification
+    allowed_error: float
+    assumption: str
+    paired: dict | None
+    assumption_holds: bool | None
+
+    @property
+    def failed(self) -> bool:
+        return self.verification.fails(self.allowed_error)
+
+    def to_dict(self) -> dict:
+        return {"param": self.param, "rig": self.rig, "observable": self.observable,
+                "verification": self.verification.to_dict(), "allowed_error": self.allowed_error,
+                "failed": self.failed, "assumption": self.assumption, "paired_difference": self.paired,
+                "assumption_holds": self.assumption_holds}
+
+
+@dataclass(frozen=True)
+class SteelPass:
+    """The three steps in order and the set they give, checked as a whole on every test."""
+
+    index: int
+    params: dict
+    steps: list[SteelStep]
+    checks: list[SetCheck]
+
+    @property
+    def consistent(self) -> bool:
+        """The set reproduces every test at once (no check failed) and every step calibrated."""
+        return all(s.ok for s in self.steps) and not any(c.failed for c in self.checks)
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "params": dict(self.params), "consistent": self.consistent,
+                "steps": [s.to_dict() for s in self.steps], "checks": [c.to_dict() for c in self.checks]}
+
+
+@dataclass(frozen=True)
 class SteelCalibration:
-    """The bean-steel calibration: the calibrated values (dotted keys) and every step."""
+    """The bean-steel calibration: the calibrated values (dotted keys) and every step.
+
+    params : the last pass's set (the consistent one where the passes reached it); ``steps`` its steps.
+    passes : every pass; the first is the paper's sequential answer (``sequential``)."""
 
     params: dict
     steps: list[SteelStep]
     experiment: str = ""
     version: str = field(default_factory=package_version)
+    passes: list[SteelPass] = field(default_factory=list)
+    seed_stream: int = 0
 
     @property
     def ok(self) -> bool:
         return all(s.ok for s in self.steps)
 
+    @property
+    def consistent(self) -> bool:
+        return bool(self.passes) and self.passes[-1].consistent
+
+    @property
+    def sequential(self) -> dict:
+        """The paper's sequential answer: the first pass's values."""
+        return dict(self.passes[0].params) if self.passes else dict(self.params)
+
+    def warnings(self) -> list[str]:
+        """What a reader must see first: failed verifications of the answer, a set that is not consistent, and
+        the paper's assumptions that did not hold (with the paired difference that shows it)."""
+        out = []
+        last = self.passes[-1] if self.passes else None
+        for s in self.steps:
+            if s.verdict == "failed":
+                out.append(f"VERIFICATION FAILED: {s.param} ({s.rig}): {s.reason}")
+        if last is not None:
+            for c in last.checks:
+                if c.failed:
+                    v = c.verification
+                    out.append(f"VERIFICATION FAILED: the final set on the {c.rig} test reads {v.mean:.4g} "
+                               f"(95 % CI {_ci_text(v)}) against the bench's {v.bench:g}, "
+                               f"{100 * v.relative_error:.1f} % off ({100 * c.allowed_error:.1f} % allowed)")
+            if not last.consistent and len(self.passes) > 1:
+                out.append(f"the set is not consistent after {len(self.passes)} passes: the tests pull the "
+                           "parameters apart; a joint fit of the three tests is the next step")
+        if self.passes:
+            for c in self.passes[0].checks:
+                if c.assumption_holds is False:
+                    d = c.paired
+                    out.append(f"the paper's assumption that {c.assumption} does not hold for this bean: at the "
+                               f"calibrated set the {c.rig} test moves by {d['mean']:+.3g} (95 % CI "
+                               f"{d['ci95'][0]:+.3g} to {d['ci95'][1]:+.3g}) on the same seeds"
+                               + ("; the set was solved again with every parameter at its calibrated value"
+                                  if len(self.passes) > 1 else ""))
+        return out
+
     def to_dict(self) -> dict:
         return {"params": dict(self.params), "steps": [s.to_dict() for s in self.steps],
-                "experiment": self.experiment, "version": self.version}
+                "experiment": self.experiment, "version": self.version, "seed_stream": self.seed_stream,
+                "consistent": self.consistent, "sequential": self.sequential,
+                "passes": [p.to_dict() for p in self.passes], "warnings": self.warnings()}
 
     def save(self, folder) -> dict:
         """steel-calibration.json and a calibration curve per step in ``folder``; returns what the JSON holds."""
@@ -157,6 +285,10 @@ class SteelCalibration:
         public = {**self.to_dict(), "figures": steel_figures(self, folder)}
         write_json(Path(folder) / "steel-calibration.json", public)
         return public
+
+
+def _ci_text(v: Verification) -> str:
+    return "-" if v.ci95 is None else f"{v.ci95[0]:.4g}-{v.ci95[1]:.4g}"
 
 
 def paper_steps(experiment: Experiment, steps_override: dict | None = None,
@@ -186,16 +318,22 @@ def paper_steps(experiment: Experiment, steps_override: dict | None = None,
         name = key.split(".")[1]
         where = f"{experiment.source}: [calibration.bean_steel.{name}]"
         given = cal.get(name, {})
-        if not isinstance(given, dict) or set(given) - {"range", "levels", "repeats"}:
-            bad = sorted(set(given) - {"range", "levels", "repeats"}) if isinstance(given, dict) else [repr(given)]
-            raise InputError(f"{where}: unknown key {bad[0]}; allowed: range, levels, repeats")
-        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")}, **given,
-             **(steps_override or {}).get(key, {})}
+        allowed_keys = {"range", "levels", "repeats", "allowed_error"}
+        if not isinstance(given, dict) or set(given) - allowed_keys:
+            bad = sorted(set(given) - allowed_keys) if isinstance(given, dict) else [repr(given)]
+            raise InputError(f"{where}: unknown key {bad[0]}; allowed: range, levels, repeats, allowed_error")
+        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")},
+             "allowed_error": ref[name]["relative_error"], **given, **(steps_override or {}).get(key, {})}
         low, high, levels, repeats = _step_settings(r, where, key)
+        allowed = r["allowed_error"]
+        if not (isinstance(allowed, (int, float)) and not isinstance(allowed, bool) and 0 < allowed < 1):
+            raise InputError(f"{where}: allowed_error = {allowed!r}: must be a share of the bench value in (0, 1) "
+                             f"(the paper's for this test: {ref[name]['relative_error']:g})")
         step = StepDefinition(
             param=key, rig=rig, observable=observable, measured=measured, low=low, high=high,
             levels=levels, repeats=repeats, setup={**setup, **(rig_overrides or {}).get(rig, {})},
-            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")})
+            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")},
+            allowed_error=float(allowed))
         _check_bench(experiment, step)
         out.append(step)
     return out
@@ -233,92 +371,326 @@ def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, in
 
 def calibrate_steel(experiment: Experiment, runner: Runner, *, out_dir=None, rig_overrides: dict | None = None,
                     steps_override: dict | None = None, only: tuple[str, ...] | None = None,
-                    effect_values: dict | None = None) -> SteelCalibration:
-    """Run the three steps in order.
+                    effect_values: dict | None = None, seed_stream: int = 0,
+                    max_passes: int = MAX_PASSES) -> SteelCalibration:
+    """The paper's pass, the whole set checked on every test, and further passes until it is consistent.
 
     rig_overrides : {"drop": {...setup...}, ...} extra setup per rig (tests use smaller settings).
     steps_override : {"bean_steel.restitution": {"levels": 4, "repeats": 3, "low": .., "high": ..}, ...}.
-    only : run just these parameters' steps (the others keep their zero / default values).
+    only : run just these parameters' steps (the others keep their zero / default values; one pass, no set check
+        of the others' tests).
     effect_values : dotted effect keys (effects.NAME.KEY) active in every run, for calibrating the base
         parameters with an effect added.
+    seed_stream : which disjoint block of seeds every run takes (0-MAX_SEED_STREAM).
+    max_passes : passes at most (1: the paper's sequential answer alone, checked but not iterated).
     """
-    definitions = paper_steps(experiment, steps_override, rig_overrides)
-    bean = experiment.bean
+    check_seed_stream(seed_stream)
+    if not isinstance(max_passes, int) or not 1 <= max_passes <= MAX_PASSES:
+        raise InputError(f"max_passes = {max_passes!r}: must be an integer in 1-{MAX_PASSES}")
+    definitions = [d for d in paper_steps(experiment, steps_override, rig_overrides)
+                   if only is None or d.param in only]
+    rigs = {d.param: build_rig(d.rig, d.setup, bean=experiment.bean) for d in definitions}
     found: dict[str, float] = {}
-    steps = []
-    for definition in definitions:
-        if only is not None and definition.param not in only:
-            continue
-        step = _run_step(definition, build_rig(definition.rig, definition.setup, bean=bean),
-                         _step_base(found, effect_values), runner, out_dir)
-        found[definition.param] = step.value_used
-        steps.append(step)
-    return SteelCalibration(params={**found, **(effect_values or {})}, steps=steps, experiment=experiment.source)
+    passes: list[SteelPass] = []
+    while len(passes) < max_passes:
+        index = len(passes)
+        previous = passes[-1] if passes else None
+        steps = []
+        for k, d in enumerate(definitions):
+            base = _step_base(found, effect_values)
+            window, prior = None, None
+            if previous is not None:
+                window = _window(d, previous.steps[k], previous.checks[k])
+                check = previous.checks[k].verification
+                # The last pass's set check is a level of this sweep where it ran at this base (the first step's):
+                # its runs come free.
+                if base.with_values({d.param: previous.params[d.param]}).as_dict() == check.params and check.n:
+                    prior = (previous.params[d.param], list(check.values), list(check.seeds))
+            step = _run_step(d, rigs[d.param], base, runner, out_dir, stream=seed_stream, pass_index=index,
+                             window=window, prior=prior)
+            found[d.param] = step.value_used
+            steps.append(step)
+        checks = _set_checks(definitions, rigs, steps, _step_base(found, effect_values), runner, out_dir)
+        passes.append(SteelPass(index, dict(found), steps, checks))
+        if passes[-1].consistent or only is not None or not all(s.ok for s in steps):
+            break
+    return SteelCalibration(params={**found, **(effect_values or {})}, steps=passes[-1].steps,
+                            experiment=experiment.source, passes=passes, seed_stream=seed_stream)
 
 
 def _step_base(found: dict, effect_values: dict | None) -> ContactParams:
-    """What is not yet calibrated and cannot matter is zero (the paper's practice); found values are fixed."""
+    """What is not yet calibrated is zero (the paper's practice); found values are fixed (a later pass: all)."""
     values = {"bean_steel.static_friction": 0.0, "bean_steel.rolling_friction": 0.0,
               "bean_steel.restitution": 0.5, **found}
     return ContactParams(bean_bean=UNUSED_BEAN_BEAN, bean_steel=ContactPair(0.5, 0.0, 0.0)).with_values(
         {**values, **(effect_values or {})})
 
 
-def _verify(d: StepDefinition, rig, params: ContactParams, runner: Runner, out_dir):
-    """The step's verification runs at its solution: ``d.repeats`` seeds, then as many more as the scatter they
-    show asks for a 95 % CI half-width no wider than the paper's own verification error for this test (3.5 / 4.8
-    / 4.6 %, of the bench value), at most MAX_VERIFICATION_RUNS (``runs_for_half_width``), at most doubling a
-    round. (specs, runs, values)."""
-    target = (d.paper.get("relative_error") or 0.0) * abs(d.measured)
-    n = d.repeats
+def _window(d: StepDefinition, step: SteelStep, check: SetCheck) -> tuple[float, float, int, int]:
+    """A later pass's first round: WINDOW_LEVELS levels over WINDOW_SHARE of the range, centred where the last
+    pass's curve says the bench is reached from what its whole set read on this test (Newton's step on its slope)."""
+    slope = (step.interval or {}).get("slope") or (2 * step.curve[0] * step.value_used + step.curve[1])
+    shift = (d.measured - check.verification.mean) / slope if slope and check.verification.mean is not None else 0.0
+    half = WINDOW_SHARE * (d.high - d.low) / 2
+    centre = min(d.high - half, max(d.low + half, step.value_used + shift))
+    # As many runs as the last pass's close rounds needed near its solution: a narrow window through 10 drops a
+    # level turned or missed the bench by noise alone (measured on the default bean).
+    wanted = runs_for_response_half_width(_near_sd(step.level_values, _level_samples(step), step.value_used),
+                                          SOLUTION_SHARE * _allowed_error(d) * abs(d.measured),
+                                          inflation=WINDOW_INFLATION) - check.verification.n
+    repeats = int(min(MAX_ROUND_REPEATS, max(d.repeats, math.ceil(wanted / WINDOW_LEVELS))))
+    return centre - half, centre + half, WINDOW_LEVELS, repeats
+
+
+def _level_samples(step: SteelStep) -> list[list[float]]:
+    """A finished step's runs grouped by level, in its levels' order (from its points)."""
+    by_level: dict[float, list[float]] = {}
+    for x, y in zip(step.points["x"], step.points["y"]):
+        by_level.setdefault(x, []).append(y)
+    return [by_level.get(x, []) for x in step.level_values]
+
+
+def _allowed_error(d: StepDefinition) -> float:
+    """The verification error this test may have (a share of the bench value): the experiment's
+    ``allowed_error``, by default the paper's own for this test; a bare definition falls back on its paper entry."""
+    return float(d.allowed_error or d.paper.get("relative_error") or 0.0)
+
+
+def _runs_to_precision(rig, params: ContactParams, observable: str, seeds, n0: int, target: float,
+                       runner: Runner, out_csv, label: str):
+    """Runs at ``params`` on ``seeds(j)`` for j = 0..: n0 first, then as many more as the scatter they show asks for
+    a 95 % CI half-width of ``target`` (``runs_for_half_width``), at most MAX_VERIFICATION_RUNS, at most doubling a
+    round (from at least 10: a scatter guessed from a few runs is itself unsure; a first guess from 2 drops asked
+    the whole cap where ~200 were enough). Returns (specs, runs, values)."""
+    n = n0
     while True:
-        vspecs = grid_specs(rig, params, [{}], n, first_seed=VERIFY_SEED0)
-        vsweep = runner.run(vspecs, out_csv=None if out_dir is None else out_dir / f"verify-{d.param}.csv",
-                            label=f"{d.param} verification")
-        vvals = np.array(vsweep.values(0, d.observable), float)
-        wanted = runs_for_half_width(vvals, target) + (n - len(vvals))   # failed runs are made up for
+        specs = [RunSpec.of(rig, params, seeds(j)) for j in range(n)]
+        runs = runner.run(specs, out_csv=out_csv, label=label)
+        values = np.array(runs.values(0, observable), float)
+        wanted = runs_for_half_width(values, target) + (n - len(values))   # failed runs are made up for
         if wanted <= n or n >= MAX_VERIFICATION_RUNS:
-            return vspecs, vsweep, vvals
-        # At most doubling (from at least 10): a scatter guessed from a few runs is itself unsure, and a first
-        # guess from 2 drops asked the whole cap where ~200 were enough.
+            return specs, runs, values
         n = min(MAX_VERIFICATION_RUNS, wanted, max(2 * n, 10))
 
 
-def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir) -> SteelStep:
+def _verify(d: StepDefinition, rig, params: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
+            pass_index: int = 0):
+    """The step's verification at its solution on its own seed block: ``d.repeats`` runs, then more until the 95 % CI
+    half-width is within the paper's verification error for this test. (specs, runs, values)."""
+    return _runs_to_precision(
+        rig, params, d.observable, lambda j: steel_seed(stream, pass_index, VERIFY_ROUND, 0, j), d.repeats,
+        _allowed_error(d) * abs(d.measured), runner,
+        None if out_dir is None else out_dir / f"verify-{d.param}{_pass_suffix(pass_index)}.csv",
+        f"{d.param} verification" + (f" (pass {pass_index + 1})" if pass_index else ""))
+
+
+def _pass_suffix(pass_index: int) -> str:
+    return "" if pass_index == 0 else f"-pass{pass_index + 1}"
+
+
+def _near_sd(levels_x, level_runs, value: float) -> float:
+    """The runs' scatter near the solution: the pooled sd of the (up to) three levels nearest it."""
+    order = np.argsort(np.abs(np.asarray(levels_x) - value))[:3]
+    groups = [np.asarray(level_runs[i], float) for i in order if len(level_runs[i]) > 1]
+    dof = sum(len(g) - 1 for g in groups)
+    if dof == 0:
+        return 0.0
+    return float(math.sqrt(sum(((g - g.mean()) ** 2).sum() for g in groups) / dof))
+
+
+def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
+              pass_index: int = 0, window: tuple | None = None, prior: tuple | None = None) -> SteelStep:
+    """Rounds of sweeps until the solution's CI maps within SOLUTION_SHARE of the paper's error on the response (or
+    MAX_ROUNDS), then the verification. ``window``: the first round's (low, high, levels, repeats) (default the
+    step's range, levels and repeats); ``prior``: (x, values, seeds) of runs already made at this base, a level."""
     key = d.param
-    levels_x = np.linspace(d.low, d.high, d.levels)
-    specs = grid_specs(rig, base, [{key: float(x)} for x in levels_x], d.repeats)
-    sweep = runner.run(specs, out_csv=None if out_dir is None else out_dir / f"runs-{key}.csv",
-                       label=f"{key} sweep")
-    xs, ys, means = [], [], []
-    for p_index, x in enumerate(levels_x):
-        vals = sweep.values(p_index, d.observable)
-        xs += [float(x)] * len(vals)
-        ys += vals
-        means.append(float(np.mean(vals)) if vals else float("nan"))
-    ok_levels = [i for i, m in enumerate(means) if math.isfinite(m)]
-    if len(ok_levels) < 3:
-        reasons = "; ".join(sorted(sweep.failure_reasons()))[:300]
-        raise CalibrationFailure(f"{key}: only {len(ok_levels)} of {d.levels} levels gave a result; cannot fit a "
-                                 f"curve (failures: {reasons})")
-    coeffs, r2 = fit_quadratic(levels_x[ok_levels], np.array(means)[ok_levels])
-    value, status, message = invert_quadratic(coeffs, d.measured, d.low, d.high)
+    target_half = SOLUTION_SHARE * _allowed_error(d) * abs(d.measured)
+    plan = window or (d.low, d.high, d.levels, d.repeats)
+    levels_x: list[float] = []
+    level_runs: list[list[float]] = []
+    xs, ys, seeds, rounds = [], [], [], []
+    if prior is not None and prior[1]:
+        levels_x.append(float(prior[0]))
+        level_runs.append(list(prior[1]))
+        xs += [float(prior[0])] * len(prior[1])
+        ys += list(prior[1])
+        seeds += list(prior[2])
+    failed = 0
+    value = interval = None
+    status, message, coeffs, r2 = "outside", "", np.zeros(3), float("nan")
+    for r in range(MAX_ROUNDS):
+        lo, hi, n_levels, repeats = plan
+        grid = np.linspace(lo, hi, n_levels)
+        specs = [RunSpec.of(rig, base.with_values({key: float(x)}), steel_seed(stream, pass_index, r, i, j), point=i)
+                 for i, x in enumerate(grid) for j in range(repeats)]
+        label = f"{key} sweep" + (f" (pass {pass_index + 1})" if pass_index else "") + (f", round {r + 1}" if r else "")
+        sweep = runner.run(specs, out_csv=None if out_dir is None else
+                           out_dir / f"runs-{key}{_pass_suffix(pass_index)}{'' if r == 0 else f'-round{r + 1}'}.csv",
+                           label=label)
+        failed += sweep.failed
+        rounds.append({"window": [float(lo), float(hi)], "levels": int(n_levels), "repeats": int(repeats)})
+        for i, x in enumerate(grid):
+            ok = [(s.seed, float(o.values[d.observable])) for s, o in zip(sweep.specs, sweep.observations)
+                  if s.point == i and o.ok]
+            if ok:
+                levels_x.append(float(x))
+                level_runs.append([v for _, v in ok])
+                xs += [float(x)] * len(ok)
+                ys += [v for _, v in ok]
+                seeds += [sd for sd, _ in ok]
+        if len(levels_x) < 3:
+            reasons = "; ".join(sorted(sweep.failure_reasons()))[:300]
+            raise CalibrationFailure(f"{key}: only {len(levels_x)} levels gave a result; cannot fit a curve "
+                                     f"(failures: {reasons})")
+        weights = np.array([len(v) for v in level_runs], float)
+        coeffs, r2 = fit_quadratic(levels_x, [float(np.mean(v)) for v in level_runs], weights)
+        # Solved only where runs were made: a curve through a narrow window is not extrapolated over the range.
+        span = (max(d.low, min(levels_x)), min(d.high, max(levels_x)))
+        value, status, message = invert_quadratic(coeffs, d.measured, *span)
+        if value is None:
+            if span[1] - span[0] < (d.high - d.low) * (1 - 1e-9) and r + 1 < MAX_ROUNDS:
+                plan = (d.low, d.high, d.levels, d.repeats)   # a later pass's window missed: the whole range
+                continue
+            break
+        interval = bootstrap_root(levels_x, level_runs, d.measured, *span, value,
+                                  seed=steel_seed(stream, pass_index, r, 99, 999))
+        if interval.response_half_width <= target_half or r + 1 == MAX_ROUNDS:
+            break
+        plan = _close_round(d, value, interval, levels_x, level_runs, target_half)
     if value is None:
         # Not calibrated: carry on with the level whose mean is closest to the measurement, flagged.
-        used = float(levels_x[min(ok_levels, key=lambda i: abs(means[i] - d.measured))])
+        used = levels_x[int(np.argmin([abs(np.mean(v) - d.measured) for v in level_runs]))]
     else:
         used = value
-    vspecs, vsweep, vvals = _verify(d, rig, base.with_values({key: used}), runner, out_dir)
+    params = base.with_values({key: used})
+    vspecs, vruns, vvals = _verify(d, rig, params, runner, out_dir, stream=stream, pass_index=pass_index)
     verification = Verification(d.measured, tuple(map(float, vvals)), tuple(s.seed for s in vspecs),
-                                {**base.as_dict(), key: used}, d.observable)
+                                {**base.as_dict(), key: used}, d.observable,
+                                predicted=(float(np.polyval(coeffs, used)),
+                                           None if interval is None else interval.response_half_width / Z_95))
     vmean = float(vvals.mean()) if len(vvals) else float("nan")
+    verdict, reason = _verdict(d, verification, interval, target_half, status)
     return SteelStep(
         param=key, rig=rig.name, observable=d.observable, range=[d.low, d.high], levels=d.levels,
-        repeats=d.repeats, level_values=levels_x.tolist(), level_means=means, points={"x": xs, "y": ys},
-        failed_runs=sweep.failed + vsweep.failed, curve=[float(c) for c in coeffs], r2=r2, status=status,
-        message=message, value=used if value is not None else None, value_used=used, measured=d.measured,
+        repeats=d.repeats, level_values=levels_x, level_means=[float(np.mean(v)) for v in level_runs],
+        level_runs=[len(v) for v in level_runs], points={"x": xs, "y": ys, "seed": seeds}, rounds=rounds,
+        failed_runs=failed + vruns.failed, curve=[float(c) for c in coeffs], r2=r2, status=status,
+        message=message, value=used if value is not None else None, value_used=used,
+        interval=None if interval is None else interval.to_dict(), measured=d.measured,
         verification_mean=vmean, verification_std=verification.sd or 0.0,
         relative_error=abs(vmean - d.measured) / abs(d.measured),
-        verification_seeds=[s.seed for s in vspecs], sweep_seeds=list(range(d.repeats)),
+        verification_seeds=[s.seed for s in vspecs], sweep_seeds=seeds,
         fixed_params={k: v for k, v in base.as_dict().items() if k != key}, setup=rig.setup(), paper=d.paper,
-        verification=verification)
+        pass_index=pass_index, verdict=verdict, reason=reason, verification=verification)
+
+
+def _close_round(d: StepDefinition, value: float, interval: RootInterval, levels_x, level_runs,
+                 target_half: float) -> tuple[float, float, int, int]:
+    """CLOSE_LEVELS levels around the solution, half a CI (at least a twentieth of the range) either side, with as
+    many runs as the scatter near it asks for the target (``runs_for_response_half_width``), less those already
+    that close; at least as many again as are there when the formula says enough (the CI says otherwise)."""
+    lo_ci, hi_ci = interval.ci95
+    half = max((d.high - d.low) / 20, (hi_ci - lo_ci) / 2 if None not in (lo_ci, hi_ci) else (d.high - d.low) / 6)
+    lo, hi = max(d.low, value - half), min(d.high, value + half)
+    have = sum(len(v) for x, v in zip(levels_x, level_runs) if lo <= x <= hi)
+    wanted = runs_for_response_half_width(_near_sd(levels_x, level_runs, value), target_half) - have
+    wanted = max(wanted, have, CLOSE_LEVELS * d.repeats)
+    return lo, hi, CLOSE_LEVELS, int(min(MAX_ROUND_REPEATS, math.ceil(wanted / CLOSE_LEVELS)))
+
+
+def _verdict(d: StepDefinition, v: Verification, interval: RootInterval | None, target_half: float,
+             status: str) -> tuple[str, str]:
+    """("passed" | "failed", the likely reason and what to run) of a step's verification."""
+    allowed = _allowed_error(d)
+    if not v.fails(allowed):
+        return "passed", ""
+    name = d.param.split(".")[1]
+    if v.mean is None:
+        return "failed", "no verification run succeeded (see the verification CSV for the reasons)"
+    head = (f"the verification reads {v.mean:.4g} (95 % CI {_ci_text(v)}, n {v.n}) against the bench's "
+            f"{d.measured:g}, {100 * v.relative_error:.1f} % off where {100 * allowed:.1f} % is allowed")
+    predicted, predicted_se = v.predicted
+    if status != "ok":
+        why = (f"reason: the bench value is not reached on the range ({status}); run: the range the step suggests "
+               f"([calibration.bean_steel.{name}] range)")
+    elif interval is not None and interval.response_half_width > target_half:
+        why = (f"likely reason: the calibrated value is itself unsure (its 95 % CI maps to ±"
+               f"{interval.response_half_width:.3g} on the {d.observable}, more than the {target_half:.3g} aimed for "
+               f"after {MAX_ROUNDS} rounds); run: more repeats ([calibration.bean_steel.{name}] repeats = "
+               f"{min(MAX_STEP_REPEATS, 2 * d.repeats)}) or another seed stream (--seed-stream) to compare")
+    elif v.se is not None and abs(v.mean - predicted) > Z_95 * math.hypot(v.se, predicted_se or 0.0):
+        why = (f"likely reason: the quadratic curve does not follow the response at the solution (it predicts "
+               f"{predicted:.4g}, the verification reads {v.mean:.4g}); run: a narrower range around the value "
+               f"([calibration.bean_steel.{name}] range = [{max(0.0, d.low):g}, {d.high:g}] narrowed to the "
+               "solution's neighbourhood)")
+    else:
+        why = ("likely reason: chance (the solution and the verification are each sized to a 95 % CI, so about one "
+               "calibration in ten misses this way); run: the calibration again on another seed stream "
+               "(--seed-stream N) and compare the values")
+    return "failed", f"{head}; {why}"
+
+
+def _set_checks(definitions, rigs, steps, full: ContactParams, runner: Runner, out_dir) -> list[SetCheck]:
+    """Every step's test at the whole set ``full``, on the seeds of that step's verification (paired), with more
+    seeds if its scatter asks. Where the step assumed a parameter has no effect, the paired differences (set minus
+    step) measure it, with more pairs (doubling, at most MAX_VERIFICATION_RUNS) until they say yes or no
+    (``_assumption_verdict``): on a tumbling clump friction reshuffles the bounce, so a drop's pairs scatter almost
+    as much as its runs (sd ~26 mm) and 100 pairs could not tell a 4 mm shift from none."""
+    out = []
+    for d, step in zip(definitions, steps):
+        v = step.verification
+        assumption = ASSUMPTIONS.get(d.param, "")
+        if full.as_dict() == v.params:       # the step ran at the whole set already: the same runs
+            out.append(SetCheck(d.param, step.rig, d.observable, v, _allowed_error(d), assumption, None, None))
+            continue
+        seeds = list(v.seeds)
+
+        def seed_at(j, seeds=seeds):
+            return seeds[j] if j < len(seeds) else seeds[-1] + 1 + j - len(seeds)
+        rig = rigs[d.param]
+        suffix, label = _pass_suffix(step.pass_index), f" (pass {step.pass_index + 1})" if step.pass_index else ""
+        csv = None if out_dir is None else out_dir / f"set-check-{d.param}{suffix}.csv"
+        specs, runs, values = _runs_to_precision(rig, full, d.observable, seed_at, len(seeds),
+                                                 _allowed_error(d) * abs(d.measured), runner, csv,
+                                                 f"{d.rig} at the whole set{label}")
+        margin = NEGLIGIBLE_SHARE * _allowed_error(d) * abs(d.measured)
+        step_params = ContactParams.from_dict(v.params)
+        n = len(specs)
+        while True:
+            at_set = _values_by_seed(runs, d.observable)
+            at_step = _values_by_seed(runner.run([RunSpec.of(rig, step_params, seed_at(j)) for j in range(n)],
+                                                 label=f"{d.rig} at the step's values{label}"), d.observable)
+            paired = summarize([at_set[sd] - at_step[sd] for sd in at_set if sd in at_step])
+            holds = _assumption_verdict(paired, margin)
+            if not assumption or holds is not None or n >= MAX_VERIFICATION_RUNS:
+                break
+            n = min(MAX_VERIFICATION_RUNS, 2 * n)
+            specs = [RunSpec.of(rig, full, seed_at(j)) for j in range(n)]
+            runs = runner.run(specs, out_csv=csv, label=f"{d.rig} at the whole set{label}, more pairs")
+            values = np.array(runs.values(0, d.observable), float)
+        check = Verification(d.measured, tuple(map(float, values)), tuple(s.seed for s in specs), full.as_dict(),
+                             d.observable)
+        out.append(SetCheck(d.param, step.rig, d.observable, check, _allowed_error(d), assumption,
+                            paired.to_dict() if paired.n else None, holds if assumption else None))
+    return out
+
+
+def _values_by_seed(runs, observable: str) -> dict[int, float]:
+    return {s.seed: float(o.values[observable]) for s, o in zip(runs.specs, runs.observations) if o.ok}
+
+
+def _assumption_verdict(paired, margin: float) -> bool | None:
+    """Does an assumed "no effect" hold, from the paired differences' 95 % CI: True where it lies within +-margin
+    (an effect too small to matter for the calibration), False where it excludes 0 and reaches beyond the margin,
+    None (undecided) where it holds 0 but is wider than the margin. One pair (no CI): its difference against the
+    margin; an exact (deterministic) difference likewise."""
+    if paired.mean is None:
+        return None
+    if paired.ci95 is None or paired.sd == 0.0:
+        return abs(paired.mean) <= margin
+    lo, hi = paired.ci95
+    if -margin <= lo and hi <= margin:
+        return True
+    if lo > 0.0 or hi < 0.0:
+        return False
+    return None

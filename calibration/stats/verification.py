@@ -67,6 +67,16 @@ class Verification:
         error = self.summary.relative_error(self.bench)
         return math.nan if error is None else error
 
+    def fails(self, allowed_relative_error: float) -> bool:
+        """The verification failed: its 95 % CI excludes the bench value *and* its error exceeds the allowed one
+        (the paper's own verification error for that test). Either alone is not a failure: a deterministic rig's CI
+        is a point that excludes any bench value, and a wide CI holds a bench that the mean misses. No run
+        succeeded: failed. One run (no CI): failed when its error exceeds the allowed one."""
+        if self.n == 0:
+            return True
+        outside = self.ci95 is None or not (self.ci95[0] <= self.bench <= self.ci95[1])
+        return outside and self.relative_error > allowed_relative_error
+
     def to_dict(self) -> dict:
         out = {"observable": self.observable, "bench": self.bench, "params": dict(self.params),
                **self.summary.to_dict(), "relative_error": self.relative_error, "values": list(self.values),
