@@ -8,7 +8,7 @@ design and seeds), so after the first trial a trial costs its lab runs and the f
 Cases: vdr (velocity-dependent restitution k 0.25, drops 120-700 mm), none (drops), air_drag (cd 0.47, its
 physical size, drops), offset (every measured rebound +8 mm, a reading offset: outside the catalogue until
 2026-12-21, now its rebound_reading_offset candidate), vrr (viscous rolling resistance beta 1 /s, rolls at
-releases 25-100 mm and inclines 15-45 deg), ldf (load-dependent friction n 0.1, slides with 0-300 g laid on the
+releases 25-100 mm and inclines 15-45 deg), roll_none (those rolls, nothing hidden), ldf (load-dependent friction n 0.1, slides with 0-300 g laid on the
 carrier), cohesion (strength 0.5 bean weights, those slides and drops at 50, 120, 360 mm), bench_vrr and
 bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads and the rolls; viscous rolling
 resistance hidden, acting on the rolls only, or nothing hidden), silo_cohesion and silo_none (small silo
@@ -47,6 +47,7 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "air_drag": ({"effects.air_drag.cd": 0.47}, DROPS, 0.0, None),
     "offset": ({}, DROPS, 8.0, None),
     "vrr": ({"effects.viscous_rolling_resistance.beta_1_s": 1.0}, ROLLS, 0.0, "viscous_rolling_resistance"),
+    "roll_none": ({}, ROLLS, 0.0, None),   # issue 49: rolls with nothing hidden, where a null candidate "explained"
     "ldf": ({"effects.load_dependent_friction.n": 0.1}, SLIDES, 0.0, "load_dependent_friction"),
     "cohesion": ({"effects.cohesion.strength": 0.5}, SLIDES + LOW_DROPS, 0.0, "cohesion"),
     "bench_vrr": ({"effects.viscous_rolling_resistance.beta_1_s": 1.0}, BENCH, 0.0, "viscous_rolling_resistance"),

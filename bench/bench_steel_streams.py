@@ -16,15 +16,10 @@ Usage: python -m bench.bench_steel_streams [--part levels|streams|both] [--strea
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
-import os
-import platform
 import statistics
-import subprocess
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -37,33 +32,7 @@ from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import bootstrap_root, fit_quadratic, invert_quadratic
 from calibration.stats.rules import summarize
 
-RESULTS = Path(__file__).parent / "results" / "steel_streams.jsonl"
-
-
-def _machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version()}
-
-
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent).stdout.strip()
-    except OSError:
-        return "unknown"
-
-
-def _append(part: str, argv: dict, figures: dict) -> None:
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    row = {"bench": "steel_streams", "part": part, "commit": _commit(), "date": dt.date.today().isoformat(),
-           "machine": _machine(), "argv": argv, "figures": figures}
-    with open(RESULTS, "a", encoding="utf-8") as f:
-        f.write(json.dumps(row) + "\n")
-
+from bench.results_log import append_result
 
 def part_levels(k: int, runner: Runner) -> dict:
     """The restitution step's first sweep on k streams, shared seeds against disjoint seeds."""
@@ -162,10 +131,10 @@ def main() -> None:
         start = time.perf_counter()
         figures = part_levels(args.level_streams, runner)
         figures["wall_s"] = time.perf_counter() - start
-        _append("levels", argv, figures)
+        append_result("steel_streams", "levels", argv, figures)
     if args.part in ("streams", "both"):
         figures = part_streams(list(range(args.first_stream, args.first_stream + args.streams)), runner)
-        _append("streams", argv, figures)
+        append_result("steel_streams", "streams", argv, figures)
         print(json.dumps({k: v for k, v in figures.items() if k != "rows"}, indent=1))
 
 

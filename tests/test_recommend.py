@@ -152,7 +152,8 @@ def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambig
     from calibration.stats.rules import CLEARLY_BETTER_CHI2
 
     def row(effect, chi2, p_value, dof=5):
-        return {"effect": effect, "chi2": chi2, "p_value": p_value, "fit_p_value": float(stats.chi2.sf(chi2, dof)),
+        return {"effect": effect, "chi2": chi2, "chi2_nested": chi2, "p_value": p_value,
+                "fit_p_value": float(stats.chi2.sf(chi2, dof)),
                 "heldout_misfit": 0.0, "heldout_misfit_base": 0.2}
 
     offset, law = row("rebound_reading_offset", 11.3, 2.9e-7), row("velocity_dependent_restitution", 15.5, 2.6e-6)

@@ -146,3 +146,9 @@ def test_the_paper_assumption_fails_on_the_12_sphere_bean_and_the_set_is_solved_
     assert drop.failed and len(result.passes) >= 2 and result.consistent
     assert result.params["bean_steel.restitution"] > result.sequential["bean_steel.restitution"]
     assert any("does not hold" in w for w in result.warnings())
+
+
+def test_one_run_a_level_gives_an_unknown_interval_not_a_point():
+    x = np.linspace(0.3, 0.6, 4)
+    iv = bootstrap_root(x, [[10 + 100 * v] for v in x], 55.0, 0.3, 0.6, 0.45, seed=0)
+    assert iv.ci95 == (None, None) and math.isinf(iv.response_half_width) and iv.slope == pytest.approx(100.0)

@@ -125,10 +125,16 @@ def _fit_bounds(plan: Plan, model: ModelSpec, emulators, use) -> tuple[list, np.
     return names, bounds
 
 
-def fit(plan: Plan, model: ModelSpec, emulators, use, measured=None, starts=None) -> tuple[dict, float]:
+def fit(plan: Plan, model: ModelSpec, emulators, use, measured=None, starts=None,
+        null: bool = False) -> tuple[dict, float]:
     """The model's best parameters over the conditions in ``use`` and their chi-square (L-BFGS-B from the centre,
-    five seeded random starts and, with an effect, zero strength)."""
+    five seeded random starts and, with an effect, zero strength). ``null``: the effect's strength held at 0 (its
+    null, where the model is the base model) on the same emulators: the nested fit its likelihood ratio is
+    taken against."""
     names, bounds = _fit_bounds(plan, model, emulators, use)
+    if null and model.effect is not None:
+        bounds = bounds.copy()
+        bounds[-1] = 0.0
     if starts is None:
         rng = np.random.default_rng(plan.seed)
         starts = [bounds.mean(axis=1)] + [bounds[:, 0] + rng.random(len(names)) * (bounds[:, 1] - bounds[:, 0])
@@ -230,6 +236,15 @@ def detectable_strength(plan: Plan, model: ModelSpec, emus_base: dict, emus: dic
     return out
 
 
+# A fitted strength within this share of its range from 0 is at its null: the optimiser's tolerance, not an effect.
+NULL_SHARE = 1e-6
+
+
+def at_null(strength: float, bounds) -> bool:
+    """Whether a fitted strength is its null (0), to within NULL_SHARE of its range ``bounds`` (low, high)."""
+    return abs(strength) <= NULL_SHARE * max(abs(float(bounds[1]) - float(bounds[0])), 1e-300)
+
+
 def _warm_starts(theta: dict, model: ModelSpec) -> list:
     """Where a leave-one-out fit starts: the full fit's optimum (one condition fewer moves it a little) and, with
     an effect, the same at zero strength (where the base model lives, in case the condition left out was the
@@ -246,6 +261,15 @@ def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
     """The model fitted to every condition (chi-square, BIC) and its leave-one-condition-out held-out error."""
     keys = [k for k, _ in plan.groups]
     theta, chi2_all = fit(plan, model, emulators, set(keys))
+    null_chi2 = None
+    if model.effect is not None:
+        # The nested null on the candidate's own emulators: the base model as they interpolate it. A candidate's
+        # likelihood ratio is taken against this, never against the base model's emulators, which interpolate the
+        # same model differently (issue 49: a cohesion fit at strength 0.0 read 8 chi-square units better than the
+        # base model's). The candidate's fit cannot be worse than its own null (a local minimum is replaced).
+        theta_null, null_chi2 = fit(plan, model, emulators, set(keys), null=True)
+        if null_chi2 <= chi2_all:
+            theta, chi2_all = theta_null, null_chi2
     errors, noise = [], []
     per_condition = []
     for key, measured in plan.groups:
@@ -274,6 +298,8 @@ def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
     n, k = len(keys), len(theta)
     params = plan.base.with_values(theta).with_values(model.fixed_values())
     return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2_all, "n": n, "k": k,
+            "null_chi2": null_chi2, "at_null": model.effect is not None and at_null(theta[model.strength_key],
+                                                                                      plan.names_bounds(model)[1][-1]),
             "bic": chi2_all + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
             "heldout_misfit": heldout_misfit(errors, noise, [c["rig"] for c in per_condition]),
             "heldout": per_condition,

@@ -12,7 +12,9 @@ model (held-out misfit not larger: the guard against a fit that does not general
 with a margin (an earlier rule asked a 30 % cut) cannot be met with such data even by the true model: on drop
 sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut the held-out misfit 1-13 %
 (BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
-BIC order). Verdicts: ``effect`` (one candidate explains and clearly beats the next whose likelihood ratio is
+BIC order), each taken as the base model's less the candidate's likelihood ratio against its own nested null:
+the candidate's fit with its strength held at 0 on its own emulators (fit.score's ``null_chi2``), so that a
+candidate whose best strength is its null has a ratio of exactly 0 and never explains (issue 49). Verdicts: ``effect`` (one candidate explains and clearly beats the next whose likelihood ratio is
 significant: a chi-square lower by at least 4.6, a likelihood ratio of 10); ``ambiguous``
 (several improve on the base model about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
 explains, and the base model's chi-square is consistent with noise, p > 0.01); ``unexplained`` (the base model
@@ -56,8 +58,9 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
 def _clearly_better(first: dict, second: dict) -> bool:
     """Whether the best explaining candidate beats the runner-up clearly enough to be named alone: a chi-square
     lower by at least CLEARLY_BETTER_CHI2 (held-out misfits are too noisy to separate two candidates that both
-    fit: 0.000 against 0.006 is no evidence)."""
-    return second["chi2"] - first["chi2"] >= CLEARLY_BETTER_CHI2
+    fit: 0.000 against 0.006 is no evidence), each candidate's as its improvement on its own nested null
+    (``chi2_nested``), since two candidates' emulators interpolate the base model differently."""
+    return second["chi2_nested"] - first["chi2_nested"] >= CLEARLY_BETTER_CHI2
 
 
 def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, str | None, list[str]]:
@@ -99,6 +102,22 @@ def explains(candidate: dict, tested: int) -> bool:
             and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
 
 
+def nested_lr(score: dict) -> float:
+    """A candidate's likelihood-ratio statistic: its own null's chi-square (strength 0, on its own emulators: the
+    fits nest) less its fit's; exactly 0 where its best strength is the null (it is then the base model, and no
+    explanation)."""
+    if score.get("at_null") or score.get("null_chi2") is None:
+        return 0.0
+    return max(score["null_chi2"] - score["chi2"], 0.0)
+
+
+def consistent_misfit(misfit: float, error: float, base_misfit: float, base_error: float) -> float:
+    """A candidate's held-out misfit, never below the base model's where its raw held-out error is above the
+    base's: the misfit subtracts the noise a bigger model's less sharp predictions are allowed, and a candidate at
+    its null got a misfit of 0 (a 'reduction' of 1.0) with its held-out error up from 4.4 to 5.2 % (issue 49)."""
+    return max(misfit, base_misfit) if error > base_error else misfit
+
+
 def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
     """Score the base model and every candidate with ``d``; the ranking, the verdict and the base model's fit."""
     base_score = d.score(ModelSpec(None, {}))
@@ -116,24 +135,30 @@ def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
                             "heldout_error_by_rig": base_score["heldout_error_by_rig"],
                             "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
                             "delta_bic": math.log(base_score["n"]),
-                            "p_value": 1.0, "chi2": base_score["chi2"], "heldout": base_score["heldout"],
+                            "p_value": 1.0, "chi2": base_score["chi2"], "chi2_nested": base_score["chi2"],
+                            "lr": 0.0, "at_null": True, "null_chi2": base_score["chi2"], "heldout": base_score["heldout"],
                             "reduction": 0.0,
                             "note": f"cannot act on these tests: at its strongest it moves them by at most "
                                     f"{shift:.2g} measured se (screened with "
                                     f"{sum(r.runs for r in d.screen(spec).values())} runs)"})
             continue
         s = d.score(spec)
-        lr = max(base_score["chi2"] - s["chi2"], 0.0)
+        lr = nested_lr(s)
         p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
         misfit = base_score["heldout_misfit"]
+        own_misfit = consistent_misfit(s["heldout_misfit"], s["heldout_error"], misfit, base_score["heldout_error"])
         ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
-                        "heldout_error": s["heldout_error"], "heldout_misfit": s["heldout_misfit"],
+                        "heldout_error": s["heldout_error"], "heldout_misfit": own_misfit,
                         "heldout_error_by_rig": s["heldout_error_by_rig"], "heldout_misfit_base": misfit,
                         "fit_p_value": float(stats.chi2.sf(s["chi2"], max(s["n"] - s["k"], 1))),
-                        "delta_bic": s["bic"] - base_score["bic"], "p_value": p_value, "chi2": s["chi2"],
+                        # One parameter more than its nested null: BIC's ln n against the likelihood ratio.
+                        "delta_bic": math.log(s["n"]) - lr, "p_value": p_value, "chi2": s["chi2"],
+                        "null_chi2": s["null_chi2"], "lr": lr, "at_null": s["at_null"],
+                        "chi2_nested": base_score["chi2"] - lr,
                         "heldout": s["heldout"],
-                        "reduction": 1 - s["heldout_misfit"] / misfit if misfit > 0 else 0.0})
-    ranking.sort(key=lambda r: r["chi2"])
+                        "reduction": 1 - own_misfit / misfit if misfit > 0 else 0.0})
+    # Ranked by each candidate's improvement on its own null (the BIC order: all have one parameter more).
+    ranking.sort(key=lambda r: r["chi2_nested"])
     tested = sum(1 for r in ranking if "note" not in r)
     verdict, best, between = verdict_of(ranking, tested, base_p)
     return {"verdict": verdict, "best": best, "ranking": ranking,

@@ -86,7 +86,9 @@ def diagnose_text(result: dict) -> str:
               f"{'p':>10}"]
     for r in result["ranking"]:
         lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
-                     f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}")
+                     f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}"
+                     + ("  (best at its null: the base model, no explanation)"
+                        if r.get("at_null") and "note" not in r else ""))
     lines += _screen_text(result["settings"].get("screen", {}))
     if result["verdict"] == "effect":
         from beans.effects import REGISTRY

@@ -554,8 +554,8 @@ def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_d
             break
         interval = bootstrap_root(levels_x, level_runs, d.measured, *span, value,
                                   seed=steel_seed(stream, pass_index, r, 99, 999))
-        if interval.response_half_width <= target_half or r + 1 == MAX_ROUNDS:
-            break
+        if interval.response_half_width <= target_half or r + 1 == MAX_ROUNDS or interval.resamples == 0:
+            break   # precise enough, out of rounds, or no scatter seen to size a round by (one run a level)
         plan = _close_round(d, value, interval, levels_x, level_runs, target_half)
     if value is None:
         # Not calibrated: carry on with the level whose mean is closest to the measurement, flagged.

@@ -152,8 +152,13 @@ def bootstrap_root(level_x, level_runs, target: float, low: float, high: float, 
     if len(x) != len(runs) or len(x) < 3 or any(len(r) == 0 for r in runs):
         raise ValueError(f"bootstrap_root: {len(x)} levels and {len(runs)} run lists; need >= 3 levels, each "
                          "with runs")
-    rng = np.random.default_rng(seed)
     n = np.array([len(r) for r in runs], float)
+    if n.max() < 2:
+        # One run a level shows no scatter to resample: the interval is unknown, not a point.
+        (a, b, _), _ = fit_quadratic(x, [float(r.mean()) for r in runs], n)
+        return RootInterval(ci95=(None, None), slope=float(2 * a * value + b), response_half_width=math.inf,
+                            resamples=0, unresolved=1.0, method="unknown: no level has two runs")
+    rng = np.random.default_rng(seed)
     means = np.empty((resamples, len(x)))
     for i, r in enumerate(runs):
         means[:, i] = r[rng.integers(0, len(r), size=(resamples, len(r)))].mean(axis=1)
@@ -163,9 +168,10 @@ def bootstrap_root(level_x, level_runs, target: float, low: float, high: float, 
     coeffs = np.linalg.solve(lhs, design.T @ (n[:, None] * means.T)).T
     roots = _roots_in(coeffs, target, low, high, value)
     unresolved = float(np.mean(~np.isfinite(roots)))
-    q_low, q_high = np.quantile(roots, [1 - CI_QUANTILE, CI_QUANTILE])
+    # The inverted-CDF quantile picks a resample's root (no interpolation between +-inf and a number).
+    q_low, q_high = np.quantile(roots, [1 - CI_QUANTILE, CI_QUANTILE], method="inverted_cdf")
     ci = (float(q_low) if math.isfinite(q_low) else None, float(q_high) if math.isfinite(q_high) else None)
-    a, b, _ = np.polyfit(x, [float(r.mean()) for r in runs], 2, w=np.sqrt(n))
+    (a, b, _), _ = fit_quadratic(x, [float(r.mean()) for r in runs], n)
     slope = float(2 * a * value + b)
     half = (abs(slope) * (ci[1] - ci[0]) / 2) if None not in ci else math.inf
     return RootInterval(ci95=ci, slope=slope, response_half_width=float(half), resamples=resamples,

@@ -1,0 +1,56 @@
+"""A candidate at its null strength is the base model and must never beat it (issue 49): its likelihood ratio is
+taken against its own fit at strength 0 on its own emulators, is exactly 0 at the null, and its held-out misfit
+never undercuts the base model's where its held-out error rose."""
+import math
+
+import pytest
+
+from calibration import Condition, diagnose, fake_lab
+from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.fit import at_null, fit
+from calibration.diagnosis.ranking import consistent_misfit, nested_lr
+from calibration.run.runner import Runner
+from tests.helpers import BASE, ROLLS, SPHERE, TWELVE_BASE, one_sphere_lab
+
+
+def test_the_likelihood_ratio_is_against_the_nested_null_and_zero_at_it():
+    assert nested_lr({"chi2": 3.0, "null_chi2": 11.0, "at_null": False}) == 8.0
+    assert nested_lr({"chi2": 3.0, "null_chi2": 11.0, "at_null": True}) == 0.0     # at its null: the base model
+    assert nested_lr({"chi2": 12.0, "null_chi2": 11.0, "at_null": False}) == 0.0   # never below its own null
+    assert nested_lr({"chi2": 3.0, "null_chi2": None, "at_null": False}) == 0.0    # the base model itself
+    assert at_null(0.0, (0.0, 2.0)) and at_null(1e-7, (0.0, 2.0)) and not at_null(1e-3, (0.0, 2.0))
+
+
+def test_a_held_out_error_that_rose_is_no_reduction():
+    """The issue's case: held-out error 4.4 -> 5.2 %, misfit 0 beyond noise: reported as a reduction of 1.0."""
+    assert consistent_misfit(0.0, 0.052, 0.021, 0.044) == 0.021    # no better than the base's
+    assert consistent_misfit(0.0, 0.040, 0.021, 0.044) == 0.0      # its error fell: its own misfit stands
+
+
+@pytest.mark.slow
+def test_every_candidate_nests_its_null_on_its_own_emulators(tmp_path):
+    """One-sphere rolls with nothing hidden: for each candidate the report's LR is its null fit's chi-square (the
+    strength held at 0 on its own emulators, refitted here) less its own fit's, never negative; a candidate whose
+    best strength is 0 has LR 0, p 1 and delta BIC ln n, and explains nothing."""
+    cache = tmp_path / "cache"
+    meas = one_sphere_lab(BASE, ROLLS, 5, 3, cache)
+    runner = Runner(cache, jobs=2, progress=False)
+    candidates = ["viscous_rolling_resistance", "cohesion"]
+    report = diagnose(meas, BASE, runner, candidates=candidates, repeats=1, per_axis=4, setup_overrides=SPHERE)
+    d = Diagnosis(meas, BASE, runner, repeats=1, per_axis=4, setup_overrides=SPHERE)
+    keys = {k for k, _ in d.plan.groups}
+    n = len(keys)
+    for r in report.ranking:
+        if "note" in r:
+            continue
+        spec = ModelSpec.candidate(r["effect"])
+        _, null_chi2 = fit(d.plan, spec, d.emulators(spec), keys, null=True)
+        assert r["null_chi2"] == pytest.approx(null_chi2, rel=1e-9, abs=1e-9)
+        assert r["chi2"] <= r["null_chi2"] + 1e-12 and r["lr"] >= 0.0
+        if r["at_null"]:
+            assert r["lr"] == 0.0 and r["p_value"] == 1.0 and r["delta_bic"] == pytest.approx(math.log(n))
+        else:
+            assert r["lr"] == pytest.approx(r["null_chi2"] - r["chi2"])
+        if r["heldout_error"] > r["heldout_error_base"]:
+            assert r["reduction"] <= 0.0
+    assert report.verdict == "none"
