@@ -5,12 +5,12 @@ import math
 
 import pytest
 
-from calibration import Condition, diagnose, fake_lab
+from calibration import diagnose, fake_lab
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.fit import at_null, fit
 from calibration.diagnosis.ranking import consistent_misfit, nested_lr
 from calibration.run.runner import Runner
-from tests.helpers import BASE, ROLLS, SPHERE, TWELVE_BASE, one_sphere_lab
+from tests.helpers import BASE, ROLLS, SPHERE, TWELVE_BASE, TWELVE_ROLLS, one_sphere_lab
 
 
 def test_the_likelihood_ratio_is_against_the_nested_null_and_zero_at_it():
@@ -51,6 +51,30 @@ def test_every_candidate_nests_its_null_on_its_own_emulators(tmp_path):
             assert r["lr"] == 0.0 and r["p_value"] == 1.0 and r["delta_bic"] == pytest.approx(math.log(n))
         else:
             assert r["lr"] == pytest.approx(r["null_chi2"] - r["chi2"])
+        if r["heldout_error"] > r["heldout_error_base"]:
+            assert r["reduction"] <= 0.0
+    assert report.verdict == "none"
+
+
+@pytest.mark.slow
+def test_on_twelve_sphere_rolls_with_nothing_hidden_a_null_candidate_is_the_base_model(tmp_path):
+    """The issue's pattern on the default 12-sphere bean (rolls at 30 deg from 25-100 mm and at 15 and 45 deg, ten
+    lab replicates, nothing hidden; lab seed 1 of bench/bench_null_candidates.py's roll_none, where load-dependent
+    friction and cohesion fit best at strength 0): before issue 49 their likelihood ratios against the base model's
+    emulators were 0.89 and 0.46 (p 0.17 and 0.25) though each was the base model; now each is 0 against its own
+    null, p 1, delta BIC ln n, no held-out reduction where the held-out error rose, and the verdict is none."""
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    conditions = TWELVE_ROLLS
+    meas = fake_lab(TWELVE_BASE, conditions, runner, repeats=10, seed=1)
+    report = diagnose(meas, TWELVE_BASE, runner, candidates=["load_dependent_friction", "cohesion"], repeats=2,
+                      per_axis=4)
+    n = len(conditions)
+    rows = [r for r in report.ranking if "note" not in r]
+    assert rows and any(r["at_null"] for r in rows)
+    for r in rows:
+        assert r["lr"] >= 0.0 and r["chi2"] <= r["null_chi2"] + 1e-12
+        if r["at_null"]:
+            assert r["lr"] == 0.0 and r["p_value"] == 1.0 and r["delta_bic"] == pytest.approx(math.log(n))
         if r["heldout_error"] > r["heldout_error_base"]:
             assert r["reduction"] <= 0.0
     assert report.verdict == "none"

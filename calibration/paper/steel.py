@@ -39,6 +39,7 @@ from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import (RootInterval, bootstrap_root, fit_quadratic, invert_quadratic,
                                           runs_for_response_half_width)
+from calibration.stats.mean_emulator import replicates_agree_exactly
 from calibration.stats.rules import Z_95, summarize
 from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
 from rigs.contract import package_version
@@ -435,8 +436,12 @@ def _window(d: StepDefinition, step: SteelStep, check: SetCheck) -> tuple[float,
     centre = min(d.high - half, max(d.low + half, step.value_used + shift))
     # As many runs as the last pass's close rounds needed near its solution: a narrow window through 10 drops a
     # level turned or missed the bench by noise alone (measured on the default bean).
-    wanted = runs_for_response_half_width(_near_sd(step.level_values, _level_samples(step), step.value_used),
-                                          SOLUTION_SHARE * _allowed_error(d) * abs(d.measured),
+    samples = _level_samples(step)
+    if replicates_agree_exactly(samples, False):
+        # Runs that did not scatter (the slide, the roll: seeds agree to 1e-10): two seeds a level show it again
+        # at a fifth of the cost.
+        return centre - half, centre + half, WINDOW_LEVELS, 2
+    wanted = runs_for_response_half_width(_near_sd(step.level_values, samples, step.value_used), SOLUTION_SHARE * _allowed_error(d) * abs(d.measured),
                                           inflation=WINDOW_INFLATION) - check.verification.n
     repeats = int(min(MAX_ROUND_REPEATS, max(d.repeats, math.ceil(wanted / WINDOW_LEVELS))))
     return centre - half, centre + half, WINDOW_LEVELS, repeats
