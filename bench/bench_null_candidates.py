@@ -105,8 +105,15 @@ def main() -> None:
             "null_explaining_after": sum(r["explains_after"] for r in null_rows),
             "null_significant_before": sum(r["p_before"] < 0.01 for r in null_rows),
             "null_lr_after_max": max((r["lr_after"] for r in null_rows), default=None),
+            # Look-alikes: every candidate but the hidden one, at its null or not (the bug inflated near-null fits).
+            "rivals": sum(r["effect"] != expected for t in trials for r in t["candidates"]),
+            "rivals_significant_before": sum(r["effect"] != expected and r["p_before"] < p_threshold(len(t["candidates"]))
+                                             for t in trials for r in t["candidates"]),
+            "rivals_significant_after": sum(r["effect"] != expected and r["p_after"] < p_threshold(len(t["candidates"]))
+                                            for t in trials for r in t["candidates"]),
+            "trials_rows": trials,
         }
-        print(json.dumps({case: summary[case]}), flush=True)
+        print(json.dumps({case: {k: v for k, v in summary[case].items() if k != "trials_rows"}}), flush=True)
     append_result("null_candidates", ",".join(args.cases), vars(args), {"summary": summary})
 
 
