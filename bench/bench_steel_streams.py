@@ -26,7 +26,8 @@ import numpy as np
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
-from calibration.paper.steel import UNUSED_BEAN_BEAN, calibrate_steel, paper_steps, steel_seed
+from calibration.paper.steel import calibrate_steel
+from calibration.paper.steel_step import UNUSED_BEAN_BEAN, paper_steps, steel_seed
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import bootstrap_root, fit_quadratic, invert_quadratic

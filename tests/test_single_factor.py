@@ -127,14 +127,14 @@ def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_er
     """The default 12-sphere bean's drops scatter 20-35 % a run: 10 verification drops leave the mean ~8 % unsure.
     With a target of 10 % of the bench value (looser than the paper's 3.5 %, to keep this test a few seconds) the
     step adds drops until the 95 % CI half-width is within it (or the cap), all from the same seed series."""
-    from calibration.paper.steel import VERIFY_ROUND, StepDefinition, _verify, steel_seed
+    from calibration.paper.steel_step import VERIFY_ROUND, StepDefinition, steel_seed, verify
     from calibration.data.setups import build_rig
     from calibration.stats.rules import summarize
     rig = build_rig("drop", {"drop_height_mm": 360.0})
     d = StepDefinition(param="bean_steel.restitution", rig="drop", observable="rebound_mm", measured=71.0, low=0.3,
                        high=0.6, levels=3, repeats=6, setup={}, paper={"relative_error": 0.10})
     params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.445, 0.0, 0.0))
-    specs, _, values = _verify(d, rig, params, Runner(tmp_path, jobs=2, progress=False), None)
+    specs, _, values = verify(d, rig, params, Runner(tmp_path, jobs=2, progress=False), None)
     first = summarize(values[:6])
     s = summarize(values)
     assert first.sd / first.mean > 0.1                          # it does scatter

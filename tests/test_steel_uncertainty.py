@@ -5,12 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from beans import BeanSpec, ContactPair, ContactParams
+from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.errors import InputError
 from calibration.paper.render import format_steel
-from calibration.paper.steel import (MAX_ROUNDS, SOLUTION_SHARE, StepDefinition, _run_step, calibrate_steel,
-                                     check_seed_stream, steel_seed)
+from calibration.paper.steel import calibrate_steel
+from calibration.paper.steel_step import (MAX_ROUNDS, SOLUTION_SHARE, StepDefinition, check_seed_stream, run_step,
+                                          steel_seed)
 from calibration.run.runner import Runner
 from calibration.stats.curve_root import bootstrap_root
 from calibration.stats.verification import Verification
@@ -120,7 +121,7 @@ def test_the_12_sphere_drop_step_adds_close_levels_until_its_ci_is_narrow_enough
                        high=0.6, levels=4, repeats=5, setup={"drop_height_mm": 360.0}, paper={"value": 0.445},
                        allowed_error=0.10)
     base = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.0, 0.0))
-    step = _run_step(d, DropRig(drop_height_mm=360.0), base, Runner(tmp_path, jobs=2, progress=False), None)
+    step = run_step(d, DropRig(drop_height_mm=360.0), base, Runner(tmp_path, jobs=2, progress=False), None)
     target = SOLUTION_SHARE * 0.10 * 71.0
     assert step.ok and len(step.rounds) >= 2 and step.rounds[1]["levels"] == 3
     lo, hi = step.ci95

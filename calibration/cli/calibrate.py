@@ -107,7 +107,7 @@ def add_reproduce_parser(sub) -> None:
 
 
 def _add_seed_stream(parser) -> None:
-    from calibration.paper.steel import MAX_SEED_STREAM
+    from calibration.paper.steel_step import MAX_SEED_STREAM
     parser.add_argument("--seed-stream", type=int, default=0, metavar="N",
                         help=f"which disjoint block of seeds the bean-steel runs take, 0-{MAX_SEED_STREAM} (default 0): "
                              "the same calibration on another stream shows how far its answer moves with the seeds")
@@ -118,7 +118,8 @@ def cmd_calibrate_steel(args) -> int:
     from calibration.data.params import effect_values as full_effect_values
     from calibration.data.params import load_effect_modules, parse_effect
     from calibration.paper.render import format_steel
-    from calibration.paper.steel import calibrate_steel, check_seed_stream, paper_steps
+    from calibration.paper.steel import calibrate_steel
+    from calibration.paper.steel_step import check_seed_stream, paper_steps
     runner = runner_from(args)
     with input_errors():
         check_seed_stream(args.seed_stream)
@@ -219,7 +220,7 @@ def cmd_reproduce(args) -> int:
     from calibration.data.experiment import Experiment
     from calibration.paper.render import format_summary
     from calibration.paper.reproduce import MAX_CHECK_HEAPS, reproduce
-    from calibration.paper.steel import check_seed_stream, paper_steps
+    from calibration.paper.steel_step import check_seed_stream, paper_steps
     runner = runner_from(args)
     with input_errors():
         check_seed_stream(args.seed_stream)

@@ -1,12 +1,13 @@
-"""The paper's method: single-factor bean-steel calibration (steel.py), the bean-bean steepest ascent, CCD and
-response surfaces (bean.py), a quadratic surface with ANOVA on any design table (rsm_fit.py), the paper's own
-derived numbers rechecked (checks.py), and both calibrations end to end with the report (reproduce.py); rendered
-by render.py (text, Markdown) and figures.py."""
+"""The paper's method: the bean-steel calibration (steel.py: the passes and the whole set checked; steel_step.py:
+one single-factor step), the bean-bean steepest ascent, CCD and response surfaces (bean.py), a quadratic surface
+with ANOVA on any design table (rsm_fit.py), the paper's own derived numbers rechecked (checks.py), and both
+calibrations end to end with the report (reproduce.py); rendered by render.py (text, Markdown) and figures.py."""
 from calibration.paper.bean import BeanCalibration, calibrate_bean
 from calibration.paper.checks import paper_checks
 from calibration.paper.reproduce import Reproduction, reproduce
 from calibration.paper.rsm_fit import RsmFit, rsm_fit
-from calibration.paper.steel import SteelCalibration, SteelStep, calibrate_steel
+from calibration.paper.steel import SteelCalibration, calibrate_steel
+from calibration.paper.steel_step import SteelStep
 
 __all__ = ["BeanCalibration", "calibrate_bean", "paper_checks", "Reproduction", "reproduce", "RsmFit", "rsm_fit",
            "SteelCalibration", "SteelStep", "calibrate_steel"]

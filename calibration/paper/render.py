@@ -10,7 +10,7 @@ from pathlib import Path
 
 from calibration.data.paper import paper_data
 from calibration.paper.bean import FACTORS
-from calibration.paper.steel import SOLUTION_SHARE
+from calibration.paper.steel_step import SOLUTION_SHARE
 from calibration.stats.verification import MAX_VERIFICATION_RUNS
 from calibration.waves.render import format_waves
 

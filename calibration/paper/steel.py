@@ -1,96 +1,50 @@
-"""Single-factor calibration (the paper's bean-steel section): one parameter at a time, in the paper's order,
-then the whole set checked and, where the paper's assumptions fail, solved again until it is consistent.
+"""The paper's bean-steel calibration as a whole: its sequential pass, the set checked on every test, and further
+passes until the set is consistent.
 
-A step (one parameter on the rig sensitive to it): a sweep of ``levels`` values x ``repeats`` seeds, the
-parameters found before fixed; a quadratic response curve through the level means (the paper's eqs. 8, 9, 11);
-its inverse at the measured value and that value's own 95 % CI (a bootstrap over the runs,
-``stats.curve_root``). Where the CI, mapped onto the response through the curve's slope, is wider than
-SOLUTION_SHARE of the paper's own verification error, a round of close levels around the solution adds as many runs
-as its scatter asks (levels near the solution weigh most: each level's mean counts by its runs). Then a
-verification at the solution with fresh seeds, flagged as failed when its CI excludes the bench and its error
-exceeds the paper's, with the likely reason and what to run.
-
-A pass: the three steps in order. The first pass is the paper's: what is not yet calibrated is zero ("the static
-and rolling friction have no effect on the height of pop-up"). Its final set is then re-run on every test on the
-verifications' own seeds (paired), which measures each such assumption; where a test misses its bench at the final
-set, the next pass solves every step again with the others at their latest values, in a window around where the
-previous pass says the answer lies, until the set reproduces all three tests at once (at most MAX_PASSES). The
-paper's sequential answer (the first pass) is kept beside the consistent one.
-
-Seeds: every level of every round of every pass has its own block (``steel_seed``): levels that share seeds share
-their orientations' luck, which the whole curve then inherits (issue 42). ``seed_stream`` moves every block, for a
-repeat of the whole calibration on disjoint seeds.
+A pass: the three single-factor steps (``paper/steel_step.py``) in the paper's order. The first pass is the paper's:
+what is not yet calibrated is zero ("the static and rolling friction have no effect on the height of pop-up"). Its
+final set is then re-run on every test on the verifications' own seeds (paired), which measures each such
+assumption; where a test misses its bench at the final set, the next pass solves every step again with the others
+at their latest values, in a window around where the previous pass says the answer lies, until the set reproduces
+all three tests at once (at most MAX_PASSES). The paper's sequential answer (the first pass) is kept beside the
+consistent one.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
-from calibration.data.limits import MAX_LEVELS, MAX_STEP_REPEATS
-from calibration.data.paper import paper_data
 from calibration.data.setups import build_rig
-from calibration.errors import CalibrationFailure, InputError
+from calibration.errors import InputError
+from calibration.paper.steel_step import (MAX_ROUND_REPEATS, SOLUTION_SHARE, UNUSED_BEAN_BEAN, SteelStep,
+                                          StepDefinition, allowed_error, check_seed_stream, ci_text, near_sd,
+                                          paper_steps, pass_suffix, run_step, runs_to_precision)
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
-from calibration.stats.curve_root import (RootInterval, bootstrap_root, fit_quadratic, invert_quadratic,
-                                          runs_for_response_half_width)
+from calibration.stats.curve_root import runs_for_response_half_width
 from calibration.stats.mean_emulator import replicates_agree_exactly
-from calibration.stats.rules import Z_95, summarize
-from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
+from calibration.stats.rules import summarize
+from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification
 from rigs.contract import package_version
 
-# Bean-bean contacts never happen in a single-bean rig; restitution cannot be 0 (its range is (0, 1]).
-UNUSED_BEAN_BEAN = ContactPair(restitution=0.5, static_friction=0.0, rolling_friction=0.0)
-
-# The calibrated value's 95 % CI, mapped onto the response through the curve's slope, may be at most this share of
-# the paper's own verification error (3.5 / 4.8 / 4.6 % of the bench value). At the whole error (the issue's floor)
-# a verification sized to the same error fails by chance ~17 % of the time (both halves add in quadrature); at 0.7
-# ~11 %, for ~2x the drops near the solution (~550 at the 12-sphere bean's 19 mm scatter a drop).
-SOLUTION_SHARE = 0.7
-MAX_ROUNDS = 4             # a step's sweeps: the paper's levels, then up to three rounds of close levels
-CLOSE_LEVELS = 3           # a close round: the solution and one either side
-MAX_ROUND_REPEATS = 400    # runs a level of a close round (~30 s of drops on 2 cores)
 WINDOW_LEVELS = 5          # a later pass's first round: this many levels around where the last pass points
 WINDOW_SHARE = 1 / 3       # ... over this share of the step's range
+
 # A quadratic through five levels alone knows its value at the centre from ~1/2.4 of its runs (the variance of
 # its prediction there is 2.43 sigma^2 / N for equal levels), where close levels beside a whole-range sweep lose
 # ~1.25x: a later pass's window asks for runs accordingly (less the set check's, which are one of its levels).
 WINDOW_INFLATION = 2.4
 MAX_PASSES = 3             # the paper's pass and up to two more until the set is consistent
+
 # An assumed "no effect" holds where the paired differences' 95 % CI lies within this share of the allowed
 # verification error either side of 0 (an effect that small cannot move a calibration past its own CI), and fails
 # where the CI excludes 0 and reaches beyond it.
 NEGLIGIBLE_SHARE = 0.5
-
-# Seeds: stream s, pass p, round r, level i, repeat j -> one seed, no two uses alike within a stream and no two
-# streams alike. Round VERIFY_ROUND holds a pass's verifications and the final-set checks that pair with them.
-MAX_SEED_STREAM = 199
-VERIFY_ROUND = 9
-_STRIDES = (10_000_000, 1_000_000, 100_000, 1_000)   # stream, pass, round, level; a repeat < 1000
-
-
-def steel_seed(stream: int, pass_index: int, round_index: int, level: int, repeat: int) -> int:
-    """The seed of one run of the bean-steel calibration (see the module's docstring)."""
-    if not (0 <= stream <= MAX_SEED_STREAM and 0 <= pass_index < 10 and 0 <= round_index < 10
-            and 0 <= level < 100 and 0 <= repeat < 1000):
-        raise ValueError(f"steel_seed({stream}, {pass_index}, {round_index}, {level}, {repeat}): outside the seed "
-                         f"layout (stream 0-{MAX_SEED_STREAM}, pass and round 0-9, level 0-99, repeat 0-999)")
-    s, p, r, lv = _STRIDES
-    return stream * s + pass_index * p + round_index * r + level * lv + repeat
-
-
-def check_seed_stream(value) -> int:
-    """A seed stream as given by a user: an integer in 0-MAX_SEED_STREAM, else InputError naming it."""
-    if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= MAX_SEED_STREAM:
-        raise InputError(f"seed_stream = {value!r}: must be an integer in 0-{MAX_SEED_STREAM} (each stream is a "
-                         "disjoint set of seeds for the whole bean-steel calibration)")
-    return value
-
 
 # What each step's rig is assumed not to feel, in the paper's words (its single-factor method rests on these).
 ASSUMPTIONS = {
@@ -101,82 +55,12 @@ ASSUMPTIONS = {
 
 
 @dataclass(frozen=True)
-class StepDefinition:
-    """What one step calibrates, on which rig, against which bench value, over which range."""
-
-    param: str            # dotted key
-    rig: str              # rig name
-    observable: str
-    measured: float
-    low: float
-    high: float
-    levels: int
-    repeats: int
-    setup: dict           # bench setup of the rig for this experiment
-    paper: dict           # the paper's value, error, curve and R² for this step
-    allowed_error: float = 0.0   # the verification error allowed (a share of the bench value; default the paper's)
-
-
-
-@dataclass(frozen=True)
-class SteelStep:
-    """The outcome of one single-factor step: its sweeps, the curve, the solution with its CI, the verification."""
-
-    param: str
-    rig: str
-    observable: str
-    range: list
-    levels: int
-    repeats: int
-    level_values: list        # every level of every round, in the order run
-    level_means: list
-    level_runs: list          # successful runs a level
-    points: dict              # every successful run: {"x": [...], "y": [...], "seed": [...]}
-    rounds: list              # {"window": [lo, hi], "levels": n, "repeats": n} a sweep round
-    failed_runs: int
-    curve: list               # [a, b, c] of a x^2 + b x + c (weighted by each level's runs)
-    r2: float
-    status: str               # "ok", "outside" or "not_monotonic"
-    message: str
-    value: float | None       # the solution (None when not calibrated)
-    value_used: float         # the solution, or the closest level when not calibrated (flagged)
-    interval: dict | None     # RootInterval.to_dict(): the solution's 95 % CI and its width on the response
-    measured: float
-    verification_mean: float
-    verification_std: float
-    relative_error: float
-    verification_seeds: list
-    sweep_seeds: list
-    fixed_params: dict
-    setup: dict
-    paper: dict
-    pass_index: int = 0
-    verdict: str = "passed"   # "passed", "failed" (CI excludes the bench and the error exceeds the paper's)
-    reason: str = ""          # why it likely failed, and what to run
-    verification: Verification | None = None   # the same runs as verification_mean/_std, with their CI
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
-
-    @property
-    def ci95(self) -> tuple | None:
-        return None if self.interval is None else tuple(self.interval["ci95"])
-
-    def to_dict(self) -> dict:
-        out = asdict(self)
-        out["verification"] = None if self.verification is None else self.verification.to_dict()
-        out["ci95"] = None if self.interval is None else list(self.interval["ci95"])
-        return out
-
-
-@dataclass(frozen=True)
 class SetCheck:
     """One bench test re-run at a pass's whole parameter set, on the seeds of that step's own verification.
 
     paired : the per-seed differences (set minus step) summarised (``stats.rules.summarize``); None where the step
-        already ran at the whole set (the same runs). assumption_holds : the paired differences' 95 % CI holds 0
-        (None where nothing was assumed)."""
+        already ran at the whole set (the same runs). assumption_holds : ``_assumption_verdict`` of the pairs (True,
+        False, or None: undecided after MAX_VERIFICATION_RUNS pairs, or nothing assumed)."""
 
     param: str
     rig: str
@@ -257,7 +141,7 @@ class SteelCalibration:
                 if c.failed:
                     v = c.verification
                     out.append(f"VERIFICATION FAILED: the final set on the {c.rig} test reads {v.mean:.4g} "
-                               f"(95 % CI {_ci_text(v)}) against the bench's {v.bench:g}, "
+                               f"(95 % CI {ci_text(v)}) against the bench's {v.bench:g}, "
                                f"{100 * v.relative_error:.1f} % off ({100 * c.allowed_error:.1f} % allowed)")
             if not last.consistent and len(self.passes) > 1:
                 out.append(f"the set is not consistent after {len(self.passes)} passes: the tests pull the "
@@ -286,88 +170,6 @@ class SteelCalibration:
         public = {**self.to_dict(), "figures": steel_figures(self, folder)}
         write_json(Path(folder) / "steel-calibration.json", public)
         return public
-
-
-def _ci_text(v: Verification) -> str:
-    return "-" if v.ci95 is None else f"{v.ci95[0]:.4g}-{v.ci95[1]:.4g}"
-
-
-def paper_steps(experiment: Experiment, steps_override: dict | None = None,
-                rig_overrides: dict | None = None) -> list[StepDefinition]:
-    """The three steps' definitions from an experiment (bench values) and the paper's references, in the paper's
-    order. Checks the whole file before any run starts: every bench value the steps need, each rig's setup against
-    the rig's own ranges, each measured value against what that bench could measure (a rebound below its drop
-    height, an angle below 90 deg, ...), and the work the levels and repeats ask for."""
-    ref = paper_data()["reference"]["bean_steel"]
-    cal = experiment.calibration_settings("bean_steel")
-    unknown = sorted(set(cal) - set(ref))
-    if unknown:
-        raise InputError(f"{experiment.source}: [calibration.bean_steel.{unknown[0]}] is not a parameter; allowed: "
-                         f"{', '.join(ref)}")
-
-    def number(key):
-        return experiment.number(key, positive=True)
-    specs = [
-        ("bean_steel.restitution", "drop", "rebound_mm", number("bench.drop.rebound_mm"),
-         {"drop_height_mm": number("bench.drop.drop_height_mm")}),
-        ("bean_steel.static_friction", "slide", "slide_angle_deg", number("bench.slide.slide_angle_deg"), {}),
-        ("bean_steel.rolling_friction", "roll", "roll_distance_mm", number("bench.roll.roll_distance_mm"),
-         {"incline_deg": number("bench.roll.incline_deg"), "release_mm": number("bench.roll.release_mm")}),
-    ]
-    out = []
-    for key, rig, observable, measured, setup in specs:
-        name = key.split(".")[1]
-        where = f"{experiment.source}: [calibration.bean_steel.{name}]"
-        given = cal.get(name, {})
-        allowed_keys = {"range", "levels", "repeats", "allowed_error"}
-        if not isinstance(given, dict) or set(given) - allowed_keys:
-            bad = sorted(set(given) - allowed_keys) if isinstance(given, dict) else [repr(given)]
-            raise InputError(f"{where}: unknown key {bad[0]}; allowed: range, levels, repeats, allowed_error")
-        r = {**{k: ref[name][k] for k in ("range", "levels", "repeats")},
-             "allowed_error": ref[name]["relative_error"], **given, **(steps_override or {}).get(key, {})}
-        low, high, levels, repeats = _step_settings(r, where, key)
-        allowed = r["allowed_error"]
-        if not (isinstance(allowed, (int, float)) and not isinstance(allowed, bool) and 0 < allowed < 1):
-            raise InputError(f"{where}: allowed_error = {allowed!r}: must be a share of the bench value in (0, 1) "
-                             f"(the paper's for this test: {ref[name]['relative_error']:g})")
-        step = StepDefinition(
-            param=key, rig=rig, observable=observable, measured=measured, low=low, high=high,
-            levels=levels, repeats=repeats, setup={**setup, **(rig_overrides or {}).get(rig, {})},
-            paper={k: ref[name].get(k) for k in ("value", "relative_error", "curve", "r2")},
-            allowed_error=float(allowed))
-        _check_bench(experiment, step)
-        out.append(step)
-    return out
-
-
-def _check_bench(experiment: Experiment, step: StepDefinition) -> None:
-    """The step's rig built from the experiment's setup (its ranges checked) and the measured value against what
-    that bench could measure (``Experiment.bench_value``); InputError naming the file and the [bench.RIG] table."""
-    try:
-        rig = build_rig(step.rig, step.setup, bean=experiment.bean)
-    except ValueError as exc:
-        raise InputError(f"{experiment.source}: [bench.{step.rig}]: {exc}") from None
-    experiment.bench_value(rig, step.observable)
-
-
-def _step_settings(r: dict, where: str, key: str) -> tuple[float, float, int, int]:
-    """(low, high, levels, repeats) of a step, checked: a quadratic needs 3 levels; the range lies where the
-    parameter is physical (restitution in (0, 1], frictions >= 0)."""
-    rng = r["range"]
-    if not (isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                            and math.isfinite(v) for v in rng)):
-        raise InputError(f"{where}: range = {rng!r}: must be [low, high], two numbers")
-    low, high = float(r.get("low", rng[0])), float(r.get("high", rng[1]))
-    for name, value, minimum, maximum in (("levels", r["levels"], 3, MAX_LEVELS),
-                                          ("repeats", r["repeats"], 1, MAX_STEP_REPEATS)):
-        if not isinstance(value, int) or isinstance(value, bool) or not minimum <= value <= maximum:
-            raise InputError(f"{where}: {name} = {value!r}: must be an integer in {minimum}-{maximum}"
-                             + (" (a quadratic curve needs three levels)" if name == "levels" else ""))
-    lowest = 0.0
-    if not (low < high and low >= lowest and (not key.endswith("restitution") or (low > 0 and high <= 1))):
-        allowed = "0 < low < high <= 1" if key.endswith("restitution") else "0 <= low < high"
-        raise InputError(f"{where}: range = [{low:g}, {high:g}]: must satisfy {allowed}")
-    return low, high, int(r["levels"]), int(r["repeats"])
 
 
 def calibrate_steel(experiment: Experiment, runner: Runner, *, out_dir=None, rig_overrides: dict | None = None,
@@ -407,7 +209,7 @@ def calibrate_steel(experiment: Experiment, runner: Runner, *, out_dir=None, rig
                 # its runs come free.
                 if base.with_values({d.param: previous.params[d.param]}).as_dict() == check.params and check.n:
                     prior = (previous.params[d.param], list(check.values), list(check.seeds))
-            step = _run_step(d, rigs[d.param], base, runner, out_dir, stream=seed_stream, pass_index=index,
+            step = run_step(d, rigs[d.param], base, runner, out_dir, stream=seed_stream, pass_index=index,
                              window=window, prior=prior)
             found[d.param] = step.value_used
             steps.append(step)
@@ -441,7 +243,8 @@ def _window(d: StepDefinition, step: SteelStep, check: SetCheck) -> tuple[float,
         # Runs that did not scatter (the slide, the roll: seeds agree to 1e-10): two seeds a level show it again
         # at a fifth of the cost.
         return centre - half, centre + half, WINDOW_LEVELS, 2
-    wanted = runs_for_response_half_width(_near_sd(step.level_values, samples, step.value_used), SOLUTION_SHARE * _allowed_error(d) * abs(d.measured),
+    wanted = runs_for_response_half_width(near_sd(step.level_values, samples, step.value_used),
+                                          SOLUTION_SHARE * allowed_error(d) * abs(d.measured),
                                           inflation=WINDOW_INFLATION) - check.verification.n
     repeats = int(min(MAX_ROUND_REPEATS, max(d.repeats, math.ceil(wanted / WINDOW_LEVELS))))
     return centre - half, centre + half, WINDOW_LEVELS, repeats
@@ -455,186 +258,6 @@ def _level_samples(step: SteelStep) -> list[list[float]]:
     return [by_level.get(x, []) for x in step.level_values]
 
 
-def _allowed_error(d: StepDefinition) -> float:
-    """The verification error this test may have (a share of the bench value): the experiment's
-    ``allowed_error``, by default the paper's own for this test; a bare definition falls back on its paper entry."""
-    return float(d.allowed_error or d.paper.get("relative_error") or 0.0)
-
-
-def _runs_to_precision(rig, params: ContactParams, observable: str, seeds, n0: int, target: float,
-                       runner: Runner, out_csv, label: str):
-    """Runs at ``params`` on ``seeds(j)`` for j = 0..: n0 first, then as many more as the scatter they show asks for
-    a 95 % CI half-width of ``target`` (``runs_for_half_width``), at most MAX_VERIFICATION_RUNS, at most doubling a
-    round (from at least 10: a scatter guessed from a few runs is itself unsure; a first guess from 2 drops asked
-    the whole cap where ~200 were enough). Returns (specs, runs, values)."""
-    n = n0
-    while True:
-        specs = [RunSpec.of(rig, params, seeds(j)) for j in range(n)]
-        runs = runner.run(specs, out_csv=out_csv, label=label)
-        values = np.array(runs.values(0, observable), float)
-        wanted = runs_for_half_width(values, target) + (n - len(values))   # failed runs are made up for
-        if wanted <= n or n >= MAX_VERIFICATION_RUNS:
-            return specs, runs, values
-        n = min(MAX_VERIFICATION_RUNS, wanted, max(2 * n, 10))
-
-
-def _verify(d: StepDefinition, rig, params: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
-            pass_index: int = 0):
-    """The step's verification at its solution on its own seed block: ``d.repeats`` runs, then more until the 95 % CI
-    half-width is within the paper's verification error for this test. (specs, runs, values)."""
-    return _runs_to_precision(
-        rig, params, d.observable, lambda j: steel_seed(stream, pass_index, VERIFY_ROUND, 0, j), d.repeats,
-        _allowed_error(d) * abs(d.measured), runner,
-        None if out_dir is None else out_dir / f"verify-{d.param}{_pass_suffix(pass_index)}.csv",
-        f"{d.param} verification" + (f" (pass {pass_index + 1})" if pass_index else ""))
-
-
-def _pass_suffix(pass_index: int) -> str:
-    return "" if pass_index == 0 else f"-pass{pass_index + 1}"
-
-
-def _near_sd(levels_x, level_runs, value: float) -> float:
-    """The runs' scatter near the solution: the pooled sd of the (up to) three levels nearest it."""
-    order = np.argsort(np.abs(np.asarray(levels_x) - value))[:3]
-    groups = [np.asarray(level_runs[i], float) for i in order if len(level_runs[i]) > 1]
-    dof = sum(len(g) - 1 for g in groups)
-    if dof == 0:
-        return 0.0
-    return float(math.sqrt(sum(((g - g.mean()) ** 2).sum() for g in groups) / dof))
-
-
-def _run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
-              pass_index: int = 0, window: tuple | None = None, prior: tuple | None = None) -> SteelStep:
-    """Rounds of sweeps until the solution's CI maps within SOLUTION_SHARE of the paper's error on the response (or
-    MAX_ROUNDS), then the verification. ``window``: the first round's (low, high, levels, repeats) (default the
-    step's range, levels and repeats); ``prior``: (x, values, seeds) of runs already made at this base, a level."""
-    key = d.param
-    target_half = SOLUTION_SHARE * _allowed_error(d) * abs(d.measured)
-    plan = window or (d.low, d.high, d.levels, d.repeats)
-    levels_x: list[float] = []
-    level_runs: list[list[float]] = []
-    xs, ys, seeds, rounds = [], [], [], []
-    if prior is not None and prior[1]:
-        levels_x.append(float(prior[0]))
-        level_runs.append(list(prior[1]))
-        xs += [float(prior[0])] * len(prior[1])
-        ys += list(prior[1])
-        seeds += list(prior[2])
-    failed = 0
-    value = interval = None
-    status, message, coeffs, r2 = "outside", "", np.zeros(3), float("nan")
-    for r in range(MAX_ROUNDS):
-        lo, hi, n_levels, repeats = plan
-        grid = np.linspace(lo, hi, n_levels)
-        specs = [RunSpec.of(rig, base.with_values({key: float(x)}), steel_seed(stream, pass_index, r, i, j), point=i)
-                 for i, x in enumerate(grid) for j in range(repeats)]
-        label = f"{key} sweep" + (f" (pass {pass_index + 1})" if pass_index else "") + (f", round {r + 1}" if r else "")
-        sweep = runner.run(specs, out_csv=None if out_dir is None else
-                           out_dir / f"runs-{key}{_pass_suffix(pass_index)}{'' if r == 0 else f'-round{r + 1}'}.csv",
-                           label=label)
-        failed += sweep.failed
-        rounds.append({"window": [float(lo), float(hi)], "levels": int(n_levels), "repeats": int(repeats)})
-        for i, x in enumerate(grid):
-            ok = [(s.seed, float(o.values[d.observable])) for s, o in zip(sweep.specs, sweep.observations)
-                  if s.point == i and o.ok]
-            if ok:
-                levels_x.append(float(x))
-                level_runs.append([v for _, v in ok])
-                xs += [float(x)] * len(ok)
-                ys += [v for _, v in ok]
-                seeds += [sd for sd, _ in ok]
-        if len(levels_x) < 3:
-            reasons = "; ".join(sorted(sweep.failure_reasons()))[:300]
-            raise CalibrationFailure(f"{key}: only {len(levels_x)} levels gave a result; cannot fit a curve "
-                                     f"(failures: {reasons})")
-        weights = np.array([len(v) for v in level_runs], float)
-        coeffs, r2 = fit_quadratic(levels_x, [float(np.mean(v)) for v in level_runs], weights)
-        # Solved only where runs were made: a curve through a narrow window is not extrapolated over the range.
-        span = (max(d.low, min(levels_x)), min(d.high, max(levels_x)))
-        value, status, message = invert_quadratic(coeffs, d.measured, *span)
-        if value is None:
-            if span[1] - span[0] < (d.high - d.low) * (1 - 1e-9) and r + 1 < MAX_ROUNDS:
-                plan = (d.low, d.high, d.levels, d.repeats)   # a later pass's window missed: the whole range
-                continue
-            break
-        interval = bootstrap_root(levels_x, level_runs, d.measured, *span, value,
-                                  seed=steel_seed(stream, pass_index, r, 99, 999))
-        if interval.response_half_width <= target_half or r + 1 == MAX_ROUNDS or interval.resamples == 0:
-            break   # precise enough, out of rounds, or no scatter seen to size a round by (one run a level)
-        plan = _close_round(d, value, interval, levels_x, level_runs, target_half)
-    if value is None:
-        # Not calibrated: carry on with the level whose mean is closest to the measurement, flagged.
-        used = levels_x[int(np.argmin([abs(np.mean(v) - d.measured) for v in level_runs]))]
-    else:
-        used = value
-    params = base.with_values({key: used})
-    vspecs, vruns, vvals = _verify(d, rig, params, runner, out_dir, stream=stream, pass_index=pass_index)
-    verification = Verification(d.measured, tuple(map(float, vvals)), tuple(s.seed for s in vspecs),
-                                {**base.as_dict(), key: used}, d.observable,
-                                predicted=(float(np.polyval(coeffs, used)),
-                                           None if interval is None else interval.response_half_width / Z_95))
-    vmean = float(vvals.mean()) if len(vvals) else float("nan")
-    verdict, reason = _verdict(d, verification, interval, target_half, status)
-    return SteelStep(
-        param=key, rig=rig.name, observable=d.observable, range=[d.low, d.high], levels=d.levels,
-        repeats=d.repeats, level_values=levels_x, level_means=[float(np.mean(v)) for v in level_runs],
-        level_runs=[len(v) for v in level_runs], points={"x": xs, "y": ys, "seed": seeds}, rounds=rounds,
-        failed_runs=failed + vruns.failed, curve=[float(c) for c in coeffs], r2=r2, status=status,
-        message=message, value=used if value is not None else None, value_used=used,
-        interval=None if interval is None else interval.to_dict(), measured=d.measured,
-        verification_mean=vmean, verification_std=verification.sd or 0.0,
-        relative_error=abs(vmean - d.measured) / abs(d.measured),
-        verification_seeds=[s.seed for s in vspecs], sweep_seeds=seeds,
-        fixed_params={k: v for k, v in base.as_dict().items() if k != key}, setup=rig.setup(), paper=d.paper,
-        pass_index=pass_index, verdict=verdict, reason=reason, verification=verification)
-
-
-def _close_round(d: StepDefinition, value: float, interval: RootInterval, levels_x, level_runs,
-                 target_half: float) -> tuple[float, float, int, int]:
-    """CLOSE_LEVELS levels around the solution, half a CI (at least a twentieth of the range) either side, with as
-    many runs as the scatter near it asks for the target (``runs_for_response_half_width``), less those already
-    that close; at least as many again as are there when the formula says enough (the CI says otherwise)."""
-    lo_ci, hi_ci = interval.ci95
-    half = max((d.high - d.low) / 20, (hi_ci - lo_ci) / 2 if None not in (lo_ci, hi_ci) else (d.high - d.low) / 6)
-    lo, hi = max(d.low, value - half), min(d.high, value + half)
-    have = sum(len(v) for x, v in zip(levels_x, level_runs) if lo <= x <= hi)
-    wanted = runs_for_response_half_width(_near_sd(levels_x, level_runs, value), target_half) - have
-    wanted = max(wanted, have, CLOSE_LEVELS * d.repeats)
-    return lo, hi, CLOSE_LEVELS, int(min(MAX_ROUND_REPEATS, math.ceil(wanted / CLOSE_LEVELS)))
-
-
-def _verdict(d: StepDefinition, v: Verification, interval: RootInterval | None, target_half: float,
-             status: str) -> tuple[str, str]:
-    """("passed" | "failed", the likely reason and what to run) of a step's verification."""
-    allowed = _allowed_error(d)
-    if not v.fails(allowed):
-        return "passed", ""
-    name = d.param.split(".")[1]
-    if v.mean is None:
-        return "failed", "no verification run succeeded (see the verification CSV for the reasons)"
-    head = (f"the verification reads {v.mean:.4g} (95 % CI {_ci_text(v)}, n {v.n}) against the bench's "
-            f"{d.measured:g}, {100 * v.relative_error:.1f} % off where {100 * allowed:.1f} % is allowed")
-    predicted, predicted_se = v.predicted
-    if status != "ok":
-        why = (f"reason: the bench value is not reached on the range ({status}); run: the range the step suggests "
-               f"([calibration.bean_steel.{name}] range)")
-    elif interval is not None and interval.response_half_width > target_half:
-        why = (f"likely reason: the calibrated value is itself unsure (its 95 % CI maps to ±"
-               f"{interval.response_half_width:.3g} on the {d.observable}, more than the {target_half:.3g} aimed for "
-               f"after {MAX_ROUNDS} rounds); run: more repeats ([calibration.bean_steel.{name}] repeats = "
-               f"{min(MAX_STEP_REPEATS, 2 * d.repeats)}) or another seed stream (--seed-stream) to compare")
-    elif v.se is not None and abs(v.mean - predicted) > Z_95 * math.hypot(v.se, predicted_se or 0.0):
-        why = (f"likely reason: the quadratic curve does not follow the response at the solution (it predicts "
-               f"{predicted:.4g}, the verification reads {v.mean:.4g}); run: a narrower range around the value "
-               f"([calibration.bean_steel.{name}] range = [{max(0.0, d.low):g}, {d.high:g}] narrowed to the "
-               "solution's neighbourhood)")
-    else:
-        why = ("likely reason: chance (the solution and the verification are each sized to a 95 % CI, so about one "
-               "calibration in ten misses this way); run: the calibration again on another seed stream "
-               "(--seed-stream N) and compare the values")
-    return "failed", f"{head}; {why}"
-
-
 def _set_checks(definitions, rigs, steps, full: ContactParams, runner: Runner, out_dir) -> list[SetCheck]:
     """Every step's test at the whole set ``full``, on the seeds of that step's verification (paired), with more
     seeds if its scatter asks. Where the step assumed a parameter has no effect, the paired differences (set minus
@@ -646,19 +269,19 @@ def _set_checks(definitions, rigs, steps, full: ContactParams, runner: Runner, o
         v = step.verification
         assumption = ASSUMPTIONS.get(d.param, "")
         if full.as_dict() == v.params:       # the step ran at the whole set already: the same runs
-            out.append(SetCheck(d.param, step.rig, d.observable, v, _allowed_error(d), assumption, None, None))
+            out.append(SetCheck(d.param, step.rig, d.observable, v, allowed_error(d), assumption, None, None))
             continue
         seeds = list(v.seeds)
 
         def seed_at(j, seeds=seeds):
             return seeds[j] if j < len(seeds) else seeds[-1] + 1 + j - len(seeds)
         rig = rigs[d.param]
-        suffix, label = _pass_suffix(step.pass_index), f" (pass {step.pass_index + 1})" if step.pass_index else ""
+        suffix, label = pass_suffix(step.pass_index), f" (pass {step.pass_index + 1})" if step.pass_index else ""
         csv = None if out_dir is None else out_dir / f"set-check-{d.param}{suffix}.csv"
-        specs, runs, values = _runs_to_precision(rig, full, d.observable, seed_at, len(seeds),
-                                                 _allowed_error(d) * abs(d.measured), runner, csv,
+        specs, runs, values = runs_to_precision(rig, full, d.observable, seed_at, len(seeds),
+                                                 allowed_error(d) * abs(d.measured), runner, csv,
                                                  f"{d.rig} at the whole set{label}")
-        margin = NEGLIGIBLE_SHARE * _allowed_error(d) * abs(d.measured)
+        margin = NEGLIGIBLE_SHARE * allowed_error(d) * abs(d.measured)
         step_params = ContactParams.from_dict(v.params)
         n = len(specs)
         while True:
@@ -675,7 +298,7 @@ def _set_checks(definitions, rigs, steps, full: ContactParams, runner: Runner, o
             values = np.array(runs.values(0, d.observable), float)
         check = Verification(d.measured, tuple(map(float, values)), tuple(s.seed for s in specs), full.as_dict(),
                              d.observable)
-        out.append(SetCheck(d.param, step.rig, d.observable, check, _allowed_error(d), assumption,
+        out.append(SetCheck(d.param, step.rig, d.observable, check, allowed_error(d), assumption,
                             paired.to_dict() if paired.n else None, holds if assumption else None))
     return out
 
