@@ -27,7 +27,8 @@ from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
 from calibration.paper.steel import calibrate_steel
-from calibration.paper.steel_step import UNUSED_BEAN_BEAN, paper_steps, steel_seed
+from calibration.paper.steel_plan import paper_steps
+from calibration.paper.steel_step import UNUSED_BEAN_BEAN, steel_seed
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import bootstrap_root, fit_quadratic, invert_quadratic

@@ -15,7 +15,7 @@ from calibration.data.measurements import load_measurements
 from calibration.data.params import load_params
 from calibration.errors import InputError
 from calibration.paper.rsm_fit import rsm_fit
-from calibration.paper.steel_step import paper_steps
+from calibration.paper.steel_plan import paper_steps
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 VALID_CSV = ("rig,observable,value,replicate,drop_height_mm\n"

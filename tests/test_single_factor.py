@@ -127,7 +127,8 @@ def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_er
     """The default 12-sphere bean's drops scatter 20-35 % a run: 10 verification drops leave the mean ~8 % unsure.
     With a target of 10 % of the bench value (looser than the paper's 3.5 %, to keep this test a few seconds) the
     step adds drops until the 95 % CI half-width is within it (or the cap), all from the same seed series."""
-    from calibration.paper.steel_step import VERIFY_ROUND, StepDefinition, steel_seed, verify
+    from calibration.paper.steel_plan import StepDefinition
+    from calibration.paper.steel_step import VERIFY_ROUND, steel_seed, verify
     from calibration.data.setups import build_rig
     from calibration.stats.rules import summarize
     rig = build_rig("drop", {"drop_height_mm": 360.0})

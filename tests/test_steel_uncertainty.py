@@ -8,10 +8,10 @@ import pytest
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.errors import InputError
-from calibration.paper.render import format_steel
+from calibration.paper.render_steel import format_steel
 from calibration.paper.steel import calibrate_steel
-from calibration.paper.steel_step import (MAX_ROUNDS, SOLUTION_SHARE, StepDefinition, check_seed_stream, run_step,
-                                          steel_seed)
+from calibration.paper.steel_plan import StepDefinition
+from calibration.paper.steel_step import MAX_ROUNDS, SOLUTION_SHARE, check_seed_stream, run_step, steel_seed
 from calibration.run.runner import Runner
 from calibration.stats.curve_root import bootstrap_root
 from calibration.stats.verification import Verification

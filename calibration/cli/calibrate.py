@@ -117,9 +117,10 @@ def cmd_calibrate_steel(args) -> int:
     from calibration.data.experiment import Experiment
     from calibration.data.params import effect_values as full_effect_values
     from calibration.data.params import load_effect_modules, parse_effect
-    from calibration.paper.render import format_steel
+    from calibration.paper.render_steel import format_steel
     from calibration.paper.steel import calibrate_steel
-    from calibration.paper.steel_step import check_seed_stream, paper_steps
+    from calibration.paper.steel_plan import paper_steps
+    from calibration.paper.steel_step import check_seed_stream
     runner = runner_from(args)
     with input_errors():
         check_seed_stream(args.seed_stream)
@@ -220,7 +221,8 @@ def cmd_reproduce(args) -> int:
     from calibration.data.experiment import Experiment
     from calibration.paper.render import format_summary
     from calibration.paper.reproduce import MAX_CHECK_HEAPS, reproduce
-    from calibration.paper.steel_step import check_seed_stream, paper_steps
+    from calibration.paper.steel_plan import paper_steps
+    from calibration.paper.steel_step import check_seed_stream
     runner = runner_from(args)
     with input_errors():
         check_seed_stream(args.seed_stream)

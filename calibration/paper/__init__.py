@@ -1,7 +1,8 @@
 """The paper's method: the bean-steel calibration (steel.py: the passes and the whole set checked; steel_step.py:
-one single-factor step), the bean-bean steepest ascent, CCD and response surfaces (bean.py), a quadratic surface
-with ANOVA on any design table (rsm_fit.py), the paper's own derived numbers rechecked (checks.py), and both
-calibrations end to end with the report (reproduce.py); rendered by render.py (text, Markdown) and figures.py."""
+one single-factor step; steel_plan.py: the steps an experiment defines; render_steel.py: its text), the bean-bean
+steepest ascent, CCD and response surfaces (bean.py), a quadratic surface with ANOVA on any design table
+(rsm_fit.py), the paper's own derived numbers rechecked (checks.py), and both calibrations end to end with the
+report (reproduce.py); rendered by render.py (text, Markdown) and figures.py."""
 from calibration.paper.bean import BeanCalibration, calibrate_bean
 from calibration.paper.checks import paper_checks
 from calibration.paper.reproduce import Reproduction, reproduce

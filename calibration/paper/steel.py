@@ -21,9 +21,10 @@ from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
+from calibration.paper.steel_plan import StepDefinition, allowed_error, paper_steps
 from calibration.paper.steel_step import (MAX_ROUND_REPEATS, SOLUTION_SHARE, UNUSED_BEAN_BEAN, SteelStep,
-                                          StepDefinition, allowed_error, check_seed_stream, ci_text, near_sd,
-                                          paper_steps, pass_suffix, run_step, runs_to_precision)
+                                          check_seed_stream, ci_text, near_sd, pass_suffix, run_step,
+                                          runs_to_precision)
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import runs_for_response_half_width
