@@ -74,6 +74,14 @@ def test_every_use_of_a_seed_in_the_steel_calibration_is_its_own():
         check_seed_stream(200)
 
 
+def test_a_seed_stream_outside_the_layout_is_bad_input_naming_the_flag(tmp_path, capsys):
+    from calibration.cli import main
+    assert main(["calibrate", "steel", "--seed-stream", "500", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "--seed-stream = 500: must be an integer in 0-199" in capsys.readouterr().err
+    assert main(["reproduce", "--seed-stream", "-1", "--out", str(tmp_path / "r"), "--no-progress"]) == 2
+    assert "--seed-stream = -1" in capsys.readouterr().err
+
+
 def test_a_verification_fails_only_when_its_ci_excludes_the_bench_and_its_error_is_too_large():
     wide = Verification(100.0, (90.0, 110.0, 95.0, 105.0))          # mean 100, CI holds it
     low_exact = Verification(100.0, (98.0, 98.0, 98.0))              # deterministic: CI a point at 98

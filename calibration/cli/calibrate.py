@@ -123,7 +123,7 @@ def cmd_calibrate_steel(args) -> int:
     from calibration.paper.steel_step import check_seed_stream
     runner = runner_from(args)
     with input_errors():
-        check_seed_stream(args.seed_stream)
+        check_seed_stream(args.seed_stream, "--seed-stream")
         load_effect_modules(args.effect_module)
         effect_values = None
         if args.with_effect:
@@ -225,7 +225,7 @@ def cmd_reproduce(args) -> int:
     from calibration.paper.steel_step import check_seed_stream
     runner = runner_from(args)
     with input_errors():
-        check_seed_stream(args.seed_stream)
+        check_seed_stream(args.seed_stream, "--seed-stream")
         experiment = Experiment.load(args.experiment)
         paper_steps(experiment)
         experiment.check(("bench.repose.repose_deg",))

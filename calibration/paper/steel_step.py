@@ -62,10 +62,11 @@ def steel_seed(stream: int, pass_index: int, round_index: int, level: int, repea
     return stream * s + pass_index * p + round_index * r + level * lv + repeat
 
 
-def check_seed_stream(value) -> int:
-    """A seed stream as given by a user: an integer in 0-MAX_SEED_STREAM, else InputError naming it."""
+def check_seed_stream(value, name: str = "seed_stream") -> int:
+    """A seed stream as given by a user: an integer in 0-MAX_SEED_STREAM, else InputError naming it (``name``: how
+    the caller calls it, the CLI's flag)."""
     if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= MAX_SEED_STREAM:
-        raise InputError(f"seed_stream = {value!r}: must be an integer in 0-{MAX_SEED_STREAM} (each stream is a "
+        raise InputError(f"{name} = {value!r}: must be an integer in 0-{MAX_SEED_STREAM} (each stream is a "
                          "disjoint set of seeds for the whole bean-steel calibration)")
     return value
 
