@@ -30,6 +30,7 @@ from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import (RootInterval, bootstrap_root, fit_quadratic, invert_quadratic,
                                           runs_for_response_half_width)
+from calibration.stats.mean_emulator import pooled_run_scatter
 from calibration.stats.rules import Z_95
 from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
 
@@ -160,13 +161,11 @@ def pass_suffix(pass_index: int) -> str:
 
 
 def near_sd(levels_x, level_runs, value: float) -> float:
-    """The runs' scatter near the solution: the pooled sd of the (up to) three levels nearest it."""
+    """The runs' scatter near the solution: the pooled sd (``mean_emulator.pooled_run_scatter``) of the (up to)
+    three levels nearest it; 0 where none of them has two runs."""
     order = np.argsort(np.abs(np.asarray(levels_x) - value))[:3]
-    groups = [np.asarray(level_runs[i], float) for i in order if len(level_runs[i]) > 1]
-    dof = sum(len(g) - 1 for g in groups)
-    if dof == 0:
-        return 0.0
-    return float(math.sqrt(sum(((g - g.mean()) ** 2).sum() for g in groups) / dof))
+    sd, _ = pooled_run_scatter([level_runs[i] for i in order], False)
+    return 0.0 if sd is None else float(sd)
 
 
 def run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
