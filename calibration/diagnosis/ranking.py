@@ -14,9 +14,9 @@ sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut 
 (BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
 BIC order), each taken as the base model's less the candidate's likelihood ratio against its own nested null:
 the candidate's fit with its strength held at 0 on its own emulators (fit.score's ``null_chi2``), so that a
-candidate whose best strength is its null has a ratio of exactly 0 and never explains (issue 49). Verdicts: ``effect`` (one candidate explains and clearly beats the next whose likelihood ratio is
-significant: a chi-square lower by at least 4.6, a likelihood ratio of 10); ``ambiguous``
-(several improve on the base model about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
+candidate whose best strength is its null has a ratio of exactly 0 and never explains (issue 49).
+Verdicts: ``effect`` (one candidate explains and clearly beats the next whose likelihood ratio is significant:
+a chi-square lower by at least 4.6, a likelihood ratio of 10); ``ambiguous`` (several improve on the base model about equally: extra conditions that tell them apart are recommended); ``none`` (no candidate
 explains, and the base model's chi-square is consistent with noise, p > 0.01); ``unexplained`` (the base model
 fails, p <= 0.01, and no candidate explains). The chi-squares count the emulators' errors with their correlation
 across conditions (common seeds).

@@ -289,10 +289,11 @@ def _verdict(d: StepDefinition, v: Verification, interval: RootInterval | None, 
                f"after {MAX_ROUNDS} rounds); run: more repeats ([calibration.bean_steel.{name}] repeats = "
                f"{min(MAX_STEP_REPEATS, 2 * d.repeats)}) or another seed stream (--seed-stream) to compare")
     elif v.se is not None and abs(v.mean - predicted) > Z_95 * math.hypot(v.se, predicted_se or 0.0):
+        # A third of the range around the value: where a quadratic is close to any smooth response.
+        x, half = v.params[d.param], (d.high - d.low) / 6
         why = (f"likely reason: the quadratic curve does not follow the response at the solution (it predicts "
                f"{predicted:.4g}, the verification reads {v.mean:.4g}); run: a narrower range around the value "
-               f"([calibration.bean_steel.{name}] range = [{max(0.0, d.low):g}, {d.high:g}] narrowed to the "
-               "solution's neighbourhood)")
+               f"([calibration.bean_steel.{name}] range = [{max(d.low, x - half):.4g}, {min(d.high, x + half):.4g}])")
     else:
         why = ("likely reason: chance (the solution and the verification are each sized to a 95 % CI, so about one "
                "calibration in ten misses this way); run: the calibration again on another seed stream "

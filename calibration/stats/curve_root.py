@@ -114,7 +114,6 @@ def _roots_in(coeffs: np.ndarray, target: float, low: float, high: float, near: 
     quantiles stay ordered. coeffs : (B, 3)."""
     a, b, c = coeffs[:, 0], coeffs[:, 1], coeffs[:, 2] - target
     span = high - low
-    out = np.full(len(a), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         disc = b * b - 4 * a * c
         sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
