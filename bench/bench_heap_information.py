@@ -28,9 +28,9 @@ import numpy as np
 
 from beans import ContactPair, ContactParams
 from beans.atomic import write_atomically
+from calibration.bean_bean.problem import FACTORS
 from calibration.data.jsonio import dumps
 from calibration.data.setups import build_rig
-from calibration.paper.bean import FACTORS
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.rules import Z_95
 from calibration.waves.calibrate import ascent_box

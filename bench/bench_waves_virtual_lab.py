@@ -29,9 +29,9 @@ import numpy as np
 from beans.atomic import write_atomically
 from bench.waves_lab import STEEL, TRUTH_BB, keep_only, lab_measurements, lab_truth
 from calibration import Runner
+from calibration.bean_bean.problem import FACTORS
 from calibration.data.experiment import Experiment
 from calibration.data.jsonio import dumps
-from calibration.paper.bean import FACTORS
 from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, calibrate_bean_waves, range_shares
 
 parser = argparse.ArgumentParser()

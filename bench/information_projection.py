@@ -15,7 +15,7 @@ import json
 
 import numpy as np
 
-from calibration.paper.bean import FACTORS
+from calibration.bean_bean.problem import FACTORS
 from calibration.stats.rules import Z_95
 
 SETS = {

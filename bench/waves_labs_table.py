@@ -9,7 +9,7 @@ Usage: python -m bench.waves_labs_table LAB.json [LAB.json ...]
 import argparse
 import json
 
-from calibration.paper.bean import FACTORS
+from calibration.bean_bean.problem import FACTORS
 
 HALVING = 0.50  # issue 28 item 5: each range <= 50 % of its heap-only range
 

@@ -18,8 +18,10 @@ Stages, each a folder with its own rendering (render.py: text and Markdown; figu
 - ``run/``: RunSpec (one run, its content address), RunCache, Runner, sweep and repeat
 - ``data/``: the paper's data, experiment files, measurement and condition CSVs, params files, rigs from dotted keys
 - ``stats/``: rules.py (every cutoff and how a mean's uncertainty is computed), the mean emulator, history matching
-- ``paper/``: the paper's method: bean-steel (steel.py), bean-bean (bean.py), rsm fit, the paper check, reproduce
+- ``bean_bean/``: the bean-bean problem's definition (factors, primary observable) and presets, shared by:
+- ``paper/``: the paper's method: bean-steel (steel.py), bean-bean (bean.py), rsm fit, the paper check
 - ``waves/``: the bean-bean calibration by history matching
+- ``reproduce/``: the whole paper end to end, above paper/ and waves/
 - ``diagnosis/``: compare, diagnose (plan, emulators, fit, ranking), recommend, the virtual lab
 - ``clump/``: the bean model report (``beancal bean``)
 - ``cli/``: the ``beancal`` command: parse, call one function, print
@@ -27,13 +29,38 @@ Stages, each a folder with its own rendering (render.py: text and Markdown; figu
 from beans import ContactPair, ContactParams
 from beans.effects import REGISTRY as EFFECTS
 from calibration.clump import BeanReport, bean_report
-from calibration.data import (Condition, Experiment, MeasurementSet, build, build_rig, effect_values, load_conditions,
-                              load_measurements, load_params, load_steel, paper_bean_spec, paper_data,
-                              paper_measurements, paper_params, parse_effect, with_effect, write_measurements)
+from calibration.data import (
+                              Condition,
+                              Experiment,
+                              MeasurementSet,
+                              build,
+                              build_rig,
+                              effect_values,
+                              load_conditions,
+                              load_measurements,
+                              load_params,
+                              load_steel,
+                              paper_bean_spec,
+                              paper_data,
+                              paper_measurements,
+                              paper_params,
+                              parse_effect,
+                              with_effect,
+                              write_measurements,
+)
 from calibration.diagnosis import DEFAULT_NOISE, DiagnosisReport, ModelCheck, compare, diagnose, fake_lab, parse_noise
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper import (BeanCalibration, Reproduction, RsmFit, SteelCalibration, SteelStep, calibrate_bean,
-                               calibrate_steel, paper_checks, reproduce, rsm_fit)
+from calibration.paper import (
+                              BeanCalibration,
+                              RsmFit,
+                              SteelCalibration,
+                              SteelStep,
+                              calibrate_bean,
+                              calibrate_steel,
+                              paper_checks,
+                              rsm_fit,
+)
+from calibration.reproduce import Reproduction, reproduce
 from calibration.run import Repeats, RunCache, Runner, Runs, RunSpec, Sweep, grid_specs, repeat, sweep
 from calibration.stats import IMPLAUSIBILITY_CUTOFF, SampleSummary, summarize
 from calibration.waves import WavesCalibration, calibrate_bean_waves

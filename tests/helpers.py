@@ -6,8 +6,8 @@ import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration import Condition, Runner, diagnose, fake_lab
+from calibration.bean_bean.presets import PRESETS, SMOKE_REPOSE
 from calibration.diagnosis import DEFAULT_NOISE
-from calibration.paper.presets import PRESETS, SMOKE_REPOSE
 
 # -- the one-sphere look-alike set: a deterministic bean, so the lab's scatter is its noise model alone -------
 SPHERE = {"bean.length_mm": 6.0, "bean.width_mm": 6.0, "bean.thickness_mm": 6.0, "bean.n_spheres": 1,

@@ -98,3 +98,28 @@ def test_the_library_never_prints():
         calls = [n.lineno for n in ast.walk(ast.parse(path.read_text()))
                  if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "print"]
         assert not calls, f"{path.relative_to(ROOT)} prints at line(s) {calls}"
+
+
+def _package(module: str) -> str:
+    """The stage a module belongs to: calibration's subpackage (calibration.paper for calibration.paper.bean), or
+    the module itself for calibration's top-level modules (errors, log, plotting) and the package's __init__."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "calibration" and len(parts) > 2 else module
+
+
+def test_no_stage_of_calibration_imports_one_that_imports_it():
+    """Stages form layers: no two subpackages of calibration import each other, directly or round a loop (the
+    package's __init__, which gathers the public API, is left out). paper/ and waves/ imported each other until
+    the bean-bean problem got its own home (calibration.bean_bean) and reproduce moved above both."""
+    modules = _modules()
+    graph: dict[str, set] = {}
+    for name, path in modules.items():
+        if not name.startswith("calibration.") :
+            continue
+        here = _package(name)
+        graph.setdefault(here, set())
+        graph[here] |= {_package(m) for m in _imports(path, modules, everywhere=True)
+                        if m.startswith("calibration.") and _package(m) != here}
+    for deps in graph.values():
+        deps &= set(graph)
+    assert _cycles(graph) == [], "stages of calibration that import each other"

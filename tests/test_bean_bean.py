@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration.paper.bean import CCD_SEED0, FACTORS, calibrate_bean
+from calibration.bean_bean.problem import FACTORS
 from calibration.cli import main
-from calibration.paper.reproduce import reproduce
 from calibration.data.experiment import Experiment
+from calibration.paper.bean import CCD_SEED0, calibrate_bean
+from calibration.reproduce.reproduce import reproduce
 from calibration.run.runner import Runner
-
 from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
 
 
@@ -103,7 +103,7 @@ def test_report_and_json(tiny_reproduction):
     # With the paper's own Table 4 as the CCD, the rows must give back Table 5's sums of squares (printed to two
     # decimals, hence ±0.005).
     from calibration.data.paper import paper_table
-    from calibration.paper.reproduce import side_by_side
+    from calibration.reproduce.reproduce import side_by_side
     from rsm import anova
     t4 = np.array(paper_table("table4_ccd.csv", ["run", "A", "B", "C", "delta_pct"]))
     bean = {**result["bean"], "fits": {"delta_pct": {"anova": anova(t4[:, 1:4], t4[:, 4]).to_dict()}}}
@@ -174,8 +174,7 @@ def test_repeats_for_significance_scales_f_as_averaging_does():
     the smallest r whose F_r reaches the 5 % critical value of F(9, 13)."""
     from scipy.stats import f as f_dist
 
-    from rsm import repeats_for_significance
-    from rsm import anova, central_composite
+    from rsm import anova, central_composite, repeats_for_significance
     X = central_composite(3, center_points=9)
     signal = 0.6 * X[:, 0] - 0.4 * X[:, 1] ** 2 + 0.3 * X[:, 0] * X[:, 2]
     rng = np.random.default_rng(7)

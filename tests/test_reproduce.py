@@ -7,13 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from calibration.bean_bean.problem import FACTORS
 from calibration.cli import main
 from calibration.data.experiment import Experiment
-from calibration.paper.bean import FACTORS
-from calibration.paper.reproduce import DEFAULT_CHECK_HEAPS, reproduce
+from calibration.reproduce.reproduce import DEFAULT_CHECK_HEAPS, reproduce
 from calibration.run.runner import Runner
 from calibration.stats.rules import summarize
-
 from tests.helpers import STEEL, TINY_REPOSE
 
 SMALL_STEEL = {k: {"levels": 3, "repeats": 1} for k in STEEL}
@@ -101,7 +100,7 @@ def test_the_json_of_the_cli_has_the_check(tmp_path, capsys, monkeypatch):
     """`reproduce --json` prints the check and where the values came from (the reproduction is stubbed: the
     library's own output is tested above)."""
     import sys
-    module = sys.modules["calibration.paper.reproduce"]   # the package re-exports the function under this name
+    module = sys.modules["calibration.reproduce.reproduce"]   # the package re-exports the function under this name
     calls = {}
 
     class Stub:

@@ -7,12 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration.paper.bean import FACTORS
+from calibration.bean_bean.problem import FACTORS
 from calibration.cli import main
-from calibration.paper.reproduce import reproduce
 from calibration.data.experiment import Experiment
+from calibration.reproduce.reproduce import reproduce
 from calibration.run.runner import Runner
-
 from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
 
 
@@ -105,9 +104,9 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     restitution 0.45) added with --measurements must narrow restitution to at most 70 % of the box (the bed
     drop's mean rises ~3x over the box's 0.3-0.6 while its se is ~10 %), keep 0.45 in its range, and be
     verified at the point. A measurement of a rig without bean-bean contacts is refused with exit 2."""
+    from beans import ContactPair, ContactParams
     from calibration import Condition, Runner, fake_lab
     from calibration.data.measurements import write_measurements
-    from beans import ContactPair, ContactParams
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
     cond = Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0)))
@@ -201,8 +200,8 @@ def test_a_free_parameter_gets_the_measured_tests_that_pin_it_in_the_fewest_runs
     """The advice comes from the measured table (calibration.waves.information), ranked by the CPU time it takes
     (runs x a run's CPU), and never suggests what is already matched; a parameter the matched measurement already
     moves is 'free even with' it."""
-    from calibration.waves.information import CPU_S_A_RUN, RUNS_FOR_A_TENTH, best_measurements, measurement_advice
     from calibration.waves.identifiability import identifiability_text
+    from calibration.waves.information import CPU_S_A_RUN, RUNS_FOR_A_TENTH, best_measurements, measurement_advice
     best = best_measurements("bean_bean.rolling_friction")
     cost = [b[2] * CPU_S_A_RUN[b[0]] for b in best]
     assert cost == sorted(cost)

@@ -4,10 +4,18 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from calibration.cli.common import (EFFECT_MODULE_HELP, UsageError, add_json_option, add_run_options, input_errors,
-                                    output_dir, print_json, runner_from)
+from calibration.bean_bean.presets import PRESETS
+from calibration.cli.common import (
+    EFFECT_MODULE_HELP,
+    UsageError,
+    add_json_option,
+    add_run_options,
+    input_errors,
+    output_dir,
+    print_json,
+    runner_from,
+)
 from calibration.data.params import load_steel
-from calibration.paper.presets import PRESETS
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
 WAVES_JSON_KEYS = ("method", "params", "set", "verification", "waves", "runs", "wall_s", "identifiability")
@@ -77,7 +85,7 @@ def add_parsers(sub, cal_sub) -> None:
 
 
 def add_reproduce_parser(sub) -> None:
-    from calibration.paper.reproduce import DEFAULT_CHECK_HEAPS, FULL_SCALE_WALL, MAX_CHECK_HEAPS
+    from calibration.reproduce.reproduce import DEFAULT_CHECK_HEAPS, FULL_SCALE_WALL, MAX_CHECK_HEAPS
     rep = sub.add_parser(
         "reproduce", help="the paper's whole method end to end, with a side-by-side report",
         description="The bean-steel calibration (drop, slide, roll: single factor, verifications with their 95 % "
@@ -219,10 +227,10 @@ def _runs_per_point(items: list[str]) -> dict[str, int]:
 
 def cmd_reproduce(args) -> int:
     from calibration.data.experiment import Experiment
-    from calibration.paper.render import format_summary
-    from calibration.paper.reproduce import MAX_CHECK_HEAPS, reproduce
     from calibration.paper.steel_plan import paper_steps
     from calibration.paper.steel_step import check_seed_stream
+    from calibration.reproduce.render import format_summary
+    from calibration.reproduce.reproduce import MAX_CHECK_HEAPS, reproduce
     runner = runner_from(args)
     with input_errors():
         check_seed_stream(args.seed_stream, "--seed-stream")

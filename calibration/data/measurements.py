@@ -14,9 +14,8 @@ import numpy as np
 from beans.atomic import write_atomically
 from calibration.data.paper import paper_data
 from calibration.data.setups import build_rig, parse_value, setup_kinds
-from calibration.data.tables import read_csv
+from calibration.data.tables import read_csv, rows_to_csv
 from calibration.errors import InputError
-from calibration.run.runner import rows_to_csv
 from rigs import RIGS, Rig
 
 BASE_COLUMNS = ("rig", "observable", "value", "replicate")

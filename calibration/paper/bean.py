@@ -26,25 +26,31 @@ from pathlib import Path
 import numpy as np
 
 from beans import ContactParams
+from calibration.bean_bean.presets import PRESETS, not_a_calibration_note
+from calibration.bean_bean.problem import FACTOR_NAMES, FACTORS, OBSERVABLE
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.presets import PRESETS, not_a_calibration_note
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.rules import Z_95, summarize
 from calibration.stats.verification import Verification
 from rigs.contract import package_version
-from rsm import (QuadraticRSM, anova, central_composite, optimize_surface, repeats_for_significance,
-                 steepest_ascent_path, target_set, to_natural)
+from rsm import (
+    QuadraticRSM,
+    anova,
+    central_composite,
+    optimize_surface,
+    repeats_for_significance,
+    steepest_ascent_path,
+    target_set,
+    to_natural,
+)
 
-FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
-FACTOR_NAMES = ("A", "B", "C")
 CCD_SEED0 = 100      # CCD runs use seeds 100, 101, ... (one each); ascent uses 0..; verification 1000..
 CCD_RETRIES = 2      # a failed CCD run is rerun with seed 200 + run, then 300 + run
 VERIFY_SEED0 = 1000
-OBSERVABLE = "repose_deg"
 TARGET_TOLERANCE_DEG = 0.25  # a quarter degree, below the bench's own repeatability of the angle
 
 

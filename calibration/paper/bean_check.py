@@ -7,12 +7,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from calibration.bean_bean.problem import FACTORS, OBSERVABLE
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.bean import FACTORS, OBSERVABLE
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.verification import Verification
 

@@ -26,13 +26,13 @@ import numpy as np
 
 from beans import ContactParams
 from beans.atomic import write_atomically
+from calibration.bean_bean.presets import SMOKE_REPOSE, not_a_calibration_note
+from calibration.bean_bean.problem import FACTORS
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
-from calibration.paper.bean import FACTORS
-from calibration.paper.presets import SMOKE_REPOSE, not_a_calibration_note
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.history_matching import history_match, point_answer, principal_axes
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF

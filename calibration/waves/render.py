@@ -1,7 +1,7 @@
 """Text rendering of a waves calibration (history matching of the bean-bean parameters)."""
 from __future__ import annotations
 
-from calibration.paper.bean import FACTORS
+from calibration.bean_bean.problem import FACTORS
 
 
 def format_waves(r: dict, out) -> str:

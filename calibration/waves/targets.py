@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calibration.bean_bean.problem import OBSERVABLE
 from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
-from calibration.paper.bean import OBSERVABLE
 from calibration.stats.history_matching import Target
 from calibration.stats.rules import summarize
 from rigs import RIGS, Rig, log_scale

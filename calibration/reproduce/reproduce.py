@@ -6,7 +6,7 @@ The default (``method="check"``) does only what a 15-minute run can do for real:
 at full scale (a few 1000-bean heaps at its values: ``check_bean_bean``). ``method="paper"`` adds the paper's
 bean-bean calibration (steepest ascent, CCD, quadratic surfaces, optimum, verification), ``"waves"`` history
 matching; both take hours at full scale. The report folder: reproduce.json, CSVs of every run, PNG figures and a
-Markdown report (calibration.paper.render).
+Markdown report (render.py beside it).
 """
 from __future__ import annotations
 
@@ -16,14 +16,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from beans.atomic import write_atomically
+from calibration.bean_bean.presets import PRESETS
+from calibration.bean_bean.problem import FACTORS
 from calibration.data.experiment import Experiment
 from calibration.data.jsonio import dumps
 from calibration.data.paper import paper_data, paper_table2
 from calibration.errors import InputError
-from calibration.paper.bean import FACTORS, BeanCalibration, calibrate_bean
+from calibration.paper.bean import BeanCalibration, calibrate_bean
 from calibration.paper.bean_check import BeanBeanCheck, check_bean_bean
 from calibration.paper.checks import paper_checks
-from calibration.paper.presets import PRESETS
 from calibration.paper.steel import SteelCalibration, calibrate_steel
 from calibration.run.runner import Runner
 from calibration.waves.calibrate import WavesCalibration, calibrate_bean_waves
@@ -224,7 +225,7 @@ def reproduce(experiment: Experiment, runner: Runner, *, out: Path, method: str 
     seed_stream : the bean-steel calibration's disjoint block of seeds (``steel.steel_seed``).
     """
     from calibration.paper.figures import bean_bean_check_figure, bean_figures, steel_figures, table4_figures
-    from calibration.paper.render import markdown_report
+    from calibration.reproduce.render import markdown_report
     if method not in METHODS:
         raise InputError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
     if preset not in PRESETS:
