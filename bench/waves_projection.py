@@ -26,13 +26,13 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linprog
 
+from calibration.bench_tests import waves_rigs
 from calibration.diagnosis.fakelab import DEFAULT_NOISE
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.waves.calibrate import ascent_box
-from calibration.waves.targets import RUNS_PER_POINT
 
 QUADRATIC_TERMS = 10  # 1 + 3 linear + 3 squares + 3 interactions
-# Lab replicates a rig, as bench_waves_virtual_lab measures them (the model's runs a point: the waves' RUNS_PER_POINT).
+# Lab replicates a rig, as bench_waves_virtual_lab measures them (the model's runs a point: the waves' defaults, bench_tests.waves_rigs).
 LAB_REPLICATES = {"repose": 10, "bed_drop": 30, "bed_slide": 20, "hopper": 10}
 HEAP = ["repose repose_deg", "repose bulk_density_kg_m3", "repose lift_90_out_mm", "repose heap_height_mm"]
 SETS = {
@@ -51,7 +51,7 @@ def slab(reading: dict, name: str, points: int, lab_exact: bool = False) -> tupl
     rig, obs = name.split()[:2]
     obs, _, shrink = obs.partition("/")
     sd = reading["run_sd"] / (float(shrink) if shrink else 1.0)
-    n_lab, per_point = LAB_REPLICATES[rig], RUNS_PER_POINT[rig]
+    n_lab, per_point = LAB_REPLICATES[rig], waves_rigs()[rig]
     v_obs = 0.0 if lab_exact else (sd ** 2 + DEFAULT_NOISE.get(obs, 0.0) ** 2) / n_lab
     v_em = sd ** 2 / per_point * QUADRATIC_TERMS / points
     return np.asarray(reading["effects"], float) / 2, IMPLAUSIBILITY_CUTOFF * np.sqrt(v_obs + v_em)

@@ -200,8 +200,12 @@ def test_a_free_parameter_gets_the_measured_tests_that_pin_it_in_the_fewest_runs
     """The advice comes from the measured table (calibration.waves.information), ranked by the CPU time it takes
     (runs x a run's CPU), and never suggests what is already matched; a parameter the matched measurement already
     moves is 'free even with' it."""
+    from calibration.bench_tests import bench_test, informative_readings
     from calibration.waves.identifiability import identifiability_text
-    from calibration.waves.information import CPU_S_A_RUN, RUNS_FOR_A_TENTH, best_measurements, measurement_advice
+    from calibration.waves.information import best_measurements, measurement_advice
+    readings = informative_readings()
+    RUNS_FOR_A_TENTH = {m: info.runs_for_a_tenth for m, info in readings.items()}
+    CPU_S_A_RUN = {rig: bench_test(rig).cpu_s_a_run for rig, _ in readings}
     best = best_measurements("bean_bean.rolling_friction")
     cost = [b[2] * CPU_S_A_RUN[b[0]] for b in best]
     assert cost == sorted(cost)
@@ -223,8 +227,10 @@ def test_the_waves_match_a_heaps_other_readings_and_a_silo_beside_its_angle():
     their own (a heap row first: the primary target, replacing the experiment's bench angle), each with its rig
     and runs a point; an observable the bench cannot read is refused, naming it."""
     from calibration import Condition, MeasurementSet
+    from calibration.bench_tests import waves_rigs
     from calibration.errors import InputError
-    from calibration.waves.targets import RUNS_PER_POINT, matched_tests
+    from calibration.waves.targets import matched_tests
+    RUNS_PER_POINT = waves_rigs()
     heap, silo = Condition("repose", ()), Condition("hopper", ())
     meas = MeasurementSet({(silo, "flow_rate_g_s"): np.array([150.0, 156.0, 147.0]),
                            (heap, "repose_deg"): np.array([31.0, 31.5, 30.9]),

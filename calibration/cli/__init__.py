@@ -12,9 +12,9 @@ import traceback
 
 from calibration.cli import calibrate, lab, rsm, run
 from calibration.cli.common import UsageError, keys_epilog
-from calibration.stats.blas import on_one_blas_thread
 from calibration.errors import CalibrationFailure, InputError
 from calibration.log import to_stderr
+from calibration.stats.blas import on_one_blas_thread
 from rigs.contract import package_version
 
 __all__ = ["build_parser", "main", "UsageError"]

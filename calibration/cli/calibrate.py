@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 from calibration.bean_bean.presets import PRESETS
+from calibration.bench_tests import waves_rigs
 from calibration.cli.common import (
     EFFECT_MODULE_HELP,
     UsageError,
@@ -70,11 +71,11 @@ def add_parsers(sub, cal_sub) -> None:
     bean.add_argument("--seed", type=int, default=0, help="waves: seed of the designs (default 0)")
     bean.add_argument("--runs-per-point", action="append", default=None, metavar="RIG=N",
                       help="waves: simulated runs per design point of a matched test, 1-10 (repeatable; default "
-                           "repose=1, bed_drop=4, bed_slide=4: an aimed bed drop scatters ~15 %%, a heap ~6 %%)")
+                           f"{', '.join(f'{r}={n}' for r, n in waves_rigs().items())}: an aimed bed drop scatters ~15 %%, a heap ~6 %%)")
     bean.add_argument("--measurements", default=None, metavar="M.csv",
                       help="waves: more bean-bean bench tests to match jointly with the angle (the tidy CSV of "
-                           "`fake-lab`/`compare`: rows of rigs bed_drop (rebound_mm), bed_slide (slide_angle_deg) or "
-                           "repose (repose_deg; these replace the experiment's angle)); each test's standard error is "
+                           f"`fake-lab`/`compare`: rows of rigs {', '.join(waves_rigs())}, any reading the bench "
+                           "takes on them; repose rows replace the experiment's angle); each test's standard error is "
                            "its replicates'")
     bean.add_argument("--preset", choices=sorted(PRESETS), default="paper", help=PRESET_HELP)
     bean.add_argument("--beans", type=int, default=None, metavar="N", help="override the preset's beans per heap")

@@ -3,8 +3,19 @@ from __future__ import annotations
 
 import argparse
 
-from calibration.cli.common import (EFFECT_MODULE_HELP, add_json_option, add_run_options, check_positive, check_repeats,
-                                    input_errors, output_dir, output_file, print_json, runner_from)
+from calibration.bench_tests import default_lab_noise
+from calibration.cli.common import (
+    EFFECT_MODULE_HELP,
+    add_json_option,
+    add_run_options,
+    check_positive,
+    check_repeats,
+    input_errors,
+    output_dir,
+    output_file,
+    print_json,
+    runner_from,
+)
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from rigs.contract import package_version
 
@@ -38,8 +49,10 @@ def add_parsers(sub) -> None:
     lab.add_argument("--conditions", required=True, metavar="FILE.csv", help="CSV: a rig column and condition columns")
     lab.add_argument("--repeats", type=int, default=10, help="replicates per condition (default 10)")
     lab.add_argument("--noise", default=None, metavar="OBS=S,...",
-                     help="noise: log-sd for rebound_mm, roll_distance_mm; sd in deg for angles "
-                          "(default rebound_mm=0.10,roll_distance_mm=0.05,slide_angle_deg=0.5,repose_deg=0.5)")
+                     help="noise per reading: a log-sd for the log-scale ones (heights, distances, densities, "
+                          "rates, times), an sd in the reading's unit otherwise (deg for angles); default each "
+                          "rig's bench-test entry: "
+                          + ",".join(f"{k}={v:g}" for k, v in default_lab_noise().items()).replace("%", "%%"))
     lab.add_argument("--seed", type=int, default=0, help="seed of the lab (default 0)")
     lab.add_argument("--out", required=True, metavar="MEAS.csv")
     lab.set_defaults(handler=cmd_fake_lab)

@@ -4,8 +4,19 @@ from __future__ import annotations
 import argparse
 import sys
 
-from calibration.cli.common import (IMAGE_SUFFIXES, UsageError, add_json_option, add_run_options, check_positive,
-                                    check_repeats, input_errors, keys_epilog, output_file, print_json, runner_from)
+from calibration.cli.common import (
+    IMAGE_SUFFIXES,
+    UsageError,
+    add_json_option,
+    add_run_options,
+    check_positive,
+    check_repeats,
+    input_errors,
+    keys_epilog,
+    output_file,
+    print_json,
+    runner_from,
+)
 from rigs import RIGS
 from rigs.contract import package_version
 

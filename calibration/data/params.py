@@ -12,8 +12,8 @@ from pathlib import Path
 
 from beans import ContactPair, ContactParams
 from beans.effects import REGISTRY
-from calibration.data.paper import paper_params
 from calibration.data.limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_NUMBER_DIGITS
+from calibration.data.paper import paper_params
 from calibration.errors import InputError
 
 BEAN_STEEL_KEYS = tuple(k for k in ContactParams.keys() if k.startswith("bean_steel."))

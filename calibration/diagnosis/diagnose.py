@@ -27,8 +27,8 @@ from calibration.diagnosis.ranking import detection_limits, rank_candidates
 from calibration.diagnosis.recommend import models_to_tell_apart, recommend_conditions
 from calibration.errors import InputError
 from calibration.log import logger
-from calibration.stats.blas import on_one_blas_thread
 from calibration.run.runner import Runner
+from calibration.stats.blas import on_one_blas_thread
 from rigs.contract import package_version
 
 

@@ -15,12 +15,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from beans.effects import REGISTRY
-from calibration.diagnosis.plan import RIG_PARAMETER, ModelSpec, Plan, design_grid
+from calibration.bench_tests import bench_test
+from calibration.diagnosis.plan import ModelSpec, Plan, design_grid
 from calibration.diagnosis.simulate import model_rig, simulate_conditions
 from calibration.errors import CalibrationFailure
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.mean_emulator import (TINY, ConditionEmulator, ReadingEmulator, pooled_run_scatter,
-                                             replicates_agree_exactly)
+from calibration.stats.mean_emulator import (
+    TINY,
+    ConditionEmulator,
+    ReadingEmulator,
+    pooled_run_scatter,
+    replicates_agree_exactly,
+)
 from rigs import log_scale
 
 
@@ -82,7 +88,8 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     ``plan.max_repeats`` a point, until the emulated mean is three times as sure as the measurement (run sd /
     sqrt(repeats) <= measured se / 3) there; a condition whose runs are exact at the grid's corners keeps one
     seed at its other points (``_start``)."""
-    names, bounds = [RIG_PARAMETER[rig]], [plan.base_bounds[RIG_PARAMETER[rig]]]
+    key = bench_test(rig).diagnosed_parameter
+    names, bounds = [key], [plan.base_bounds[key]]
     if model.effect is not None:
         names.append(model.strength_key)
         bounds.append(model.strength_bounds())

@@ -15,20 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from beans import ContactParams
+from calibration.bench_tests import default_lab_noise
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner
 from rigs import log_scale
 
-DEFAULT_NOISE = {"rebound_mm": 0.10, "roll_distance_mm": 0.05, "slide_angle_deg": 0.5, "repose_deg": 0.5,
-                 # The heap's other readings: a ruler (+-0.5 mm on ~40 mm), a scale and a ruler for the bulk density,
-                 # a video of the lift (a frame at 25 fps is 0.8 mm of lift at 20 mm/s, on ~30 mm), the profile's
-                 # angles as the angle's; a count of beans off the plate is exact.
-                 "heap_height_mm": 0.02, "heap_radius_mm": 0.02, "beans_off_floor": 0.0, "bulk_density_kg_m3": 0.01,
-                 "repose_lower_deg": 0.5, "repose_upper_deg": 0.5, "lift_half_out_mm": 0.03, "lift_90_out_mm": 0.03,
-                 # The silo: a scale read against time (flow rate, 2 %), a stopwatch (3 %), a count of what is left.
-                 "flow_rate_g_s": 0.02, "discharge_time_s": 0.03, "beans_retained": 0.0}
+DEFAULT_NOISE = default_lab_noise()   # each rig's in its bench-test entry (calibration/bench_tests)
 
 
 def parse_noise(text: str | None) -> dict[str, float]:

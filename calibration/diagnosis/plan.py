@@ -1,9 +1,9 @@
 """The plan of a diagnosis, before any run: which parameters each rig informs, the windows they may move in,
 which conditions can be held out, the emulator grids and what their runs cost.
 
-For the base model and for each candidate effect, the parameters the data can inform (bean-steel restitution
-from drop tests, static friction from slide tests, rolling friction from roll tests, bean-bean rolling friction
-from silo discharges) and the effect's strength are recalibrated on the measurements; each measured condition
+For the base model and for each candidate effect, the parameters the data can inform (each rig's
+``diagnosed_parameter`` in its bench-test entry: bean-steel restitution from drop tests, static friction from slide
+tests, rolling friction from roll tests, bean-bean rolling friction from silo discharges) and the effect's strength are recalibrated on the measurements; each measured condition
 gets an emulator of its mean response over a grid of those parameters (1-D for the base model, 2-D with an
 effect: ``design_grid``).
 """
@@ -16,23 +16,12 @@ import numpy as np
 from beans import ContactParams
 from beans.coefficients import UnrepresentableContact, solve_body_coefficients
 from beans.effects import REGISTRY
+from calibration.bench_tests import bench_test, diagnosable_rigs
 from calibration.data.measurements import MeasurementSet
 from calibration.errors import InputError
 from calibration.stats.mean_emulator import mean_and_se
-from rigs import RIGS, log_scale
+from rigs import log_scale
 
-# The one base parameter each rig's data recalibrate. The silo's: its flow rate and retained beans respond most
-# to bean-bean rolling friction across the ascent box (BENCHMARKS, "What each bean-bean observable says": flow
-# rate -0.122 log against -0.068 for static friction and +0.016 for restitution, retained beans +45 against +15
-# and +18).
-RIG_PARAMETER = {"drop": "bean_steel.restitution", "slide": "bean_steel.static_friction",
-                 "roll": "bean_steel.rolling_friction", "hopper": "bean_bean.rolling_friction"}
-# Rigs diagnose refuses, and why (the message says it).
-NOT_DIAGNOSED = {
-    "repose": "a heap gives one angle per 5.5-minute run with a scatter as large as its response across the box, "
-              "and emulators per condition need hundreds of runs; calibrate the bean-bean set with "
-              "`beancal calibrate bean --method waves` and compare the heap with `beancal compare`",
-}
 MIN_HELDOUT_CONDITIONS = 3
 MAX_REPEATS = 8  # the run budget: seeds a design point may get while the emulated mean is less sure than the data
 
@@ -180,12 +169,13 @@ def make_plan(measurements: MeasurementSet, base: ContactParams, *, repeats=2, p
     base = base.without_effects()
     groups = list(measurements.groups.items())
     rigs = sorted({c.rig for (c, _), _ in groups})
-    unsupported = [r for r in rigs if r not in RIG_PARAMETER]
+    tests = {r: bench_test(r) for r in rigs}   # the one base parameter each rig's data recalibrate, or why none
+    unsupported = [r for r in rigs if tests[r].diagnosed_parameter is None]
     if unsupported:
-        why = "; ".join(f"{r}: {NOT_DIAGNOSED[r]}" for r in unsupported if r in NOT_DIAGNOSED)
-        raise InputError(f"diagnose supports the rigs {', '.join(RIG_PARAMETER)}; got {', '.join(unsupported)}"
-                         + (f" ({why})" if why else ""))
-    base_keys = [RIG_PARAMETER[r] for r in rigs]
+        why = "; ".join(f"{r}: {tests[r].not_diagnosed}" for r in unsupported)
+        raise InputError(f"diagnose supports the rigs {', '.join(diagnosable_rigs())}; got {', '.join(unsupported)}"
+                         f" ({why})")
+    base_keys = [tests[r].diagnosed_parameter for r in rigs]
     counts = {r: sum(1 for (c, _), _ in groups if c.rig == r) for r in rigs}
     heldout_rigs = [r for r, n in counts.items() if n >= MIN_HELDOUT_CONDITIONS]
     if not heldout_rigs:
@@ -193,8 +183,8 @@ def make_plan(measurements: MeasurementSet, base: ContactParams, *, repeats=2, p
                          f"out; got {counts}")
     bounds = {k: parameter_bounds(k, base.get(k)) for k in base_keys}
     for rig in rigs:  # a rig whose beans touch beans needs every pair representable at once
-        if RIGS[rig].bean_bean_contacts:
-            key = RIG_PARAMETER[rig]
+        if tests[rig].bean_bean:
+            key = tests[rig].diagnosed_parameter
             bounds[key] = representable_bounds(key, bounds[key], base)
     return Plan(meas=measurements, base=base, groups=groups,
                 measured={key: mean_and_se(values, log_scale(key[1])) for key, values in groups},

@@ -1,7 +1,7 @@
 """Where to measure next when two effects explain the data about equally well.
 
 Both leading candidates, each with its own recalibrated parameters, are simulated at the ends of the range of
-each condition variable a bench can set (``CONDITION_SPANS``: what a lab can plausibly run), one variable at a
+each condition variable a bench can set (its bench-test entry's ``condition_spans``: what a lab can plausibly run), one variable at a
 time and, where a rig has several, at every corner of their spans. The other setup values are the ones every
 measured condition of that rig shares (a lab changes one knob of the setup it has), else the rig's defaults.
 Conditions already measured are left out: measuring them again cannot tell the two apart any better than the
@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from beans import ContactParams
+from calibration.bench_tests import bench_test
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.simulate import simulate_conditions
@@ -31,15 +32,6 @@ from calibration.stats.mean_emulator import TINY, pooled_run_scatter
 from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE, standard_error
 from rigs import log_scale
 
-# Condition variables a bench can set, with the range a lab can plausibly run (mm, deg, deg/s, g). Drops from
-# 20 mm: there a reading offset is most of the rebound, and with a 20 mm drop in the set diagnose named a +8 mm
-# offset in 10 of 10 labs and a speed-dependent restitution in 8 of 10, where 50-700 mm could not tell them
-# apart (BENCHMARKS.md). Weights on a slide's carrier up to 300 g (60 times a 5 g slider's own weight) separate
-# a load-dependent friction from cohesion.
-CONDITION_SPANS = {"drop": {"drop_height_mm": (20.0, 1000.0)}, "bed_drop": {"drop_height_mm": (50.0, 1000.0)},
-                   "roll": {"release_mm": (20.0, 200.0), "incline_deg": (15.0, 45.0)},
-                   "slide": {"tilt_rate_deg_s": (0.5, 5.0), "added_load_g": (0.0, 300.0)},
-                   "bed_slide": {"tilt_rate_deg_s": (0.5, 5.0)}}
 REPEATS = 4          # seeds per candidate condition and model (the same seeds for both: their difference is sharp)
 SHOW = 3             # conditions recommended
 BASE_MODEL = "base model"  # the name the base model goes by in a pair told apart (a named effect, to confirm it)
@@ -85,7 +77,7 @@ def candidate_conditions(measurements: MeasurementSet, setup_overrides: dict | N
     seen = {c.make_rig(setup_overrides) for c in measurements.conditions()}   # measured, then recommended
     out: list[Condition] = []
     for rig in sorted({c.rig for c in measurements.conditions()}):
-        spans = CONDITION_SPANS.get(rig, {})
+        spans = bench_test(rig).condition_spans
         names = sorted(spans)
         shared = set.intersection(*(set(c.values) for c in measurements.conditions() if c.rig == rig))
         base = dict(shared)

@@ -22,9 +22,18 @@ from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
 from calibration.paper.steel_plan import StepDefinition, allowed_error, paper_steps
-from calibration.paper.steel_step import (MAX_ROUND_REPEATS, SOLUTION_SHARE, UNUSED_BEAN_BEAN, SteelStep,
-                                          check_seed_stream, ci_text, near_sd, pass_suffix, run_step,
-                                          runs_to_precision)
+from calibration.paper.steel_step import (
+    MAX_ROUND_REPEATS,
+    SOLUTION_SHARE,
+    UNUSED_BEAN_BEAN,
+    SteelStep,
+    check_seed_stream,
+    ci_text,
+    near_sd,
+    pass_suffix,
+    run_step,
+    runs_to_precision,
+)
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import runs_for_response_half_width

@@ -28,8 +28,13 @@ from calibration.errors import CalibrationFailure, InputError
 from calibration.paper.steel_plan import StepDefinition, allowed_error
 from calibration.run.runner import Runner
 from calibration.run.spec import RunSpec
-from calibration.stats.curve_root import (RootInterval, bootstrap_root, fit_quadratic, invert_quadratic,
-                                          runs_for_response_half_width)
+from calibration.stats.curve_root import (
+    RootInterval,
+    bootstrap_root,
+    fit_quadratic,
+    invert_quadratic,
+    runs_for_response_half_width,
+)
 from calibration.stats.mean_emulator import pooled_run_scatter
 from calibration.stats.rules import Z_95
 from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width

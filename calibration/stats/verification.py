@@ -8,7 +8,6 @@ from functools import cached_property
 
 from calibration.stats.rules import SampleSummary, summarize
 
-
 # A verification's runs are added until the 95 % CI of its mean is no wider than its target (the paper's own
 # verification error, for a bean-steel step), at most this many in all: a drop of the 12-sphere bean scatters
 # 20-35 %, so a 3.5 % half-width takes ~200 drops (~1 min on 2 cores); the cap keeps a scattering stand-in finite.

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from calibration.waves.information import DESCRIBED, RUNS_FOR_A_TENTH, measurement_advice
+from calibration.bench_tests import informative_readings
+from calibration.waves.information import measurement_advice
 
 SHORT = {"bean_bean.restitution": "restitution", "bean_bean.static_friction": "static friction",
          "bean_bean.rolling_friction": "rolling friction"}
@@ -37,11 +38,13 @@ def identifiability_text(axes: list[dict], ranges: dict, bounds: np.ndarray,
         share = (hi - lo) / (bounds[i, 1] - bounds[i, 0])
         if share >= FREE_SHARE:
             free.append(k)
-            here = [m for m, runs in RUNS_FOR_A_TENTH.items() if k in runs and m in used]
+            readings = informative_readings()
+            here = [m for m, info in readings.items() if k in info.runs_for_a_tenth and m in used]
             if here:
-                m = min(here, key=lambda m: RUNS_FOR_A_TENTH[m][k])
+                m = min(here, key=lambda m: readings[m].runs_for_a_tenth[k])
                 sentences.append(f"{SHORT[k]} is free over {lo:.3g}-{hi:.3g} ({share:.0%} of its range) even with "
-                                 f"{DESCRIBED[m]}: more runs of it would narrow it (~{RUNS_FOR_A_TENTH[m][k]} pin "
+                                 f"{readings[m].described}: more runs of it would narrow it "
+                                 f"(~{readings[m].runs_for_a_tenth[k]} pin "
                                  "a tenth of its box)")
             else:
                 sentences.append(f"{SHORT[k]} is free over {lo:.3g}-{hi:.3g} ({share:.0%} of its range): measure it "

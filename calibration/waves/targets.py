@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calibration.bean_bean.problem import OBSERVABLE
+from calibration.bench_tests import bench_test, waves_rigs
 from calibration.data.experiment import Experiment
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
@@ -14,11 +15,7 @@ from calibration.stats.history_matching import Target
 from calibration.stats.rules import summarize
 from rigs import RIGS, Rig, log_scale
 
-# Runs a design point gets for a target of each rig: a heap is the costly run (one); a bed drop (~1 s) scatters
-# ~60 % from one run to the next (where on a bed bean the impact falls), a bed slide (~5 s at 10 deg/s) by
-# ~10 deg: several runs a point make their emulators' means as sure as the heap's at little cost.
-# A heap scatters ~6 %, an aimed bed drop ~15 % (a hand-released one 63 %: it took 8 a point), a sled's onset 12-46 deg.
-RUNS_PER_POINT = {"repose": 1, "hopper": 1, "bed_drop": 4, "bed_slide": 4}  # a discharge costs about a heap's CPU
+# Runs a design point gets by default: each matched rig's ``waves_runs_per_point`` (calibration/bench_tests).
 MAX_RUNS_PER_POINT = 10    # seeds 100 apart per replicate (module docstring)
 
 
@@ -46,11 +43,12 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
 
     measurements : a MeasurementSet (calibration.data.measurements) or None.
     """
-    per_point = {**RUNS_PER_POINT, **(runs_per_point or {})}
-    unknown = sorted(set(per_point) - set(RUNS_PER_POINT))
+    defaults = waves_rigs()
+    per_point = {**defaults, **(runs_per_point or {})}
+    unknown = sorted(set(per_point) - set(defaults))
     if unknown:
         raise InputError(f"runs per point: rig {unknown[0]!r} is not a bean-bean test the waves match; "
-                         f"allowed: {', '.join(sorted(RUNS_PER_POINT))}")
+                         f"allowed: {', '.join(sorted(defaults))}")
     for rig_name, n in per_point.items():
         if not (isinstance(n, int) and 1 <= n <= MAX_RUNS_PER_POINT):
             raise InputError(f"runs per point for {rig_name} = {n!r}: must be an integer in 1-{MAX_RUNS_PER_POINT}")
@@ -59,10 +57,11 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
     groups = dict(measurements.groups) if measurements is not None else {}
     for (cond, obs), values in groups.items():
         cls = RIGS[cond.rig]
-        if not cls.bean_bean_contacts:
-            allowed = ", ".join(sorted(k for k, c in RIGS.items() if c.bean_bean_contacts))
-            raise InputError(f"measurements: {cond.label()} ({obs}): rig {cond.rig!r} has no bean-bean contacts, so it "
-                             f"cannot inform the bean-bean parameters; rigs that do: {allowed}")
+        if cond.rig not in defaults:
+            allowed = ", ".join(sorted(defaults))
+            why = ("has no bean-bean contacts, so it cannot inform the bean-bean parameters" if not bench_test(cond.rig).bean_bean
+                   else "is a bean-bean test the waves do not match (no waves_runs_per_point in its bench-test entry)")
+            raise InputError(f"measurements: {cond.label()} ({obs}): rig {cond.rig!r} {why}; rigs the waves match: {allowed}")
         if obs not in cls.measured_observables():
             raise InputError(f"measurements: {cond.label()}: observable {obs!r} is not what the bench reads on rig "
                              f"{cond.rig!r} ({', '.join(cls.measured_observables())})")
