@@ -95,3 +95,10 @@ def test_entries_are_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         BENCH_TESTS["drop"].diagnosed_parameter = "x"   # type: ignore[misc]
     assert isinstance(BENCH_TESTS["drop"], BenchTest)
+
+
+def test_rigs_are_discovered_from_their_files():
+    """rigs/__init__.py finds each bench test by its own ``name`` in its module: the seven of the kit, no more."""
+    from rigs import BedDropRig, BedSlideRig, DropRig, HopperRig, ReposeRig, RollRig, SlideRig
+    assert set(RIGS.values()) == {DropRig, SlideRig, RollRig, ReposeRig, BedDropRig, BedSlideRig, HopperRig}
+    assert all(name == cls.name for name, cls in RIGS.items())
