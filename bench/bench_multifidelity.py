@@ -18,14 +18,15 @@ import time
 
 import numpy as np
 
-from beans.atomic import write_atomically
-from calibration.data.params import load_steel
-from calibration.data.experiment import Experiment
-from calibration.stats.history_matching import space_filling
-from calibration.data.jsonio import dumps
-from calibration.run.runner import Runner, RunSpec
-from calibration.waves.calibrate import WAVE_PRESETS, WAVE_SEED0, ascent_box, matched_tests
 from beans import ContactPair, ContactParams
+from beans.atomic import write_atomically
+from calibration.data.experiment import Experiment
+from calibration.data.jsonio import dumps
+from calibration.data.params import load_steel
+from calibration.data.seeds import wave_seed
+from calibration.run.runner import Runner, RunSpec
+from calibration.stats.history_matching import space_filling
+from calibration.waves.calibrate import WAVE_PRESETS, ascent_box, matched_tests
 
 FACTORS = ("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction")
 parser = argparse.ArgumentParser()
@@ -46,7 +47,7 @@ points = space_filling(WAVE_PRESETS["paper"]["wave_sizes"][0], ascent_box(), 0)
 REPLICATED = args.replicated  # the first points run twice (a heap's sd at each fidelity)
 points = np.concatenate([points, points[:REPLICATED]])
 runner = Runner(args.cache, jobs=args.jobs)
-out = {"points": points.tolist(), "seeds": [WAVE_SEED0 + i for i in range(len(points))], "angles": {}, "wall_s": {}}
+out = {"points": points.tolist(), "seeds": [wave_seed(0, 0, i) for i in range(len(points))], "angles": {}, "wall_s": {}}
 full_rig = matched_tests(experiment, WAVE_PRESETS["paper"]["repose"])[0].rig
 if args.low == "small-heaps":
     low_rig = matched_tests(experiment, WAVE_PRESETS["small-heaps"]["repose"])[0].rig
@@ -57,7 +58,7 @@ else:
 out["low"] = args.low
 out["median_run_wall_s"] = {}
 for preset, rig in (("low", low_rig), ("paper", full_rig)):
-    specs = [RunSpec.of(rig, base.with_values(dict(zip(FACTORS, map(float, p)))), WAVE_SEED0 + i, point=i)
+    specs = [RunSpec.of(rig, base.with_values(dict(zip(FACTORS, map(float, p)))), wave_seed(0, 0, i), point=i)
              for i, p in enumerate(points)]
     t = time.perf_counter()
     runs = runner.run(specs, label=f"{preset} heaps ({rig.n_seeds} beans of {rig.bean.n_spheres} spheres)")

@@ -11,7 +11,8 @@ import pytest
 from calibration.bean_bean.problem import FACTORS
 from calibration.cli import main
 from calibration.data.experiment import Experiment
-from calibration.paper.bean import CCD_SEED0, calibrate_bean
+from calibration.data.seeds import ccd_seed
+from calibration.paper.bean import calibrate_bean
 from calibration.reproduce.reproduce import reproduce
 from calibration.run.runner import Runner
 from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
@@ -38,7 +39,7 @@ def test_design_structure(tiny_reproduction):
     assert [last[k] for k in FACTORS] == pytest.approx([0.52, 0.60, 0.125])
     runs = bean["ccd"]["runs"]
     assert len(runs) == 8 + 6 + 3
-    assert len({r["seed"] for r in runs}) == len(runs) and runs[0]["seed"] == CCD_SEED0  # own seed each: pure error
+    assert len({r["seed"] for r in runs}) == len(runs) and runs[0]["seed"] == ccd_seed(0)  # own seed each: pure error
     centre, step = np.array(bean["ccd"]["center"]), np.array(bean["ccd"]["step"])
     best = bean["ascent"][bean["best_step"] - 1]
     assert centre.tolist() == pytest.approx([best["params"][k] for k in FACTORS])

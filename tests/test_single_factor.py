@@ -6,10 +6,10 @@ import pytest
 
 from beans import BeanSpec, ContactPair, ContactParams
 from calibration.cli import main
-from calibration.paper.steel import calibrate_steel
-from calibration.stats.curve_root import fit_quadratic, invert_quadratic
 from calibration.data.experiment import Experiment
+from calibration.paper.steel import calibrate_steel
 from calibration.run.runner import Runner
+from calibration.stats.curve_root import fit_quadratic, invert_quadratic
 from rigs import DropRig, RollRig, SlideRig
 
 
@@ -127,9 +127,10 @@ def test_a_scattering_drop_is_verified_until_its_ci_is_as_narrow_as_the_paper_er
     """The default 12-sphere bean's drops scatter 20-35 % a run: 10 verification drops leave the mean ~8 % unsure.
     With a target of 10 % of the bench value (looser than the paper's 3.5 %, to keep this test a few seconds) the
     step adds drops until the 95 % CI half-width is within it (or the cap), all from the same seed series."""
-    from calibration.paper.steel_plan import StepDefinition
-    from calibration.paper.steel_step import VERIFY_ROUND, steel_seed, verify
+    from calibration.data.seeds import steel_seed
     from calibration.data.setups import build_rig
+    from calibration.paper.steel_plan import StepDefinition
+    from calibration.paper.steel_step import VERIFY_ROUND, verify
     from calibration.stats.rules import summarize
     rig = build_rig("drop", {"drop_height_mm": 360.0})
     d = StepDefinition(param="bean_steel.restitution", rig="drop", observable="rebound_mm", measured=71.0, low=0.3,

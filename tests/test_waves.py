@@ -179,18 +179,20 @@ def test_a_set_as_wide_every_way_pins_no_combination():
 
 
 def test_the_paper_values_are_checked_on_heaps_and_said_for_what_they_are(tmp_path):
-    """check_bean_bean on two 30-bean heaps (the smoke preset's; such heaps stand ~14 deg): a Verification of the
+    """check_bean_bean on three 30-bean heaps (the smoke preset's; such heaps stand ~14 deg): a Verification of the
     heaps against the bench with its CI, at the paper's bean-bean values, with seeds of its own."""
-    from calibration.paper.bean_check import CHECK_SEED0, check_bean_bean
+    from calibration.data.seeds import check_seed
+    from calibration.paper.bean_check import check_bean_bean
     data = json.loads(json.dumps(Experiment.paper().data))
     data["bench"]["repose"]["repose_deg"] = 14.0
-    check = check_bean_bean(Experiment(data, "tiny"), STEEL, Runner(tmp_path / "c", jobs=2, progress=False), heaps=2,
+    check = check_bean_bean(Experiment(data, "tiny"), STEEL, Runner(tmp_path / "c", jobs=2, progress=False), heaps=3,
                             repose=TINY_REPOSE)
     d = check.to_dict()
     assert d["params"] == {"bean_bean.restitution": 0.39, "bean_bean.static_friction": 0.53,
                            "bean_bean.rolling_friction": 0.092}
-    assert d["bench"] == 14.0 and d["n_seeds"] == 30 and d["seeds"][0] == CHECK_SEED0 and d["n"] >= 1
-    if d["n"] == 2:   # a 30-bean heap sometimes fails (too flat): then one angle and no CI
+    assert d["bench"] == 14.0 and d["n_seeds"] == 30 and d["n"] >= 1
+    assert set(d["seeds"]) <= {check_seed(i) for i in range(3)} and len(d["seeds"]) == d["n"]
+    if d["n"] >= 2:   # a 30-bean heap sometimes fails (too flat): then one angle and no CI
         assert d["ci95"][0] <= d["mean"] <= d["ci95"][1]
         assert d["relative_error"] == pytest.approx(abs(d["mean"] - 14.0) / 14.0)
     assert "not that they are the answer" in d["sentence"]

@@ -116,7 +116,7 @@ def add_reproduce_parser(sub) -> None:
 
 
 def _add_seed_stream(parser) -> None:
-    from calibration.paper.steel_step import MAX_SEED_STREAM
+    from calibration.data.limits import MAX_SEED_STREAM
     parser.add_argument("--seed-stream", type=int, default=0, metavar="N",
                         help=f"which disjoint block of seeds the bean-steel runs take, 0-{MAX_SEED_STREAM} (default 0): "
                              "the same calibration on another stream shows how far its answer moves with the seeds")

@@ -5,7 +5,8 @@ roll_distance_mm, the heap's lengths, bulk density and lift heights) are multipl
 exp(N(0, s)) with s the log standard deviation, because their scatter grows with their size; angles
 (slide_angle_deg, repose_deg, the heap's profile) get additive Gaussian noise of s degrees. Each replicate is a separate
 simulated run (its own seed, hence its own release orientation) plus that noise: replicate r of condition i has
-seed 100000 + 1000 x seed + i + r x (number of conditions), so no two runs of a lab share a seed (until
+seed ``lab_seed(seed, i + r x (number of conditions))`` = 100000 + 1000 x seed + i + r x (number of conditions)
+(calibration/data/seeds.py), so no two runs of a lab share a seed (until
 2026-12-16 every condition reused the same seeds: the same ten orientations at every height made the lab's errors
 common to all conditions, a fitted parameter absorbed them, and diagnose saw a chi-square far below its degrees
 of freedom). The lab's seeds are disjoint from the seeds that compare and diagnose simulate with.
@@ -16,7 +17,9 @@ import numpy as np
 
 from beans import ContactParams
 from calibration.bench_tests import default_lab_noise
+from calibration.data.limits import MAX_LAB_RUNS, MAX_LAB_SEED
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
+from calibration.data.seeds import lab_seed
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner
@@ -56,12 +59,14 @@ def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner,
     if repeats < 1:
         raise InputError(f"repeats = {repeats}: must be >= 1")
     noise = DEFAULT_NOISE if noise is None else noise
-    if repeats * len(conditions) > 1000:
-        raise InputError(f"repeats x conditions = {repeats * len(conditions)}: must be <= 1000 (each lab seed owns 1000 "
-                         "run seeds)")
-    simulated = simulate_conditions(conditions, params, runner, repeats=repeats, first_seed=100_000 + 1000 * seed,
-                                    setup_overrides=setup_overrides, seed_stride=len(conditions),
-                                    bench_setup=True)
+    if repeats * len(conditions) > MAX_LAB_RUNS:
+        raise InputError(f"repeats x conditions = {repeats * len(conditions)}: must be <= {MAX_LAB_RUNS} (each lab "
+                         f"seed owns {MAX_LAB_RUNS} run seeds)")
+    if not isinstance(seed, int) or not 0 <= seed <= MAX_LAB_SEED:
+        raise InputError(f"seed = {seed!r}: a virtual lab's seed must be an integer in 0-{MAX_LAB_SEED}")
+    n = len(conditions)
+    simulated = simulate_conditions(conditions, params, runner, repeats=repeats, setup_overrides=setup_overrides,
+                                    seed_of=lambda i, r: lab_seed(seed, i + r * n), bench_setup=True)
     rng = np.random.default_rng(seed)
     groups, failed = {}, 0
     for cond in conditions:

@@ -31,6 +31,7 @@ from calibration.bean_bean.problem import FACTOR_NAMES, FACTORS, OBSERVABLE
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
+from calibration.data.seeds import CCD_RETRIES, ascent_seed, bean_verification_seed, ccd_seed
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
@@ -48,9 +49,6 @@ from rsm import (
     to_natural,
 )
 
-CCD_SEED0 = 100      # CCD runs use seeds 100, 101, ... (one each); ascent uses 0..; verification 1000..
-CCD_RETRIES = 2      # a failed CCD run is rerun with seed 200 + run, then 300 + run
-VERIFY_SEED0 = 1000
 TARGET_TOLERANCE_DEG = 0.25  # a quarter degree, below the bench's own repeatability of the angle
 
 
@@ -205,7 +203,7 @@ def calibrate_bean(experiment: Experiment, steel: dict | ContactParams, runner: 
 
 def _ascent(rig, base, path, repeats, measured, run, notes):
     """1. Steepest ascent (Table 2): the same seeds at every step, so steps differ by their parameters only."""
-    specs = _specs(rig, base, path, [list(range(repeats))] * len(path))
+    specs = _specs(rig, base, path, [[ascent_seed(r) for r in range(repeats)]] * len(path))
     runs = run(specs, "ascent")
     ascent = []
     for i, point in enumerate(path):
@@ -237,7 +235,7 @@ def _ccd(rig, base, centre, step, center_points, best, measured, run) -> dict:
             f"the CCD around step {best['step']} leaves the physical range (restitution in (0, 1], frictions >= 0): "
             f"{natural.min(axis=0).round(4).tolist()} - {natural.max(axis=0).round(4).tolist()}; choose a path away "
             "from the bounds")
-    seeds = [CCD_SEED0 + i for i in range(len(natural))]
+    seeds = [ccd_seed(i) for i in range(len(natural))]
     runs = run(_specs(rig, base, natural, [[s] for s in seeds]), "ccd")
     values = [runs.values(i, OBSERVABLE) for i in range(len(natural))]
     failures = runs.failures()
@@ -248,7 +246,7 @@ def _ccd(rig, base, centre, step, center_points, best, measured, run) -> dict:
         missing = [i for i, v in enumerate(values) if not v]
         if not missing:
             break
-        retry_seeds = [CCD_SEED0 + 100 * attempt + i for i in missing]
+        retry_seeds = [ccd_seed(i, attempt) for i in missing]
         retry = run(_specs(rig, base, natural[missing], [[s] for s in retry_seeds]), f"ccd-retry{attempt}")
         for j, i in enumerate(missing):
             values[i], seeds[i] = retry.values(j, OBSERVABLE), retry_seeds[j]
@@ -326,7 +324,7 @@ def _optima(fits, bounds, centre, step, alpha, measured, notes):
 
 def _verify(rig, base, fits, x_delta, x_angle, repeats, measured, run, notes):
     """5. Both answers run with fresh seeds and compared with the angle surface's prediction."""
-    seeds = [list(range(VERIFY_SEED0, VERIFY_SEED0 + repeats))] * 2
+    seeds = [[bean_verification_seed(r) for r in range(repeats)]] * 2
     runs = run(_specs(rig, base, [x_delta, x_angle], seeds), "verify")
     verification = {}
     for i, (name, x) in enumerate((("delta_surface", x_delta), ("angle_surface", x_angle))):

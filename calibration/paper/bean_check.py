@@ -11,12 +11,11 @@ from calibration.bean_bean.problem import FACTORS, OBSERVABLE
 from calibration.data.experiment import Experiment
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
+from calibration.data.seeds import check_seed
 from calibration.data.setups import build_rig
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.verification import Verification
-
-CHECK_SEED0 = 7000   # disjoint from the ascent (0..), the CCD (100..) and the verifications (1000.., 9000..)
 
 
 @dataclass(frozen=True)
@@ -51,7 +50,7 @@ class BeanBeanCheck:
 
 def check_bean_bean(experiment: Experiment, steel, runner: Runner, *, heaps: int = 4, repose: dict | None = None,
                     out_dir=None) -> BeanBeanCheck:
-    """``heaps`` heaps (seeds CHECK_SEED0...) at the paper's bean-bean values with ``steel`` (dotted keys or
+    """``heaps`` heaps (seeds ``check_seed(0)``, ...: calibration/data/seeds.py) at the paper's bean-bean values with ``steel`` (dotted keys or
     ContactParams) on the experiment's repose bench (``repose``: setup keys over it, e.g. tiny heaps in tests)."""
     if not isinstance(heaps, int) or not 1 <= heaps <= 50:
         raise InputError(f"heaps = {heaps!r}: must be an integer in 1-50")
@@ -63,7 +62,7 @@ def check_bean_bean(experiment: Experiment, steel, runner: Runner, *, heaps: int
         raise InputError(f"{experiment.source}: [bench.repose]: {exc}") from None
     bench = experiment.bench_value(rig, OBSERVABLE)
     params = bean_bean_base(steel_values(steel)).with_values(values)
-    specs = [RunSpec.of(rig, params, CHECK_SEED0 + i, point=0) for i in range(heaps)]
+    specs = [RunSpec.of(rig, params, check_seed(i), point=0) for i in range(heaps)]
     runs = runner.run(specs, out_csv=None if out_dir is None else out_dir / "runs-bean-bean-check.csv",
                       label="repose, the paper's bean-bean values")
     angles = runs.values(0, OBSERVABLE)

@@ -19,6 +19,7 @@ import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration.data.experiment import Experiment
+from calibration.data.limits import MAX_VERIFICATION_RUNS
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
 from calibration.paper.steel_plan import StepDefinition, allowed_error, paper_steps
@@ -39,7 +40,7 @@ from calibration.run.spec import RunSpec
 from calibration.stats.curve_root import runs_for_response_half_width
 from calibration.stats.mean_emulator import replicates_agree_exactly
 from calibration.stats.rules import summarize
-from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification
+from calibration.stats.verification import Verification
 from rigs.contract import package_version
 
 WINDOW_LEVELS = 5          # a later pass's first round: this many levels around where the last pass points

@@ -23,7 +23,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from beans import ContactPair, ContactParams
-from calibration.data.limits import MAX_STEP_REPEATS
+from calibration.data.limits import MAX_SEED_STREAM, MAX_STEP_REPEATS, MAX_VERIFICATION_RUNS
+from calibration.data.seeds import STEEL_VERIFY_ROUND, steel_seed
 from calibration.errors import CalibrationFailure, InputError
 from calibration.paper.steel_plan import StepDefinition, allowed_error
 from calibration.run.runner import Runner
@@ -37,7 +38,7 @@ from calibration.stats.curve_root import (
 )
 from calibration.stats.mean_emulator import pooled_run_scatter
 from calibration.stats.rules import Z_95
-from calibration.stats.verification import MAX_VERIFICATION_RUNS, Verification, runs_for_half_width
+from calibration.stats.verification import Verification, runs_for_half_width
 
 # Bean-bean contacts never happen in a single-bean rig; restitution cannot be 0 (its range is (0, 1]).
 UNUSED_BEAN_BEAN = ContactPair(restitution=0.5, static_friction=0.0, rolling_friction=0.0)
@@ -51,21 +52,7 @@ MAX_ROUNDS = 4             # a step's sweeps: the paper's levels, then up to thr
 CLOSE_LEVELS = 3           # a close round: the solution and one either side
 MAX_ROUND_REPEATS = 400    # runs a level of a close round (~30 s of drops on 2 cores)
 
-# Seeds: stream s, pass p, round r, level i, repeat j -> one seed, no two uses alike within a stream and no two
-# streams alike. Round VERIFY_ROUND holds a pass's verifications and the final-set checks that pair with them.
-MAX_SEED_STREAM = 199
-VERIFY_ROUND = 9
-_STRIDES = (10_000_000, 1_000_000, 100_000, 1_000)   # stream, pass, round, level; a repeat < 1000
-
-
-def steel_seed(stream: int, pass_index: int, round_index: int, level: int, repeat: int) -> int:
-    """The seed of one run of the bean-steel calibration (see the module's docstring)."""
-    if not (0 <= stream <= MAX_SEED_STREAM and 0 <= pass_index < 10 and 0 <= round_index < 10
-            and 0 <= level < 100 and 0 <= repeat < 1000):
-        raise ValueError(f"steel_seed({stream}, {pass_index}, {round_index}, {level}, {repeat}): outside the seed "
-                         f"layout (stream 0-{MAX_SEED_STREAM}, pass and round 0-9, level 0-99, repeat 0-999)")
-    s, p, r, lv = _STRIDES
-    return stream * s + pass_index * p + round_index * r + level * lv + repeat
+VERIFY_ROUND = STEEL_VERIFY_ROUND   # a pass's verifications and the set checks paired with them
 
 
 def check_seed_stream(value, name: str = "seed_stream") -> int:

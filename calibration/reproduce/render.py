@@ -7,10 +7,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from calibration.data.limits import MAX_VERIFICATION_RUNS
 from calibration.data.paper import paper_data
 from calibration.paper.render import format_number, target_set_sentence
 from calibration.paper.steel_step import SOLUTION_SHARE
-from calibration.stats.verification import MAX_VERIFICATION_RUNS
 from calibration.waves.render import format_waves
 
 

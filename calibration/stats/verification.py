@@ -6,12 +6,8 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
+from calibration.data.limits import MAX_VERIFICATION_RUNS
 from calibration.stats.rules import SampleSummary, summarize
-
-# A verification's runs are added until the 95 % CI of its mean is no wider than its target (the paper's own
-# verification error, for a bean-steel step), at most this many in all: a drop of the 12-sphere bean scatters
-# 20-35 %, so a 3.5 % half-width takes ~200 drops (~1 min on 2 cores); the cap keeps a scattering stand-in finite.
-MAX_VERIFICATION_RUNS = 400
 
 
 def runs_for_half_width(values, target_half_width: float, cap: int = MAX_VERIFICATION_RUNS) -> int:

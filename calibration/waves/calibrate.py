@@ -11,8 +11,8 @@ another heap), each is a target of its own, matched jointly with the heap's angl
 if it reproduces every one of them. A bed test pins what the heap leaves free (restitution, mostly).
 
 Each wave is one batch through the Runner, heaps and bed tests together (parallel, cached, resumable; on a dask
-cluster with --scheduler). Seeds: wave w (0-based), point i, replicate r of a target uses seed
-5000 + 1000 w + 100 r + i (a heap target has one replicate: 5000 + 1000 w + i); verification run r 9000 + r.
+cluster with --scheduler). Seeds (calibration/data/seeds.py): wave w (0-based), point i, replicate r of a target
+uses ``wave_seed(w, r, i)`` = 5000 + 1000 w + 100 r + i; verification run r ``waves_verification_seed(r)`` = 9000 + r.
 Every run of a target has its own seed (no common random numbers: at a design step apart two heaps with the same
 fill seed correlate only +0.49, BENCHMARKS.md, and the emulator takes the runs as independent).
 """
@@ -29,8 +29,10 @@ from beans.atomic import write_atomically
 from calibration.bean_bean.presets import SMOKE_REPOSE, not_a_calibration_note
 from calibration.bean_bean.problem import FACTORS
 from calibration.data.experiment import Experiment
+from calibration.data.limits import MAX_POINTS_PER_WAVE, MAX_VERIFICATION_RUNS, MAX_WAVES
 from calibration.data.paper import paper_data
 from calibration.data.params import bean_bean_base, steel_values
+from calibration.data.seeds import wave_seed, waves_verification_seed
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
@@ -40,10 +42,6 @@ from calibration.stats.verification import Verification
 from calibration.waves.identifiability import identifiability_text
 from calibration.waves.targets import MatchedTest, matched_tests  # noqa: F401  (MatchedTest: re-exported)
 from rigs.contract import package_version
-
-WAVE_SEED0 = 5000
-VERIFY_SEED0 = 9000
-MAX_POINTS_PER_WAVE = 100
 
 WAVE_PRESETS = {
     # Full scale: 8 + 3 replicates, then 6 and 6 points, and 10 verification heaps: ~33 heaps, ~2 h on 2 cores.
@@ -129,14 +127,14 @@ class _Batches:
         self.design: list[dict] = []
         self.runs = 0  # every run made, failed ones included
 
-    def run(self, points, seed0, stage, csv_name, runs_for=lambda t: t.runs_per_point, stride=100) -> dict:
-        """{(target index, point index): [values]}. Run r at point i has seed seed0 + stride r + i."""
+    def run(self, points, seed_of, stage, csv_name, runs_for=lambda t: t.runs_per_point) -> dict:
+        """{(target index, point index): [values]}. Run r at point i has seed ``seed_of(r, i)``."""
         specs, where = [], []
         for k, t in enumerate(self.tests):
             for i, p in enumerate(points):
                 values = self.base.with_values(dict(zip(FACTORS, map(float, p))))
                 for r in range(runs_for(t)):
-                    specs.append(RunSpec.of(t.rig, values, seed0 + stride * r + i, point=i))
+                    specs.append(RunSpec.of(t.rig, values, seed_of(r, i), point=i))
                     where.append((k, i))
         self.runs += len(specs)
         label = f"repose {stage}" if len(self.tests) == 1 else f"{stage} ({len(self.tests)} tests)"
@@ -153,14 +151,13 @@ class _Batches:
 
     def simulate(self, points, wave) -> list[dict]:
         """One wave (history_match's simulator): {target name: [values]} a point, the design table extended."""
-        seed0 = WAVE_SEED0 + 1000 * wave
-        got = self.run(points, seed0, f"wave {wave + 1}", f"runs-wave{wave + 1}.csv")
+        got = self.run(points, lambda r, i: wave_seed(wave, r, i), f"wave {wave + 1}", f"runs-wave{wave + 1}.csv")
         results = []
         for i, p in enumerate(points):
             by_test = {t.target.name: got[(k, i)] for k, t in enumerate(self.tests)}
             results.append(by_test)
             heap = got[(0, i)]
-            self.design.append({"wave": wave + 1, "params": dict(zip(FACTORS, map(float, p))), "seed": seed0 + i,
+            self.design.append({"wave": wave + 1, "params": dict(zip(FACTORS, map(float, p))), "seed": wave_seed(wave, 0, i),
                                 "angle_deg": heap[0] if heap else None,
                                 **({"tests": dict(by_test)} if len(self.tests) > 1 else {})})
         return results
@@ -171,8 +168,12 @@ def _config(preset: str, overrides: dict | None) -> dict:
         raise InputError(f"preset = {preset!r}: must be one of {', '.join(WAVE_PRESETS)}")
     cfg = {**WAVE_PRESETS[preset], **(overrides or {})}
     cfg["repose"] = {**WAVE_PRESETS[preset]["repose"], **(overrides or {}).get("repose", {})}
-    if any(n >= MAX_POINTS_PER_WAVE for n in cfg["wave_sizes"]):
-        raise InputError(f"wave_sizes = {tuple(cfg['wave_sizes'])}: each must be below {MAX_POINTS_PER_WAVE}")
+    sizes = tuple(cfg["wave_sizes"])   # wave 1 also reruns 3 of its points (history_match's replicated_points)
+    if not 1 <= len(sizes) <= MAX_WAVES or any(not 1 <= n <= MAX_POINTS_PER_WAVE - 3 for n in sizes):
+        raise InputError(f"wave_sizes = {sizes}: 1-{MAX_WAVES} waves of 1-{MAX_POINTS_PER_WAVE - 3} points each "
+                         "(the seed layout: calibration/data/seeds.py)")
+    if not 1 <= int(cfg["verify_repeats"]) <= MAX_VERIFICATION_RUNS:
+        raise InputError(f"verify_repeats = {cfg['verify_repeats']}: must be 1-{MAX_VERIFICATION_RUNS}")
     return cfg
 
 
@@ -268,7 +269,7 @@ def calibrate_bean_waves(experiment: Experiment, steel: dict | ContactParams, ru
         runs=batches.runs, wall_s=time.perf_counter() - started,
         stop_reason=match.stop_reason, failures=batches.failures, notes=notes,
         settings={"wave_sizes": list(cfg["wave_sizes"]), "verify_repeats": n_verify, "seed": seed,
-                  "bench_repeats": bench_repeats, "wave_seed0": WAVE_SEED0, "verify_seed0": VERIFY_SEED0},
+                  "bench_repeats": bench_repeats, "wave_seed0": wave_seed(0, 0, 0), "verify_seed0": waves_verification_seed(0)},
         targets=[t.to_dict() for t in tests], emulator_check=match.emulator_check, plausible=match.plausible,
         design=batches.design, match=match)
 
@@ -277,13 +278,13 @@ def _verify_point(batches: _Batches, point, n_verify: int, measured: float, note
     """The heap verified with ``n_verify`` fresh heaps at the point; each other test with n_verify x its runs a
     point. A 95 % interval that misses the bench is a note."""
     tests, primary = batches.tests, batches.tests[0]
-    got = batches.run([point], VERIFY_SEED0, "verification", "runs-verification.csv",
-                      runs_for=lambda t: n_verify * (1 if t is primary else t.runs_per_point), stride=1)
+    got = batches.run([point], lambda r, i: waves_verification_seed(r), "verification", "runs-verification.csv",
+                      runs_for=lambda t: n_verify * (1 if t is primary else t.runs_per_point))
     angles = got[(0, 0)]
     if len(angles) < 2:
         raise CalibrationFailure(f"waves: only {len(angles)} of {n_verify} verification heaps succeeded")
     params = dict(zip(FACTORS, map(float, point)))
-    verification = Verification(measured, tuple(angles), tuple(range(VERIFY_SEED0, VERIFY_SEED0 + n_verify)), params,
+    verification = Verification(measured, tuple(angles), tuple(map(waves_verification_seed, range(n_verify))), params,
                                 primary.observable)
     lo, hi = verification.ci95
     if not lo <= measured <= hi:

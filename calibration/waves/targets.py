@@ -9,6 +9,7 @@ import numpy as np
 from calibration.bean_bean.problem import OBSERVABLE
 from calibration.bench_tests import bench_test, waves_rigs
 from calibration.data.experiment import Experiment
+from calibration.data.limits import MAX_RUNS_PER_POINT
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
 from calibration.stats.history_matching import Target
@@ -16,7 +17,6 @@ from calibration.stats.rules import summarize
 from rigs import RIGS, Rig, log_scale
 
 # Runs a design point gets by default: each matched rig's ``waves_runs_per_point`` (calibration/bench_tests).
-MAX_RUNS_PER_POINT = 10    # seeds 100 apart per replicate (module docstring)
 
 
 @dataclass(frozen=True)
