@@ -154,7 +154,7 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
     assert "rig 'drop' has no bean-bean contacts" in capsys.readouterr().err
     # Runs per point: a rig the waves do not match, a count out of range, not a number: exit 2, naming them.
     for flag, words in (("drop=3", "rig 'drop' is not a bean-bean test"), ("bed_drop=11", "must be an integer in 1-10"),
-                        ("bed_drop=many", "must be RIG=N")):
+                        ("bed_drop=many", "expected RIG=N")):
         assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out",
                      str(tmp_path / "B"), "--runs-per-point", flag, "--cache", str(tmp_path / "cache"),
                      "--no-progress"]) == 2

@@ -16,6 +16,7 @@ from calibration.cli.common import (
     print_json,
     runner_from,
 )
+from calibration.data.keyvalue import parse_pairs
 from calibration.data.params import load_steel
 
 # What `--json` prints of a waves calibration (alone, or under "bean" in reproduce).
@@ -217,13 +218,13 @@ def _calibrate_bean_waves(args, experiment, steel, runner, out, overrides) -> in
 
 def _runs_per_point(items: list[str]) -> dict[str, int]:
     """--runs-per-point RIG=N (repeatable) -> {rig: n}; the rig names and ranges are checked by the waves."""
-    out = {}
-    for item in items:
-        rig, sep, n = item.partition("=")
-        if not sep or not n.strip().isdigit():
-            raise UsageError(f"--runs-per-point {item!r}: must be RIG=N with N a whole number (e.g. bed_drop=4)")
-        out[rig.strip()] = int(n)
-    return out
+    def whole(raw: str) -> int:
+        if not raw.isdigit():
+            raise ValueError
+        return int(raw)
+
+    return parse_pairs(items, what="--runs-per-point", value=whole, value_text="a whole number", form="RIG=N",
+                       example="bed_drop=4")
 
 
 def cmd_reproduce(args) -> int:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from beans import ContactPair, ContactParams
 from beans.effects import REGISTRY
+from calibration.data.keyvalue import parse_pairs
 from calibration.data.limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_NUMBER_DIGITS
 from calibration.data.paper import paper_params
 from calibration.errors import InputError
@@ -120,15 +121,8 @@ def parse_effect(text: str) -> tuple[str, dict[str, float]]:
         cls = REGISTRY.get(name)
     except ValueError as exc:
         raise InputError(str(exc)) from None
-    values = {}
-    for item in filter(None, (s.strip() for s in rest.split(","))):
-        key, sep, value = item.partition("=")
-        if not sep or key.strip() not in cls.parameters:
-            raise InputError(f"effect {text!r}: {item!r} is not KEY=VALUE with KEY one of {', '.join(cls.parameters)}")
-        try:
-            values[key.strip()] = float(value)
-        except ValueError:
-            raise InputError(f"effect {text!r}: {key.strip()} = {value!r} is not a number") from None
+    values = parse_pairs(rest, what=f"effect {name}", keys=cls.parameters, form="NAME:KEY=VALUE,...",
+                         example=f"{name}:" + ",".join(f"{k}={p.default:g}" for k, p in cls.parameters.items()))
     try:
         cls(**values)  # bounds check, naming the key
     except ValueError as exc:

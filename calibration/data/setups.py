@@ -11,6 +11,7 @@ import math
 from dataclasses import fields, replace
 
 from beans import BeanSpec, ContactParams, build_bean_model
+from calibration.data.keyvalue import split_pair
 from calibration.data.paper import paper_bean_spec, paper_params, paper_rig_setup
 from rigs import RIGS, Rig
 
@@ -65,11 +66,8 @@ def parse_value(key: str, raw: str, kind: type):
 
 
 def parse_assignment(text: str) -> tuple[str, str]:
-    """``KEY=VALUE`` -> (key, raw value)."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip() or not value.strip():
-        raise ValueError(f"--set {text!r}: expected KEY=VALUE, e.g. bean_steel.restitution=0.445")
-    return key.strip(), value.strip()
+    """``--set KEY=VALUE`` -> (key, raw value); the value is parsed by the key's kind (``parse_value``)."""
+    return split_pair(text, what="--set", example="bean_steel.restitution=0.445")
 
 
 def key_help(rig_name: str) -> dict[str, str]:

@@ -17,6 +17,7 @@ import numpy as np
 
 from beans import ContactParams
 from calibration.bench_tests import default_lab_noise
+from calibration.data.keyvalue import parse_pairs
 from calibration.data.limits import MAX_LAB_RUNS, MAX_LAB_SEED
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.data.seeds import lab_seed
@@ -30,22 +31,15 @@ DEFAULT_NOISE = default_lab_noise()   # each rig's in its bench-test entry (cali
 
 def parse_noise(text: str | None) -> dict[str, float]:
     """``OBS=S,OBS=S`` over the defaults; errors name the entry."""
-    noise = dict(DEFAULT_NOISE)
-    if not text:
-        return noise
-    for item in text.split(","):
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in DEFAULT_NOISE:
-            raise InputError(f"noise entry {item!r}: expected OBS=S with OBS one of {', '.join(DEFAULT_NOISE)}")
-        try:
-            s = float(value)
-        except ValueError:
-            raise InputError(f"noise entry {item!r}: S must be a number") from None
+    def sd(raw: str) -> float:
+        s = float(raw)
         if not 0 <= s <= 2:
-            raise InputError(f"noise entry {item!r}: S must lie in [0, 2]")
-        noise[key] = s
-    return noise
+            raise ValueError
+        return s
+
+    return {**DEFAULT_NOISE, **parse_pairs(text or None, what="--noise", keys=DEFAULT_NOISE, value=sd,
+                                           value_text="a number in [0, 2]", form="OBS=S,...",
+                                           example="rebound_mm=0.1,slide_angle_deg=0.5")}
 
 
 def fake_lab(params: ContactParams, conditions: list[Condition], runner: Runner, *, repeats: int,

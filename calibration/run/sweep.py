@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from beans.atomic import write_atomically
+from calibration.data.keyvalue import parse_pairs
 from calibration.data.setups import build
 from calibration.data.tables import rows_to_csv
 from calibration.errors import InputError
@@ -22,26 +23,28 @@ from rigs.contract import package_version
 
 def parse_vary(text: str) -> tuple[str, list[float]]:
     """``KEY=LO:HI:N`` -> (key, N values from LO to HI inclusive). Errors name the spec and what is allowed."""
-    key, sep, rng = text.partition("=")
-    parts = rng.split(":")
-    if not sep or not key.strip() or len(parts) != 3:
-        raise InputError(f"vary {text!r}: expected KEY=LO:HI:N, e.g. bean_steel.restitution=0.3:0.6:7")
-    try:
-        lo, hi = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise InputError(f"vary {text!r}: LO and HI must be numbers") from None
-    try:
+    form, example = "KEY=LO:HI:N", "bean_steel.restitution=0.3:0.6:7"
+
+    def levels(raw: str) -> list[float]:
+        parts = raw.split(":")
+        if len(parts) != 3:
+            raise InputError(f"--vary {text!r}: {raw!r} is not LO:HI:N; expected {form}, e.g. {example}")
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise InputError(f"--vary {text!r}: LO and HI must be numbers; expected {form}, e.g. {example}") from None
+        if not parts[2].strip().isdigit() or int(parts[2]) < 1:
+            raise InputError(f"--vary {text!r}: N must be an integer >= 1, got {parts[2]!r}; expected {form}, "
+                             f"e.g. {example}")
         n = int(parts[2])
-    except ValueError:
-        raise InputError(f"vary {text!r}: N must be an integer >= 1, got {parts[2]!r}") from None
-    if n < 1:
-        raise InputError(f"vary {text!r}: N must be an integer >= 1, got {n}")
-    if hi < lo:
-        raise InputError(f"vary {text!r}: HI ({hi:g}) must not be below LO ({lo:g})")
-    if n == 1 and hi != lo:
-        raise InputError(f"vary {text!r}: one level needs LO == HI")
-    values = [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
-    return key.strip(), values
+        if hi < lo:
+            raise InputError(f"--vary {text!r}: HI ({hi:g}) must not be below LO ({lo:g})")
+        if n == 1 and hi != lo:
+            raise InputError(f"--vary {text!r}: one level needs LO == HI")
+        return [lo] if n == 1 else [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+
+    (key, values), = parse_pairs([text], what="--vary", form=form, example=example, value=levels).items()
+    return key, values
 
 
 def _observable_stats(values: list) -> dict:
