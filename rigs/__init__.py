@@ -7,7 +7,8 @@ from rigs.contract import Bounds, Observation, Rig, SimulationFailure, check_rig
 from rigs.world import World, WorldSettings
 from rigs.parts import create_static_part
 from rigs.drop import BedDropRig, DropRig
-from rigs.slide import BedSlideRig, SlideRig
+from rigs.slide import SlideRig
+from rigs.bed_slide import BedSlideRig
 from rigs.roll import RollRig
 from rigs.repose import ReposeRig
 from rigs.hopper import HopperRig

@@ -1,10 +1,14 @@
-"""Reading a heap from the engine: every sphere where it is now, the heap's shape from the bean positions, and
-the rule that says it has stopped changing (the repose rig's settle and measurement)."""
+"""Reading a heap from the engine: every sphere where it is now, the heap's shape from the bean positions, the
+rule that says it has stopped changing, and the settle that applies it (the repose rig's settle and measurement)."""
 from __future__ import annotations
+
+import math
+import time
 
 import numpy as np
 
 from rigs.camera import view_coordinates
+from rigs.contract import SimulationFailure
 from rigs.image import particle_angle
 from rigs.packing import rotation_matrix
 
@@ -75,3 +79,45 @@ def lift_at_share(trace: list, share: float) -> float:
         return float(lifts[0])
     s0, s1 = shares[i - 1], shares[i]
     return float(lifts[i - 1] + (share - s0) / (s1 - s0) * (lifts[i] - lifts[i - 1]))
+
+
+def settle_heap(world, tube, world_box, beans, model, azimuths, *, speed_mm_s: float, max_s: float, until: str):
+    """Until the mean bean speed stays below ``speed_mm_s`` for 0.1 s or, with ``until='shape'``, earlier once the
+    heap's shape holds (its particle angle, mean of the views, within 0.1 deg and its height within 0.2 mm over
+    0.1 s); a heap still flowing after ``max_s``, or one whose energy rises again without input, is a failed run.
+    Returns the phase's times and the trace of the heap's shape every 0.05 s."""
+    dt = world.settings.time_step_s
+    t0 = time.perf_counter()
+    threshold = speed_mm_s * 1e-3
+    steps, calm, settled, min_speed = 0, 0, False, math.inf
+    hold = max(1, int(0.1 / dt))
+    every = max(1, int(round(0.05 / dt)))  # shape checks, steps apart
+    trace = []
+    while steps * dt < max_s:
+        tube.hold()
+        world.step()
+        steps += 1
+        if steps % 10 and steps % every:
+            continue
+        _, vel = world.bean_states(*world_box)
+        speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
+        if steps % every == 0:
+            trace.append([round(steps * dt, 6), *heap_shape(world.client, beans, model, azimuths),
+                          round(speed * 1e3, 3)])
+            if until == "shape" and shape_holds(trace, int(round(0.1 / (every * dt)))):
+                settled = True
+                break
+        if steps % 10:
+            continue
+        if speed > 10 * min_speed + 0.05 and min_speed < threshold:
+            raise SimulationFailure(f"kinetic energy rose without input (mean speed {speed:.3f} m/s after "
+                                    f"{min_speed:.4f} m/s)")
+        min_speed = min(min_speed, speed)
+        calm = calm + 10 if speed < threshold else 0
+        if calm >= hold:
+            settled = True
+            break
+    if not settled:
+        raise SimulationFailure(f"the heap was still moving after {max_s} s of settling "
+                                f"(mean bean speed {speed * 1e3:.1f} mm/s)")
+    return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace

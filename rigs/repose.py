@@ -54,11 +54,10 @@ from beans._validate import in_range, non_negative
 from beans.materials import ContactParams
 from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
-from rigs.heap import (column_surface_mm, heap_shape, lift_at_share, shape_holds, share_out_of_tube,
-                        sphere_positions)
+from rigs.heap import column_surface_mm, lift_at_share, settle_heap, sphere_positions
 from rigs.image import encode_png, measure_repose_angle, particle_angle
 from rigs.packing import deposit_cylinder, fill_cylinder
-from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls, settle_charge
+from rigs.tube import GROUP_BEAN, GROUP_FLOOR, GROUP_WALL, Tube, create_tube_walls, lift_tube, settle_charge
 from rigs.world import World, WorldSettings
 
 FLOOR_HALF_M = 0.25
@@ -278,33 +277,8 @@ class ReposeRig(Rig):
 
     def _lift(self, world, tube, beans, bound, world_box):
         """Phase 2: the tube rises at ``lift_speed_mm_s`` until its rim clears the heap (or a fixed height)."""
-        c, dt = world.client, world.settings.time_step_s
-        t0 = time.perf_counter()
-        lift = self.lift_speed_mm_s * 1e-3
-        diameter = self.cylinder_diameter_mm * 1e-3
-        rise_needed = (self.lift_clearance if self.lift_until == "fixed" else 4.0) * diameter
-        footprint = diameter / 2 + bound
-        steps = 0
-        trace = [[0.0, 0.0]]   # [lift mm, share of beans out of the tube]
-        while steps * dt * lift < rise_needed:
-            tube.drive(lift)
-            world.step()
-            steps += 1
-            if steps % 200 == 0:
-                world.bean_states(*world_box)
-            if steps % 20 == 0:
-                pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
-                rim = steps * dt * lift + 0.0002
-                trace.append([round(steps * dt * lift * 1e3, 4), share_out_of_tube(pos_now, rim, diameter / 2)])
-                inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
-                if self.lift_until == "clear" and (not inside.any()
-                                                   or rim > float(pos_now[inside, 2].max()) + bound + 0.001):
-                    break
-        else:
-            if self.lift_until == "clear":
-                raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
-                                        " the charge rode up with the tube (jammed)")
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace
+        return lift_tube(world, tube, beans, bound_m=bound, world_box=world_box, speed_mm_s=self.lift_speed_mm_s,
+                         diameter_mm=self.cylinder_diameter_mm, until=self.lift_until, clearance=self.lift_clearance)
 
     def _column_surface(self, world, beans, model) -> float:
         """The charge's top surface in the standing tube after the fill, mm (rigs.heap.column_surface_mm)."""
@@ -326,46 +300,9 @@ class ReposeRig(Rig):
                 "lift_half_out_mm": half, "lift_90_out_mm": ninety}
 
     def _settle(self, world, tube, world_box, beans, model, azimuths):
-        """Phase 3: until the mean bean speed stays below ``settle_speed_mm_s`` for 0.1 s or, with
-        ``settle_until='shape'``, earlier once the heap's shape holds (its particle angle, mean of the views,
-        within 0.1 deg and its height within 0.2 mm over 0.1 s); a heap still flowing after ``max_settle_s``,
-        or one whose energy rises again without input, is a failed run. Returns the phase's times and the
-        trace of the heap's shape every 0.05 s."""
-        dt = world.settings.time_step_s
-        t0 = time.perf_counter()
-        threshold = self.settle_speed_mm_s * 1e-3
-        steps, calm, settled, min_speed = 0, 0, False, math.inf
-        hold = max(1, int(0.1 / dt))
-        every = max(1, int(round(0.05 / dt)))  # shape checks, steps apart
-        trace = []
-        while steps * dt < self.max_settle_s:
-            tube.hold()
-            world.step()
-            steps += 1
-            if steps % 10 and steps % every:
-                continue
-            _, vel = world.bean_states(*world_box)
-            speed = float(np.sqrt((vel ** 2).sum(axis=1)).mean())
-            if steps % every == 0:
-                trace.append([round(steps * dt, 6), *heap_shape(world.client, beans, model, azimuths),
-                              round(speed * 1e3, 3)])
-                if self.settle_until == "shape" and shape_holds(trace, int(round(0.1 / (every * dt)))):
-                    settled = True
-                    break
-            if steps % 10:
-                continue
-            if speed > 10 * min_speed + 0.05 and min_speed < threshold:
-                raise SimulationFailure(f"kinetic energy rose without input (mean speed {speed:.3f} m/s after "
-                                        f"{min_speed:.4f} m/s)")
-            min_speed = min(min_speed, speed)
-            calm = calm + 10 if speed < threshold else 0
-            if calm >= hold:
-                settled = True
-                break
-        if not settled:
-            raise SimulationFailure(f"the heap was still moving after {self.max_settle_s} s of settling "
-                                    f"(mean bean speed {speed * 1e3:.1f} mm/s)")
-        return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace
+        """Phase 3: until the heap is still (rigs.heap.settle_heap)."""
+        return settle_heap(world, tube, world_box, beans, model, azimuths, speed_mm_s=self.settle_speed_mm_s,
+                           max_s=self.max_settle_s, until=self.settle_until)
 
     def _measure(self, images, spheres, radii, azimuths, pos):
         """The observables from the side images and the bean positions, averaged over the views."""

@@ -6,6 +6,9 @@ import time
 
 import numpy as np
 
+from rigs.contract import SimulationFailure
+from rigs.heap import share_out_of_tube
+
 N_SEGMENTS = 24
 GROUP_BEAN, GROUP_WALL, GROUP_FLOOR = 1, 2, 4   # collision groups: walls and floor touch beans only
 
@@ -82,3 +85,39 @@ def settle_charge(world, tube: Tube, world_box, *, max_s: float, until: str, cal
                 if calm >= hold:
                     break
     return {"wall_s": time.perf_counter() - t0, "simulated_s": done * dt}
+
+
+def lift_tube(world, tube: Tube, beans, *, bound_m: float, world_box, speed_mm_s: float, diameter_mm: float,
+              until: str, clearance: float):
+    """The tube rises at ``speed_mm_s`` until its rim clears the heap (``until="clear"``: the rim 1 mm above the
+    bounding sphere, radius ``bound_m``, of every bean whose centre lies inside the tube's footprint, checked every
+    20 steps; after 4 diameters of lift the charge rode up with the tube and the run fails) or until the rim is
+    ``clearance`` diameters up (``"fixed"``). Returns the phase's times and the trace [lift mm, share of beans out
+    of the tube] every 20 steps."""
+    c, dt = world.client, world.settings.time_step_s
+    t0 = time.perf_counter()
+    lift = speed_mm_s * 1e-3
+    diameter = diameter_mm * 1e-3
+    rise_needed = (clearance if until == "fixed" else 4.0) * diameter
+    footprint = diameter / 2 + bound_m
+    steps = 0
+    trace = [[0.0, 0.0]]   # [lift mm, share of beans out of the tube]
+    while steps * dt * lift < rise_needed:
+        tube.drive(lift)
+        world.step()
+        steps += 1
+        if steps % 200 == 0:
+            world.bean_states(*world_box)
+        if steps % 20 == 0:
+            pos_now = np.array([c.getBasePositionAndOrientation(b)[0] for b in beans])
+            rim = steps * dt * lift + 0.0002
+            trace.append([round(steps * dt * lift * 1e3, 4), share_out_of_tube(pos_now, rim, diameter / 2)])
+            inside = np.hypot(pos_now[:, 0], pos_now[:, 1]) < footprint
+            if until == "clear" and (not inside.any()
+                                               or rim > float(pos_now[inside, 2].max()) + bound_m + 0.001):
+                break
+    else:
+        if until == "clear":
+            raise SimulationFailure(f"the rim never cleared the heap after {rise_needed * 1e3:.0f} mm of lift:"
+                                    " the charge rode up with the tube (jammed)")
+    return {"wall_s": time.perf_counter() - t0, "simulated_s": steps * dt}, trace

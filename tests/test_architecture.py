@@ -123,3 +123,22 @@ def test_no_stage_of_calibration_imports_one_that_imports_it():
     for deps in graph.values():
         deps &= set(graph)
     assert _cycles(graph) == [], "stages of calibration that import each other"
+
+
+MAX_FILE_LINES = 350       # a module one can read in a sitting
+MAX_FUNCTION_LINES = 80    # a function one can hold in mind (docstring and comments included)
+
+
+def test_no_module_or_function_of_the_library_is_too_long_to_read():
+    long_files, long_functions = [], []
+    for name, path in _modules().items():
+        text = path.read_text()
+        if len(text.splitlines()) > MAX_FILE_LINES:
+            long_files.append(f"{path.relative_to(ROOT)} ({len(text.splitlines())} lines)")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                length = node.end_lineno - node.lineno + 1
+                if length > MAX_FUNCTION_LINES:
+                    long_functions.append(f"{name}.{node.name} ({length} lines)")
+    assert not long_files, f"modules over {MAX_FILE_LINES} lines: {long_files}"
+    assert not long_functions, f"functions over {MAX_FUNCTION_LINES} lines: {long_functions}"

@@ -160,6 +160,28 @@ def near_sd(levels_x, level_runs, value: float) -> float:
     return 0.0 if sd is None else float(sd)
 
 
+def _sweep_round(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir, *, stream: int,
+                 pass_index: int, round_index: int, plan: tuple):
+    """One round's sweep over ``plan`` = (low, high, levels, repeats), every level on its own seeds; returns the
+    batch and, for each level that gave a result, (x, [(seed, value), ...])."""
+    key, r = d.param, round_index
+    lo, hi, n_levels, repeats = plan
+    grid = np.linspace(lo, hi, n_levels)
+    specs = [RunSpec.of(rig, base.with_values({key: float(x)}), steel_seed(stream, pass_index, r, i, j), point=i)
+             for i, x in enumerate(grid) for j in range(repeats)]
+    label = f"{key} sweep" + (f" (pass {pass_index + 1})" if pass_index else "") + (f", round {r + 1}" if r else "")
+    sweep = runner.run(specs, out_csv=None if out_dir is None else
+                       out_dir / f"runs-{key}{pass_suffix(pass_index)}{'' if r == 0 else f'-round{r + 1}'}.csv",
+                       label=label)
+    levels = []
+    for i, x in enumerate(grid):
+        ok = [(s.seed, float(o.values[d.observable])) for s, o in zip(sweep.specs, sweep.observations)
+              if s.point == i and o.ok]
+        if ok:
+            levels.append((float(x), ok))
+    return sweep, levels
+
+
 def run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_dir, *, stream: int = 0,
               pass_index: int = 0, window: tuple | None = None, prior: tuple | None = None) -> SteelStep:
     """Rounds of sweeps until the solution's CI maps within SOLUTION_SHARE of the paper's error on the response (or
@@ -182,24 +204,16 @@ def run_step(d: StepDefinition, rig, base: ContactParams, runner: Runner, out_di
     status, message, coeffs, r2 = "outside", "", np.zeros(3), float("nan")
     for r in range(MAX_ROUNDS):
         lo, hi, n_levels, repeats = plan
-        grid = np.linspace(lo, hi, n_levels)
-        specs = [RunSpec.of(rig, base.with_values({key: float(x)}), steel_seed(stream, pass_index, r, i, j), point=i)
-                 for i, x in enumerate(grid) for j in range(repeats)]
-        label = f"{key} sweep" + (f" (pass {pass_index + 1})" if pass_index else "") + (f", round {r + 1}" if r else "")
-        sweep = runner.run(specs, out_csv=None if out_dir is None else
-                           out_dir / f"runs-{key}{pass_suffix(pass_index)}{'' if r == 0 else f'-round{r + 1}'}.csv",
-                           label=label)
+        sweep, new_levels = _sweep_round(d, rig, base, runner, out_dir, stream=stream, pass_index=pass_index,
+                                         round_index=r, plan=plan)
         failed += sweep.failed
         rounds.append({"window": [float(lo), float(hi)], "levels": int(n_levels), "repeats": int(repeats)})
-        for i, x in enumerate(grid):
-            ok = [(s.seed, float(o.values[d.observable])) for s, o in zip(sweep.specs, sweep.observations)
-                  if s.point == i and o.ok]
-            if ok:
-                levels_x.append(float(x))
-                level_runs.append([v for _, v in ok])
-                xs += [float(x)] * len(ok)
-                ys += [v for _, v in ok]
-                seeds += [sd for sd, _ in ok]
+        for x, ok in new_levels:
+            levels_x.append(x)
+            level_runs.append([v for _, v in ok])
+            xs += [x] * len(ok)
+            ys += [v for _, v in ok]
+            seeds += [sd for sd, _ in ok]
         if len(levels_x) < 3:
             reasons = "; ".join(sorted(sweep.failure_reasons()))[:300]
             raise CalibrationFailure(f"{key}: only {len(levels_x)} levels gave a result; cannot fit a curve "

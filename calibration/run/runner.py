@@ -180,19 +180,7 @@ class Runner:
         bench_specs, specs = specs, [s.physical() for s in specs]
         keys = [s.key(version) for s in specs]
         observations: list[Observation | None] = [self.cache.get(k, s) for k, s in zip(keys, specs)]
-        # The same run asked twice in one batch (two observables of one heap matched as two tests) is computed
-        # once: the first of each content address runs, the others take its observation.
-        first: dict[str, int] = {}
-        copies: dict[int, list[int]] = {}
-        pending = []
-        for i, s in enumerate(specs):
-            if observations[i] is not None:
-                continue
-            if keys[i] in first:
-                copies.setdefault(first[keys[i]], []).append(i)
-            else:
-                first[keys[i]] = i
-                pending.append((i, s))
+        pending, copies = _runs_to_compute(specs, keys, observations)
         cached = len(specs) - len(pending) - sum(len(c) for c in copies.values())
 
         append = partial = None
@@ -245,6 +233,24 @@ class Runner:
             if partial is not None:
                 partial.unlink(missing_ok=True)
         return runs
+
+
+def _runs_to_compute(specs: list[RunSpec], keys: list[str], observations: list) -> tuple[list, dict[int, list[int]]]:
+    """The runs a batch must compute, as (index, spec), and {index: the later indices that ask for the same run}.
+    The same run asked twice in one batch (two observables of one heap matched as two tests) is computed once:
+    the first of each content address runs, the others take its observation; a run in the cache runs not at all."""
+    first: dict[str, int] = {}
+    copies: dict[int, list[int]] = {}
+    pending = []
+    for i, s in enumerate(specs):
+        if observations[i] is not None:
+            continue
+        if keys[i] in first:
+            copies.setdefault(first[keys[i]], []).append(i)
+        else:
+            first[keys[i]] = i
+            pending.append((i, s))
+    return pending, copies
 
 
 def _indexed_execute(i: int, spec: RunSpec) -> tuple[int, Observation]:

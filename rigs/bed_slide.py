@@ -1,0 +1,92 @@
+"""The tilting test on a bed of beans (``bed_slide``): the bean-bean static friction's bench test, the paper's
+inclined-plate rig (rigs/slide.py) with a bed of glued beans for the measuring plate and a sled of glued beans for
+the slider."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from beans._validate import in_range
+from rigs.bed import bed_layout, bed_top_m
+from rigs.slide import SlideRig
+
+
+@dataclass(frozen=True)
+class BedSlideRig(SlideRig):
+    """The tilting test on a bed of beans: a sled of ``n_beans`` beans glued under a carrier, on a bed of beans
+    glued flat to the measuring plate (rigs/bed.py), both the paper's 12-sphere clumps; the plate tilts at
+    ``tilt_rate_deg_s`` until the sled slides. The bean-bean static friction's bench test (the paper has none).
+
+    Both the bed and the sled are links fixed to their multibody (the plate's, the sled's carrier), so each
+    glued bean keeps its whole clump (a compound body keeps at most 16 spheres). The seed sets the bed (each
+    bean's end and turn) and where on it the sled stands (an offset of up to one bed bean), as two bench runs
+    differ. The onset reads as on steel; on a bed it includes the sled riding over the bed's bumps."""
+
+    name: ClassVar[str] = "bed_slide"
+    bean_bean_contacts: ClassVar[bool] = True
+    settle_s: ClassVar[float] = 0.5  # placed on the bumps' tops, the sled rocks into its seat first
+    n_beans: int = field(default=4, metadata={"help": "beans glued under the sled, integer 1-25"})
+    bed_size_mm: float = field(default=60.0, metadata={
+        "help": "side of the square bed of glued beans under the sled, mm, 30-200"})
+
+    def __post_init__(self):
+        super().__post_init__()
+        in_range("bed_slide", "bed_size_mm", self.bed_size_mm, 30.0, 200.0)
+        if self.slider != "beans":
+            raise ValueError(f"bed_slide.slider = {self.slider!r}: must be 'beans' (a sled of glued beans)")
+
+    def _bean_shape(self, c, model):
+        n = len(model.radii_m)
+        return c.createCollisionShapeArray(shapeTypes=[c.GEOM_SPHERE] * n, radii=[float(r) for r in model.radii_m],
+                                           collisionFramePositions=[list(map(float, x)) for x in model.centres_m])
+
+    def _surface_links(self, c, model, coeffs, rng):
+        shape = self._bean_shape(c, model)
+        spec = model.spec
+        # Where on the bed the sled stands: up to one bed bean either way, seeded.
+        shift = np.array([(rng.random() - 0.5) * (spec.length_mm + 1.0), (rng.random() - 0.5) * (spec.width_mm + 1.0),
+                          0.0]) * 1e-3
+        links = [(shape, (pos + shift + np.array([0.2, 0.0, 0.0])).tolist(), q)
+                 for pos, q in bed_layout(model, rng, self.bed_size_mm)]
+        return links, bed_top_m(model)
+
+    def contact_spheres(self, model) -> list[int]:
+        return list(range(len(model.radii_m)))  # every sphere of a glued bean may touch a bumpy bed
+
+    def _create_slider(self, c, model, coeffs, position, orientation):
+        """The sled: a carrier (the multibody's base, 2 mm aluminium, never in contact) with the beans glued
+        under it as fixed links, lying flat with their long axis across the slope; returns (body, mass kg)."""
+        n = self.n_beans
+        cols = math.ceil(math.sqrt(n))
+        rows = math.ceil(n / cols)
+        length, width = model.spec.length_mm * 1e-3, model.spec.width_mm * 1e-3
+        lowest = float((model.centres_m[:, 2] - model.radii_m).min())
+        highest = float((model.centres_m[:, 2] + model.radii_m).max())
+        across = c.getQuaternionFromEuler([0, 0, math.pi / 2])  # body x -> world y
+        offsets = []
+        for k in range(n):
+            i, j = divmod(k, cols)
+            offsets.append([(i - (rows - 1) / 2) * (width + 0.003), (j - (cols - 1) / 2) * (length + 0.003), -lowest])
+        carrier_half = [rows * (width + 0.003) / 2, cols * (length + 0.003) / 2, 0.001]
+        carrier_mass = self._carrier_mass_kg(carrier_half)
+        shape = self._bean_shape(c, model)
+        body = c.createMultiBody(
+            baseMass=carrier_mass, baseCollisionShapeIndex=-1, basePosition=position, baseOrientation=orientation,
+            baseInertialFramePosition=[0, 0, highest - lowest + carrier_half[2]],
+            linkMasses=[float(model.mass_kg)] * n, linkCollisionShapeIndices=[shape] * n,
+            linkVisualShapeIndices=[-1] * n, linkPositions=offsets, linkOrientations=[across] * n,
+            linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+            linkParentIndices=[0] * n, linkJointTypes=[c.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+        box_inertia = [carrier_mass / 3 * (carrier_half[1] ** 2 + carrier_half[2] ** 2),
+                       carrier_mass / 3 * (carrier_half[0] ** 2 + carrier_half[2] ** 2),
+                       carrier_mass / 3 * (carrier_half[0] ** 2 + carrier_half[1] ** 2)]
+        c.changeDynamics(body, -1, localInertiaDiagonal=box_inertia, linearDamping=0.0, angularDamping=0.0,
+                         activationState=c.ACTIVATION_STATE_DISABLE_SLEEPING)
+        for link in range(n):
+            c.changeDynamics(body, link, lateralFriction=coeffs.bean_friction, restitution=coeffs.bean_restitution,
+                             rollingFriction=coeffs.bean_rolling_friction_m, spinningFriction=0.0,
+                             localInertiaDiagonal=[float(v) for v in model.inertia_kg_m2])
+        return body, n * model.mass_kg + carrier_mass
