@@ -6,7 +6,7 @@ wave of `calibrate bean --method waves` sends them; once with joblib workers (`-
 LocalCluster of W single-threaded worker processes (`--scheduler`), each from an empty cache of its own, the
 same seeds: the angles must agree to the last digit. The projection: waves run one after another and each waits
 for its slowest heap, so a calibration of wave sizes n_1..n_k (+ verification v) on W workers takes about
-sum_w ceil(n_w / W) x t_heap, with t_heap the measured full-scale heap cost (BENCHMARKS.md: 328 s on a quiet core).
+sum_w ceil(n_w / W) x t_heap, with t_heap the measured full-scale heap cost (docs/waves.md: 328 s on a quiet core).
 
 Usage: python -m bench.bench_cluster [--heaps 8] [--workers 2] [--beans 250] [--heap-s 328]
 """

@@ -36,7 +36,7 @@ from calibration.stats.rules import Z_95
 from calibration.waves.calibrate import ascent_box
 from rigs import RIGS, log_scale
 
-STEEL = ContactPair(0.4826, 0.449, 0.0715)    # the bean-steel calibration (BENCHMARKS.md)
+STEEL = ContactPair(0.4826, 0.449, 0.0715)    # the bean-steel calibration (docs/bean-bean-information.md)
 SEED0 = 8000
 
 parser = argparse.ArgumentParser()

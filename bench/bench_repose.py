@@ -1,7 +1,7 @@
 """Benchmark: one repose run by phase (wall and simulated seconds, bean-steps per second) and the angle.
 
 Parameters: the paper's bean-bean values (0.39, 0.53, 0.092) with the bean-steel values of our own steel
-calibration (0.4826, 0.4490, 0.0715; BENCHMARKS.md), unless --paper-steel is given.
+calibration (0.4826, 0.4490, 0.0715; docs/heap-model.md), unless --paper-steel is given.
 
 Usage: python -m bench.bench_repose [--n N] [--diameter-mm D] [--dt S] [--seeds 0,1,2] [--set KEY=VALUE ...]
 Each seed is one run; the table gives per-run numbers and the medians.

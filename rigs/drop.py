@@ -74,7 +74,7 @@ class DropRig(Rig):
     plate_size_mm: float = field(default=1000.0, metadata={
         "help": "side of the square Q235 plate, mm (a bean bouncing off its edge is read until it falls past it)"})
     time_step_s: float = field(default=1e-4, metadata={
-        "help": "engine time step, s; the mean rebound converges below about 1e-4 s (BENCHMARKS.md)"})
+        "help": "engine time step, s; the mean rebound converges below about 1e-4 s (docs/bean-steel-uncertainty.md)"})
     phase_jitter: bool = field(default=True, metadata={
         "help": "raise the release by a seeded fraction of one step's fall, true/false (spreads the impact phase)"})
     bean: BeanSpec = field(default_factory=BeanSpec)
@@ -213,7 +213,7 @@ class BedDropRig(DropRig):
         "help": "release point: 'centre' (over the middle bed bean's centre, as through a drop tube standing over "
                 "it: only the dropped bean's orientation varies; rebounds scatter 15 %) or 'random' (seeded, "
                 "uniform over the middle bed bean's footprint, as a hand release; 63 %, for 35x less information a "
-                "drop on the restitution; BENCHMARKS.md). The default was 'random' before 2026-12-17"})
+                "drop on the restitution; docs/bean-bean-information.md). The default was 'random' before 2026-12-17"})
 
     def __post_init__(self):
         super().__post_init__()

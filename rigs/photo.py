@@ -93,7 +93,7 @@ def measure_photo(image: np.ndarray, *, base_row: int | None = None, annotate: s
     ``readings`` ({method: angle or the reason it failed}). ``base_row``: the row the heap stands on, if known.
 
     The answer is certain only when both readings look like a heap and agree within AGREE_DEG (measured on
-    generated bench scenes, BENCHMARKS.md: one reading alone, texture especially, was off by up to 3 deg); it is
+    generated bench scenes, docs/photos.md: one reading alone, texture especially, was off by up to 3 deg); it is
     then the brightness reading, the paper's method. Otherwise the likelier reading is reported, flagged."""
     readings = [_reading(name, image, base_row) for name in ("brightness", "texture")]
     usable = [r for r in readings if "result" in r]

@@ -125,7 +125,7 @@ class ReposeRig(Rig):
     fill_until: str = field(default="calm", metadata={
         "help": "end of the fill: 'calm' (once the column has stopped falling: the mean bean speed below "
                 "fill_calm_mm_s for 0.05 s, at most fill_s; 0.23-0.30 s at full scale) or 'time' (fill_s; the "
-                "default before 2026-12-16). Same angle within 0.5 deg (6 paired full-scale seeds, BENCHMARKS.md)"})
+                "default before 2026-12-16). Same angle within 0.5 deg (6 paired full-scale seeds, docs/heap-model.md)"})
     fill_calm_mm_s: float = field(default=10.0, metadata={
         "help": "mean bean speed below which the column has stopped falling (fill_until='calm'), mm/s; a packed "
                 "column jitters at 2-5 mm/s and falls at ~500"})
@@ -141,19 +141,19 @@ class ReposeRig(Rig):
         "help": "contact error reduction; a pile needs > 0 or beans sink into each other"})
     solver_iterations: int = field(default=50, metadata={
         "help": "constraint-solver iterations per step (a 1000-bean heap at 20 stood 3.7 deg lower, at the "
-                "same wall time: the solver needs iterations to carry the heap's weight down; BENCHMARKS.md)"})
+                "same wall time: the solver needs iterations to carry the heap's weight down; docs/heap-model.md)"})
     contact_breaking_mm: float = field(default=0.3, metadata={
         "help": "gap up to which contact points are kept, mm (smaller: fewer points to solve)"})
     split_impulse: bool = field(default=False, metadata={
         "help": "push penetrating beans apart in a position-only pass instead of through their velocity "
-                "(exact restitution, but 2.8x slower at 1000 beans and no steeper heap: off; BENCHMARKS.md)"})
+                "(exact restitution, but 2.8x slower at 1000 beans and no steeper heap: off; docs/heap-model.md)"})
     solver_residual_threshold: float = field(default=1e-7, metadata={
         "help": "the solver stops early once an iteration's squared velocity corrections sum below this, (m/s)^2"})
     image_px_per_mm: float = field(default=4.0, metadata={"help": "resolution of the side image, px/mm"})
     image_views: int = field(default=4, metadata={
         "help": "side views of the settled heap, equally spaced in azimuth over 180 deg (each sees two flanks); "
                 "the angles are their mean. 1 = the paper's single photo; on full-scale heaps single views of one "
-                "heap scatter by 1.3 deg and 4 views cut the run-to-run sd from 2.5 to 1.9 deg (BENCHMARKS.md)"})
+                "heap scatter by 1.3 deg and 4 views cut the run-to-run sd from 2.5 to 1.9 deg (docs/heap-model.md)"})
     renderer: str = field(default="tinyrenderer", metadata={
         "help": "side image: 'tinyrenderer' (PyBullet's camera, white beans on a dark backdrop) or 'silhouette' "
                 "(exact orthographic outline of the spheres, no shading)"})

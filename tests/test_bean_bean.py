@@ -1,6 +1,6 @@
 """The paper's bean-bean calibration and `reproduce` end to end on tiny heaps (30 beans, fast lift): the pipeline's structure,
 its report, and its errors. The physics of the repose rig is tested in test_repose.py; the statistics in
-test_rsm.py. Full-scale numbers live in BENCHMARKS.md."""
+test_rsm.py. Full-scale numbers live in docs/runs-and-speed.md."""
 import json
 import re
 from pathlib import Path

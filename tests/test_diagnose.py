@@ -89,7 +89,7 @@ def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_pat
     emulator variance the chi-square denominators are ~2.5x wider and the likelihood-ratio test cannot pass its
     threshold: the verdict was `none` (issue 13). A regression test, not a rate: lab seed 6 is one where
     bench/bench_diagnose_bean.py finds the effect; the rates over seeds, with every default candidate and up to 8
-    seeds a point, are in BENCHMARKS.md. Here one candidate and at most 4 seeds a point keep it to ~2 min (with air
+    seeds a point, are in docs/diagnosis-rates.md. Here one candidate and at most 4 seeds a point keep it to ~2 min (with air
     drag beside it and 8 seeds, 9.5 min of the suite's 22, 2026-12-22; at 4 seeds and ten replicates the p was
     0.004)."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
@@ -131,7 +131,7 @@ def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_tw
 
 def test_a_named_effect_comes_with_what_looks_like_it():
     """The report under a named speed-dependent restitution says what else makes its signature (a reading offset
-    on the rebound: BENCHMARKS.md measures how often diagnose takes one for the other)."""
+    on the rebound: docs/diagnosis-rates.md measures how often diagnose takes one for the other)."""
     from calibration.diagnosis.render import diagnose_text
     row = {"effect": "velocity_dependent_restitution", "params": {"bean_steel.restitution": 0.5,
            "effects.velocity_dependent_restitution.k": 0.25}, "heldout_error": 0.06, "heldout_misfit": 0.0,
@@ -145,7 +145,7 @@ def test_a_named_effect_comes_with_what_looks_like_it():
 
 def test_the_heldout_error_is_also_given_rig_by_rig():
     """Cohesion shows on slides (measured means ~1 % uncertain) and hardly on drops (~10 %): pooled, the drops'
-    noise hides the slides' fall (BENCHMARKS.md, 10 labs: pooled -4..53 %, median 17 %; the slides alone 65-92 %),
+    noise hides the slides' fall (docs/diagnosis-rates.md, 10 labs: pooled -4..53 %, median 17 %; the slides alone 65-92 %),
     so a named effect's report gives each rig's RMS held-out error before and after."""
     from calibration.diagnosis.fit import heldout_error_by_rig
     from calibration.diagnosis.render import diagnose_text
@@ -226,7 +226,7 @@ def test_measurement_effects_change_the_reading_not_the_run():
     assert read.values["restitution_eq7"] == pytest.approx((read.values["rebound_mm"] / 200.0) ** 0.5)
     from beans.effects import REGISTRY
     assert "rebound_reading_offset" in REGISTRY.names()
-    assert "rebound_reading_offset" in REGISTRY.default_candidates()  # its rates measured (BENCHMARKS.md)
+    assert "rebound_reading_offset" in REGISTRY.default_candidates()  # its rates measured (docs/diagnosis-rates.md)
 
 
 class _Run:
@@ -287,7 +287,7 @@ def test_a_whole_bench_at_once_names_the_effect_where_it_acts(cache):
     """One set with drops and rolls (issue 29 item 4), viscous rolling resistance hidden (it acts on rolls only),
     the candidates of both rigs: the effect is named; with it in the model the drops pin the restitution (within
     3 %: ten replicates of 10 % noise at five heights) and keep their held-out error, while the rolls' falls by
-    half or more. The rate over seeded labs with the 12-sphere bean (drops, slides and rolls): BENCHMARKS.md,
+    half or more. The rate over seeded labs with the 12-sphere bean (drops, slides and rolls): docs/diagnosis-rates.md,
     bench/bench_diagnose_bean.py case bench_vrr."""
     truth = BASE.with_values({"effects.viscous_rolling_resistance.beta_1_s": 1.0})
     meas = one_sphere_lab(truth, DROPS + ROLLS, 10, 7, cache)

@@ -44,7 +44,7 @@ class _Runs:
 
 def test_seeds_go_only_to_the_condition_that_scatters():
     """A 7-roll set had one incline scattering 14 % and six exact; seeding every condition alike gave each exact
-    run 8 identical copies (576 of load-dependent friction's 1127 runs were copies, BENCHMARKS.md). Measured means
+    run 8 identical copies (576 of load-dependent friction's 1127 runs were copies, docs/diagnosis-rates.md). Measured means
     known to ~1 % ask for (3 x 7 % / 1 %)^2 seeds at the scattered condition, capped at the budget of 8; the
     exact conditions keep 2 at the ends of the line (which say they are exact) and 1 elsewhere (a copy of an exact
     run teaches nothing). Base model: 7 points on its line, so 2 x (2 x 2 + 5 x 1) + 7 x 8 runs."""
@@ -85,7 +85,7 @@ def test_a_reading_costs_no_planned_runs():
 def test_exact_conditions_carry_no_correlation_from_rounding():
     """Two seeds of a 12-sphere roll agree to ~1e-10 of the distance (the engine's rounding). Normalised, such
     deviations had become correlations of 0.43-0.88 between exact rolls, and a base model's chi-square 16.5 where
-    its emulators' own errors gave 3.3 (BENCHMARKS.md "Runs where they can matter"). Exact conditions keep identity
+    its emulators' own errors gave 3.3 (docs/diagnosis-rates.md "Runs where they can matter"). Exact conditions keep identity
     rows; two conditions that scatter with the seed keep their measured correlation (built as one seed's
     relative scatter at both, so close to 1)."""
     from calibration.diagnosis.emulators import seed_correlation

@@ -1,6 +1,6 @@
 """Heap photos of scenes the pipeline was not written against (tests/scenes.py): read by brightness and by texture,
 certain only when both agree, flagged otherwise (rigs/photo.py). The rates over 140 scenes, held-out families
-apart, are measured by bench/bench_photos.py (BENCHMARKS.md); these are the regressions."""
+apart, are measured by bench/bench_photos.py (docs/photos.md); these are the regressions."""
 import json
 
 import cv2

@@ -18,3 +18,10 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert "measured" in out and "simulated" in out and len(check.base.sentences) == 3
     assert (tmp_path / ".beancal-cache").is_dir()
+
+
+def test_readme_is_a_users_document_with_two_quick_start_commands():
+    text = README.read_text()
+    assert len(text.splitlines()) < 200
+    quick = text.split("## Quick start", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    assert quick.splitlines() == ['pip install . && beancal reproduce', 'pip install ".[test]" && python -m pytest -q']

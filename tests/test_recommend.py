@@ -141,7 +141,7 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
 
 
 def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambiguous():
-    """Lab 6 of the 7 x 15 restitution-law labs (BENCHMARKS.md, 2026-12-21): the reading offset chi2 11.3, the true
+    """Lab 6 of the 7 x 15 restitution-law labs (docs/diagnosis-rates.md, 2026-12-21): the reading offset chi2 11.3, the true
     law 15.5 on 5 dof (its own fit p 0.008 < FIT_P_MIN), both far better than the base model. The offset alone
     passed every test, and was named with confidence; a rival whose likelihood ratio is as significant and whose
     chi-square is within CLEARLY_BETTER_CHI2 is a look-alike, so the verdict is `ambiguous` between the two. A rival

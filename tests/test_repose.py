@@ -17,12 +17,12 @@ from rigs.packing import rotation_matrix
 from rigs.image import measure_repose_angle
 
 PAPER_BB = ContactPair(0.39, 0.53, 0.092)
-STEEL = ContactPair(0.4826, 0.449, 0.0715)  # our steel calibration (BENCHMARKS.md)
+STEEL = ContactPair(0.4826, 0.449, 0.0715)  # our steel calibration (docs/heap-model.md)
 # How far the image angle and the particle-envelope angle of one 150-bean heap may differ. Their difference
 # scatters from heap to heap (seeds 0-6, 2026-12-18: +2.0, +1.1, -0.5, -1.2, +1.0, +0.6, +0.8 deg; sd 1.1), and
 # which heap a seed draws differs between machines (seed 0 read +2.0 here, inside 2 on the machine before), so 3
 # deg is ~2.5 sd: a real disagreement, such as the lone runaway bean that once flattened the particle fit by
-# 6.6 deg (BENCHMARKS.md), still fails.
+# 6.6 deg (docs/heap-model.md), still fails.
 IMAGE_PARTICLE_DEG = 3.0
 
 
@@ -115,7 +115,7 @@ def test_fill_is_non_overlapping_and_inside_the_tube(method):
 
 def test_a_deposited_column_stands_lower_than_a_random_one():
     """Beans lowered into the hollows pack denser than beans placed at random in the air: 1000 beans stand
-    474 mm against 593 (seed 0, BENCHMARKS.md); 150 must stand lower too."""
+    474 mm against 593 (seed 0, docs/heap-model.md); 150 must stand lower too."""
     from beans import build_bean_model
     tops = {}
     for method in ("random", "deposit"):

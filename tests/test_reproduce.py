@@ -1,6 +1,6 @@
 """`beancal reproduce`'s default path on a tiny world: a 3-level, 1-repeat bean-steel calibration, the paper
 check, and the bean-bean check on two 30-bean heaps (the default runs four of the bench's 1000-bean heaps:
-BENCHMARKS.md). The report's sections, its JSON, its figures and its honesty about what was calibrated."""
+docs/bean-steel-uncertainty.md). The report's sections, its JSON, its figures and its honesty about what was calibrated."""
 import json
 import re
 from pathlib import Path

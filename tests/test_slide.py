@@ -85,7 +85,7 @@ def test_a_sled_on_a_bean_bed_follows_bean_bean_friction_not_the_plates():
     keep it short), seeds 0-3 (each a different bed and seat). A sled at rest has settled into a seat, a
     local minimum of its height, so it must be lifted or pushed up a facet to move: no onset below the friction
     angle atan(mu) (0.5 deg allowed for the onset's speed threshold). The interlocking of the bumps adds a
-    lot (mean 34 deg at mu 0.2, seeds spread 12-46 deg; BENCHMARKS.md): a bed test measures friction and
+    lot (mean 34 deg at mu 0.2, seeds spread 12-46 deg; docs/bean-bean-information.md): a bed test measures friction and
     geometry together, which is why it is simulated, not inverted with tan. Raising mu 0.2 -> 0.7 must raise
     the mean by more than 5 deg, and the steel plate under the bed must not matter (never touched)."""
     from rigs import BedSlideRig

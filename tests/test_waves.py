@@ -1,6 +1,6 @@
 """The waves (history-matched bean-bean calibration) end to end on tiny heaps (30 beans, fast lift): the pipeline's structure,
 its report, and its errors. The physics of the repose rig is tested in test_repose.py; the statistics in
-test_rsm.py. Full-scale numbers live in BENCHMARKS.md."""
+test_rsm.py. Full-scale numbers live in docs/waves.md."""
 import json
 from pathlib import Path
 

@@ -38,7 +38,7 @@ class Effect:
     # offset): the same runs, other numbers. Measurement effects are look-alikes to rule out, not physics to add.
     kind: ClassVar[str] = "physics"
     # Tested by `diagnose` unless --effects names others. A candidate joins the default set once its rates are
-    # measured (BENCHMARKS.md): each candidate shares the family's significance level and changes every rate.
+    # measured (docs/diagnosis-rates.md): each candidate shares the family's significance level and changes every rate.
     default_candidate: ClassVar[bool] = True
 
     def __init__(self, **values):

@@ -25,7 +25,7 @@ class VelocityDependentRestitution(Effect):
     look_alikes = (
         "a constant offset in reading the rebound height (from the bean's top instead of its bottom adds about one "
         "bean thickness) also makes the rebound ratio fall with height relative to the model, and diagnose takes "
-        "one for the other (BENCHMARKS.md: without the offset candidate +8 mm was named this effect in 2 of 10 "
+        "one for the other (docs/diagnosis-rates.md: without the offset candidate +8 mm was named this effect in 2 of 10 "
         "labs at 5 heights x 10 replicates, in most at 7 x 15); check how the rebound is read, or drop from 20 mm "
         "as well: with the candidate rebound_reading_offset (in the default set) and a 20 mm drop added after an "
         "`ambiguous` verdict, diagnose named this effect in 9 of 10 labs and the offset in 5 of 10, and took one "
@@ -201,7 +201,7 @@ class _ReboundReading(Effect):
 
 class ReboundReadingOffset(_ReboundReading):
     name = "rebound_reading_offset"
-    # In the default set since its rates were measured with the default bean (BENCHMARKS.md, 10 labs a case): on
+    # In the default set since its rates were measured with the default bean (docs/diagnosis-rates.md, 10 labs a case): on
     # 120-700 mm drops it turns a confident wrong naming of an offset (2/10 at 5 x 10, 7/10 at 7 x 15) into
     # `ambiguous` with the 20 mm drop recommended, after which each is named (restitution 10/10, offset 7/10).
     # Its emulators are the base model's read along its line (affine_reading; mean_emulator.ReadingEmulator): no
@@ -217,7 +217,7 @@ class ReboundReadingOffset(_ReboundReading):
         "low drops); slide, roll and heap tests unchanged.")
     reference = "A measurement model, not a publication: check how the bench's rebound is read."
     look_alikes = ("velocity_dependent_restitution (a falling rebound ratio with height); a 20 mm drop separates them "
-                   "(50 mm did not, BENCHMARKS.md)")
+                   "(50 mm did not, docs/diagnosis-rates.md)")
     parameters = {
         "offset_mm": EffectParameter("mm", 0.0, 30.0, 5.4, "added to every rebound read (0: off; one thickness 5.4)"),
     }

@@ -1,7 +1,7 @@
 """The scale of the paper's bean-bean method's runs, by preset: the heaps, and the repeats of each stage.
 
 Only ``paper`` is a calibration: the bench's 1000 beans and protocol. ``small-heaps`` (250 beans) stand ~5 deg
-flatter than full-scale heaps and cannot reach the bench's 31.28 deg in the paper's box (BENCHMARKS.md), so it
+flatter than full-scale heaps and cannot reach the bench's 31.28 deg in the paper's box (docs/heap-model.md), so it
 is kept for benchmarks of the method's cost, never presented as an answer. ``smoke`` checks that a pipeline runs."""
 from __future__ import annotations
 

@@ -55,7 +55,7 @@ def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
     matrix (positive semi-definite); the identity when fewer than three seeds pair up. Conditions whose seeds
     agree exactly (or ran one seed a point) keep identity rows: their deviations are the engine's rounding
     (1e-10 of a 12-sphere roll distance), which normalised became correlations of 0.4-0.9 between exact rolls
-    and made a base model's chi-square 16.5 where its emulators' own errors gave 3.3 (BENCHMARKS.md "Runs where
+    and made a base model's chi-square 16.5 where its emulators' own errors gave 3.3 (docs/diagnosis-rates.md "Runs where
     they can matter")."""
     seeded = [i for i, key in enumerate(keys)
               if any(len(runs[(j, key[0])]) > 1 for j in range(n_points)) and not runs_exact(runs, key, n_points)]
@@ -101,7 +101,7 @@ def rig_emulators(plan: Plan, runner: Runner, model: ModelSpec, rig: str) -> Rig
     params = [plan.base.with_values({**dict(zip(names, theta)), **fixed}) for theta in design]
     # Seeds condition by condition (a point's conditions are separate runs): on a 7-roll set one incline scatters
     # 14 % where the other six are exact, and seeding every condition alike gave load-dependent friction 8 copies
-    # of each exact run (576 of its 1127 runs were copies beyond the first two, BENCHMARKS.md "Seeds where they
+    # of each exact run (576 of its 1127 runs were copies beyond the first two, docs/diagnosis-rates.md "Seeds where they
     # are needed").
     runs, made, exact = _start(plan, runner, keys, conds, design, params)
     seeds = dict.fromkeys(conds, plan.repeats)

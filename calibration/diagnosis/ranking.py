@@ -11,7 +11,7 @@ chi-square consistent with noise (p > 0.01), and (3) it does not predict held-ou
 model (held-out misfit not larger: the guard against a fit that does not generalise). A held-out criterion
 with a margin (an earlier rule asked a 30 % cut) cannot be met with such data even by the true model: on drop
 sets of 5 heights x 10 replicates the right effect had LR p 0.0005-0.03 yet cut the held-out misfit 1-13 %
-(BENCHMARKS.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
+(docs/diagnosis-rates.md). Candidates are ranked by chi-square (all have the same number of parameters, so this is the
 BIC order), each taken as the base model's less the candidate's likelihood ratio against its own nested null:
 the candidate's fit with its strength held at 0 on its own emulators (fit.score's ``null_chi2``), so that a
 candidate whose best strength is its null has a ratio of exactly 0 and never explains (issue 49).
@@ -70,7 +70,7 @@ def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, st
     The runner-up a named effect must beat clearly is the next candidate, in chi-square order, whose likelihood
     ratio against the base model is significant, whether or not it passes the other two conditions: a rival that
     improves on the base model about as much but misses the fit threshold by a little is a look-alike, not ruled
-    out. Measured (BENCHMARKS.md, 2026-12-21): a hidden restitution law at 7 x 15 drops, lab 6, the reading offset
+    out. Measured (docs/diagnosis-rates.md, 2026-12-21): a hidden restitution law at 7 x 15 drops, lab 6, the reading offset
     chi2 11.3 and the true law 15.5 on 5 dof (own fit p 0.008), so the offset alone "explained" and was named
     with confidence."""
     explaining = [r for r in ranking if explains(r, tested)]

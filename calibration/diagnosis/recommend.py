@@ -55,7 +55,7 @@ def models_to_tell_apart(ranked: dict) -> tuple[str, ...] | None:
     and the base model (the condition that would confirm it); under `none`, the candidate nearest to being named
     (the lowest likelihood-ratio p of those that act) against the base model (the condition that would show it if
     it is there: at 6 heights x 10 drops a hidden restitution law k 0.25 came out `none` in 8 of 10 labs,
-    BENCHMARKS.md) and against the next nearest, its likeliest look-alike: with the base model alone the
+    docs/diagnosis-rates.md) and against the next nearest, its likeliest look-alike: with the base model alone the
     condition chosen was often the 20 mm drop, where a reading offset differs from the base model as much as the
     law does, and one lab then named the offset. `unexplained` has no candidate worth confirming."""
     if ranked["verdict"] == "ambiguous":
@@ -176,7 +176,7 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
     rise (the condition must work whichever model is true). Lab 8 of the roll benchmark: the 200 mm release
     was 12.9 se apart before refitting, and measured, it left a chi-square gap of 3.2. A linearised version
     (the parameters' covariance from the fit, and the prediction's gradient) was tried: it predicted a rise of 34
-    where refitting gave 0.7 (BENCHMARKS.md).
+    where refitting gave 0.7 (docs/diagnosis-rates.md).
     """
     a, *rivals = between if between is not None else ranked["ambiguous_between"][:2]
     candidates = candidate_conditions(measurements, setup_overrides)
@@ -235,7 +235,7 @@ def _rank(row: dict) -> tuple:
     CLEARLY_BETTER_CHI2, the one that names an effect), by that separation; then the rest by their separation
     before refitting, which is the held-out test's: a model that must bend to fit the new condition mispredicts
     it when it is left out, and diagnose's held-out guard rules it out (drops from 20 mm: a reading offset refits to
-    a restitution law's 20 mm rebound, chi-square rise 0.7, yet predicts it 100 % off held out; BENCHMARKS.md);
+    a restitution law's 20 mm rebound, chi-square rise 0.7, yet predicts it 100 % off held out; docs/diagnosis-rates.md);
     without replicate scatter, by relative difference."""
     refit, before = row.get("separation_after_refit_se"), row["separation_se"]
     by_fit = refit is not None and refit ** 2 >= CLEARLY_BETTER_CHI2

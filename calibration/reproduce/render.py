@@ -179,7 +179,7 @@ def _full_calibration_section(result: dict) -> list[str]:
     wall = result["full_scale_wall"]
     return ["", "## Calibrating the bean-bean parameters", "",
             "A heap of the bench's 1000 beans takes ~5.5 min on one core and scatters ~1.7 deg, so a bean-bean "
-            "calibration at full scale takes hours on a laptop. Measured on 2 cores (BENCHMARKS.md):", "",
+            "calibration at full scale takes hours on a laptop. Measured on 2 cores (docs/runs-and-speed.md, docs/waves.md):", "",
             f"- `beancal reproduce --method paper` (the paper's steepest ascent, CCD, surfaces): {wall['paper']}.",
             f"- `beancal reproduce --method waves` (history matching; says which values the angle rules out): "
             f"{wall['waves']}.",

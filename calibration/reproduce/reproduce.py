@@ -37,7 +37,7 @@ METHODS = ("check", "paper", "waves")
 # Heaps in the default check: 4 x 1000 beans is two rounds of ~5.4 min on 2 cores and pins the mean to +-2.6 deg
 # (t quantile 3.18 x sd 1.65 / 2), enough to tell whether the paper's values reproduce the bench in this model.
 DEFAULT_CHECK_HEAPS = 4
-# Measured wall times of the full bean-bean calibrations on 2 cores (BENCHMARKS.md), for the report's pointers.
+# Measured wall times of the full bean-bean calibrations on 2 cores (docs/runs-and-speed.md, docs/waves.md), for the report's pointers.
 FULL_SCALE_WALL = {"paper": "4 h 21 min for 50 heaps", "waves": "78-93 min for 27-33 heaps (~33 min on 8 Dask workers)"}
 
 

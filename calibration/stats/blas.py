@@ -4,7 +4,7 @@ Every matrix the statistics handle is small: a fit's covariance over a set's con
 Gaussian process over its design points (tens to a few hundred). OpenBLAS threads such calls anyway, and while
 the run workers (or another process) hold the cores its threads wait on each other: on the 2-core machine a warm
 diagnosis of six one-sphere rolls took 6.94 s with OpenBLAS's own threads beside a busy core and 2.51 s with one
-(quiet: 2.70 and 2.65 s; bench/bench_fit_speed.py, BENCHMARKS.md). Simulations run in their own worker processes
+(quiet: 2.70 and 2.65 s; bench/bench_fit_speed.py, docs/runs-and-speed.md). Simulations run in their own worker processes
 and are not affected.
 """
 from __future__ import annotations

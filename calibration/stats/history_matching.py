@@ -259,7 +259,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
 def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> dict:
     """Held-out (leave-one-point-out) errors of the GP emulator and of a quadratic on the same runs: the issue's
     "a quadratic where that fits as well". On the small-heaps preset's 27 heaps: GP rmse 2.35 deg, quadratic 3.58 deg,
-    both covering 89 % of the points within 2 sd; one heap scatters 2.2 deg (BENCHMARKS.md)."""
+    both covering 89 % of the points within 2 sd; one heap scatters 2.2 deg (docs/waves.md)."""
     thetas, groups = _grouped(points, runs)
     out = {}
     for kind, make in (("gp", lambda: ConditionEmulator(names, bounds, transform_log=t.log, seed=seed)),

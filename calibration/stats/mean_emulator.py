@@ -11,7 +11,7 @@ impact). A GP fitted to single runs with a white-noise kernel interpolates that 
   than run scatter^2 / runs when every design point is run with the same seeds (common random numbers), and one
   seed's drop at restitution 0.40 and 0.54 correlates 0.99-1.00, so the points' errors are one common error
   that the GP, which takes them as independent, would wrongly average away (by ~2.3x in variance at 7 points,
-  8 seeds: the true model then failed its own fit at 15 replicates, BENCHMARKS.md);
+  8 seeds: the true model then failed its own fit at 15 replicates, docs/diagnosis-rates.md);
 - without replicates (one run a point) the run scatter is estimated by a white-noise term first and then, as
   above, kept out of the predictive variance;
 - heights and distances are emulated as the log of the mean (a rebound of 0 is data: it lowers the mean).
@@ -175,7 +175,7 @@ class ReadingEmulator:
     Emulating the read mean over (base parameter, strength) with a 2-D GP instead made the fits wrong where the
     true rebound is small: log(rebound + offset) is sharply curved in the offset there, the kernel learnt on a
     4 x 4 start had length 0.10 along it and the 20 mm drop's emulator was unsure by 0.57-0.81 in log rebound,
-    which pulled a fit that holds the emulators' variance in its chi-square to that corner (BENCHMARKS.md,
+    which pulled a fit that holds the emulators' variance in its chi-square to that corner (docs/diagnosis-rates.md,
     "Measurement effects composed, not emulated")."""
 
     def __init__(self, true_mean, strength_name: str, strength_bounds, line):
@@ -208,7 +208,7 @@ class _Posterior:
     """A fitted scikit-learn GP's posterior (Rasmussen & Williams, Alg. 2.1) for its constant x RBF kernel,
     evaluated without the estimator's input validation. A diagnosis's fits call ``predict`` ~2 million times on a
     whole bench's set (15 conditions, 7 models, leave-one-out); there the validation (feature names, dataframe
-    checks) took 379 of the 582 s spent in the estimator's predict (cProfile, 2026-12-21, BENCHMARKS.md). Same formulas, same numbers (to rounding:
+    checks) took 379 of the 582 s spent in the estimator's predict (cProfile, 2026-12-21, docs/diagnosis-rates.md). Same formulas, same numbers (to rounding:
     tests/test_mean_emulator.py compares them with ``GaussianProcessRegressor.predict``)."""
 
     def __init__(self, constant, length_scale, x_train, alpha, cholesky):

@@ -14,7 +14,7 @@ Each wave is one batch through the Runner, heaps and bed tests together (paralle
 cluster with --scheduler). Seeds (calibration/data/seeds.py): wave w (0-based), point i, replicate r of a target
 uses ``wave_seed(w, r, i)`` = 5000 + 1000 w + 100 r + i; verification run r ``waves_verification_seed(r)`` = 9000 + r.
 Every run of a target has its own seed (no common random numbers: at a design step apart two heaps with the same
-fill seed correlate only +0.49, BENCHMARKS.md, and the emulator takes the runs as independent).
+fill seed correlate only +0.49, docs/heap-model.md, and the emulator takes the runs as independent).
 """
 from __future__ import annotations
 

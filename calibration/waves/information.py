@@ -27,7 +27,7 @@ def measurement_advice(parameter: str, used: set = frozenset()) -> str:
     """'e.g. X (N runs pin a tenth of its box), or Y (M runs)' for a free parameter, measured (this module)."""
     best = best_measurements(parameter, used)
     if not best:
-        return "no measured test of this package pins it (BENCHMARKS.md)"
+        return "no measured test of this package pins it (docs/bean-bean-information.md)"
 
     def cpu(rig, runs):
         minutes = _cost_s(rig, runs) / 60
