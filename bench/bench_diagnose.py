@@ -33,10 +33,10 @@ for case in cases:
     for trial in range(trials):
         start = time.perf_counter()
         result = _diagnose(_lab(truth, conditions, repeats, 1000 + trial, cache), cache)
-        top = result["ranking"][0]
-        rows.append({"trial": trial, "verdict": result["verdict"], "best": result["best"], "first": top["effect"],
-                     "reduction": top["reduction"], "wall_s": time.perf_counter() - start,
-                     "max_wrong_reduction": max((r["reduction"] for r in result["ranking"] if r["effect"] != case),
+        top = result.ranking[0]
+        rows.append({"trial": trial, "verdict": result.verdict, "best": result.best, "first": top.effect,
+                     "reduction": top.reduction, "wall_s": time.perf_counter() - start,
+                     "max_wrong_reduction": max((r.reduction for r in result.ranking if r.effect != case),
                                                 default=0.0)})
         print(case, rows[-1], flush=True)
     expected = "none" if case in ("none", "air_drag_physical") else "effect"

@@ -73,16 +73,17 @@ def lab_groups(case: str, conditions: list, seed: int, runner: Runner, replicate
 def outcome(report) -> dict:
     """What a trial records of one diagnosis."""
     # The named effect's row (it may rank below a candidate that failed the held-out guard), else the top row.
-    top = next((r for r in report.ranking if r["effect"] == report.best), report.ranking[0])
-    return {"verdict": report.verdict, "best": report.best, "top": top["effect"],
-            "reduction": top["reduction"], "p_value": top["p_value"], "base_p": report.base["p_value"],
-            "base_heldout": report.base["heldout_error"], "base_misfit": report.base["heldout_misfit"],
-            "heldout_error_drop": 1 - top["heldout_error"] / report.base["heldout_error"],
-            "heldout_error_drop_by_rig": {rig: 1 - top["heldout_error_by_rig"][rig] / e
-                                          for rig, e in report.base["heldout_error_by_rig"].items()},
-            "ranking": [{k: r[k] for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit", "reduction",
-                                           "heldout_error")} for r in report.ranking],
-            "ambiguous_between": report.ambiguous_between, "recommended_between": report.recommended_between,
+    top = next((r for r in report.ranking if r.effect == report.best), report.ranking[0])
+    return {"verdict": report.verdict, "best": report.best, "top": top.effect,
+            "reduction": top.reduction, "p_value": top.p_value, "base_p": report.base.p_value,
+            "base_heldout": report.base.heldout_error, "base_misfit": report.base.heldout_misfit,
+            "heldout_error_drop": 1 - top.heldout_error / report.base.heldout_error,
+            "heldout_error_drop_by_rig": {rig: 1 - top.heldout_error_by_rig[rig] / e
+                                          for rig, e in report.base.heldout_error_by_rig.items()},
+            "ranking": [{k: getattr(r, k) for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit",
+                                                   "reduction", "heldout_error")} for r in report.ranking],
+            "ambiguous_between": list(report.ambiguous_between),
+            "recommended_between": None if report.recommended_between is None else list(report.recommended_between),
             "recommendation": [{k: r.get(k) for k in ("condition", "relative_difference", "separation_se",
                                                       "separation_after_refit_se", "separation_after_refit_by_model")}
                                for r in report.recommendation or []],
@@ -119,9 +120,9 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
 def earlier_rule(report) -> str | None:
     """The verdict's effect under the rule before 2026-12-16 (held-out misfit cut >= 30 % and LR p < 0.01,
     best held-out first), for comparison on the same trials; None when no candidate passed it."""
-    passing = sorted((r for r in report.ranking if r["reduction"] >= 0.3 and r["p_value"] < 0.01),
-                     key=lambda r: r["heldout_misfit"])
-    return passing[0]["effect"] if passing else None
+    passing = sorted((r for r in report.ranking if r.reduction >= 0.3 and r.p_value < 0.01),
+                     key=lambda r: r.heldout_misfit)
+    return passing[0].effect if passing else None
 
 
 def summary(case: str, rows: list[dict]) -> dict:

@@ -41,11 +41,11 @@ def _before(d: Diagnosis, report, candidates: list[str]) -> list[dict]:
     keys = {k for k, _ in d.plan.groups}
     _, base_chi2 = fit(d.plan, ModelSpec(None, {}), d.emulators(ModelSpec(None, {})), keys)
     rows = []
-    tested = sum(1 for r in report.ranking if "note" not in r)
-    by = {r["effect"]: r for r in report.ranking}
+    tested = sum(1 for r in report.ranking if r.acts)
+    by = {r.effect: r for r in report.ranking}
     for name in candidates:
         spec = ModelSpec.candidate(name)
-        if "note" in by[name]:
+        if not by[name].acts:
             continue
         theta, chi2 = fit(d.plan, spec, d.emulators(spec), keys)
         null = at_null(theta[spec.strength_key], d.plan.names_bounds(spec)[1][-1])
@@ -56,15 +56,15 @@ def _before(d: Diagnosis, report, candidates: list[str]) -> list[dict]:
         after = by[name]
         # Held-out misfit as reported before (the free fit's own; the report's now never undercuts the base's where
         # the held-out error rose): recovered from the report's held-out errors.
-        misfit_before = after["heldout_misfit"] if after["heldout_error"] <= after["heldout_error_base"] else None
+        misfit_before = after.heldout_misfit if after.heldout_error <= after.heldout_error_base else None
         explains_before = (p < p_threshold(tested) and fit_p > FIT_P_MIN
-                           and (misfit_before is None or misfit_before <= after["heldout_misfit_base"]))
+                           and (misfit_before is None or misfit_before <= after.heldout_misfit_base))
         rows.append({"effect": name, "at_null": null, "strength": theta[spec.strength_key], "lr_before": lr,
-                     "p_before": p, "explains_before": bool(explains_before), "lr_after": after["lr"],
-                     "p_after": after["p_value"], "explains_after": after["effect"] == report.best or (
-                         report.verdict == "ambiguous" and after["effect"] in report.ambiguous_between),
-                     "at_null_after": after["at_null"], "heldout_error": after["heldout_error"],
-                     "heldout_error_base": after["heldout_error_base"], "reduction_after": after["reduction"]})
+                     "p_before": p, "explains_before": bool(explains_before), "lr_after": after.lr,
+                     "p_after": after.p_value, "explains_after": after.effect == report.best or (
+                         report.verdict == "ambiguous" and after.effect in report.ambiguous_between),
+                     "at_null_after": after.at_null, "heldout_error": after.heldout_error,
+                     "heldout_error_base": after.heldout_error_base, "reduction_after": after.reduction})
     return rows
 
 

@@ -93,3 +93,33 @@ def trend_records(rng, ratio, seed_sd=0.3, own_sd=0.05, meas_sd=0.02, runs=10, r
 def unpaired(recs):
     """The same records with every condition's runs under seeds of their own: the runs taken as independent."""
     return [{**r, "simulated_runs": [[1000 * i + s, v] for s, v in r["simulated_runs"]]} for i, r in enumerate(recs)]
+
+
+# -- typed diagnosis results built by hand (renderers' and recommend's rules tested on chosen numbers) ----------
+def rank_row(effect: str, **fields):
+    """A CandidateRank with the given fields and neutral defaults for the rest (an acting candidate, no misfit)."""
+    from calibration.diagnosis.results import CandidateRank
+    defaults = dict(params={}, heldout_error_base=0.1, heldout_error=0.1, heldout_misfit=0.0, heldout_error_by_rig={},
+                    heldout_misfit_base=0.0, fit_p_value=0.5, delta_bic=0.0, p_value=1.0, chi2=1.0, null_chi2=1.0,
+                    lr=0.0, at_null=False, chi2_nested=1.0, heldout=(), reduction=0.0, note=None)
+    return CandidateRank(effect=effect, **{**defaults, **fields})
+
+
+def base_fit(**fields):
+    from calibration.diagnosis.results import BaseFit
+    defaults = dict(params={}, chi2=1.0, dof=4, p_value=0.5, heldout_error=0.1, heldout_misfit=0.0,
+                    heldout_error_by_rig={}, heldout=())
+    return BaseFit(**{**defaults, **fields})
+
+
+def ranking_of(verdict: str, rows, *, best=None, base=None, between=(), settings=None):
+    from calibration.diagnosis.results import Ranking
+    return Ranking(verdict=verdict, best=best, ranking=tuple(rows), base=base or base_fit(),
+                   ambiguous_between=tuple(between), settings=settings or {})
+
+
+def report_of(ranked, **fields):
+    """A DiagnosisReport of a Ranking, with the report's own fields (where_it_fails, recommendation, ...)."""
+    from calibration.diagnosis.diagnose import DiagnosisReport
+    return DiagnosisReport(verdict=ranked.verdict, best=ranked.best, ranking=ranked.ranking, base=ranked.base,
+                           ambiguous_between=ranked.ambiguous_between, settings=ranked.settings, **fields)

@@ -112,7 +112,7 @@ def test_diagnose_library_and_command_agree(tmp_path, capsys):
                  *SPHERE_ARGS]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["verdict"] == report.verdict and out["best"] == report.best
-    assert out["ranking"][0]["heldout_error"] == pytest.approx(report.ranking[0]["heldout_error"])
+    assert out["ranking"][0]["heldout_error"] == pytest.approx(report.ranking[0].heldout_error)
 
 
 @pytest.mark.parametrize("args,needle", [

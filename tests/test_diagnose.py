@@ -5,6 +5,7 @@ base model's parameters. A one-sphere bean keeps the worlds small (the lab's sca
 model alone: log-normal 10 % for rebounds, 5 % for roll distances, 10 and 5 replicates). The statistical
 version over many trials is bench/bench_diagnose.py.
 """
+import dataclasses
 import math
 
 import numpy as np
@@ -12,18 +13,32 @@ import pytest
 
 from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, diagnose, fake_lab
+from calibration.diagnosis.results import HeldOut
 from calibration.run.runner import Runner
-from tests.helpers import BASE, CANDIDATES, DROPS, ROLLS, SPHERE, TWELVE_BASE, diagnose_one_sphere, one_sphere_lab
+from tests.helpers import (
+    BASE,
+    CANDIDATES,
+    DROPS,
+    ROLLS,
+    SPHERE,
+    TWELVE_BASE,
+    base_fit,
+    diagnose_one_sphere,
+    one_sphere_lab,
+    rank_row,
+    ranking_of,
+    report_of,
+)
 
 pytestmark = pytest.mark.slow  # diagnoses with emulators over many runs: see tests/helpers.py
 
 def _assert_found(result, name):
     assert result.verdict == "effect" and result.best == name
     top = result.ranking[0]
-    assert top["effect"] == name
-    assert top["heldout_error"] <= 0.5 * top["heldout_error_base"]  # falls by at least 50 %
+    assert top.effect == name
+    assert top.heldout_error <= 0.5 * top.heldout_error_base  # falls by at least 50 %
     for wrong in result.ranking[1:]:
-        assert wrong["heldout_error"] >= 0.8 * wrong["heldout_error_base"], wrong["effect"]  # cuts <= 20 %
+        assert wrong.heldout_error >= 0.8 * wrong.heldout_error_base, wrong.effect  # cuts <= 20 %
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +73,7 @@ def test_no_hidden_effect_gives_none_and_says_what_it_could_have_seen(cache):
     assert vdr["4x replicates"] / vdr["1x replicates"] == pytest.approx(0.5, rel=0.2)
     assert power["load_dependent_friction"]["detectable"] is None      # no influence on a drop
     from calibration.diagnosis.render import diagnose_text
-    assert "what these data would have detected" in diagnose_text(result.to_dict())
+    assert "what these data would have detected" in diagnose_text(result)
 
 
 def test_physical_air_drag_is_below_what_the_bench_sees(cache):
@@ -77,7 +92,7 @@ def _assert_named_beyond_noise(result, name):
     the measured means' and emulators' uncertainty give) at least halved."""
     assert result.verdict == "effect" and result.best == name, (result.verdict, result.best)
     top = result.ranking[0]
-    assert top["effect"] == name and top["reduction"] >= 0.5
+    assert top.effect == name and top.reduction >= 0.5
 
 
 def test_hidden_restitution_is_found_with_the_default_twelve_sphere_bean(tmp_path):
@@ -125,7 +140,7 @@ def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_tw
     assert after <= 0.5 * before
     assert result.settings["design_points"]["viscous_rolling_resistance / roll"] == 25
     assert result.settings["repeats_used"]["base / drop"] > 2
-    assert _named(result)["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
+    assert _named(result).params["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
     _assert_untouched_where_it_cannot_act(result, "drop")
 
 
@@ -133,12 +148,12 @@ def test_a_named_effect_comes_with_what_looks_like_it():
     """The report under a named speed-dependent restitution says what else makes its signature (a reading offset
     on the rebound: docs/diagnosis-rates.md measures how often diagnose takes one for the other)."""
     from calibration.diagnosis.render import diagnose_text
-    row = {"effect": "velocity_dependent_restitution", "params": {"bean_steel.restitution": 0.5,
-           "effects.velocity_dependent_restitution.k": 0.25}, "heldout_error": 0.06, "heldout_misfit": 0.0,
-           "reduction": 1.0, "delta_bic": -13.0, "p_value": 6e-5}
-    result = {"verdict": "effect", "best": "velocity_dependent_restitution", "where_it_fails": [],
-              "base": {"chi2": 15.6, "dof": 4, "p_value": 0.004, "heldout_error": 0.2, "heldout_misfit": 0.15},
-              "ranking": [row], "settings": {"calibrated": ["bean_steel.restitution"]}}
+    row = rank_row("velocity_dependent_restitution", params={"bean_steel.restitution": 0.5,
+                   "effects.velocity_dependent_restitution.k": 0.25}, heldout_error=0.06, heldout_misfit=0.0,
+                   reduction=1.0, delta_bic=-13.0, p_value=6e-5)
+    base = base_fit(chi2=15.6, dof=4, p_value=0.004, heldout_error=0.2, heldout_misfit=0.15)
+    result = report_of(ranking_of("effect", [row], best="velocity_dependent_restitution", base=base,
+                                  settings={"calibrated": ["bean_steel.restitution"]}))
     text = diagnose_text(result)
     assert "rule out first: a constant offset in reading the rebound height" in text
 
@@ -149,22 +164,23 @@ def test_the_heldout_error_is_also_given_rig_by_rig():
     so a named effect's report gives each rig's RMS held-out error before and after."""
     from calibration.diagnosis.fit import heldout_error_by_rig
     from calibration.diagnosis.render import diagnose_text
-    before = [{"rig": "slide", "relative_error": e} for e in (0.06, -0.08)] + [
-        {"rig": "drop", "relative_error": e} for e in (0.1, -0.1, 0.1)]
-    after = [{"rig": "slide", "relative_error": e} for e in (0.006, -0.008)] + [
-        {"rig": "drop", "relative_error": e} for e in (0.1, -0.11, 0.1)]
+    def held(rig, e):
+        return HeldOut(rig=rig, condition="c", observable="o", measured=1.0, predicted_heldout=1.0 + e,
+                       relative_error=e, noise_relative_sd=0.0)
+    before = [held("slide", e) for e in (0.06, -0.08)] + [held("drop", e) for e in (0.1, -0.1, 0.1)]
+    after = [held("slide", e) for e in (0.006, -0.008)] + [held("drop", e) for e in (0.1, -0.11, 0.1)]
     by_rig = heldout_error_by_rig(before)
     assert by_rig == pytest.approx({"slide": math.sqrt((0.06 ** 2 + 0.08 ** 2) / 2), "drop": 0.1})
-    row = {"effect": "cohesion", "params": {"effects.cohesion.strength": 0.5}, "heldout_error": 0.082,
-           "heldout_error_by_rig": heldout_error_by_rig(after), "heldout_misfit": 0.0, "reduction": 1.0,
-           "delta_bic": -40.0, "p_value": 1e-14}
+    row = rank_row("cohesion", params={"effects.cohesion.strength": 0.5}, heldout_error=0.082,
+                   heldout_error_by_rig=heldout_error_by_rig(after), heldout_misfit=0.0, reduction=1.0,
+                   delta_bic=-40.0, p_value=1e-14)
     # ranked first by chi2 but failed the held-out guard: the report must still speak of the named effect
-    guard_failed = {**row, "effect": "rebound_reading_offset",
-                    "params": {"effects.rebound_reading_offset.offset_mm": 8.0},
-                    "heldout_error_by_rig": {"slide": 0.07, "drop": 1.6}}
-    result = {"verdict": "effect", "best": "cohesion", "where_it_fails": [], "ranking": [guard_failed, row],
-              "base": {"chi2": 59.9, "dof": 6, "p_value": 1e-10, "heldout_error": 0.09, "heldout_misfit": 0.0,
-                       "heldout_error_by_rig": by_rig}, "settings": {"calibrated": []}}
+    guard_failed = dataclasses.replace(row, effect="rebound_reading_offset",
+                                       params={"effects.rebound_reading_offset.offset_mm": 8.0},
+                                       heldout_error_by_rig={"slide": 0.07, "drop": 1.6})
+    base = base_fit(chi2=59.9, dof=6, p_value=1e-10, heldout_error=0.09, heldout_misfit=0.0, heldout_error_by_rig=by_rig)
+    result = report_of(ranking_of("effect", [guard_failed, row], best="cohesion", base=base,
+                                  settings={"calibrated": []}))
     text = diagnose_text(result)
     assert "held-out error by rig, base model -> with it: slide 7.1 % -> 0.7 %, drop 10.0 % -> 10.3 %" in text
     assert "calibrated: effects.cohesion.strength = 0.5" in text and "offset_mm = 8" not in text
@@ -184,7 +200,7 @@ def test_a_reading_offset_is_named_when_it_is_what_the_lab_did(cache):
     result = diagnose(one_sphere_lab(truth, with_low, 10, 3, cache), BASE, Runner(cache, jobs=2, progress=False),
                       candidates=LOOK_ALIKES, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     assert result.verdict == "effect" and result.best == "rebound_reading_offset"
-    assert result.ranking[0]["heldout_error"] < result.ranking[0]["heldout_error_base"]
+    assert result.ranking[0].heldout_error < result.ranking[0].heldout_error_base
 
 
 def test_speed_dependent_restitution_is_not_confidently_taken_for_a_reading_offset(cache):
@@ -208,10 +224,10 @@ def test_a_rebound_scale_error_is_the_restitution_by_another_name(cache):
                       candidates=["rebound_reading_scale"], repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
     assert result.verdict == "none", result.verdict
     e_truth = BASE.bean_steel.restitution
-    assert result.base["params"]["bean_steel.restitution"] == pytest.approx(e_truth * 1.1 ** 0.5, rel=0.01)
+    assert result.base.params["bean_steel.restitution"] == pytest.approx(e_truth * 1.1 ** 0.5, rel=0.01)
     from calibration.diagnosis.ranking import p_threshold
     row = result.ranking[0]
-    assert row["p_value"] > p_threshold(1)   # the likelihood ratio against the base model (one candidate): no evidence
+    assert row.p_value > p_threshold(1)   # the likelihood ratio against the base model (one candidate): no evidence
     from beans.effects import REGISTRY
     assert "rebound_reading_scale" not in REGISTRY.default_candidates()
 
@@ -253,7 +269,7 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     design = np.zeros((4, 2))
     exact = {(j, c): [_Run(100.0 + j), _Run(100.0 + j)] for j in range(4) for c in conds}
     mixed = {**exact, **{(j, conds[2]): [_Run(100.0 + j), _Run(100.3 + j)] for j in range(4)}}
-    se = d.measured[keys[0]][1]
+    se = d.plan.measured[keys[0]][1]
     poor = {k: _Missing(0.1) for k in keys}          # 10 % missed at its own points
     good = {k: _Missing(se / 10) for k in keys}
     assert d.points_limited(keys, design, exact, good)          # every condition exact: as before
@@ -261,15 +277,15 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     assert not d.points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated
 
 
-def _named(result) -> dict:
+def _named(result):
     """The named effect's row of the ranking (it may rank below a candidate that failed the held-out guard)."""
-    return next(r for r in result.ranking if r["effect"] == result.best)
+    return result.candidate(result.best)
 
 
 def _heldout_by_rig(result):
     """{rig: (held-out error of the base model, of the named effect)}."""
-    after = _named(result)["heldout_error_by_rig"]
-    return {rig: (e, after[rig]) for rig, e in result.base["heldout_error_by_rig"].items()}
+    after = _named(result).heldout_error_by_rig
+    return {rig: (e, after[rig]) for rig, e in result.base.heldout_error_by_rig.items()}
 
 
 def _assert_untouched_where_it_cannot_act(result, rig):
@@ -295,7 +311,7 @@ def test_a_whole_bench_at_once_names_the_effect_where_it_acts(cache):
                       candidates=["viscous_rolling_resistance", "velocity_dependent_restitution", "cohesion"],
                       setup_overrides=SPHERE)
     assert result.verdict == "effect" and result.best == "viscous_rolling_resistance", (result.verdict, result.best)
-    assert _named(result)["params"]["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.03)
+    assert _named(result).params["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.03)
     before, after = _heldout_by_rig(result)["roll"]
     assert after <= 0.5 * before
     _assert_untouched_where_it_cannot_act(result, "drop")

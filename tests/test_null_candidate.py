@@ -9,15 +9,22 @@ from calibration import diagnose, fake_lab
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.fit import at_null, fit
 from calibration.diagnosis.ranking import consistent_misfit, nested_lr
+from calibration.diagnosis.results import Score
 from calibration.run.runner import Runner
 from tests.helpers import BASE, ROLLS, SPHERE, TWELVE_BASE, TWELVE_ROLLS, one_sphere_lab
 
 
+def _lr(chi2, null_chi2, at_null):
+    """nested_lr of a score with these numbers (the rest is not read)."""
+    return nested_lr(Score(effect="x", theta={}, params={}, chi2=chi2, n=5, k=1, null_chi2=null_chi2, at_null=at_null,
+                           heldout_error=0.0, heldout_misfit=0.0, heldout=(), heldout_error_by_rig={}))
+
+
 def test_the_likelihood_ratio_is_against_the_nested_null_and_zero_at_it():
-    assert nested_lr({"chi2": 3.0, "null_chi2": 11.0, "at_null": False}) == 8.0
-    assert nested_lr({"chi2": 3.0, "null_chi2": 11.0, "at_null": True}) == 0.0     # at its null: the base model
-    assert nested_lr({"chi2": 12.0, "null_chi2": 11.0, "at_null": False}) == 0.0   # never below its own null
-    assert nested_lr({"chi2": 3.0, "null_chi2": None, "at_null": False}) == 0.0    # the base model itself
+    assert _lr(3.0, 11.0, False) == 8.0
+    assert _lr(3.0, 11.0, True) == 0.0     # at its null: the base model
+    assert _lr(12.0, 11.0, False) == 0.0   # never below its own null
+    assert _lr(3.0, None, False) == 0.0    # the base model itself
     assert at_null(0.0, (0.0, 2.0)) and at_null(1e-7, (0.0, 2.0)) and not at_null(1e-3, (0.0, 2.0))
 
 
@@ -41,18 +48,18 @@ def test_every_candidate_nests_its_null_on_its_own_emulators(tmp_path):
     keys = {k for k, _ in d.plan.groups}
     n = len(keys)
     for r in report.ranking:
-        if "note" in r:
+        if not r.acts:
             continue
-        spec = ModelSpec.candidate(r["effect"])
+        spec = ModelSpec.candidate(r.effect)
         _, null_chi2 = fit(d.plan, spec, d.emulators(spec), keys, null=True)
-        assert r["null_chi2"] == pytest.approx(null_chi2, rel=1e-9, abs=1e-9)
-        assert r["chi2"] <= r["null_chi2"] + 1e-12 and r["lr"] >= 0.0
-        if r["at_null"]:
-            assert r["lr"] == 0.0 and r["p_value"] == 1.0 and r["delta_bic"] == pytest.approx(math.log(n))
+        assert r.null_chi2 == pytest.approx(null_chi2, rel=1e-9, abs=1e-9)
+        assert r.chi2 <= r.null_chi2 + 1e-12 and r.lr >= 0.0
+        if r.at_null:
+            assert r.lr == 0.0 and r.p_value == 1.0 and r.delta_bic == pytest.approx(math.log(n))
         else:
-            assert r["lr"] == pytest.approx(r["null_chi2"] - r["chi2"])
-        if r["heldout_error"] > r["heldout_error_base"]:
-            assert r["reduction"] <= 0.0
+            assert r.lr == pytest.approx(r.null_chi2 - r.chi2)
+        if r.heldout_error > r.heldout_error_base:
+            assert r.reduction <= 0.0
     assert report.verdict == "none"
 
 
@@ -69,12 +76,12 @@ def test_on_twelve_sphere_rolls_with_nothing_hidden_a_null_candidate_is_the_base
     report = diagnose(meas, TWELVE_BASE, runner, candidates=["load_dependent_friction", "cohesion"], repeats=2,
                       per_axis=4)
     n = len(conditions)
-    rows = [r for r in report.ranking if "note" not in r]
-    assert rows and any(r["at_null"] for r in rows)
+    rows = [r for r in report.ranking if r.acts]
+    assert rows and any(r.at_null for r in rows)
     for r in rows:
-        assert r["lr"] >= 0.0 and r["chi2"] <= r["null_chi2"] + 1e-12
-        if r["at_null"]:
-            assert r["lr"] == 0.0 and r["p_value"] == 1.0 and r["delta_bic"] == pytest.approx(math.log(n))
-        if r["heldout_error"] > r["heldout_error_base"]:
-            assert r["reduction"] <= 0.0
+        assert r.lr >= 0.0 and r.chi2 <= r.null_chi2 + 1e-12
+        if r.at_null:
+            assert r.lr == 0.0 and r.p_value == 1.0 and r.delta_bic == pytest.approx(math.log(n))
+        if r.heldout_error > r.heldout_error_base:
+            assert r.reduction <= 0.0
     assert report.verdict == "none"

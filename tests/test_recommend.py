@@ -1,4 +1,5 @@
 """Where diagnose tells a user to measure next when two effects explain the data alike (diagnosis/recommend.py)."""
+import dataclasses
 import math
 
 import numpy as np
@@ -7,8 +8,9 @@ import pytest
 from calibration import Condition, MeasurementSet
 from calibration.diagnosis.recommend import candidate_conditions, recommend_conditions
 from calibration.run.runner import Runner
-
-from tests.helpers import BASE, DROPS, SPHERE, TWELVE_ROLLS as ROLLS, TWELVE_SLIDES as SLIDES
+from tests.helpers import BASE, DROPS, SPHERE, base_fit, rank_row, ranking_of, report_of
+from tests.helpers import TWELVE_ROLLS as ROLLS
+from tests.helpers import TWELVE_SLIDES as SLIDES
 from tests.helpers import one_sphere_lab as _lab
 
 
@@ -52,8 +54,8 @@ def test_conditions_that_separate_by_fit_come_first_then_by_heldout_prediction()
 
 
 def _ranked(pa, pb):
-    return {"ambiguous_between": ["offset", "plain"],
-            "ranking": [{"effect": "offset", "params": pa.as_dict()}, {"effect": "plain", "params": pb.as_dict()}]}
+    return ranking_of("ambiguous", [rank_row("offset", params=pa.as_dict()), rank_row("plain", params=pb.as_dict())],
+                      between=("offset", "plain"))
 
 
 def _pooled_se(meas):
@@ -117,14 +119,14 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     recommend predicts is the one a diagnosis of the data with that measurement added finds, within 5 % (measured
     2.7 %: recommend's stand-in is the law's emulated mean at its fit, the test's the simulated mean of ten runs at
     the ranked parameters, and recommend's emulators span all its candidate conditions)."""
-    from calibration.diagnosis.ranking import rank_candidates
     from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+    from calibration.diagnosis.ranking import rank_candidates
     runner = Runner(tmp_path, jobs=2, progress=False)
     truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     meas = _lab(truth, DROPS, 10, 3, tmp_path)
     law, offset = "velocity_dependent_restitution", "rebound_reading_offset"
     d = Diagnosis(meas, BASE, runner, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
-    ranked = {**rank_candidates(d, [law, offset]), "ambiguous_between": [law, offset]}
+    ranked = dataclasses.replace(rank_candidates(d, [law, offset]), ambiguous_between=(law, offset))
     rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
     low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
     assert low["separation_se"] > 10
@@ -136,7 +138,7 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     values = low[law] * (1 + se * math.sqrt(10) * z / z.std(ddof=1))
     with_it = Diagnosis(MeasurementSet({**meas.groups, (c, "rebound_mm"): values}, "lab + 20 mm"), BASE, runner,
                         repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
-    rise = with_it.score(ModelSpec.candidate(offset))["chi2"] - d.score(ModelSpec.candidate(offset))["chi2"]
+    rise = with_it.score(ModelSpec.candidate(offset)).chi2 - d.score(ModelSpec.candidate(offset)).chi2
     assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, rel=0.05)
 
 
@@ -152,12 +154,11 @@ def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambig
     from calibration.stats.rules import CLEARLY_BETTER_CHI2
 
     def row(effect, chi2, p_value, dof=5):
-        return {"effect": effect, "chi2": chi2, "chi2_nested": chi2, "p_value": p_value,
-                "fit_p_value": float(stats.chi2.sf(chi2, dof)),
-                "heldout_misfit": 0.0, "heldout_misfit_base": 0.2}
+        return rank_row(effect, chi2=chi2, chi2_nested=chi2, p_value=p_value,
+                        fit_p_value=float(stats.chi2.sf(chi2, dof)), heldout_misfit=0.0, heldout_misfit_base=0.2)
 
     offset, law = row("rebound_reading_offset", 11.3, 2.9e-7), row("velocity_dependent_restitution", 15.5, 2.6e-6)
-    assert law["fit_p_value"] < 0.01 < offset["fit_p_value"]
+    assert law.fit_p_value < 0.01 < offset.fit_p_value
     assert verdict_of([offset, law], 2, base_p=1e-6) == (
         "ambiguous", None, ["rebound_reading_offset", "velocity_dependent_restitution"])
     far = row("velocity_dependent_restitution", 11.3 + CLEARLY_BETTER_CHI2 + 0.1, 2.6e-6)
@@ -168,11 +169,11 @@ def test_a_look_alike_that_just_misses_its_own_fit_still_makes_the_verdict_ambig
     assert verdict_of([weak], 1, base_p=0.001) == ("unexplained", None, [])
 
 
-def _named(heldout_error, heldout_error_base, verdict="effect", reduction=0.29):
-    row = {"effect": "velocity_dependent_restitution", "heldout_error": heldout_error,
-           "heldout_error_base": heldout_error_base, "reduction": reduction, "params": {}}
-    return {"verdict": verdict, "best": "velocity_dependent_restitution" if verdict == "effect" else None,
-            "ranking": [row], "ambiguous_between": [], "base": {"params": {}}}
+def _named(heldout_error, heldout_error_base, verdict="effect", reduction=0.29, params=None, base_params=None):
+    row = rank_row("velocity_dependent_restitution", heldout_error=heldout_error, heldout_error_base=heldout_error_base,
+                   reduction=reduction, params=params or {})
+    return ranking_of(verdict, [row], best="velocity_dependent_restitution" if verdict == "effect" else None,
+                      base=base_fit(params=base_params or {}))
 
 
 def test_which_two_models_the_next_condition_should_tell_apart():
@@ -189,17 +190,17 @@ def test_which_two_models_the_next_condition_should_tell_apart():
     assert models_to_tell_apart(_named(0.239, 0.300)) == ("velocity_dependent_restitution", BASE_MODEL)
     assert models_to_tell_apart(_named(0.046, 0.068, reduction=0.95)) is None     # halved beyond noise: confirmed
     assert models_to_tell_apart(_named(0.150, 0.300, reduction=0.49)) is not None
-    nothing = _named(0.239, 0.300, verdict="none")
-    nothing["ranking"] = [{"effect": "air_drag", "p_value": 0.2}, {"effect": "cohesion", "p_value": 0.04},
-                          {"effect": "load_dependent_friction", "p_value": 1.0, "note": "cannot act on these tests"}]
+    rows = (rank_row("air_drag", p_value=0.2), rank_row("cohesion", p_value=0.04),
+            rank_row("load_dependent_friction", p_value=1.0, note="cannot act on these tests"))
+    nothing = ranking_of("none", rows)
     # the nearest to being named, of those that act, against the base model and the next nearest
     assert models_to_tell_apart(nothing) == ("cohesion", BASE_MODEL, "air_drag")
-    nothing["ranking"] = nothing["ranking"][1:]
+    nothing = dataclasses.replace(nothing, ranking=rows[1:])
     assert models_to_tell_apart(nothing) == ("cohesion", BASE_MODEL)   # no other acting candidate
-    nothing["ranking"] = nothing["ranking"][1:]
+    nothing = dataclasses.replace(nothing, ranking=rows[2:])
     assert models_to_tell_apart(nothing) is None
-    assert models_to_tell_apart({**_named(0.239, 0.300), "verdict": "unexplained"}) is None
-    ambiguous = {**_named(0.1, 0.3, verdict="ambiguous"), "ambiguous_between": ["a", "b", "c"]}
+    assert models_to_tell_apart(dataclasses.replace(_named(0.239, 0.300), verdict="unexplained")) is None
+    ambiguous = dataclasses.replace(_named(0.1, 0.3, verdict="ambiguous"), ambiguous_between=("a", "b", "c"))
     assert models_to_tell_apart(ambiguous) == ("a", "b")
 
 
@@ -214,8 +215,7 @@ def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_p
     from calibration.diagnosis.render import diagnose_text
     meas = _replicated(DROPS, "rebound_mm")
     law = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
-    ranked = {**_named(0.239, 0.300), "ranking": [{**_named(0.239, 0.300)["ranking"][0], "params": law.as_dict()}],
-              "base": {"params": BASE.as_dict()}}
+    ranked = _named(0.239, 0.300, params=law.as_dict(), base_params=BASE.as_dict())
     rec = recommend_conditions(meas, ranked, Runner(tmp_path, jobs=2, progress=False), setup_overrides=SPHERE,
                                between=("velocity_dependent_restitution", BASE_MODEL))
     by = {r["condition"]: r for r in rec}
@@ -223,23 +223,23 @@ def test_the_condition_that_confirms_a_restitution_law_is_the_fastest_drop(tmp_p
     high, low = by["drop drop_height_mm=1000"], by["drop drop_height_mm=20"]
     assert high["velocity_dependent_restitution"] / high[BASE_MODEL] == pytest.approx(4.43 ** -0.5, rel=0.1)
     assert low["velocity_dependent_restitution"] == pytest.approx(low[BASE_MODEL], rel=1e-9)
-    text = diagnose_text({**ranked, "where_it_fails": [], "recommendation": rec,
-                          "recommended_between": ["velocity_dependent_restitution", BASE_MODEL],
-                          "base": {**ranked["base"], "chi2": 20.0, "dof": 4, "p_value": 0.001,
-                                   "heldout_error": 0.3, "heldout_misfit": 0.2},
-                          "ranking": [{**ranked["ranking"][0], "heldout_misfit": 0.14, "delta_bic": -5.0,
-                                       "p_value": 1e-4}],
-                          "settings": {"calibrated": ["bean_steel.restitution"]}})
+    named = dataclasses.replace(
+        ranked, base=dataclasses.replace(ranked.base, chi2=20.0, dof=4, p_value=0.001, heldout_error=0.3,
+                                         heldout_misfit=0.2),
+        ranking=(dataclasses.replace(ranked.ranking[0], heldout_misfit=0.14, delta_bic=-5.0, p_value=1e-4),),
+        settings={"calibrated": ["bean_steel.restitution"]})
+    text = diagnose_text(report_of(named, recommendation=rec,
+                                   recommended_between=("velocity_dependent_restitution", BASE_MODEL)))
     assert ("velocity_dependent_restitution is named but not yet confirmed: its held-out error fell only 30.0 % -> "
             "23.9 %, the part beyond noise by 29 % (confirmed from 50 %)") in text
     assert "drop drop_height_mm=1000: rebound_mm" in text and f"with {BASE_MODEL}" in text
-    nothing = diagnose_text({**ranked, "verdict": "none", "best": None, "where_it_fails": [], "recommendation": rec,
-                             "recommended_between": ["velocity_dependent_restitution", BASE_MODEL],
-                             "base": {**ranked["base"], "chi2": 5.0, "dof": 4, "p_value": 0.3,
-                                      "heldout_error": 0.1, "heldout_misfit": 0.0},
-                             "ranking": [{**ranked["ranking"][0], "heldout_misfit": 0.0, "delta_bic": 1.0,
-                                          "p_value": 0.041}],
-                             "settings": {"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025}})
+    none = dataclasses.replace(
+        ranked, verdict="none", best=None,
+        base=dataclasses.replace(ranked.base, chi2=5.0, dof=4, p_value=0.3, heldout_error=0.1, heldout_misfit=0.0),
+        ranking=(dataclasses.replace(ranked.ranking[0], heldout_misfit=0.0, delta_bic=1.0, p_value=0.041),),
+        settings={"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025})
+    nothing = diagnose_text(report_of(none, recommendation=rec,
+                                      recommended_between=("velocity_dependent_restitution", BASE_MODEL)))
     assert ("nearest to being named: velocity_dependent_restitution (p = 0.041, named below 0.0025); if it is "
             f"there, it shows most where it and the {BASE_MODEL} disagree:") in nothing
     assert "drop drop_height_mm=1000: rebound_mm" in nothing
@@ -263,9 +263,9 @@ def test_under_none_the_condition_also_tells_the_candidate_from_its_look_alike(t
              for name, params in (("law", law), ("base", BASE))}
     offset_mm = at_20["law"].values["rebound_mm"] - at_20["base"].values["rebound_mm"]
     look_alike = BASE.with_values({"effects.rebound_reading_offset.offset_mm": offset_mm})
-    ranked = {"verdict": "none", "base": {"params": BASE.as_dict()},
-              "ranking": [{"effect": "velocity_dependent_restitution", "params": law.as_dict()},
-                          {"effect": "rebound_reading_offset", "params": look_alike.as_dict()}]}
+    ranked = ranking_of("none", [rank_row("velocity_dependent_restitution", params=law.as_dict()),
+                                 rank_row("rebound_reading_offset", params=look_alike.as_dict())],
+                        base=base_fit(params=BASE.as_dict()))
     pair = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE,
                                 between=("velocity_dependent_restitution", BASE_MODEL))
     three = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE,
@@ -281,14 +281,13 @@ def test_under_none_the_condition_also_tells_the_candidate_from_its_look_alike(t
     assert math.log(high["velocity_dependent_restitution"] / high[BASE_MODEL]) == pytest.approx(-0.05, abs=0.03)
     assert high["separation_se"] == min(high["separation_by_rival"].values()) > 0
     from calibration.diagnosis.render import diagnose_text
-    text = diagnose_text({**ranked, "best": None, "where_it_fails": [], "recommendation": three,
-                          "recommended_between": ["velocity_dependent_restitution", BASE_MODEL,
-                                                  "rebound_reading_offset"],
-                          "base": {**ranked["base"], "chi2": 5.0, "dof": 4, "p_value": 0.3, "heldout_error": 0.1,
-                                   "heldout_misfit": 0.0},
-                          "ranking": [{**r, "p_value": p, "heldout_error": 0.1, "heldout_misfit": 0.0,
-                                       "delta_bic": 1.0, "reduction": 0.0} for r, p in zip(ranked["ranking"], (0.04, 0.2))],
-                          "settings": {"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025}})
+    shown = dataclasses.replace(
+        ranked, base=dataclasses.replace(ranked.base, chi2=5.0, dof=4, p_value=0.3, heldout_error=0.1, heldout_misfit=0.0),
+        ranking=tuple(dataclasses.replace(r, p_value=p, heldout_error=0.1, heldout_misfit=0.0, delta_bic=1.0,
+                                          reduction=0.0) for r, p in zip(ranked.ranking, (0.04, 0.2))),
+        settings={"calibrated": ["bean_steel.restitution"], "p_threshold": 0.0025})
+    text = diagnose_text(report_of(shown, recommendation=three, recommended_between=(
+        "velocity_dependent_restitution", BASE_MODEL, "rebound_reading_offset")))
     assert (f"where it and the {BASE_MODEL} disagree and rebound_reading_offset (the next nearest) cannot mimic "
             "it:") in text
     assert "with rebound_reading_offset (" in text

@@ -163,6 +163,7 @@ def cmd_diagnose(args) -> int:
         output_dir(args.report, "--report")
     report = diagnose(meas, params, runner, candidates=candidates, repeats=args.repeats, per_axis=args.grid,
                       seed=args.seed, setup_overrides=overrides, max_repeats=args.max_repeats)
-    result = report.save(args.report) if args.report else report.to_dict()
-    print_json(report.to_dict(short=True)) if args.json else print(diagnose_text(result))
+    if args.report:
+        report.save(args.report)
+    print_json(report.to_dict(short=True)) if args.json else print(diagnose_text(report))
     return 0

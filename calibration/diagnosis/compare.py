@@ -130,5 +130,5 @@ def recalibrated_effect(measurements: MeasurementSet, params: ContactParams, run
         return with_effect(params, name, values), "as given"
     d = Diagnosis(measurements, params, runner, repeats=RECALIBRATION_REPEATS, per_axis=RECALIBRATION_GRID,
                   setup_overrides=setup_overrides)
-    return (ContactParams.from_dict(d.score(ModelSpec.candidate(name, values))["params"]),
+    return (ContactParams.from_dict(d.score(ModelSpec.candidate(name, values)).params),
             "recalibrated on these measurements")

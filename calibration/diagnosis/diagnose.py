@@ -25,6 +25,7 @@ from calibration.diagnosis.compare import compare
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
 from calibration.diagnosis.ranking import detection_limits, rank_candidates
 from calibration.diagnosis.recommend import models_to_tell_apart, recommend_conditions
+from calibration.diagnosis.results import BaseFit, CandidateRank
 from calibration.errors import InputError
 from calibration.log import logger
 from calibration.run.runner import Runner
@@ -36,20 +37,23 @@ from rigs.contract import package_version
 class DiagnosisReport:
     """Which missing effect explains the misfit: the verdict, the ranked candidates, the recalibrated base model,
     where the base model fails (in words), and, for an ambiguous verdict or a named effect not yet confirmed, where
-    to measure next."""
+    to measure next. Typed down to each candidate's row (results.py); ``to_dict`` is the JSON edge."""
 
     verdict: str                 # "effect", "none", "ambiguous" or "unexplained"
     best: str | None
-    ranking: list                # per candidate: effect, params, held-out errors, delta BIC, p value, ...
-    base: dict                   # the base model recalibrated: params, chi2, dof, p value, held-out error
-    ambiguous_between: list
+    ranking: tuple[CandidateRank, ...]   # best first
+    base: BaseFit                # the base model recalibrated
+    ambiguous_between: tuple[str, ...]
     settings: dict
-    where_it_fails: list = field(default_factory=list)
+    where_it_fails: tuple[str, ...] = ()
     measurements: str = ""
-    recommendation: list | None = None
-    recommended_between: list | None = None  # the model told apart, then its rivals (recommend.py)
+    recommendation: list | None = None       # rows of recommend_conditions
+    recommended_between: tuple[str, ...] | None = None  # the model told apart, then its rivals (recommend.py)
     power: list | None = None    # for a verdict "none": the smallest strength of each candidate these data detect
     version: str = field(default_factory=package_version)
+
+    def candidate(self, name: str) -> CandidateRank:
+        return next(r for r in self.ranking if r.effect == name)
 
     def save(self, folder) -> dict:
         """diagnose.json, diagnose.md and diagnose.png in ``folder``; returns what the JSON holds."""
@@ -60,32 +64,33 @@ class DiagnosisReport:
         from calibration.diagnosis.figures import diagnose_figure
         from calibration.diagnosis.render import diagnose_markdown
         folder = Path(folder)
-        result = self.to_dict()
-        result["figures"] = [str(diagnose_figure(result, folder / "diagnose.png"))]
+        figures = [str(diagnose_figure(self, folder / "diagnose.png"))]
+        result = {**self.to_dict(), "figures": figures}
         write_json(folder / "diagnose.json", result)
-        write_atomically(folder / "diagnose.md", diagnose_markdown(result))
+        write_atomically(folder / "diagnose.md", diagnose_markdown(self, figures))
         return result
 
     def to_dict(self, short: bool = False) -> dict:
         """The whole report; with ``short``, the form ``diagnose --json`` prints (the ranking's main columns)."""
         if short:
             return self._short()
-        out = {"verdict": self.verdict, "best": self.best, "ranking": self.ranking, "base": self.base,
-               "ambiguous_between": self.ambiguous_between, "settings": self.settings,
-               "where_it_fails": self.where_it_fails, "version": self.version, "measurements": self.measurements}
+        out = {"verdict": self.verdict, "best": self.best, "ranking": [r.to_dict() for r in self.ranking],
+               "base": self.base.to_dict(), "ambiguous_between": list(self.ambiguous_between),
+               "settings": self.settings, "where_it_fails": list(self.where_it_fails), "version": self.version,
+               "measurements": self.measurements}
         if self.recommendation is not None:
             out["recommendation"] = self.recommendation
-            out["recommended_between"] = self.recommended_between
+            out["recommended_between"] = None if self.recommended_between is None else list(self.recommended_between)
         if self.power is not None:
             out["power"] = self.power
         return out
 
     def _short(self) -> dict:
-        out = {"verdict": self.verdict, "best": self.best, "where_it_fails": self.where_it_fails,
+        out = {"verdict": self.verdict, "best": self.best, "where_it_fails": list(self.where_it_fails),
                "version": self.version, "measurements": self.measurements,
-               "ranking": [{k: r[k] for k in ("effect", "params", "heldout_error_base", "heldout_error",
-                                              "heldout_error_by_rig", "heldout_misfit", "reduction", "delta_bic",
-                                              "p_value")}
+               "ranking": [{k: getattr(r, k) for k in ("effect", "params", "heldout_error_base", "heldout_error",
+                                                       "heldout_error_by_rig", "heldout_misfit", "reduction",
+                                                       "delta_bic", "p_value")}
                            for r in self.ranking]}
         full = self.to_dict()
         out.update({k: full[k] for k in ("ambiguous_between", "recommendation", "recommended_between", "power", "base",
@@ -127,7 +132,7 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
                       else f"on {runner.jobs or os.cpu_count() or 1} local worker(s)")
         logger.info(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design "
                     f"point (~{_duration(first_s)} {where_runs}), up to {most} if the scatter asks for "
-                    f"{d.max_repeats} (~{_duration(most_s)}); runs already in the cache cost nothing")
+                    f"{d.plan.max_repeats} (~{_duration(most_s)}); runs already in the cache cost nothing")
     # Where the starting model fails, with as many seeds as `compare` takes by default (2 seeds leave every
     # simulated mean so uncertain that nothing looks implausible).
     where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
@@ -138,12 +143,14 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
         # Under `none` ranked by the separation before refitting only: refitting needs both models' emulators at
         # every candidate condition (~370 more runs of a 12-sphere drop set), a lot for a verdict of nothing.
         recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides,
-                                              diagnosis=None if ranked["verdict"] == "none" else d, between=between)
-    if ranked["verdict"] == "none":
+                                              diagnosis=None if ranked.verdict == "none" else d, between=between)
+    if ranked.verdict == "none":
         power = detection_limits(d, ranked)
-    return DiagnosisReport(**ranked, where_it_fails=[s["text"] for s in where.base.summary["where_it_fails"]],
+    return DiagnosisReport(verdict=ranked.verdict, best=ranked.best, ranking=ranked.ranking, base=ranked.base,
+                           ambiguous_between=ranked.ambiguous_between, settings=ranked.settings,
+                           where_it_fails=tuple(s["text"] for s in where.base.summary["where_it_fails"]),
                            measurements=measurements.source, recommendation=recommendation, power=power,
-                           recommended_between=None if between is None else list(between))
+                           recommended_between=between)
 
 
 def _duration(seconds: float) -> str:

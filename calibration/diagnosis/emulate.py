@@ -1,5 +1,5 @@
-"""A diagnosis in progress: the plan, each model's emulators (built, and their runs made, on first use) and the
-fits over them, behind one object that diagnose, recommend and compare share.
+"""A diagnosis in progress: the plan (``.plan``, read directly), and each model's screens and emulators, built
+(and their runs made) once and remembered, with the fits over them; diagnose, recommend and compare share it.
 
 The stages live in their own modules: plan.py (what will be fitted and run), emulators.py (the runs and the
 emulators of each condition's mean), fit.py (chi-square fits, held-out scores, detectable strengths); this class
@@ -15,6 +15,7 @@ from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis import emulators as emulation
 from calibration.diagnosis import fit as fitting
 from calibration.diagnosis.plan import MAX_REPEATS, ModelSpec, make_plan  # noqa: F401  (re-exported)
+from calibration.diagnosis.results import Score
 from calibration.diagnosis.screen import RigScreen, screen_model
 from calibration.run.runner import Runner
 
@@ -32,24 +33,6 @@ class Diagnosis:
         self.emulator_runs: dict = {}  # (effect, rig) -> run specs its emulators asked for (cached or simulated)
         self._emulator_memo: dict = {}
         self._screen_memo: dict = {}
-
-    # The plan's values, as the callers read them.
-    meas = property(lambda self: self.plan.meas)
-    base = property(lambda self: self.plan.base)
-    groups = property(lambda self: self.plan.groups)
-    rigs = property(lambda self: self.plan.rigs)
-    base_keys = property(lambda self: self.plan.base_keys)
-    heldout_rigs = property(lambda self: self.plan.heldout_rigs)
-    repeats = property(lambda self: self.plan.repeats)
-    max_repeats = property(lambda self: self.plan.max_repeats)
-    per_axis = property(lambda self: self.plan.per_axis)
-    seed = property(lambda self: self.plan.seed)
-    setup_overrides = property(lambda self: self.plan.setup_overrides)
-
-    @property
-    def measured(self) -> dict:
-        """(condition, observable) -> measured (mean, se) on the emulators' scale."""
-        return self.plan.measured
 
     def acting(self, candidates: list[str]) -> dict:
         """{candidate: the rigs its screen says it acts on} (the screens are run here if not yet)."""
@@ -124,7 +107,7 @@ class Diagnosis:
         return fitting.detectable_strength(self.plan, model, self.emulators(ModelSpec(None, {})),
                                            self.emulators(model), base_theta, replicate_factors, alpha)
 
-    def score(self, model: ModelSpec) -> dict:
+    def score(self, model: ModelSpec) -> Score:
         """``fit.score`` with this diagnosis's emulators of ``model``."""
         return fitting.score(self.plan, model, self.emulators(model))
 

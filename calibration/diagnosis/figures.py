@@ -64,21 +64,22 @@ def before_after_figure(table: dict, path) -> Path:
     ax.legend()
     return save_atomically(fig, path)
 
-def diagnose_figure(result: dict, path) -> Path:
-    """Held-out error of every candidate, and per held-out condition for the leader against the base model."""
+def diagnose_figure(result, path) -> Path:
+    """Held-out error of every candidate, and per held-out condition for the leader against the base model
+    (``result``: a DiagnosisReport)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    names = ["base"] + [r["effect"] for r in result["ranking"]]
-    errs = [result["base"]["heldout_error"]] + [r["heldout_error"] for r in result["ranking"]]
+    names = ["base"] + [r.effect for r in result.ranking]
+    errs = [result.base.heldout_error] + [r.heldout_error for r in result.ranking]
     axes[0].barh(names[::-1], 100 * np.array(errs[::-1]), color=["C0"] * (len(names) - 1) + ["C7"])
     axes[0].set_xlabel("held-out RMS relative error, %")
-    axes[0].set_title(f"verdict: {result['verdict']}" + (f" ({result['best']})" if result["best"] else ""), fontsize=10)
-    top = next((r for r in result["ranking"] if r["effect"] == result["best"]), result["ranking"][0])  # named, else first
-    base_h = {(h["condition"], h["observable"]): h for h in result["base"]["heldout"]}
-    labels = [h["condition"] for h in top["heldout"]]
+    axes[0].set_title(f"verdict: {result.verdict}" + (f" ({result.best})" if result.best else ""), fontsize=10)
+    top = next((r for r in result.ranking if r.effect == result.best), result.ranking[0])  # named, else first
+    base_h = {(h.condition, h.observable): h for h in result.base.heldout}
+    labels = [h.condition for h in top.heldout]
     x = np.arange(len(labels))
-    axes[1].bar(x - 0.2, [100 * base_h[(h["condition"], h["observable"])]["relative_error"] for h in top["heldout"]], 0.4,
+    axes[1].bar(x - 0.2, [100 * base_h[(h.condition, h.observable)].relative_error for h in top.heldout], 0.4,
                 label="base model")
-    axes[1].bar(x + 0.2, [100 * h["relative_error"] for h in top["heldout"]], 0.4, label=f"with {top['effect']}")
+    axes[1].bar(x + 0.2, [100 * h.relative_error for h in top.heldout], 0.4, label=f"with {top.effect}")
     axes[1].axhline(0, color="k", lw=0.8)
     axes[1].set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
     axes[1].set_ylabel("held-out relative error, %")

@@ -14,6 +14,7 @@ import numpy as np
 from scipy import optimize
 
 from calibration.diagnosis.plan import ModelSpec, Plan
+from calibration.diagnosis.results import HeldOut, Score
 
 FLOOR = 0.01  # relative floor on every condition's uncertainty (emulator and engine residue)
 
@@ -56,13 +57,13 @@ def heldout_misfit(errors, noise_variances, rigs=None) -> float:
     return math.sqrt(excess / len(e2))
 
 
-def heldout_error_by_rig(per_condition: list[dict]) -> dict:
+def heldout_error_by_rig(per_condition) -> dict:
     """{rig: RMS relative held-out error over its conditions}. The overall figure pools rigs whose noise differs
     several-fold: a 12-sphere drop's measured mean is ~10 % uncertain, a slide's ~1 %, so an effect that shows on
     the slides alone (cohesion) can cut their error by most of it and the overall error hardly at all."""
     by_rig: dict = {}
     for entry in per_condition:
-        by_rig.setdefault(entry["rig"], []).append(entry["relative_error"])
+        by_rig.setdefault(entry.rig, []).append(entry.relative_error)
     return {rig: float(np.sqrt(np.mean(np.square(e)))) for rig, e in by_rig.items()}
 
 
@@ -257,7 +258,7 @@ def _warm_starts(theta: dict, model: ModelSpec) -> list:
     return [x, zero]
 
 
-def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
+def score(plan: Plan, model: ModelSpec, emulators: dict) -> Score:
     """The model fitted to every condition (chi-square, BIC) and its leave-one-condition-out held-out error."""
     keys = [k for k, _ in plan.groups]
     theta, chi2_all = fit(plan, model, emulators, set(keys))
@@ -292,15 +293,14 @@ def score(plan: Plan, model: ModelSpec, emulators: dict) -> dict:
         _, se = plan.measured[key]
         scale = 1.0 if emu.log else max(abs(mean), 1e-12)
         noise.append((se ** 2 + var + var_theta) / scale ** 2)
-        per_condition.append({"rig": key[0].rig, "condition": key[0].label(), "observable": key[1], "measured": mean,
-                              "predicted_heldout": pred, "relative_error": (pred - mean) / mean,
-                              "noise_relative_sd": math.sqrt(noise[-1])})
+        per_condition.append(HeldOut(rig=key[0].rig, condition=key[0].label(), observable=key[1], measured=mean,
+                                     predicted_heldout=pred, relative_error=(pred - mean) / mean,
+                                     noise_relative_sd=math.sqrt(noise[-1])))
     n, k = len(keys), len(theta)
     params = plan.base.with_values(theta).with_values(model.fixed_values())
-    return {"effect": model.effect, "theta": theta, "params": params.as_dict(), "chi2": chi2_all, "n": n, "k": k,
-            "null_chi2": null_chi2, "at_null": model.effect is not None and at_null(theta[model.strength_key],
-                                                                                      plan.names_bounds(model)[1][-1]),
-            "bic": chi2_all + k * math.log(n), "heldout_error": float(np.sqrt(np.mean(np.square(errors)))),
-            "heldout_misfit": heldout_misfit(errors, noise, [c["rig"] for c in per_condition]),
-            "heldout": per_condition,
-            "heldout_error_by_rig": heldout_error_by_rig(per_condition)}
+    return Score(effect=model.effect, theta=theta, params=params.as_dict(), chi2=chi2_all, n=n, k=k,
+                 null_chi2=null_chi2,
+                 at_null=model.effect is not None and at_null(theta[model.strength_key], plan.names_bounds(model)[1][-1]),
+                 heldout_error=float(np.sqrt(np.mean(np.square(errors)))),
+                 heldout_misfit=heldout_misfit(errors, noise, [c.rig for c in per_condition]),
+                 heldout=tuple(per_condition), heldout_error_by_rig=heldout_error_by_rig(per_condition))

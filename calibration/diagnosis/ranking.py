@@ -29,25 +29,26 @@ from scipy import stats
 
 from beans.effects import REGISTRY
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.results import BaseFit, CandidateRank, Ranking, Score
 from calibration.stats.rules import CLEARLY_BETTER_CHI2, FAMILY_ALPHA, FIT_P_MIN
 
 
-def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
+def detection_limits(d: Diagnosis, ranked: Ranking) -> list[dict]:
     """For each candidate: the smallest strength these conditions and replicates would have detected (80 % of
     the time at the verdict's p threshold), and with 2 and 4 times the replicates
     (fit.detectable_strength)."""
-    base_theta = {k: float(ranked["base"]["params"][k]) for k in d.base_keys}
+    base_theta = {k: float(ranked.base.params[k]) for k in d.plan.base_keys}
     out = []
-    for r in ranked["ranking"]:
-        cls = REGISTRY.get(r["effect"])
+    for r in ranked.ranking:
+        cls = REGISTRY.get(r.effect)
         par = cls.parameters[cls.strength]
-        entry = {"effect": r["effect"], "strength": f"effects.{r['effect']}.{cls.strength}", "unit": par.unit,
+        entry = {"effect": r.effect, "strength": f"effects.{r.effect}.{cls.strength}", "unit": par.unit,
                  "range": [par.low, par.high]}
-        if "note" in r:        # screened out: cannot act on these conditions at all
-            entry.update({"detectable": None, "note": r["note"]})
+        if not r.acts:        # screened out: cannot act on these conditions at all
+            entry.update({"detectable": None, "note": r.note})
         else:
-            limits = d.detectable_strength(ModelSpec.candidate(r["effect"]), base_theta,
-                                           alpha=ranked["settings"]["p_threshold"])
+            limits = d.detectable_strength(ModelSpec.candidate(r.effect), base_theta,
+                                           alpha=ranked.settings["p_threshold"])
             entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
             now, most = limits[1], limits[4]
             entry["emulator_limited"] = bool(now is not None and most is not None and most > 0.8 * now)
@@ -55,15 +56,15 @@ def detection_limits(d: Diagnosis, ranked: dict) -> list[dict]:
     return out
 
 
-def _clearly_better(first: dict, second: dict) -> bool:
+def _clearly_better(first: CandidateRank, second: CandidateRank) -> bool:
     """Whether the best explaining candidate beats the runner-up clearly enough to be named alone: a chi-square
     lower by at least CLEARLY_BETTER_CHI2 (held-out misfits are too noisy to separate two candidates that both
     fit: 0.000 against 0.006 is no evidence), each candidate's as its improvement on its own nested null
     (``chi2_nested``), since two candidates' emulators interpolate the base model differently."""
-    return second["chi2_nested"] - first["chi2_nested"] >= CLEARLY_BETTER_CHI2
+    return second.chi2_nested - first.chi2_nested >= CLEARLY_BETTER_CHI2
 
 
-def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, str | None, list[str]]:
+def verdict_of(ranking: list[CandidateRank], tested: int, base_p: float) -> tuple[str, str | None, list[str]]:
     """(verdict, the named effect or None, the candidates an ambiguous verdict is between) from the ranking (sorted
     by chi-square) of ``tested`` candidates and the base model's fit p.
 
@@ -80,9 +81,9 @@ def verdict_of(ranking: list[dict], tested: int, base_p: float) -> tuple[str, st
     after = ranking[ranking.index(first) + 1:]
     rival = next((r for r in after if significant(r, tested)), None)
     if rival is None or _clearly_better(first, rival):
-        return "effect", first["effect"], []
-    between = [first["effect"], rival["effect"]]
-    return "ambiguous", None, between + [r["effect"] for r in explaining if r["effect"] not in between]
+        return "effect", first.effect, []
+    between = [first.effect, rival.effect]
+    return "ambiguous", None, between + [r.effect for r in explaining if r.effect not in between]
 
 
 def p_threshold(tested: int) -> float:
@@ -91,24 +92,24 @@ def p_threshold(tested: int) -> float:
     return FAMILY_ALPHA / max(tested, 1)
 
 
-def significant(candidate: dict, tested: int) -> bool:
+def significant(candidate: CandidateRank, tested: int) -> bool:
     """Whether ``candidate``'s likelihood ratio against the base model passes ``p_threshold`` (condition 1)."""
-    return "note" not in candidate and candidate["p_value"] < p_threshold(tested)
+    return candidate.acts and candidate.p_value < p_threshold(tested)
 
 
-def explains(candidate: dict, tested: int) -> bool:
+def explains(candidate: CandidateRank, tested: int) -> bool:
     """The module docstring's three conditions, with ``tested`` candidates sharing FAMILY_ALPHA."""
-    return (significant(candidate, tested) and candidate["fit_p_value"] > FIT_P_MIN
-            and candidate["heldout_misfit"] <= candidate["heldout_misfit_base"])
+    return (significant(candidate, tested) and candidate.fit_p_value > FIT_P_MIN
+            and candidate.heldout_misfit <= candidate.heldout_misfit_base)
 
 
-def nested_lr(score: dict) -> float:
+def nested_lr(score: Score) -> float:
     """A candidate's likelihood-ratio statistic: its own null's chi-square (strength 0, on its own emulators: the
     fits nest) less its fit's; exactly 0 where its best strength is the null (it is then the base model, and no
     explanation)."""
-    if score.get("at_null") or score.get("null_chi2") is None:
+    if score.at_null or score.null_chi2 is None:
         return 0.0
-    return max(score["null_chi2"] - score["chi2"], 0.0)
+    return max(score.null_chi2 - score.chi2, 0.0)
 
 
 def consistent_misfit(misfit: float, error: float, base_misfit: float, base_error: float) -> float:
@@ -118,60 +119,63 @@ def consistent_misfit(misfit: float, error: float, base_misfit: float, base_erro
     return max(misfit, base_misfit) if error > base_error else misfit
 
 
-def rank_candidates(d: Diagnosis, candidates: list[str]) -> dict:
+def _screened_out(name: str, base: Score, base_fit: BaseFit, note: str) -> CandidateRank:
+    """The row of a candidate the screen kept off every rig: the base model's numbers, no likelihood ratio, one
+    parameter more (BIC's ln n), and why."""
+    return CandidateRank(effect=name, params=base.params, heldout_error_base=base.heldout_error,
+                         heldout_error=base.heldout_error, heldout_misfit=base.heldout_misfit,
+                         heldout_error_by_rig=base.heldout_error_by_rig, heldout_misfit_base=base.heldout_misfit,
+                         fit_p_value=base_fit.p_value, delta_bic=math.log(base.n), p_value=1.0, chi2=base.chi2,
+                         null_chi2=base.chi2, lr=0.0, at_null=True, chi2_nested=base.chi2, heldout=base.heldout,
+                         reduction=0.0, note=note)
+
+
+def _scored(s: Score, base: Score) -> CandidateRank:
+    """A candidate's row from its score and the base model's: its likelihood ratio against its own nested null,
+    the boundary p, delta BIC (one parameter more than its null: ln n against the LR), its held-out misfit made
+    consistent with its raw error, and the misfit's reduction."""
+    lr = nested_lr(s)
+    misfit = base.heldout_misfit
+    own_misfit = consistent_misfit(s.heldout_misfit, s.heldout_error, misfit, base.heldout_error)
+    return CandidateRank(effect=s.effect, params=s.params, heldout_error_base=base.heldout_error,
+                         heldout_error=s.heldout_error, heldout_misfit=own_misfit,
+                         heldout_error_by_rig=s.heldout_error_by_rig, heldout_misfit_base=misfit,
+                         fit_p_value=s.fit_p_value, delta_bic=math.log(s.n) - lr,
+                         p_value=0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0, chi2=s.chi2,
+                         null_chi2=s.null_chi2, lr=lr, at_null=s.at_null, chi2_nested=base.chi2 - lr,
+                         heldout=s.heldout, reduction=1 - own_misfit / misfit if misfit > 0 else 0.0)
+
+
+def rank_candidates(d: Diagnosis, candidates: list[str]) -> Ranking:
     """Score the base model and every candidate with ``d``; the ranking, the verdict and the base model's fit."""
     base_score = d.score(ModelSpec(None, {}))
-    dof = max(base_score["n"] - base_score["k"], 1)
-    base_p = float(stats.chi2.sf(base_score["chi2"], dof))
+    base = BaseFit.of(base_score)
     ranking = []
     for name in candidates:
         spec = ModelSpec.candidate(name)
         if not d.acts(spec):
             # Even at full strength it moves no measured condition by a measured se (screen.py): it cannot
             # explain anything, and the extra parameter costs ln n in BIC. No emulator is built.
-            shift = max(r.shift for r in d.screen(spec).values())
-            ranking.append({"effect": name, "params": base_score["params"], "heldout_error_base": base_score["heldout_error"],
-                            "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
-                            "heldout_error_by_rig": base_score["heldout_error_by_rig"],
-                            "heldout_misfit_base": base_score["heldout_misfit"], "fit_p_value": base_p,
-                            "delta_bic": math.log(base_score["n"]),
-                            "p_value": 1.0, "chi2": base_score["chi2"], "chi2_nested": base_score["chi2"],
-                            "lr": 0.0, "at_null": True, "null_chi2": base_score["chi2"], "heldout": base_score["heldout"],
-                            "reduction": 0.0,
-                            "note": f"cannot act on these tests: at its strongest it moves them by at most "
-                                    f"{shift:.2g} measured se (screened with "
-                                    f"{sum(r.runs for r in d.screen(spec).values())} runs)"})
-            continue
-        s = d.score(spec)
-        lr = nested_lr(s)
-        p_value = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
-        misfit = base_score["heldout_misfit"]
-        own_misfit = consistent_misfit(s["heldout_misfit"], s["heldout_error"], misfit, base_score["heldout_error"])
-        ranking.append({"effect": name, "params": s["params"], "heldout_error_base": base_score["heldout_error"],
-                        "heldout_error": s["heldout_error"], "heldout_misfit": own_misfit,
-                        "heldout_error_by_rig": s["heldout_error_by_rig"], "heldout_misfit_base": misfit,
-                        "fit_p_value": float(stats.chi2.sf(s["chi2"], max(s["n"] - s["k"], 1))),
-                        # One parameter more than its nested null: BIC's ln n against the likelihood ratio.
-                        "delta_bic": math.log(s["n"]) - lr, "p_value": p_value, "chi2": s["chi2"],
-                        "null_chi2": s["null_chi2"], "lr": lr, "at_null": s["at_null"],
-                        "chi2_nested": base_score["chi2"] - lr,
-                        "heldout": s["heldout"],
-                        "reduction": 1 - own_misfit / misfit if misfit > 0 else 0.0})
+            screens = d.screen(spec).values()
+            ranking.append(_screened_out(name, base_score, base, (
+                f"cannot act on these tests: at its strongest it moves them by at most "
+                f"{max(r.shift for r in screens):.2g} measured se (screened with {sum(r.runs for r in screens)} runs)")))
+        else:
+            ranking.append(_scored(d.score(spec), base_score))
     # Ranked by each candidate's improvement on its own null (the BIC order: all have one parameter more).
-    ranking.sort(key=lambda r: r["chi2_nested"])
-    tested = sum(1 for r in ranking if "note" not in r)
-    verdict, best, between = verdict_of(ranking, tested, base_p)
-    return {"verdict": verdict, "best": best, "ranking": ranking,
-            "base": {"params": base_score["params"], "chi2": base_score["chi2"], "dof": dof, "p_value": base_p,
-                     "heldout_error": base_score["heldout_error"], "heldout_misfit": base_score["heldout_misfit"],
-                     "heldout_error_by_rig": base_score["heldout_error_by_rig"], "heldout": base_score["heldout"]},
-            "ambiguous_between": between,
-            "settings": {"candidates_tested": tested, "p_threshold": p_threshold(tested), "repeats": d.repeats, "max_repeats": d.max_repeats, "per_axis": d.per_axis, "seed": d.seed,
-                         "repeats_used": {f"{effect or 'base'} / {rig}": n for (effect, rig), n in d.repeats_used.items()},
-                         "design_points": {f"{effect or 'base'} / {rig}": n
-                                           for (effect, rig), n in d.design_points.items()},
-                         "emulator_runs": {f"{effect or 'base'} / {rig}": n
-                                           for (effect, rig), n in d.emulator_runs.items()},
-                         "screen": {name: {rig: r.to_dict() for rig, r in d.screen(ModelSpec.candidate(name)).items()}
-                                    for name in candidates},
-                         "heldout_rigs": d.heldout_rigs, "calibrated": d.base_keys}}
+    ranking.sort(key=lambda r: r.chi2_nested)
+    tested = sum(1 for r in ranking if r.acts)
+    verdict, best, between = verdict_of(ranking, tested, base.p_value)
+    plan = d.plan
+
+    def per_model(counts: dict) -> dict:
+        return {f"{effect or 'base'} / {rig}": n for (effect, rig), n in counts.items()}
+    return Ranking(
+        verdict=verdict, best=best, ranking=tuple(ranking), base=base, ambiguous_between=tuple(between),
+        settings={"candidates_tested": tested, "p_threshold": p_threshold(tested), "repeats": plan.repeats,
+                  "max_repeats": plan.max_repeats, "per_axis": plan.per_axis, "seed": plan.seed,
+                  "repeats_used": per_model(d.repeats_used), "design_points": per_model(d.design_points),
+                  "emulator_runs": per_model(d.emulator_runs),
+                  "screen": {name: {rig: r.to_dict() for rig, r in d.screen(ModelSpec.candidate(name)).items()}
+                             for name in candidates},
+                  "heldout_rigs": plan.heldout_rigs, "calibrated": plan.base_keys})

@@ -26,6 +26,7 @@ from beans import ContactParams
 from calibration.bench_tests import bench_test
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
 from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.results import Ranking
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
 from calibration.stats.mean_emulator import TINY, pooled_run_scatter
@@ -41,14 +42,14 @@ def _spec(name: str) -> ModelSpec:
     return ModelSpec(None, {}) if name == BASE_MODEL else ModelSpec.candidate(name)
 
 
-def _fitted_params(ranked: dict, name: str) -> dict:
+def _fitted_params(ranked: Ranking, name: str) -> dict:
     """A model's recalibrated parameters in ``ranked`` (rank_candidates's result)."""
     if name == BASE_MODEL:
-        return ranked["base"]["params"]
-    return next(r for r in ranked["ranking"] if r["effect"] == name)["params"]
+        return ranked.base.params
+    return ranked.candidate(name).params
 
 
-def models_to_tell_apart(ranked: dict) -> tuple[str, ...] | None:
+def models_to_tell_apart(ranked: Ranking) -> tuple[str, ...] | None:
     """The models one more condition should tell apart (the first against each of the others), or None: under
     `ambiguous` the two leading candidates; under `effect`, when the named effect's held-out misfit beyond noise
     is still above CONFIRMED_MISFIT_SHARE of the base model's (its ``reduction`` below 1 - that), the named effect
@@ -58,16 +59,15 @@ def models_to_tell_apart(ranked: dict) -> tuple[str, ...] | None:
     docs/diagnosis-rates.md) and against the next nearest, its likeliest look-alike: with the base model alone the
     condition chosen was often the 20 mm drop, where a reading offset differs from the base model as much as the
     law does, and one lab then named the offset. `unexplained` has no candidate worth confirming."""
-    if ranked["verdict"] == "ambiguous":
-        return tuple(ranked["ambiguous_between"][:2])
-    if ranked["verdict"] == "effect":
-        top = next(r for r in ranked["ranking"] if r["effect"] == ranked["best"])
-        if top["reduction"] < 1.0 - CONFIRMED_MISFIT_SHARE:
-            return ranked["best"], BASE_MODEL
-    if ranked["verdict"] == "none":
-        acting = sorted((r for r in ranked["ranking"] if "note" not in r), key=lambda r: r["p_value"])
+    if ranked.verdict == "ambiguous":
+        return tuple(ranked.ambiguous_between[:2])
+    if ranked.verdict == "effect":
+        if ranked.candidate(ranked.best).reduction < 1.0 - CONFIRMED_MISFIT_SHARE:
+            return ranked.best, BASE_MODEL
+    if ranked.verdict == "none":
+        acting = sorted((r for r in ranked.ranking if r.acts), key=lambda r: r.p_value)
         if acting:
-            return (acting[0]["effect"], BASE_MODEL, *[r["effect"] for r in acting[1:2]])
+            return (acting[0].effect, BASE_MODEL, *[r.effect for r in acting[1:2]])
     return None
 
 
@@ -140,9 +140,10 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
     n = int(np.median([len(v) for v in measurements.groups.values()]))
     groups = dict(measurements.groups)
     groups.update({key: _placeholder(guesses[c], se[c], n, log_scale(key[1])) for c, key in keys.items()})
-    d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), diagnosis.base,
-                  diagnosis.runner, repeats=diagnosis.repeats, per_axis=diagnosis.per_axis, seed=diagnosis.seed,
-                  max_repeats=diagnosis.max_repeats, setup_overrides=setup_overrides)
+    plan = diagnosis.plan
+    d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), plan.base,
+                  diagnosis.runner, repeats=plan.repeats, per_axis=plan.per_axis, seed=plan.seed,
+                  max_repeats=plan.max_repeats, setup_overrides=setup_overrides)
     measured = list(measurements.groups)
     a, b = models
     rises = {}
@@ -158,7 +159,7 @@ def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidat
     return rises
 
 
-def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Runner, *,
+def recommend_conditions(measurements: MeasurementSet, ranked: Ranking, runner: Runner, *,
                          setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None,
                          between: tuple[str, ...] | None = None) -> list[dict]:
     """The ``SHOW`` conditions that tell models apart best: the first of ``between`` (names of candidates in
@@ -178,7 +179,7 @@ def recommend_conditions(measurements: MeasurementSet, ranked: dict, runner: Run
     (the parameters' covariance from the fit, and the prediction's gradient) was tried: it predicted a rise of 34
     where refitting gave 0.7 (docs/diagnosis-rates.md).
     """
-    a, *rivals = between if between is not None else ranked["ambiguous_between"][:2]
+    a, *rivals = between if between is not None else ranked.ambiguous_between[:2]
     candidates = candidate_conditions(measurements, setup_overrides)
     if not candidates:
         return []

@@ -1,7 +1,8 @@
 """Text and Markdown renderings of the model checks: compare, diagnose and the effect catalogue.
 
-Functions take results' JSON forms (dicts) and return text; nothing here computes a number that is not in the
-result."""
+Functions take the results (``result``: a DiagnosisReport, typed down to its rows; compare's and the catalogue's
+JSON forms) and return text; nothing here computes a number that is not in the result. (The report's type is not
+imported here: the report imports its renderers.)"""
 from __future__ import annotations
 
 import math
@@ -73,70 +74,69 @@ def compare_markdown(out: dict) -> str:
     lines += ["", *[f"![]({Path(f).name})" for f in out.get("figures", [])]]
     return "\n".join(lines) + "\n"
 
-def diagnose_text(result: dict) -> str:
-    """A DiagnosisReport's JSON form: the verdict, where the base model fails, the ranking, what to do next."""
-    lines = [f"verdict: {result['verdict']}" + (f" -- {result['best']}" if result["best"] else ""), ""]
-    lines += ["where the base model fails:"] + [f"  {s}" for s in result["where_it_fails"] or ["nowhere beyond the scatter"]]
-    b = result["base"]
-    lines += ["", f"base model recalibrated: chi2 {b['chi2']:.1f} on {b['dof']} dof (p = {b['p_value']:.3g}), "
-                  f"held-out error {100 * b['heldout_error']:.1f} %, beyond noise {100 * b['heldout_misfit']:.1f} %", "",
+def diagnose_text(result) -> str:
+    """A DiagnosisReport: the verdict, where the base model fails, the ranking, what to do next."""
+    lines = [f"verdict: {result.verdict}" + (f" -- {result.best}" if result.best else ""), ""]
+    lines += ["where the base model fails:"] + [f"  {s}" for s in result.where_it_fails or ["nowhere beyond the scatter"]]
+    b = result.base
+    lines += ["", f"base model recalibrated: chi2 {b.chi2:.1f} on {b.dof} dof (p = {b.p_value:.3g}), "
+                  f"held-out error {100 * b.heldout_error:.1f} %, beyond noise {100 * b.heldout_misfit:.1f} %", "",
               "held-out error: leave one condition out, predict it; beyond noise: the part the measured means' and",
               "the emulators' uncertainty do not account for (what a model answers for); reduction: of that part.", "",
               f"{'candidate':32} {'held-out error':>15} {'beyond noise':>13} {'reduction':>10} {'delta BIC':>10} "
               f"{'p':>10}"]
-    for r in result["ranking"]:
-        lines.append(f"{r['effect']:32} {100 * r['heldout_error']:>14.1f}% {100 * r['heldout_misfit']:>12.1f}% "
-                     f"{100 * r['reduction']:>9.0f}% {r['delta_bic']:>10.1f} {r['p_value']:>10.2g}"
-                     + ("  (best at its null: the base model, no explanation)"
-                        if r.get("at_null") and "note" not in r else ""))
-    lines += _screen_text(result["settings"].get("screen", {}))
-    if result["verdict"] == "effect":
+    for r in result.ranking:
+        lines.append(f"{r.effect:32} {100 * r.heldout_error:>14.1f}% {100 * r.heldout_misfit:>12.1f}% "
+                     f"{100 * r.reduction:>9.0f}% {r.delta_bic:>10.1f} {r.p_value:>10.2g}"
+                     + ("  (best at its null: the base model, no explanation)" if r.at_null and r.acts else ""))
+    lines += _screen_text(result.settings.get("screen", {}))
+    if result.verdict == "effect":
         from beans.effects import REGISTRY
-        cls = REGISTRY.get(result["best"])
+        cls = REGISTRY.get(result.best)
         # the named effect's row: a candidate with a lower chi2 that failed the held-out guard can rank above it
-        top = next(r for r in result["ranking"] if r["effect"] == result["best"])
-        lines += ["", f"{result['best']}: {cls.summary}", "  calibrated: " + ", ".join(
-            f"{k} = {v:.4g}" for k, v in top["params"].items() if k.startswith("effects.") or k in result["settings"]["calibrated"]),
+        top = result.candidate(result.best)
+        lines += ["", f"{result.best}: {cls.summary}", "  calibrated: " + ", ".join(
+            f"{k} = {v:.4g}" for k, v in top.params.items() if k.startswith("effects.") or k in result.settings["calibrated"]),
                   f"  {cls.explanation}", f"  reference: {cls.reference}"]
-        if len(b.get("heldout_error_by_rig", {})) > 1:
-            after = top["heldout_error_by_rig"]
+        if len(b.heldout_error_by_rig) > 1:
+            after = top.heldout_error_by_rig
             lines += ["  held-out error by rig, base model -> with it: " + ", ".join(
-                f"{rig} {100 * e:.1f} % -> {100 * after[rig]:.1f} %" for rig, e in b["heldout_error_by_rig"].items())]
+                f"{rig} {100 * e:.1f} % -> {100 * after[rig]:.1f} %" for rig, e in b.heldout_error_by_rig.items())]
         if cls.look_alikes:
             lines += [f"  rule out first: {cls.look_alikes}"]
-    if result.get("power"):
+    if result.power:
         lines += ["", "what these data would have detected (80 % of the time at the verdict's p < "
-                      f"{result['settings'].get('p_threshold', FAMILY_ALPHA):.2g}), the smallest strength:"]
-        lines += [f"  {_detection_text(entry)}" for entry in result["power"]]
+                      f"{result.settings.get('p_threshold', FAMILY_ALPHA):.2g}), the smallest strength:"]
+        lines += [f"  {_detection_text(entry)}" for entry in result.power]
         lines += ["  (a wider range of the condition, e.g. drop heights to 1000 mm, also sharpens the test: an effect",
                   "  that grows with speed or distance shows most at the ends)"]
-    if result.get("ambiguous_between"):
-        lines += ["", "candidates that fit about equally: " + ", ".join(result["ambiguous_between"]),
+    if result.ambiguous_between:
+        lines += ["", "candidates that fit about equally: " + ", ".join(result.ambiguous_between),
                   "measure next where they disagree most:"]
-        lines += _recommendation_text(result, *result["ambiguous_between"][:2])
-    elif result.get("recommendation") and result.get("recommended_between"):
-        a, b, *look_alikes = result["recommended_between"]
-        top = next(r for r in result["ranking"] if r["effect"] == a)
-        if result["verdict"] == "none":
+        lines += _recommendation_text(result, *result.ambiguous_between[:2])
+    elif result.recommendation and result.recommended_between:
+        a, b, *look_alikes = result.recommended_between
+        top = result.candidate(a)
+        if result.verdict == "none":
             also = f" and {look_alikes[0]} (the next nearest) cannot mimic it" if look_alikes else ""
-            lines += ["", f"nearest to being named: {a} (p = {top['p_value']:.2g}, named below "
-                          f"{result['settings'].get('p_threshold', FAMILY_ALPHA):.2g}); if it is there, it shows most "
+            lines += ["", f"nearest to being named: {a} (p = {top.p_value:.2g}, named below "
+                          f"{result.settings.get('p_threshold', FAMILY_ALPHA):.2g}); if it is there, it shows most "
                           f"where it and the {b} disagree{also}:"]
         else:
             lines += ["", f"{a} is named but not yet confirmed: its held-out error fell only "
-                          f"{100 * top['heldout_error_base']:.1f} % -> {100 * top['heldout_error']:.1f} %, the part "
-                          f"beyond noise by {100 * top['reduction']:.0f} % (confirmed from "
+                          f"{100 * top.heldout_error_base:.1f} % -> {100 * top.heldout_error:.1f} %, the part "
+                          f"beyond noise by {100 * top.reduction:.0f} % (confirmed from "
                           f"{100 * (1 - CONFIRMED_MISFIT_SHARE):.0f} %); measure next where it and the {b} disagree "
                           "most:"]
         lines += _recommendation_text(result, a, b, *look_alikes)
     return "\n".join(lines)
 
 
-def _recommendation_text(result: dict, a: str, b: str, *others: str) -> list[str]:
+def _recommendation_text(result, a: str, b: str, *others: str) -> list[str]:
     """The recommended conditions that tell model ``a`` from ``b`` (and ``others``), one line each, and what the
     best of them can do once both are refitted."""
     lines = []
-    recommended = result.get("recommendation", [])
+    recommended = result.recommendation or []
     for r in recommended:
         unit = r["observable"].rsplit("_", 1)[-1]
         apart = f"{r['relative_difference'] * 100:.0f} % apart"
@@ -184,9 +184,9 @@ def _detection_text(entry: dict) -> str:
         text += "; the emulators' uncertainty limits this: raise --max-repeats"
     return text
 
-def diagnose_markdown(result: dict) -> str:
+def diagnose_markdown(result, figures=()) -> str:
     text = diagnose_text(result)
-    figs = "".join(f"\n![]({Path(f).name})\n" for f in result.get("figures", []))
+    figs = "".join(f"\n![]({Path(f).name})\n" for f in figures)
     return "# Diagnosis\n\n```\n" + text + "\n```\n" + figs
 
 def format_effects(catalogue: list[dict]) -> str:
