@@ -24,22 +24,22 @@ import time
 import numpy as np
 from scipy import stats
 
-from calibration import MeasurementSet, Runner, diagnose
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-from calibration.diagnosis.fit import at_null, fit
-from calibration.diagnosis.ranking import p_threshold
-from calibration.stats.rules import FIT_P_MIN
-
 from bench.bench_diagnose_bean import BASE, CASE_BASE, CASES, lab_groups
 from bench.results_log import append_result
+from calibration import MeasurementSet, Runner, diagnose
+from calibration.diagnosis.diagnose import rank_on
+from calibration.diagnosis.fit import at_null, fit
+from calibration.diagnosis.plan import ModelSpec, make_plan
+from calibration.diagnosis.ranking import p_threshold
+from calibration.stats.rules import FIT_P_MIN
 
 DEFAULT_CANDIDATES = "viscous_rolling_resistance,load_dependent_friction,cohesion"
 
 
-def _before(d: Diagnosis, report, candidates: list[str]) -> list[dict]:
+def _before(plan, built: dict, report, candidates: list[str]) -> list[dict]:
     """Each candidate under the rule before issue 49, from the diagnosis's own emulators."""
-    keys = {k for k, _ in d.plan.groups}
-    _, base_chi2 = fit(d.plan, ModelSpec(None, {}), d.emulators(ModelSpec(None, {})), keys)
+    keys = {k for k, _ in plan.groups}
+    _, base_chi2 = fit(plan, ModelSpec(None, {}), built[None].emulators, keys)
     rows = []
     tested = sum(1 for r in report.ranking if r.acts)
     by = {r.effect: r for r in report.ranking}
@@ -47,8 +47,8 @@ def _before(d: Diagnosis, report, candidates: list[str]) -> list[dict]:
         spec = ModelSpec.candidate(name)
         if not by[name].acts:
             continue
-        theta, chi2 = fit(d.plan, spec, d.emulators(spec), keys)
-        null = at_null(theta[spec.strength_key], d.plan.names_bounds(spec)[1][-1])
+        theta, chi2 = fit(plan, spec, built[name].emulators, keys)
+        null = at_null(theta[spec.strength_key], plan.names_bounds(spec)[1][-1])
         lr = max(base_chi2 - chi2, 0.0)
         p = 0.5 * float(stats.chi2.sf(lr, 1)) if lr > 0 else 1.0
         n, k = len(keys), len(theta)
@@ -90,8 +90,9 @@ def main() -> None:
             meas = MeasurementSet({k: np.array(v) for k, v in groups.items()}, f"virtual lab {case} {seed}")
             report = diagnose(meas, base, runner, candidates=candidates, repeats=2, per_axis=4)
             # The same plan and cache: its emulators are the report's, rebuilt from cached runs.
-            d = Diagnosis(meas, base, runner, repeats=2, per_axis=4)
-            rows = _before(d, report, candidates)
+            plan = make_plan(meas, base, repeats=2, per_axis=4)
+            _, built = rank_on(plan, runner, candidates)
+            rows = _before(plan, built, report, candidates)
             trials.append({"seed": seed, "verdict": report.verdict, "best": report.best, "candidates": rows,
                            "wall_s": time.perf_counter() - start})
             print(json.dumps(trials[-1]), flush=True)

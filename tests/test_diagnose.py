@@ -260,21 +260,21 @@ def test_more_points_not_seeds_when_exact_runs_are_poorly_interpolated(tmp_path)
     grid its emulators missed their own points by 8-13 % against measured means known to 1-2 %. More seeds teach
     nothing there, more design points do: the grid is refined when a condition with exact runs is interpolated
     worse than a third of its measured se (or when every condition is exact, as before)."""
-    from calibration.diagnosis.emulate import Diagnosis
+    from calibration.diagnosis.emulators import points_limited
+    from calibration.diagnosis.plan import make_plan
     conds = [Condition("roll", (("incline_deg", 30.0), ("release_mm", float(r)))) for r in (25, 50, 100)]
     keys = [(c, "roll_distance_mm") for c in conds]
     meas = MeasurementSet({k: 100.0 * (1 + 0.05 * np.array([-1.0, 1.0] * 5)) for k in keys}, "rolls")  # se ~1.7 %
-    d = Diagnosis(meas, ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05)),
-                  Runner(tmp_path, jobs=1, progress=False))
+    plan = make_plan(meas, ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.45, 0.05)))
     design = np.zeros((4, 2))
     exact = {(j, c): [_Run(100.0 + j), _Run(100.0 + j)] for j in range(4) for c in conds}
     mixed = {**exact, **{(j, conds[2]): [_Run(100.0 + j), _Run(100.3 + j)] for j in range(4)}}
-    se = d.plan.measured[keys[0]][1]
+    se = plan.measured[keys[0]][1]
     poor = {k: _Missing(0.1) for k in keys}          # 10 % missed at its own points
     good = {k: _Missing(se / 10) for k in keys}
-    assert d.points_limited(keys, design, exact, good)          # every condition exact: as before
-    assert d.points_limited(keys, design, mixed, poor)          # exact and poorly interpolated somewhere
-    assert not d.points_limited(keys, design, mixed, good)      # exact where it is, and well interpolated
+    assert points_limited(plan, keys, design, exact, good)          # every condition exact: as before
+    assert points_limited(plan, keys, design, mixed, poor)          # exact and poorly interpolated somewhere
+    assert not points_limited(plan, keys, design, mixed, good)      # exact where it is, and well interpolated
 
 
 def _named(result):

@@ -6,8 +6,9 @@ import math
 import pytest
 
 from calibration import diagnose, fake_lab
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.emulate import build_models
 from calibration.diagnosis.fit import at_null, fit
+from calibration.diagnosis.plan import ModelSpec, make_plan
 from calibration.diagnosis.ranking import consistent_misfit, nested_lr
 from calibration.diagnosis.results import Score
 from calibration.run.runner import Runner
@@ -44,14 +45,15 @@ def test_every_candidate_nests_its_null_on_its_own_emulators(tmp_path):
     runner = Runner(cache, jobs=2, progress=False)
     candidates = ["viscous_rolling_resistance", "cohesion"]
     report = diagnose(meas, BASE, runner, candidates=candidates, repeats=1, per_axis=4, setup_overrides=SPHERE)
-    d = Diagnosis(meas, BASE, runner, repeats=1, per_axis=4, setup_overrides=SPHERE)
-    keys = {k for k, _ in d.plan.groups}
+    plan = make_plan(meas, BASE, repeats=1, per_axis=4, setup_overrides=SPHERE)
+    built = build_models(plan, runner, [ModelSpec.candidate(c) for c in candidates])
+    keys = {k for k, _ in plan.groups}
     n = len(keys)
     for r in report.ranking:
         if not r.acts:
             continue
         spec = ModelSpec.candidate(r.effect)
-        _, null_chi2 = fit(d.plan, spec, d.emulators(spec), keys, null=True)
+        _, null_chi2 = fit(plan, spec, built[r.effect].emulators, keys, null=True)
         assert r.null_chi2 == pytest.approx(null_chi2, rel=1e-9, abs=1e-9)
         assert r.chi2 <= r.null_chi2 + 1e-12 and r.lr >= 0.0
         if r.at_null:

@@ -119,15 +119,18 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     recommend predicts is the one a diagnosis of the data with that measurement added finds, within 5 % (measured
     2.7 %: recommend's stand-in is the law's emulated mean at its fit, the test's the simulated mean of ten runs at
     the ranked parameters, and recommend's emulators span all its candidate conditions)."""
-    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-    from calibration.diagnosis.ranking import rank_candidates
+    from calibration.diagnosis.diagnose import rank_on
+    from calibration.diagnosis.emulate import build_models
+    from calibration.diagnosis.fit import score
+    from calibration.diagnosis.plan import ModelSpec, make_plan
     runner = Runner(tmp_path, jobs=2, progress=False)
     truth = BASE.with_values({"effects.velocity_dependent_restitution.k": 0.25})
     meas = _lab(truth, DROPS, 10, 3, tmp_path)
     law, offset = "velocity_dependent_restitution", "rebound_reading_offset"
-    d = Diagnosis(meas, BASE, runner, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
-    ranked = dataclasses.replace(rank_candidates(d, [law, offset]), ambiguous_between=(law, offset))
-    rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, diagnosis=d)
+    plan = make_plan(meas, BASE, repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
+    ranked, built = rank_on(plan, runner, [law, offset])
+    ranked = dataclasses.replace(ranked, ambiguous_between=(law, offset))
+    rec = recommend_conditions(meas, ranked, runner, setup_overrides=SPHERE, refit_plan=plan)
     low = next(r for r in rec if r["condition"] == "drop drop_height_mm=20")
     assert low["separation_se"] > 10
     assert low["separation_after_refit_se"] <= low["separation_se"]  # refitted they are closer
@@ -136,9 +139,11 @@ def test_the_refit_rise_recommend_predicts_is_the_one_a_diagnosis_finds(tmp_path
     c, se = Condition("drop", (("drop_height_mm", 20.0),)), _pooled_se(meas)
     z = np.resize([-1.0, 1.0], 10)
     values = low[law] * (1 + se * math.sqrt(10) * z / z.std(ddof=1))
-    with_it = Diagnosis(MeasurementSet({**meas.groups, (c, "rebound_mm"): values}, "lab + 20 mm"), BASE, runner,
+    with_it = make_plan(MeasurementSet({**meas.groups, (c, "rebound_mm"): values}, "lab + 20 mm"), BASE,
                         repeats=1, per_axis=4, seed=0, setup_overrides=SPHERE)
-    rise = with_it.score(ModelSpec.candidate(offset)).chi2 - d.score(ModelSpec.candidate(offset)).chi2
+    model = ModelSpec.candidate(offset)
+    after = score(with_it, model, build_models(with_it, runner, [model])[offset].emulators)
+    rise = after.chi2 - score(plan, model, built[offset].emulators).chi2
     assert rise == pytest.approx(low["separation_after_refit_by_model"][offset] ** 2, rel=0.05)
 
 

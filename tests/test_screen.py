@@ -7,8 +7,10 @@ import pytest
 
 from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
-from calibration.diagnosis.screen import shift_bound
+from calibration.diagnosis.emulate import acting_rigs, acts, build_models, screen_candidates
+from calibration.diagnosis.fit import fit
+from calibration.diagnosis.plan import ModelSpec, make_plan
+from calibration.diagnosis.screen import screen_model, shift_bound
 from calibration.run.runner import Runner
 from calibration.stats.rules import SCREEN_SEEDS
 from tests.helpers import SPHERE, TWELVE_BASE
@@ -46,8 +48,8 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("screen-cache")
 
 
-def _screened(diagnosis, name):
-    return diagnosis.screen(ModelSpec.candidate(name))["slide"]
+def _screened(plan, runner, name):
+    return screen_model(plan, runner, ModelSpec.candidate(name))["slide"]
 
 
 def test_a_one_sphere_slide_feels_cohesion_and_not_air_drag(cache):
@@ -56,20 +58,22 @@ def test_a_one_sphere_slide_feels_cohesion_and_not_air_drag(cache):
     bean weights: ~3 deg at a 30 g load) by far more than the 0.1 deg se. The screened-out candidate's
     emulators on the rig are the base model's, at no run."""
     params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
-    d = Diagnosis(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
-                  Runner(cache, jobs=1, progress=False), repeats=1, per_axis=3,
-                  setup_overrides=SPHERE)
-    drag, cohesion = _screened(d, "air_drag"), _screened(d, "cohesion")
+    plan = make_plan(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
+                     repeats=1, per_axis=3, setup_overrides=SPHERE)
+    runner = Runner(cache, jobs=1, progress=False)
+    screens = screen_candidates(plan, runner, ["air_drag", "cohesion"])
+    drag, cohesion = screens["air_drag"]["slide"], screens["cohesion"]["slide"]
     assert not drag.acts and drag.shift < 0.01
     assert cohesion.acts and cohesion.shift > 10
     assert drag.runs == 2 * SCREEN_SEEDS * 3
-    assert not d.acts(ModelSpec.candidate("air_drag")) and d.acts(ModelSpec.candidate("cohesion"))
-    emus = d.emulators(ModelSpec.candidate("air_drag"))
-    base = d.emulators(ModelSpec(None, {}))
+    assert not acts(screens["air_drag"]) and acts(screens["cohesion"])
+    built = build_models(plan, runner, [ModelSpec.candidate("air_drag")], screens)
+    emus, base = built["air_drag"].emulators, built[None].emulators
     assert all(emus[k] is base[k] for k in base)
-    assert d.design_points[("air_drag", "slide")] == 0
+    assert built["air_drag"].design_points["slide"] == 0
     # The cost estimate counts no emulator runs for it.
-    assert d.planned_runs(["air_drag"]) == d.planned_runs([])
+    acting = acting_rigs(screens)
+    assert plan.planned_runs(["air_drag"], acting) == plan.planned_runs([], acting)
 
 
 @pytest.mark.slow
@@ -78,18 +82,22 @@ def test_the_twelve_sphere_slide_screens_out_what_a_quasi_static_tilt_cannot_fee
     at their strongest move the onset by less than a measured se (the slider does not roll, and moves only after
     the onset), cohesion and load-dependent friction by many. Before the screen each of the first two cost a
     refined 7 x 7 grid of slide runs (330 a diagnosis, issue 29)."""
-    d = Diagnosis(_slides((0, 30, 300), (24.2, 24.2, 24.2)), TWELVE_BASE, Runner(tmp_path, jobs=2, progress=False))
+    plan = make_plan(_slides((0, 30, 300), (24.2, 24.2, 24.2)), TWELVE_BASE)
+    runner = Runner(tmp_path, jobs=2, progress=False)
     for name in ("air_drag", "viscous_rolling_resistance"):
-        assert not _screened(d, name).acts, (name, _screened(d, name))
+        assert not _screened(plan, runner, name).acts, (name, _screened(plan, runner, name))
     for name in ("cohesion", "load_dependent_friction"):
-        assert _screened(d, name).acts and _screened(d, name).shift > 10, (name, _screened(d, name))
+        s = _screened(plan, runner, name)
+        assert s.acts and s.shift > 10, (name, s)
 
 
 def test_an_effect_screened_out_everywhere_is_fitted_at_zero_strength(cache):
     """compare --with-effect recalibrates an effect's strength; where the screen found it cannot act, the fit
     keeps it at 0 (every strength fits alike there) instead of reporting an arbitrary start."""
     params = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.6, 0.45, 0.05))
-    d = Diagnosis(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
-                  Runner(cache, jobs=1, progress=False), repeats=1, per_axis=3, setup_overrides=SPHERE)
-    theta, _ = d.best_fit(ModelSpec.candidate("air_drag"))
+    plan = make_plan(_slides((0, 30, 100), (24.2, 24.2, 24.2), start_deg=20.0, rate_deg_s=5.0), params,
+                     repeats=1, per_axis=3, setup_overrides=SPHERE)
+    model = ModelSpec.candidate("air_drag")
+    built = build_models(plan, Runner(cache, jobs=1, progress=False), [model])
+    theta, _ = fit(plan, model, built["air_drag"].emulators, {k for k, _ in plan.groups})
     assert theta["effects.air_drag.cd"] == 0.0

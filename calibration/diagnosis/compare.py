@@ -124,11 +124,14 @@ def recalibrated_effect(measurements: MeasurementSet, params: ContactParams, run
                         setup_overrides: dict | None = None) -> tuple[ContactParams, str]:
     """The parameters with effect ``name``: its values as given when they include its strength, else the strength
     (and the base parameters the data inform) recalibrated on ``measurements``."""
-    from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+    from calibration.diagnosis.emulate import build_models
+    from calibration.diagnosis.fit import score
+    from calibration.diagnosis.plan import ModelSpec, make_plan
     cls = REGISTRY.get(name)
     if cls.strength in values:
         return with_effect(params, name, values), "as given"
-    d = Diagnosis(measurements, params, runner, repeats=RECALIBRATION_REPEATS, per_axis=RECALIBRATION_GRID,
-                  setup_overrides=setup_overrides)
-    return (ContactParams.from_dict(d.score(ModelSpec.candidate(name, values)).params),
-            "recalibrated on these measurements")
+    plan = make_plan(measurements, params, repeats=RECALIBRATION_REPEATS, per_axis=RECALIBRATION_GRID,
+                     setup_overrides=setup_overrides)
+    model = ModelSpec.candidate(name, values)
+    built = build_models(plan, runner, [model])
+    return ContactParams.from_dict(score(plan, model, built[name].emulators).params), "recalibrated on these measurements"

@@ -3,8 +3,8 @@
 A pipeline of stages: the plan (diagnosis/plan.py), the screen of each candidate on each rig (screen.py: one
 that cannot move a rig's conditions by a measured se builds no emulators there), the runs and the emulators of each condition's mean
 (emulators.py), the fits and held-out scores (fit.py), the ranking and verdict (ranking.py), and for an
-ambiguous verdict where to measure next (recommend.py); emulate.Diagnosis keeps what is built so nothing is run
-twice.
+ambiguous verdict where to measure next (recommend.py). Each stage takes what it needs (the plan, the runner, the
+models' emulators built once by emulate.build_models) and returns its result.
 
 Held-out error: leave-one-condition-out over every rig with at least three conditions: calibrate on the others,
 predict the one left out, RMS of the relative errors. Information criteria come from the fit to all conditions:
@@ -22,7 +22,10 @@ from beans import ContactParams
 from beans.effects import REGISTRY
 from calibration.data.measurements import MeasurementSet
 from calibration.diagnosis.compare import compare
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.emulate import BASE_MODEL_SPEC, acting_rigs, acts, build_models, screen_candidates
+from calibration.diagnosis.emulators import planned_seconds
+from calibration.diagnosis.fit import score
+from calibration.diagnosis.plan import ModelSpec, Plan, make_plan
 from calibration.diagnosis.ranking import detection_limits, rank_candidates
 from calibration.diagnosis.recommend import models_to_tell_apart, recommend_conditions
 from calibration.diagnosis.results import BaseFit, CandidateRank
@@ -116,41 +119,56 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
             raise InputError(str(exc)) from None
     if repeats < 1 or per_axis < 3:
         raise InputError(f"repeats = {repeats}, grid = {per_axis}: repeats must be >= 1 and the grid >= 3")
-    d = Diagnosis(measurements, params, runner, repeats=repeats, per_axis=per_axis, seed=seed, max_repeats=max_repeats,
-                  setup_overrides=setup_overrides)
+    plan = make_plan(measurements, params, repeats=repeats, per_axis=per_axis, seed=seed, max_repeats=max_repeats,
+                     setup_overrides=setup_overrides)
     # Screen every candidate first (a few runs each): one that cannot act on a rig builds no emulators there.
+    screens = screen_candidates(plan, runner, candidates)
     screened_out = [f"{name} on {rig} ({r.shift:.2g} se)" for name in candidates
-                    for rig, r in d.screen(ModelSpec.candidate(name)).items() if not r.acts]
+                    for rig, r in screens[name].items() if not r.acts]
     if runner.progress:  # the cost before the work (the cache may hold part of it)
         import os
         if screened_out:
             logger.info("diagnose: screened out (at its strongest, moves the rig's conditions by less than one "
                         f"measured se; no emulators): {', '.join(screened_out)}")
-        first, most = d.planned_runs(candidates)
-        first_s, most_s = d.planned_seconds(candidates, workers=1 if runner.scheduler else None)
+        first, most = plan.planned_runs(candidates, acting_rigs(screens))
+        first_s, most_s = planned_seconds(plan, runner, candidates, 1 if runner.scheduler else None,
+                                          acting_rigs(screens))
         where_runs = ("of one core's time, shared by the cluster's workers" if runner.scheduler
                       else f"on {runner.jobs or os.cpu_count() or 1} local worker(s)")
         logger.info(f"diagnose: {len(candidates)} candidates; emulators need {first} runs at {repeats} seeds a design "
                     f"point (~{_duration(first_s)} {where_runs}), up to {most} if the scatter asks for "
-                    f"{d.plan.max_repeats} (~{_duration(most_s)}); runs already in the cache cost nothing")
+                    f"{plan.max_repeats} (~{_duration(most_s)}); runs already in the cache cost nothing")
     # Where the starting model fails, with as many seeds as `compare` takes by default (2 seeds leave every
     # simulated mean so uncertain that nothing looks implausible).
     where = compare(measurements, params, runner, repeats=max(repeats, 10), setup_overrides=setup_overrides)
-    ranked = rank_candidates(d, candidates)
+    ranked, built = rank_on(plan, runner, candidates, screens)
     recommendation = power = None
     between = models_to_tell_apart(ranked)
     if between is not None:
         # Under `none` ranked by the separation before refitting only: refitting needs both models' emulators at
         # every candidate condition (~370 more runs of a 12-sphere drop set), a lot for a verdict of nothing.
         recommendation = recommend_conditions(measurements, ranked, runner, setup_overrides=setup_overrides,
-                                              diagnosis=None if ranked.verdict == "none" else d, between=between)
+                                              refit_plan=None if ranked.verdict == "none" else plan, between=between)
     if ranked.verdict == "none":
-        power = detection_limits(d, ranked)
+        power = detection_limits(plan, ranked, built)
     return DiagnosisReport(verdict=ranked.verdict, best=ranked.best, ranking=ranked.ranking, base=ranked.base,
                            ambiguous_between=ranked.ambiguous_between, settings=ranked.settings,
                            where_it_fails=tuple(s["text"] for s in where.base.summary["where_it_fails"]),
                            measurements=measurements.source, recommendation=recommendation, power=power,
                            recommended_between=between)
+
+
+def rank_on(plan: Plan, runner: Runner, candidates: list[str], screens: dict | None = None):
+    """The ranking stage from a plan: the candidates screened (unless ``screens`` are given), the base model's and
+    each acting candidate's emulators built once, every model scored (fit.score) and ranked (ranking.py). Returns
+    the Ranking and the emulators built (build_models's), which the detection limits reuse."""
+    screens = screen_candidates(plan, runner, candidates) if screens is None else screens
+    acting = [name for name in candidates if acts(screens[name])]
+    built = build_models(plan, runner, [BASE_MODEL_SPEC] + [ModelSpec.candidate(name) for name in acting], screens)
+    scores = {name: score(plan, ModelSpec.candidate(name), built[name].emulators) if name in acting else None
+              for name in candidates}
+    base = score(plan, BASE_MODEL_SPEC, built[None].emulators)
+    return rank_candidates(plan, base, scores, {name: screens[name] for name in candidates}, built), built
 
 
 def _duration(seconds: float) -> str:

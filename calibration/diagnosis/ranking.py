@@ -28,16 +28,18 @@ import math
 from scipy import stats
 
 from beans.effects import REGISTRY
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.emulate import ModelEmulators
+from calibration.diagnosis.fit import detectable_strength
+from calibration.diagnosis.plan import ModelSpec, Plan
 from calibration.diagnosis.results import BaseFit, CandidateRank, Ranking, Score
 from calibration.stats.rules import CLEARLY_BETTER_CHI2, FAMILY_ALPHA, FIT_P_MIN
 
 
-def detection_limits(d: Diagnosis, ranked: Ranking) -> list[dict]:
+def detection_limits(plan: Plan, ranked: Ranking, built: dict[str | None, ModelEmulators]) -> list[dict]:
     """For each candidate: the smallest strength these conditions and replicates would have detected (80 % of
     the time at the verdict's p threshold), and with 2 and 4 times the replicates
-    (fit.detectable_strength)."""
-    base_theta = {k: float(ranked.base.params[k]) for k in d.plan.base_keys}
+    (fit.detectable_strength, on the models' emulators ``built``: build_models's)."""
+    base_theta = {k: float(ranked.base.params[k]) for k in plan.base_keys}
     out = []
     for r in ranked.ranking:
         cls = REGISTRY.get(r.effect)
@@ -47,8 +49,8 @@ def detection_limits(d: Diagnosis, ranked: Ranking) -> list[dict]:
         if not r.acts:        # screened out: cannot act on these conditions at all
             entry.update({"detectable": None, "note": r.note})
         else:
-            limits = d.detectable_strength(ModelSpec.candidate(r.effect), base_theta,
-                                           alpha=ranked.settings["p_threshold"])
+            limits = detectable_strength(plan, ModelSpec.candidate(r.effect), built[None].emulators,
+                                         built[r.effect].emulators, base_theta, alpha=ranked.settings["p_threshold"])
             entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
             now, most = limits[1], limits[4]
             entry["emulator_limited"] = bool(now is not None and most is not None and most > 0.8 * now)
@@ -146,36 +148,34 @@ def _scored(s: Score, base: Score) -> CandidateRank:
                          heldout=s.heldout, reduction=1 - own_misfit / misfit if misfit > 0 else 0.0)
 
 
-def rank_candidates(d: Diagnosis, candidates: list[str]) -> Ranking:
-    """Score the base model and every candidate with ``d``; the ranking, the verdict and the base model's fit."""
-    base_score = d.score(ModelSpec(None, {}))
+def rank_candidates(plan: Plan, base_score: Score, scores: dict[str, Score | None], screens: dict,
+                    built: dict[str | None, ModelEmulators]) -> Ranking:
+    """The ranking, the verdict and the base model's fit, from the base model's score and each candidate's
+    (``scores``: None for a candidate its screen kept off every rig), the screens and what the emulators cost."""
     base = BaseFit.of(base_score)
     ranking = []
-    for name in candidates:
-        spec = ModelSpec.candidate(name)
-        if not d.acts(spec):
+    for name, s in scores.items():
+        if s is None:
             # Even at full strength it moves no measured condition by a measured se (screen.py): it cannot
             # explain anything, and the extra parameter costs ln n in BIC. No emulator is built.
-            screens = d.screen(spec).values()
+            screen = screens[name].values()
             ranking.append(_screened_out(name, base_score, base, (
                 f"cannot act on these tests: at its strongest it moves them by at most "
-                f"{max(r.shift for r in screens):.2g} measured se (screened with {sum(r.runs for r in screens)} runs)")))
+                f"{max(r.shift for r in screen):.2g} measured se (screened with {sum(r.runs for r in screen)} runs)")))
         else:
-            ranking.append(_scored(d.score(spec), base_score))
+            ranking.append(_scored(s, base_score))
     # Ranked by each candidate's improvement on its own null (the BIC order: all have one parameter more).
     ranking.sort(key=lambda r: r.chi2_nested)
     tested = sum(1 for r in ranking if r.acts)
     verdict, best, between = verdict_of(ranking, tested, base.p_value)
-    plan = d.plan
 
-    def per_model(counts: dict) -> dict:
-        return {f"{effect or 'base'} / {rig}": n for (effect, rig), n in counts.items()}
+    def per_model(field: str) -> dict:
+        return {f"{effect or 'base'} / {rig}": n for effect, e in built.items() for rig, n in getattr(e, field).items()}
     return Ranking(
         verdict=verdict, best=best, ranking=tuple(ranking), base=base, ambiguous_between=tuple(between),
         settings={"candidates_tested": tested, "p_threshold": p_threshold(tested), "repeats": plan.repeats,
                   "max_repeats": plan.max_repeats, "per_axis": plan.per_axis, "seed": plan.seed,
-                  "repeats_used": per_model(d.repeats_used), "design_points": per_model(d.design_points),
-                  "emulator_runs": per_model(d.emulator_runs),
-                  "screen": {name: {rig: r.to_dict() for rig, r in d.screen(ModelSpec.candidate(name)).items()}
-                             for name in candidates},
+                  "repeats_used": per_model("repeats"), "design_points": per_model("design_points"),
+                  "emulator_runs": per_model("runs"),
+                  "screen": {name: {rig: r.to_dict() for rig, r in screen.items()} for name, screen in screens.items()},
                   "heldout_rigs": plan.heldout_rigs, "calibrated": plan.base_keys})

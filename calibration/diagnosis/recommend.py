@@ -25,7 +25,9 @@ import numpy as np
 from beans import ContactParams
 from calibration.bench_tests import bench_test
 from calibration.data.measurements import MEASURED_OBSERVABLES, Condition, MeasurementSet
-from calibration.diagnosis.emulate import Diagnosis, ModelSpec
+from calibration.diagnosis.emulate import build_models
+from calibration.diagnosis.fit import fit
+from calibration.diagnosis.plan import ModelSpec, Plan, make_plan
 from calibration.diagnosis.results import Ranking
 from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
@@ -130,37 +132,42 @@ def _placeholder(mean: float, se: float | None, n: int, log: bool) -> np.ndarray
 
 
 def _refit_rises(measurements: MeasurementSet, models: tuple[str, str], candidates: list[Condition], guesses: dict,
-                 diagnosis, setup_overrides: dict | None) -> dict:
+                 plan: Plan, runner: Runner, setup_overrides: dict | None) -> dict:
     """{rival: {condition: the rise of the rival's best chi-square when the other model's emulated mean at that
-    condition is measured (with the rig's measured se)}}, every model refitted. One Diagnosis over the measured
-    and the candidate conditions builds both models' emulators there (the measured conditions' runs come from
-    the cache); ``guesses`` ({condition: a predicted mean}) only size the stand-in measurements."""
+    condition is measured (with the rig's measured se)}}, every model refitted. A plan like ``plan`` over the
+    measured and the candidate conditions builds both models' emulators there (the measured conditions' runs come
+    from the cache); ``guesses`` ({condition: a predicted mean}) only size the stand-in measurements."""
     keys = {c: (c, MEASURED_OBSERVABLES[c.rig][0]) for c in candidates}
     se = {c: _measured_se(measurements, c.rig, key[1]) for c, key in keys.items()}
     n = int(np.median([len(v) for v in measurements.groups.values()]))
     groups = dict(measurements.groups)
     groups.update({key: _placeholder(guesses[c], se[c], n, log_scale(key[1])) for c, key in keys.items()})
-    plan = diagnosis.plan
-    d = Diagnosis(MeasurementSet(groups, measurements.source + " and the candidate conditions"), plan.base,
-                  diagnosis.runner, repeats=plan.repeats, per_axis=plan.per_axis, seed=plan.seed,
-                  max_repeats=plan.max_repeats, setup_overrides=setup_overrides)
+    wider = make_plan(MeasurementSet(groups, measurements.source + " and the candidate conditions"), plan.base,
+                      repeats=plan.repeats, per_axis=plan.per_axis, seed=plan.seed, max_repeats=plan.max_repeats,
+                      setup_overrides=setup_overrides)
     measured = list(measurements.groups)
     a, b = models
+    built = build_models(wider, runner, [_spec(a), _spec(b)])
+    emus = {name: built[_spec(name).effect].emulators for name in models}
+
+    def best_fit(name, keys_used, values=None):
+        return fit(wider, _spec(name), emus[name], set(keys_used), {**wider.measured, **(values or {})})
+
     rises = {}
     for rival, truth in ((b, a), (a, b)):
-        spec_r, spec_t = _spec(rival), _spec(truth)
-        theta_t, _ = d.best_fit(spec_t, measured)
-        _, chi_before = d.best_fit(spec_r, measured)
+        theta_t, _ = best_fit(truth, measured)
+        _, chi_before = best_fit(rival, measured)
         rises[rival] = {}
         for c, key in keys.items():
-            mean_t, _ = d.emulated_mean(spec_t, theta_t, key)
-            _, chi_after = d.best_fit(spec_r, measured + [key], {key: (mean_t, se[c] or 0.0)})
+            emu = emus[truth][key]
+            mean_t, _ = emu.predict(np.array([theta_t[n] for n in emu.names]))
+            _, chi_after = best_fit(rival, measured + [key], {key: (mean_t, se[c] or 0.0)})
             rises[rival][c] = max(chi_after - chi_before, 0.0)
     return rises
 
 
 def recommend_conditions(measurements: MeasurementSet, ranked: Ranking, runner: Runner, *,
-                         setup_overrides: dict | None = None, diagnosis: Diagnosis | None = None,
+                         setup_overrides: dict | None = None, refit_plan: Plan | None = None,
                          between: tuple[str, ...] | None = None) -> list[dict]:
     """The ``SHOW`` conditions that tell models apart best: the first of ``between`` (names of candidates in
     ``ranked``, or BASE_MODEL) from each of the others (its rivals), by default the two leading candidates of
@@ -168,7 +175,7 @@ def recommend_conditions(measurements: MeasurementSet, ranked: Ranking, runner: 
     relative difference and (with replicated measurements) the separation in standard errors of a measured mean,
     each the smallest over the rivals (a condition must tell the first from every rival).
 
-    With ``diagnosis`` (the emulate.Diagnosis that ranked them) the separation is also given *after refitting*,
+    With ``refit_plan`` (the plan of the diagnosis that ranked them) the separation is also given *after refitting*,
     and it ranks the conditions (``_rank``): a new measurement is fitted by both models, and a model that can move its
     prediction there by retuning its parameters, at little cost on the conditions already measured, is not told
     apart by it. Each model in turn is taken as the truth (its emulated mean at the condition, measured with the
@@ -214,12 +221,12 @@ def recommend_conditions(measurements: MeasurementSet, ranked: Ranking, runner: 
             row["separation_by_rival"] = {r["rival"]: r["separation_se"] for r in by_rival}
         out.append(row)
         kept.append(c)
-    refit = diagnosis is not None and any(r["separation_se"] is not None for r in out)
+    refit = refit_plan is not None and any(r["separation_se"] is not None for r in out)
     if refit:
         after = [{} for _ in kept]
         for rival in rivals:
-            rises = _refit_rises(measurements, (a, rival), kept, {c: r[a] for c, r in zip(kept, out)}, diagnosis,
-                                 setup_overrides)
+            rises = _refit_rises(measurements, (a, rival), kept, {c: r[a] for c, r in zip(kept, out)}, refit_plan,
+                                 runner, setup_overrides)
             for i, c in enumerate(kept):
                 for name in (a, rival):  # the first model's rise: the least over its rivals taken as the truth
                     after[i][name] = min(after[i].get(name, math.inf), math.sqrt(rises[name][c]))
