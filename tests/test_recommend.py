@@ -296,3 +296,14 @@ def test_under_none_the_condition_also_tells_the_candidate_from_its_look_alike(t
     assert (f"where it and the {BASE_MODEL} disagree and rebound_reading_offset (the next nearest) cannot mimic "
             "it:") in text
     assert "with rebound_reading_offset (" in text
+
+
+def test_an_ambiguous_verdict_with_nothing_to_add_says_so():
+    """A silo set (the hopper's bench-test entry declares no condition spans) gives recommend nothing to vary:
+    the report says so and where the spans live, never an empty list under 'measure next'."""
+    from calibration.diagnosis.render import diagnose_text
+    ranked = ranking_of("ambiguous", [rank_row("cohesion"), rank_row("viscous_rolling_resistance")],
+                        between=("cohesion", "viscous_rolling_resistance"), settings={"calibrated": []})
+    text = diagnose_text(report_of(ranked, recommendation=[]))
+    assert "measure next where they disagree most:\n  none to offer" in text
+    assert "calibration/bench_tests/entries.py" in text

@@ -137,6 +137,9 @@ def _recommendation_text(result, a: str, b: str, *others: str) -> list[str]:
     best of them can do once both are refitted."""
     lines = []
     recommended = result.recommendation or []
+    if not recommended:   # never a silent gap: say why there is nothing to add
+        return ["  none to offer: no measured rig has a condition a bench can vary that is not measured already "
+                "(each rig's condition_spans in calibration/bench_tests/entries.py)"]
     for r in recommended:
         unit = r["observable"].rsplit("_", 1)[-1]
         apart = f"{r['relative_difference'] * 100:.0f} % apart"
