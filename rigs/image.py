@@ -175,6 +175,16 @@ def find_base_line(image: np.ndarray) -> int | None:
     return None
 
 
+def check_base_row(base_row, image: np.ndarray) -> None:
+    """A base row a user gives: a whole number of pixels in 10 - the image's rows (above 10 no heap fits), else
+    ValueError naming it. Every reading of a photo checks it here, before it crops the image."""
+    if base_row is None:
+        return
+    if isinstance(base_row, bool) or not isinstance(base_row, (int, np.integer)) or not 10 <= base_row <= image.shape[0]:
+        raise ValueError(f"base row {base_row!r}: must be a whole number of pixels in 10-{image.shape[0]} "
+                         "(the photo's rows, counted from its top)")
+
+
 def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe: float = 0.15,
                          annotate: str | Path | None = None, base_row: int | None = None) -> dict:
     """The angle of repose of the heap in ``image`` (BGR or gray array), by brightness (the paper's method).
@@ -190,8 +200,7 @@ def measure_repose_angle(image: np.ndarray, *, trim_top: float = 0.15, trim_toe:
     no heap is found, ValueError when a flank has too few points. For photos of unknown scenes use
     rigs.photo.measure_photo, which also reads the heap by its texture and says when it is unsure.
     """
-    if base_row is not None and not 10 <= int(base_row) <= image.shape[0]:
-        raise ValueError(f"base row {base_row}: must lie in 10-{image.shape[0]} (the image's rows)")
+    check_base_row(base_row, image)
     base_line = int(base_row) if base_row is not None else find_base_line(image)
     mask = heap_mask(image if base_line is None else image[:base_line])
     result = flank_angles(mask, base_line, trim_top=trim_top, trim_toe=trim_toe)

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from rigs.image import NoHeapError, flank_angles, heap_mask, measure_repose_angle, save_annotated
+from rigs.image import NoHeapError, check_base_row, flank_angles, heap_mask, measure_repose_angle, save_annotated
 
 AGREE_DEG = 1.0          # two readings within this agree: the answer is certain
 SPAN_SHARE = 0.97        # a mask wider than this share of the photo is the table or the wall, not a heap
@@ -95,6 +95,7 @@ def measure_photo(image: np.ndarray, *, base_row: int | None = None, annotate: s
     The answer is certain only when both readings look like a heap and agree within AGREE_DEG (measured on
     generated bench scenes, docs/photos.md: one reading alone, texture especially, was off by up to 3 deg); it is
     then the brightness reading, the paper's method. Otherwise the likelier reading is reported, flagged."""
+    check_base_row(base_row, image)   # before either reading crops the photo at it
     readings = [_reading(name, image, base_row) for name in ("brightness", "texture")]
     usable = [r for r in readings if "result" in r]
     if not usable:

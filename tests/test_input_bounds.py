@@ -7,6 +7,7 @@ import json
 import struct
 import zlib
 
+import numpy as np
 import pytest
 
 from calibration.cli import main
@@ -141,6 +142,19 @@ def test_a_photo_claiming_gigapixels_is_refused_before_decoding(tmp_path, capsys
     photo.write_bytes(_png(100_000, 100_000))
     assert main(["repose-image", str(photo)]) == 2
     assert "its header claims 100000 x 100000 pixels" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("row", ["0", "9", "-1", "201"])
+def test_a_base_row_outside_the_photo_is_refused_before_either_reading(tmp_path, capsys, row):
+    """--base-row 0 had ended in an OpenCV assertion (exit 1): the texture reading cropped the photo at it before
+    the brightness reading checked it. One check now comes first (rigs.image.check_base_row)."""
+    import cv2
+    img = np.zeros((200, 300, 3), np.uint8)
+    cv2.circle(img, (150, 190), 80, (255, 255, 255), -1)
+    photo = tmp_path / "heap.png"
+    cv2.imwrite(str(photo), img)
+    assert main(["repose-image", str(photo), "--base-row", row]) == 2
+    assert f"base row {row}: must be a whole number of pixels in 10-200" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("body,needle", [
