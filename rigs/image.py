@@ -33,7 +33,8 @@ def read_image(path: str | Path) -> np.ndarray:
     MAX_IMAGE_PIXELS in its header."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"image {str(path)!r}: no such file")
+        raise ValueError(f"image {str(path)!r}: " + ("is a folder; give the file in it" if path.is_dir()
+                                                    else "no such file"))
     size = _header_size(path)
     if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
         raise ValueError(f"image {str(path)!r}: its header claims {size[0]} x {size[1]} pixels, more than "

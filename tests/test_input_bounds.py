@@ -34,7 +34,9 @@ def _compare(tmp_path, csv_text, *extra):
     ("drop,restitution_eq7,1.7,1,360\n", "restitution_eq7 = 1.7 is not a measurement a bench could make: it must be "
                                          ">= 0 and <= 1"),
     ("drop,rebound_mm,1e300,1,360\n", "rebound_mm = 1e+300 is not a measurement"),
-    ("drop,rebound_mm,70,abc,360\n", "row 2, column 'replicate': 'abc' must be a whole number >= 1"),
+    ("drop,rebound_mm,70,abc,360\n", "row 2, column 'replicate': 'abc' must be a whole number >= 0"),
+    ("drop,rebound_mm,70,\u00b2,360\n", "row 2, column 'replicate': '\u00b2' must be a whole number >= 0"),
+    ("drop,rebound_mm,70,-1,360\n", "row 2, column 'replicate': '-1' must be a whole number >= 0"),
 ])
 def test_impossible_measurements_are_refused_naming_row_column_value_and_bound(tmp_path, capsys, rows, needle):
     assert _compare(tmp_path, HEADER + rows) == 2
@@ -181,8 +183,8 @@ def test_an_effect_module_must_be_python_and_help_says_it_is_code(tmp_path, caps
 
 
 def test_a_cache_entry_that_cannot_be_written_keeps_the_run(tmp_path, caplog):
-    from calibration.run.runner import Runner, RunSpec
     from calibration.data.setups import build
+    from calibration.run.runner import Runner, RunSpec
     rig, params = build("drop", {"bean.length_mm": 6, "bean.width_mm": 6, "bean.thickness_mm": 6, "bean.n_spheres": 1,
                                  "drop_height_mm": 50})
     spec = RunSpec.of(rig, params, 0)
@@ -243,3 +245,26 @@ def test_a_bean_bean_check_of_too_many_heaps_is_refused_before_any_run(tmp_path,
     assert main(["reproduce", "--method", "waves", "--bean-bean-check", "51", "--out", str(tmp_path / "o"),
                  "--no-progress"]) == 2
     assert "--bean-bean-check = 51: must be a number of heaps in 0-50" in capsys.readouterr().err
+
+
+def test_a_replicate_numbered_from_0_is_a_label_like_any_other(tmp_path):
+    """Scripts number replicates from 0: such a file reads as the same measurements as one numbered from 1."""
+    from calibration.data.measurements import load_measurements
+    folder = tmp_path
+    (folder / "zero.csv").write_text(HEADER + "drop,rebound_mm,70,0,360\ndrop,rebound_mm,72,1,360\n")
+    (folder / "one.csv").write_text(HEADER + "drop,rebound_mm,70,1,360\ndrop,rebound_mm,72,2,360\n")
+    zero, one = load_measurements(folder / "zero.csv"), load_measurements(folder / "one.csv")
+    assert [list(v) for v in zero.groups.values()] == [list(v) for v in one.groups.values()] == [[70.0, 72.0]]
+
+
+@pytest.mark.parametrize("args", [
+    ["compare", "{d}", "--params", "{p}"], ["compare", "{m}", "--params", "{d}"], ["repose-image", "{d}"],
+    ["calibrate", "steel", "{d}"], ["fake-lab", "--params", "{p}", "--effect", "none", "--conditions", "{d}",
+                                    "--out", "{o}"],
+])
+def test_a_folder_where_a_file_is_expected_is_called_a_folder(tmp_path, capsys, args):
+    (tmp_path / "p.json").write_text('{"bean_steel.restitution": 0.5}')
+    (tmp_path / "m.csv").write_text(HEADER + "drop,rebound_mm,70,1,360\n")
+    names = {"d": str(tmp_path), "p": str(tmp_path / "p.json"), "m": str(tmp_path / "m.csv"), "o": str(tmp_path / "o.csv")}
+    assert main([a.format(**names) for a in args]) == 2
+    assert f"{str(tmp_path)!r}: is a folder; give the file in it" in capsys.readouterr().err

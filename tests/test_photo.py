@@ -56,4 +56,4 @@ def test_the_user_can_give_the_base_row(tmp_path, capsys):
     assert out["base_line_row_px"] == s.base_row and set(out["readings"]) == {"brightness", "texture"}
     assert "uncertain" in out and "why_uncertain" in out
     assert main(["repose-image", str(photo), "--base-row", "5"]) == 2
-    assert "base row 5: must lie in 10-" in capsys.readouterr().err
+    assert "base row 5: must be a whole number of pixels in 10-" in capsys.readouterr().err

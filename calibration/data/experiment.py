@@ -38,7 +38,8 @@ class Experiment:
             return cls.paper()
         path = Path(path)
         if not path.is_file():
-            raise InputError(f"experiment file {str(path)!r}: no such file")
+            raise InputError(f"experiment file {str(path)!r}: " + ("is a folder; give the file in it" if path.is_dir()
+                                                                    else "no such file"))
         try:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

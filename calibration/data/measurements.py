@@ -2,7 +2,8 @@
 
 Columns: ``rig``, ``observable``, ``value``, ``replicate``, and one column per condition named by a rig's setup
 key (``drop_height_mm``, ``incline_deg``, ``release_mm``, ``tilt_rate_deg_s``, ``n_beans``, ``bean.length_mm``,
-...), left empty where the rig's default applies. Observables are the rigs' own names.
+...), left empty where the rig's default applies. Observables are the rigs' own names. A replicate is a label: any
+whole number from 0, or empty (rows of one condition and observable are its replicates whatever their labels).
 """
 from __future__ import annotations
 
@@ -141,8 +142,11 @@ def load_measurements(path: str | Path) -> MeasurementSet:
             raise InputError(f"{where}, column 'value': {observable} = {value:.6g} is not a measurement a bench could "
                              f"make: it {broken}")
         replicate = (row.get("replicate") or "").strip()
-        if replicate and not (replicate.isdigit() and int(replicate) >= 1):
-            raise InputError(f"{where}, column 'replicate': {replicate!r} must be a whole number >= 1 (or empty)")
+        # A replicate is a label (which run of the bench it was), never a count: any whole number from 0 (scripts
+        # number from 0, spreadsheets from 1), or empty. ASCII digits only: "²".isdigit() is True.
+        if replicate and not (replicate.isascii() and replicate.isdigit()):
+            raise InputError(f"{where}, column 'replicate': {replicate!r} must be a whole number >= 0 (a label; or "
+                             "empty)")
         groups.setdefault((condition, observable), []).append(value)
     if not groups:
         raise InputError(f"measurements {str(path)!r}: no data rows")

@@ -46,7 +46,7 @@ def _read_json(path: str | Path, what: str):
     path = Path(path)
     where = f"{what} {str(path)!r}"
     if not path.is_file():
-        raise InputError(f"{where}: no such file")
+        raise InputError(f"{where}: " + ("is a folder; give the file in it" if path.is_dir() else "no such file"))
     if path.stat().st_size > MAX_JSON_BYTES:
         raise InputError(f"{where}: {path.stat().st_size} bytes, more than a params file needs (at most {MAX_JSON_BYTES})")
     try:

@@ -32,7 +32,8 @@ def read_csv(path: str | Path, what: str) -> tuple[list[str], list[tuple[int, di
     appears twice, a cell is longer than ``MAX_CSV_FIELD`` or a row has more cells than the header."""
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"{what} {str(path)!r}: no such file")
+        raise InputError(f"{what} {str(path)!r}: " + ("is a folder; give the file in it" if path.is_dir()
+                                                        else "no such file"))
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
             numbered = [(n, line) for n, line in enumerate(fh, start=1)
