@@ -60,9 +60,12 @@ class Bounds:
     why: str
     low_open: bool = False
     high_open: bool = False
+    count: bool = False       # a count of beans: a whole number
 
     def violation(self, value: float) -> str | None:
         """None when ``value`` lies within; else the bound it breaks, in words."""
+        if self.count and value != round(value):
+            return f"must be a whole number ({self.why}: a count)"
         below = value <= self.low if self.low_open else value < self.low
         above = value >= self.high if self.high_open else value > self.high
         if not (below or above):

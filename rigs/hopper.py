@@ -72,9 +72,9 @@ class HopperRig(Rig):
         return {"flow_rate_g_s": Bounds(0.0, math.inf, "a flow rate", low_open=True, high_open=True),
                 "discharge_time_s": Bounds(0.0, self.max_discharge_s, "a discharge within the run's limit",
                                            low_open=True),
-                "beans_retained": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured"),
+                "beans_retained": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured", count=True),
                 "bulk_density_kg_m3": Bounds(0.0, self.bean.density_kg_m3, "a packing below 1: a bulk density "
-                                             "below the beans' own density", low_open=True)}
+                                             "below the beans' own density", low_open=True, high_open=True)}
 
     n_seeds: int = field(default=1500, metadata={"help": "beans poured into the silo, integer 50-5000"})
     silo_diameter_mm: float = field(default=90.0, metadata={"help": "inner diameter of the silo, mm"})

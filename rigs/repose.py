@@ -101,9 +101,9 @@ class ReposeRig(Rig):
         return {"repose_deg": angle, "repose_particles_deg": angle,
                 "heap_height_mm": Bounds(0.0, self.cylinder_height_mm, "a heap stands below the lifted tube's top"),
                 "heap_radius_mm": Bounds(0.0, math.inf, "a radius", high_open=True),
-                "beans_off_floor": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured"),
+                "beans_off_floor": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured", count=True),
                 "bulk_density_kg_m3": Bounds(0.0, self.bean.density_kg_m3, "a packing below 1: a bulk density "
-                                             "below the beans' own density", low_open=True),
+                                             "below the beans' own density", low_open=True, high_open=True),
                 "repose_lower_deg": angle, "repose_upper_deg": angle,
                 **{k: Bounds(0.0, 4.0 * self.cylinder_diameter_mm, "a lift up to 4 tube diameters (the run fails "
                              "beyond)") for k in ("lift_half_out_mm", "lift_90_out_mm")}}

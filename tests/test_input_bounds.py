@@ -10,6 +10,7 @@ import zlib
 import numpy as np
 import pytest
 
+from beans import BeanSpec
 from calibration.cli import main
 
 HEADER = "rig,observable,value,replicate,drop_height_mm\n"
@@ -31,8 +32,13 @@ def _compare(tmp_path, csv_text, *extra):
     ("drop,rebound_mm,-5,1,360\n", "row 2, column 'value': rebound_mm = -5 is not a measurement a bench could make: "
                                    "it must be >= 0 and <= 360"),
     ("drop,rebound_mm,500,1,360\n", "rebound_mm = 500 is not a measurement a bench could make"),
-    ("drop,restitution_eq7,1.7,1,360\n", "restitution_eq7 = 1.7 is not a measurement a bench could make: it must be "
-                                         ">= 0 and <= 1"),
+    ("drop,restitution_eq7,0.4,1,360\n", "'restitution_eq7' is what the model derives or reads from the beans' "
+                                         "positions, not a bench reading of rig 'drop'; give what the bench reads: "
+                                         "rebound_mm"),
+    ("hopper,beans_retained,3.5,1,\n", "beans_retained = 3.5 is not a measurement a bench could make: it must be a "
+                                      "whole number"),
+    (f"hopper,bulk_density_kg_m3,{BeanSpec().density_kg_m3},1,\n", "is not a measurement a bench could make: it must "
+                                                                    "be > 0 and < "),
     ("drop,rebound_mm,1e300,1,360\n", "rebound_mm = 1e+300 is not a measurement"),
     ("drop,rebound_mm,70,abc,360\n", "row 2, column 'replicate': 'abc' must be a whole number >= 0"),
     ("drop,rebound_mm,70,\u00b2,360\n", "row 2, column 'replicate': '\u00b2' must be a whole number >= 0"),

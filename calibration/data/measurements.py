@@ -131,9 +131,12 @@ def load_measurements(path: str | Path) -> MeasurementSet:
         where = f"measurements {path.name}, row {row_no}"
         rig_name = _rig_name(row, where)
         observable = (row.get("observable") or "").strip()
-        if observable not in RIGS[rig_name].observables:
-            raise InputError(f"{where}, column 'observable': {observable!r} is not an observable of rig {rig_name!r}; "
-                             f"allowed: {', '.join(RIGS[rig_name].observables)}")
+        measured = RIGS[rig_name].measured_observables()
+        if observable not in measured:
+            what = ("what the model derives or reads from the beans' positions, not a bench reading"
+                    if observable in RIGS[rig_name].observables else "not an observable")
+            raise InputError(f"{where}, column 'observable': {observable!r} is {what} of rig {rig_name!r}; give "
+                             f"what the bench reads: {', '.join(measured)}")
         value = _parse(row.get("value") or "", float, f"{where}, column 'value'")
         condition, rig = _condition(row, header, rig_name, BASE_COLUMNS, where, built)
         bounds = rig.measurement_bounds().get(observable)
