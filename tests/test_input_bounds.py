@@ -274,3 +274,44 @@ def test_a_folder_where_a_file_is_expected_is_called_a_folder(tmp_path, capsys, 
     names = {"d": str(tmp_path), "p": str(tmp_path / "p.json"), "m": str(tmp_path / "m.csv"), "o": str(tmp_path / "o.csv")}
     assert main([a.format(**names) for a in args]) == 2
     assert f"{str(tmp_path)!r}: is a folder; give the file in it" in capsys.readouterr().err
+
+
+ONE_SPHERE_ARGS = ["--set", "bean.n_spheres=1", "--set", "bean.length_mm=6", "--set", "bean.width_mm=6",
+                   "--set", "bean.thickness_mm=6", "--no-progress"]
+
+
+def test_a_params_file_says_what_it_sets_and_what_was_filled(tmp_path, capsys):
+    """The one rule (calibration/data/params.py): a key the file lacks takes the paper's calibrated value, and the
+    command says so first; `compare m.csv --params {}` had reported the paper's model as "the model" without a
+    word. The keys named are the ones the measured tests use (a drop: the three bean-steel ones)."""
+    meas = tmp_path / "m.csv"
+    meas.write_text(HEADER + "drop,rebound_mm,70,1,360\ndrop,rebound_mm,72,2,360\n")
+    empty, partial, full = tmp_path / "e.json", tmp_path / "p.json", tmp_path / "f.json"
+    empty.write_text("{}")
+    partial.write_text('{"bean_steel.restitution": 0.5}')
+    full.write_text('{"bean_steel.restitution": 0.5, "bean_steel.static_friction": 0.45, '
+                    '"bean_steel.rolling_friction": 0.05}')
+    assert main(["compare", str(meas), "--params", str(empty), "--repeats", "2", *ONE_SPHERE_ARGS]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("params: 3 of the 3 contact keys these tests use are not in the file")
+    assert main(["compare", str(meas), "--params", str(partial), "--repeats", "2", "--json", *ONE_SPHERE_ARGS]) == 0
+    source = json.loads(capsys.readouterr().out)["params_source"]
+    assert source["bean_steel.restitution"] == "the file p.json"
+    assert source["bean_steel.static_friction"].startswith("the paper's calibrated value")
+    assert set(source) == {"bean_steel.restitution", "bean_steel.static_friction", "bean_steel.rolling_friction"}
+    assert main(["compare", str(meas), "--params", str(full), "--repeats", "2", *ONE_SPHERE_ARGS]) == 0
+    assert not capsys.readouterr().out.startswith("params:")
+    conditions = tmp_path / "c.csv"
+    conditions.write_text("rig,drop_height_mm\ndrop,200\n")
+    assert main(["fake-lab", "--params", str(partial), "--effect", "none", "--conditions", str(conditions),
+                 "--repeats", "2", "--out", str(tmp_path / "o.csv"), *ONE_SPHERE_ARGS]) == 0
+    assert capsys.readouterr().out.startswith("params: 2 of the 3 contact keys")
+
+
+def test_a_bean_bean_test_needs_the_bean_bean_keys_too(tmp_path):
+    from calibration.data.params import FILLED, params_source
+    f = tmp_path / "p.json"
+    f.write_text('{"bean_steel.restitution": 0.5, "bean_bean.restitution": 0.4}')
+    source = params_source(f, {"bed_drop"})
+    assert len(source) == 6 and source["bean_bean.restitution"] == "the file p.json"
+    assert sum(v == FILLED for v in source.values()) == 4

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 
 from calibration.bench_tests import default_lab_noise
+from calibration.data.params import filled_sentence, params_source
 from calibration.cli.common import (
     EFFECT_MODULE_HELP,
     add_json_option,
@@ -109,6 +110,13 @@ def cmd_effects(args) -> int:
     return 0
 
 
+def _say_filled(source: dict) -> None:
+    """The first line of a command whose params file lacks keys its tests use (data.params: the one rule)."""
+    sentence = filled_sentence(source)
+    if sentence:
+        print(sentence)
+
+
 def cmd_fake_lab(args) -> int:
     from calibration.data import load_conditions, load_params, parse_effect, with_effect
     from calibration.diagnosis import fake_lab, parse_noise
@@ -120,6 +128,7 @@ def cmd_fake_lab(args) -> int:
             params = with_effect(params, *parse_effect(args.effect))
         conditions = load_conditions(args.conditions)
         noise = parse_noise(args.noise)
+        _say_filled(params_source(args.params, {c.rig for c in conditions}))
     output_file(args.out, "--out", (".csv",))
     lab = fake_lab(params, conditions, runner, repeats=args.repeats, noise=noise, seed=args.seed,
                    setup_overrides=overrides)
@@ -140,11 +149,16 @@ def cmd_compare(args) -> int:
         meas = load_measurements(args.measurements)
         params = load_params(args.params)
         effect = parse_effect(args.with_effect) if args.with_effect else None
+        source = params_source(args.params, {c.rig for c in meas.conditions()})
     if args.report:
         output_dir(args.report, "--report")
     check = compare(meas, params, runner, repeats=args.repeats, effect=effect, setup_overrides=overrides)
     out = check.save(args.report) if args.report else check.to_dict()
-    print_json(out) if args.json else print(compare_text(out))
+    if args.json:
+        print_json({**out, "params_source": source})
+    else:
+        _say_filled(source)
+        print(compare_text(out))
     return 0
 
 
@@ -159,11 +173,16 @@ def cmd_diagnose(args) -> int:
         meas = load_measurements(args.measurements)
         params = load_params(args.params)
         candidates = [c.strip() for c in args.effects.split(",")] if args.effects else None
+        source = params_source(args.params, {c.rig for c in meas.conditions()})
     if args.report:
         output_dir(args.report, "--report")
     report = diagnose(meas, params, runner, candidates=candidates, repeats=args.repeats, per_axis=args.grid,
                       seed=args.seed, setup_overrides=overrides, max_repeats=args.max_repeats)
     if args.report:
         report.save(args.report)
-    print_json(report.to_dict(short=True)) if args.json else print(diagnose_text(report))
+    if args.json:
+        print_json({**report.to_dict(short=True), "params_source": source})
+    else:
+        _say_filled(source)
+        print(diagnose_text(report))
     return 0

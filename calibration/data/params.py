@@ -16,6 +16,7 @@ from calibration.data.keyvalue import parse_pairs
 from calibration.data.limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_NUMBER_DIGITS
 from calibration.data.paper import paper_params
 from calibration.errors import InputError
+from rigs import RIGS
 
 BEAN_STEEL_KEYS = tuple(k for k in ContactParams.keys() if k.startswith("bean_steel."))
 # The bean-bean values a bean-bean calibration's runs start from before its design sets them (they never decide a
@@ -103,8 +104,31 @@ def _nesting(text: str) -> int:
     return deepest
 
 
+FILLED = "the paper's calibrated value (the file does not set it)"
+
+
+def params_source(path: str | Path, rigs) -> dict[str, str]:
+    """{key: where its value comes from} for every contact key the ``rigs`` (names) depend on: the file, or
+    FILLED. The one rule of every command that takes --params: a key the file lacks is filled from the paper's
+    calibrated values, and the command says so first (its text's first line, ``params_source`` in its JSON)."""
+    given = read_params_json(path)
+    needed = [k for k in ContactParams.keys() if k.startswith("bean_steel.")
+              or any(RIGS[r].bean_bean_contacts for r in rigs)]
+    return {k: (f"the file {Path(path).name}" if k in given else FILLED) for k in needed}
+
+
+def filled_sentence(source: dict[str, str]) -> str | None:
+    """The line a command prints first when it filled keys (None when the file set every key it needs)."""
+    filled = [k for k, v in source.items() if v == FILLED]
+    if not filled:
+        return None
+    return (f"params: {len(filled)} of the {len(source)} contact keys these tests use are not in the file and take "
+            f"the paper's calibrated values: {', '.join(filled)}")
+
+
 def load_params(path: str | Path) -> ContactParams:
-    """A params file over the paper's calibrated values for any key it does not give."""
+    """A params file over the paper's calibrated values for any key it does not give (``params_source`` says
+    which)."""
     values = read_params_json(path)
     base = {k: v for k, v in values.items() if not k.startswith("effects.")}
     try:
