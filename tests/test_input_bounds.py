@@ -315,3 +315,20 @@ def test_a_bean_bean_test_needs_the_bean_bean_keys_too(tmp_path):
     source = params_source(f, {"bed_drop"})
     assert len(source) == 6 and source["bean_bean.restitution"] == "the file p.json"
     assert sum(v == FILLED for v in source.values()) == 4
+
+
+@pytest.mark.parametrize("body,needle", [
+    ("calibration = 5\n", "calibration = 5 is a number; it must be a table ([calibration]"),
+    ("[calibration]\nbean_steel = 5\n", "calibration.bean_steel = 5 is a number; it must be a table"),
+    ("[calibration.bean_steel]\nrestitution = 0.5\n", "calibration.bean_steel.restitution = 0.5 is a number; it must "
+                                                      "be a table ([calibration.bean_steel.restitution]"),
+    ("[calibration.bean_bean]\nsteepest_ascent = \"x\"\n", "calibration.bean_bean.steepest_ascent = 'x' is text"),
+    ("[bean]\nsize = [1, 2]\n", "bean.size = [1, 2] is a list; it must be a table"),
+])
+def test_an_experiment_file_is_checked_by_type_before_any_run(tmp_path, capsys, body, needle):
+    """Experiment files are checked table by table (calibration/data/experiment.py TABLES) as they are read:
+    `calibration = 5` had started the calibration and `[calibration] bean_steel = 5` ended in a TypeError (exit 1)."""
+    f = tmp_path / "e.toml"
+    f.write_text(body + "[bench.drop]\nrebound_mm = 71\ndrop_height_mm = 360\n")
+    assert main(["calibrate", "steel", str(f), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert needle in capsys.readouterr().err

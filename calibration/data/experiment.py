@@ -14,6 +14,37 @@ from calibration.errors import InputError
 PAPER_SOURCE = "embedded paper data (assets/paper.toml)"
 
 REPOSE_SETUP_KEYS = ("n_seeds", "cylinder_diameter_mm", "cylinder_height_mm", "lift_speed_mm_s")
+# The file's tables by type (assets/paper.toml's schema): these keys, where present, must be tables, and so must
+# every entry of the ones marked with their children (a rig's [bench.RIG], a pair's [calibration.PAIR]).
+TABLES = {"bench": True, "calibration": True, "calibration.bean_steel": True, "calibration.bean_bean.steepest_ascent":
+          False, "bean": False, "bean.size": False, "bean.mass": False}
+
+
+def _type_name(value) -> str:
+    return {bool: "true/false", int: "a number", float: "a number", str: "text", list: "a list"}.get(type(value),
+                                                                                                    type(value).__name__)
+
+
+def check_tables(data: dict, where: str) -> None:
+    """InputError naming the first key that should be a table and is not (``calibration = 5`` had started the
+    calibration; ``[calibration] bean_steel = 5`` had ended in a TypeError)."""
+    for dotted, children in TABLES.items():
+        node, path = data, []
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                node = None
+                break
+            node, path = node[part], path + [part]
+        if node is None:
+            continue
+        if not isinstance(node, dict):
+            raise InputError(f"{where}: {dotted} = {node!r} is {_type_name(node)}; it must be a table "
+                             f"([{dotted}] with keys under it, see assets/paper.toml)")
+        if children:
+            for key, value in node.items():
+                if not isinstance(value, dict):
+                    raise InputError(f"{where}: {dotted}.{key} = {value!r} is {_type_name(value)}; it must be a "
+                                     f"table ([{dotted}.{key}] with keys under it, see assets/paper.toml)")
 
 
 @dataclass(frozen=True)
@@ -46,6 +77,7 @@ class Experiment:
             raise InputError(f"experiment file {str(path)!r}: not valid TOML ({exc})") from None
         if "bench" not in data:
             raise InputError(f"experiment file {str(path)!r}: needs a [bench.*] section (see assets/paper.toml)")
+        check_tables(data, f"experiment file {str(path)!r}")
         return cls(data, str(path))
 
     def require(self, dotted: str):
