@@ -37,6 +37,19 @@ class BedSlideRig(SlideRig):
         in_range("bed_slide", "bed_size_mm", self.bed_size_mm, 30.0, 200.0)
         if self.slider != "beans":
             raise ValueError(f"bed_slide.slider = {self.slider!r}: must be 'beans' (a sled of glued beans)")
+        needed = self.sled_span_mm()
+        if needed > self.bed_size_mm:
+            raise ValueError(f"bed_slide: a sled of {self.n_beans} beans needs a bed of at least {needed:.0f} mm (its "
+                             f"footprint and the seeded offset of up to one bed bean), got bed_size_mm = "
+                             f"{self.bed_size_mm:g}: fewer beans or a larger bed")
+
+    def sled_span_mm(self) -> float:
+        """The bed side the sled needs: its footprint (the grid ``_create_slider`` glues, 3 mm between beans) plus
+        the seeded offset of up to one bed bean either way (``_surface_links``), in both directions, mm."""
+        cols = math.ceil(math.sqrt(self.n_beans))
+        rows = math.ceil(self.n_beans / cols)
+        length, width = self.bean.length_mm, self.bean.width_mm
+        return max(rows * (width + 3.0) + length + 1.0, cols * (length + 3.0) + width + 1.0)
 
     def _bean_shape(self, c, model):
         n = len(model.radii_m)

@@ -219,6 +219,12 @@ class BedDropRig(DropRig):
         super().__post_init__()
         from beans._validate import in_range
         in_range("bed_drop", "bed_size_mm", self.bed_size_mm, 30.0, min(1000.0, self.plate_size_mm))
+        # The bed as a whole: it spans at least three bean lengths, so a bean landing on the middle bed bean and
+        # tumbling off it still lands on beans (a 40 mm bean on a 30 mm bed had given a rebound off the plate).
+        if self.bed_size_mm < 3 * self.bean.length_mm:
+            raise ValueError(f"bed_drop.bed_size_mm = {self.bed_size_mm:g}: must be at least three bean lengths "
+                             f"({3 * self.bean.length_mm:g} mm for a {self.bean.length_mm:g} mm bean) so the dropped "
+                             "bean lands on the bed")
         if self.aim not in ("random", "centre"):
             raise ValueError(f"bed_drop.aim = {self.aim!r}: must be 'random' or 'centre'")
 

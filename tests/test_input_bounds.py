@@ -332,3 +332,16 @@ def test_an_experiment_file_is_checked_by_type_before_any_run(tmp_path, capsys, 
     f.write_text(body + "[bench.drop]\nrebound_mm = 71\ndrop_height_mm = 360\n")
     assert main(["calibrate", "steel", str(f), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert needle in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["bed_slide", "--set", "n_beans=25", "--set", "bed_size_mm=30"],
+     "a sled of 25 beans needs a bed of at least 71 mm"),
+    (["bed_drop", "--set", "bed_size_mm=30", "--set", "bean.length_mm=40", "--set", "bean.width_mm=20",
+      "--set", "bean.thickness_mm=15"], "must be at least three bean lengths (120 mm for a 40 mm bean)"),
+])
+def test_a_bed_rig_no_bench_could_build_is_refused_before_any_run(capsys, args, needle):
+    """Each bed rig checks its geometry as a whole (rigs/bed_slide.py sled_span_mm: the sled's glued grid and its
+    seeded offset; rigs/drop.py: three bean lengths of bed), issue 47 item 2: both had given a number."""
+    assert main(["run", *args]) == 2
+    assert needle in capsys.readouterr().err
