@@ -3,8 +3,10 @@
 simulate     : every measured condition simulated through the Runner
 residuals    : the statistics of model against measurements (per condition, rig, overall; trends; in words)
 compare      : the compare workflow, with an effect added and the error before and after (ModelCheck)
-diagnose     : the pipeline (DiagnosisReport): plan -> emulators -> fit -> ranking -> recommend, with emulate
-               keeping what is built
+diagnose     : the pipeline (DiagnosisReport): plan -> screen -> emulate -> fit -> ranking -> recommend, each
+               stage taking what it needs (rank_on: the ranking stage from a plan)
+emulate      : each model's emulators built once (screen_candidates, build_models -> ModelEmulators)
+results      : the typed results (Score, HeldOut, CandidateRank, BaseFit, Ranking)
 plan         : which parameters each rig informs, the emulator grids, what their runs cost
 screen       : whether a candidate at its strongest can move a rig's conditions at all, before its emulators
 emulators    : the runs and the emulators of each condition's mean

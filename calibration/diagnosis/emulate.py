@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from beans.effects import REGISTRY
 from calibration.diagnosis import emulators as emulation
-from calibration.diagnosis.plan import MAX_REPEATS, ModelSpec, Plan  # noqa: F401  (MAX_REPEATS: re-exported)
+from calibration.diagnosis.plan import ModelSpec, Plan
 from calibration.diagnosis.screen import RigScreen, screen_model
 from calibration.run.runner import Runner
 
@@ -45,11 +45,16 @@ def acting_rigs(screens: dict) -> dict[str, set]:
     return {name: {rig for rig, r in screen.items() if r.acts} for name, screen in screens.items()}
 
 
+def _is_reading(model: ModelSpec) -> bool:
+    """Whether the model's effect is a measurement model (a reading of the runs, no physics of its own)."""
+    return model.effect is not None and REGISTRY.get(model.effect).kind == "measurement"
+
+
 def _borrows_base(plan: Plan, model: ModelSpec, screen) -> bool:
     """Whether the model takes the base model's emulators on some rig (screened out there, or a reading)."""
     if model.effect is None:
         return False
-    return REGISTRY.get(model.effect).kind == "measurement" or any(not screen[rig].acts for rig in plan.rigs)
+    return _is_reading(model) or any(not screen[rig].acts for rig in plan.rigs)
 
 
 def build_emulators(plan: Plan, runner: Runner, model: ModelSpec, *, screen: dict | None = None,
@@ -57,9 +62,9 @@ def build_emulators(plan: Plan, runner: Runner, model: ModelSpec, *, screen: dic
     """The model's emulators (and their runs). ``screen``: the candidate's (screen_model); ``base``: the base
     model's, which serve where the effect is screened out or is a reading."""
     built, repeats, points, runs = {}, {}, {}, {}
+    reading = _is_reading(model)
     for rig in plan.rigs:
         screened_out = model.effect is not None and not screen[rig].acts
-        reading = model.effect is not None and REGISTRY.get(model.effect).kind == "measurement"
         if screened_out or reading:
             own = {k: base.emulators[k] for k in plan.rig_keys(rig)}
             built.update(own if screened_out else emulation.read_emulators(model, own))
