@@ -13,11 +13,13 @@ STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "
 JOINT_READINGS = ("repose_deg", "bulk_density_kg_m3", "lift_90_out_mm", "heap_height_mm")
 BED_TESTS = {  # rig -> (condition, lab replicates)
     "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
-    # A 12-bean sled on a 60 mm bed: onset 41.8 +- 6.2 deg at bean-bean friction 0.3, 52.1 +- 4.5 at 0.6 (six
-    # seeds); a 4-bean sled on 40 mm moves only ~5 deg over the box with a 10 deg sd. Up to 75 deg: at 0.6 two of
-    # six 12-bean sleds had not slid by 60.
-    "bed_slide": (Condition("bed_slide", (("bed_size_mm", 60.0), ("max_angle_deg", 75.0), ("n_beans", 12),
-                                          ("tilt_rate_deg_s", 10.0))), 20),
+    # A bean timed over 150 mm down a 35 deg bed (the rig's defaults): log time +0.17 across rolling friction's box,
+    # run sd ~0.045 (bench/bench_bean_bean_tests.py).
+    "bed_roll": (Condition("bed_roll", ()), 20),
+    # The rig's default sled since 2026-12-24 (three beans end to end along the slope on a 60 mm bed, 10 deg/s,
+    # confirmed over 5 mm): onset sd 2.9 deg, +14 deg across static friction's box. Until then this lab's sled was
+    # 12 beans in a grid (sd 5.4 deg, +10 deg; bench/bench_bean_bean_tests.py).
+    "bed_slide": (Condition("bed_slide", ()), 20),
 }
 
 

@@ -16,8 +16,12 @@ for a quadratic in three parameters), and each parameter's range is found by lin
 response is a crude stand-in for the waves' emulators; the waves on virtual labs are the test, this says why they
 come out as they do and what would change it.
 
+With ``--tests FILE.json`` (bench/bench_bean_bean_tests.py's output) each design there is a reading too, named
+"RIG READING [design]" (its change across each parameter's box and its pooled run sd), and the sets with the bed
+roll and the chosen sled are added (issue 44 item 3).
+
 Usage: python -m bench.waves_projection [--effects bench/data/observable_effects_2026-12-18.json]
-       [--truth 0.45,0.50,0.10] [--points 23 50 100]
+       [--tests bench/data/bean_bean_tests_2026-12-24.json] [--truth 0.45,0.50,0.10] [--points 23 50 100]
 """
 import argparse
 import json
@@ -26,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linprog
 
+from calibration.bean_bean.problem import FACTORS
 from calibration.bench_tests import waves_rigs
 from calibration.diagnosis.fakelab import DEFAULT_NOISE
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
@@ -33,7 +38,7 @@ from calibration.waves.calibrate import ascent_box
 
 QUADRATIC_TERMS = 10  # 1 + 3 linear + 3 squares + 3 interactions
 # Lab replicates a rig, as bench_waves_virtual_lab measures them (the model's runs a point: the waves' defaults, bench_tests.waves_rigs).
-LAB_REPLICATES = {"repose": 10, "bed_drop": 30, "bed_slide": 20, "hopper": 10}
+LAB_REPLICATES = {"repose": 10, "bed_drop": 30, "bed_slide": 20, "hopper": 10, "bed_roll": 20}
 HEAP = ["repose repose_deg", "repose bulk_density_kg_m3", "repose lift_90_out_mm", "repose heap_height_mm"]
 SETS = {
     "the angle alone": ["repose repose_deg"],
@@ -44,6 +49,30 @@ SETS = {
     "... + a 12-bean sled on a bean bed": [*HEAP, "bed_drop rebound_mm", "bed_slide slide_angle_deg"],
     "... + a sled scattering a third as much": [*HEAP, "bed_drop rebound_mm", "bed_slide slide_angle_deg/3"],
 }
+
+
+def design_readings(path: Path) -> dict:
+    """bench_bean_bean_tests' designs as readings {"RIG READING [design]": {effects, run_sd, log}}."""
+    out = {}
+    for design, row in json.loads(Path(path).read_text()).items():
+        effects = [row["parameters"][f]["effect"] for f in FACTORS]
+        out[f"{row['rig']} {row['reading']} [{design}]"] = {"effects": effects, "run_sd": row["pooled_sd"],
+                                                            "log": row["log_scale"]}
+    return out
+
+
+def design_sets(readings: dict) -> dict:
+    """The sets a bench_bean_bean_tests file adds: the bed roll, then each sled design, on top of the heap and
+    the aimed bed drop."""
+    base = [*HEAP, "bed_drop rebound_mm"]
+    rolls = [k for k in readings if k.startswith("bed_roll roll_time_s [bed_roll 35")]
+    sleds = [k for k in readings if k.startswith("bed_slide ")]
+    out = {}
+    for roll in rolls:
+        out[f"... + {roll.split('[')[1][:-1]}"] = [*base, roll]
+        for sled in sleds:
+            out[f"... + {roll.split('[')[1][:-1]} + {sled.split('[')[1][:-1]}"] = [*base, roll, sled]
+    return out
 
 
 def slab(reading: dict, name: str, points: int, lab_exact: bool = False) -> tuple[np.ndarray, float]:
@@ -77,10 +106,16 @@ def ranges(readings: dict, names: list, truth: np.ndarray, points: int, lab_exac
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--effects", default=str(Path(__file__).parent / "data" / "observable_effects_2026-12-18.json"))
+    parser.add_argument("--tests", default=None, help="bench_bean_bean_tests' JSON: its designs as readings")
     parser.add_argument("--truth", default="0.45,0.50,0.10", help="the lab's bean-bean e, mu_s, mu_r")
     parser.add_argument("--points", type=int, nargs="+", default=[23, 50, 100], help="heaps the waves emulate from")
     args = parser.parse_args()
     table = json.loads(Path(args.effects).read_text())
+    sets = dict(SETS)
+    if args.tests:
+        extra = design_readings(Path(args.tests))
+        table["readings"].update(extra)
+        sets.update(design_sets(extra))
     box = ascent_box()
     truth = np.array([float(v) for v in args.truth.split(",")])
     coded = 2 * (truth - box[:, 0]) / (box[:, 1] - box[:, 0]) - 1
@@ -89,7 +124,7 @@ def main():
           f"emulator variance run sd^2 x {QUADRATIC_TERMS} / N")
     print("| readings | N | " + " | ".join(short) + " | the same, lab means exact |")
     print("| --- | ---: | " + " | ".join("---:" for _ in short) + " | --- |")
-    for label, names in SETS.items():
+    for label, names in sets.items():
         for n in args.points:
             r = ranges(table["readings"], names, coded, n)
             exact = ranges(table["readings"], names, coded, n, lab_exact=True)

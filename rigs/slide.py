@@ -160,6 +160,9 @@ class SlideRig(Rig):
 
     bean_bean_contacts: ClassVar[bool] = False  # glued beans on steel: only the bean-steel pair is solved
     settle_s: ClassVar[float] = 0.2  # the slider comes to rest on the plate before the tilt starts, s
+    # A slider that rose or sank this much off where it settled has tipped or jumped: a failed run. On a flat plate
+    # a sliding slider stays on it.
+    max_lift_m: ClassVar[float] = 0.002
 
     def _surface_links(self, c, model, coeffs, rng) -> tuple[list[tuple[int, list, tuple]], float]:
         """Bodies glued to the measuring plate, as (collision shape, position in the plate's frame, orientation)
@@ -285,7 +288,7 @@ class SlideRig(Rig):
                 world.bean_states([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
             rel = relative_along_slope()
             moved = rel0[0] - rel[0]  # positive down the slope, towards the hinge
-            if abs(rel[2] - rel0[2]) > 0.002:
+            if abs(rel[2] - rel0[2]) > self.max_lift_m:
                 raise SimulationFailure(f"the slider left the plate surface (tipped or jumped) at tilt "
                                         f"{math.degrees(c.getJointState(plate, 0)[0]):.2f} deg")
             angle = c.getJointState(plate, 0)[0]

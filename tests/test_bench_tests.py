@@ -28,9 +28,9 @@ def test_every_rig_has_an_entry_and_every_entry_a_rig():
 
 
 def test_a_rig_without_an_entry_is_refused_naming_the_file(monkeypatch):
-    monkeypatch.setitem(RIGS, "bed_roll", RIGS["drop"])
-    with pytest.raises(InputError, match=r"'bed_roll' has no bench-test entry.*calibration/bench_tests/entries.py"):
-        bench_test("bed_roll")
+    monkeypatch.setitem(RIGS, "bed_squash", RIGS["drop"])
+    with pytest.raises(InputError, match=r"'bed_squash' has no bench-test entry.*calibration/bench_tests/entries.py"):
+        bench_test("bed_squash")
     with pytest.raises(InputError, match="unknown rig 'nope'"):
         bench_test("nope")
 
@@ -98,7 +98,11 @@ def test_entries_are_frozen():
 
 
 def test_rigs_are_discovered_from_their_files():
-    """rigs/__init__.py finds each bench test by its own ``name`` in its module: the seven of the kit, no more."""
+    """rigs/__init__.py finds each bench test by its own ``name`` in its module: the eight of the kit, no more. The
+    bed roll (issue 44) was the first rig added as its file, its entry and its tests: nothing in rigs/__init__.py
+    names it."""
     from rigs import BedDropRig, BedSlideRig, DropRig, HopperRig, ReposeRig, RollRig, SlideRig
-    assert set(RIGS.values()) == {DropRig, SlideRig, RollRig, ReposeRig, BedDropRig, BedSlideRig, HopperRig}
+    from rigs.bed_roll import BedRollRig
+    assert set(RIGS.values()) == {DropRig, SlideRig, RollRig, ReposeRig, BedDropRig, BedSlideRig, HopperRig,
+                                  BedRollRig}
     assert all(name == cls.name for name, cls in RIGS.items())

@@ -335,8 +335,11 @@ def test_an_experiment_file_is_checked_by_type_before_any_run(tmp_path, capsys, 
 
 
 @pytest.mark.parametrize("args,needle", [
+    (["bed_slide", "--set", "n_beans=25", "--set", "bed_size_mm=30", "--set", "sled_layout=grid", "--set",
+      "sled_axis=across"], "a sled of 25 beans needs a bed of at least 71 mm"),
+    # The default sled is a line down the slope: 25 beans end to end (12.76 mm apiece) and one bed bean's offset.
     (["bed_slide", "--set", "n_beans=25", "--set", "bed_size_mm=30"],
-     "a sled of 25 beans needs a bed of at least 71 mm"),
+     "a sled of 25 beans needs a bed of at least 330 mm"),
     (["bed_drop", "--set", "bed_size_mm=30", "--set", "bean.length_mm=40", "--set", "bean.width_mm=20",
       "--set", "bean.thickness_mm=15"], "must be at least three bean lengths (120 mm for a 40 mm bean)"),
 ])

@@ -89,7 +89,8 @@ def test_a_sled_on_a_bean_bed_follows_bean_bean_friction_not_the_plates():
     geometry together, which is why it is simulated, not inverted with tan. Raising mu 0.2 -> 0.7 must raise
     the mean by more than 5 deg, and the steel plate under the bed must not matter (never touched)."""
     from rigs import BedSlideRig
-    rig = BedSlideRig(bed_size_mm=40.0, tilt_rate_deg_s=10.0)
+    rig = BedSlideRig(bed_size_mm=40.0, tilt_rate_deg_s=10.0, n_beans=4, sled_layout="grid", sled_axis="across",
+                      confirm_mm=1.0, max_angle_deg=60.0)
 
     def angles(mu_bb, mu_bs):
         runs = [rig.run(ContactParams(ContactPair(0.39, mu_bb, 0.05), ContactPair(0.445, mu_bs, 0.09)), seed=s)
@@ -109,3 +110,34 @@ def test_bed_slide_setup_names_the_field():
         BedSlideRig(slider="block")
     with pytest.raises(ValueError, match="bed_size_mm"):
         BedSlideRig(bed_size_mm=500.0)
+
+
+def test_the_default_sled_follows_static_friction_and_never_starts_below_its_angle():
+    """The bed_slide default (issue 44): three beans end to end along the slope on a 60 mm bed, 10 deg/s, the slide
+    confirmed over 5 mm; default 12-sphere beans. Measured over 8 seeds at each end of the ascent box's static
+    friction (bench/bench_bean_bean_tests.py): +14 deg from 0.3 to 0.6, onset sd 2.9 deg. Here 3 seeds an end: the
+    difference of means has an se of ~2.4 deg, so it must exceed 7 deg (half the measured response, ~3 se under
+    it). As for every sled at rest in a seat, no onset below the friction angle (0.5 deg for the speed threshold)."""
+    from rigs import BedSlideRig
+    rig = BedSlideRig()
+
+    def angles(mu_bb):
+        runs = [rig.run(ContactParams(ContactPair(0.43, mu_bb, 0.095), ContactPair(0.445, 0.452, 0.091)), seed=s)
+                for s in range(3)]
+        assert all(r.ok for r in runs), [r.reason for r in runs]
+        return np.array([r.values["slide_angle_deg"] for r in runs])
+
+    low, high = angles(0.3), angles(0.6)
+    assert np.all(low >= math.degrees(math.atan(0.3)) - 0.5)
+    assert np.all(high >= math.degrees(math.atan(0.6)) - 0.5)
+    assert high.mean() - low.mean() > 7.0
+
+
+def test_sled_layouts_name_the_field_and_size_the_bed():
+    from rigs import BedSlideRig
+    for key, value in (("sled_layout", "pile"), ("sled_axis", "up"), ("bed_pattern", "glued")):
+        with pytest.raises(ValueError, match=f"bed_slide.{key} = '{value}'"):
+            BedSlideRig(**{key: value})
+    # Three end to end along the slope: 3 x (9.76 + 3) mm and one bed bean (9.76 + 1 mm) of offset.
+    assert BedSlideRig().sled_span_mm() == pytest.approx(3 * 12.76 + 10.76)
+    assert BedSlideRig(sled_layout="abreast", sled_axis="along").sled_span_mm() == pytest.approx(3 * 9.07 + 7.07)

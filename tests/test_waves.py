@@ -248,3 +248,43 @@ def test_the_waves_match_a_heaps_other_readings_and_a_silo_beside_its_angle():
     with pytest.raises(InputError, match="repose_particles_deg"):
         matched_tests(Experiment.paper(), TINY_REPOSE,
                       MeasurementSet({(heap, "repose_particles_deg"): np.array([30.0, 31.0])}, "bench"))
+
+
+@pytest.mark.slow  # a whole pipeline on tiny heaps
+def test_waves_with_a_bed_roll_narrow_the_rolling_friction_the_heap_leaves_free(tmp_path, capsys):
+    """The bean-bean rolling test in the joint match (issue 44): a virtual lab's bed drops and bed rolls (a bean timed
+    over 150 mm down a 35 deg bed of glued 12-sphere beans), 20 replicates each, made at (0.45, 0.50, 0.10), with
+    30-bean heaps that pin nothing. The roll moves with rolling friction and restitution, barely with static
+    friction (bench/bench_bean_bean_tests.py), so the set must keep the truth, shrink to at most 40 % of the box
+    (27 % measured; the bed drop alone leaves ~60 %), pin a direction with almost no static friction in it and
+    leave static friction free. In the smoke preset's two waves rolling friction itself is not narrowed: the
+    pinned direction mixes it with restitution (0.85 e - 0.52 mu_r measured), which the 30 mm bed drop pins loosely."""
+    from beans import ContactPair, ContactParams
+    from calibration import Condition, Runner, fake_lab
+    from calibration.data.measurements import write_measurements
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    truth = ContactParams(ContactPair(0.45, 0.50, 0.10), ContactPair(*(STEEL[k] for k in STEEL)))
+    conds = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", 360.0))), Condition("bed_roll", ())]
+    lab = fake_lab(truth, conds, runner, repeats=20, seed=3)
+    assert lab.failed_runs == 0
+    csv = tmp_path / "bed.csv"
+    write_measurements(lab.rows(), csv)
+    exp = tmp_path / "exp.toml"
+    from importlib import resources
+    exp.write_text(resources.files("beancal_assets").joinpath("paper.toml").read_text()
+                   .replace("repose_deg = 31.28", "repose_deg = 14.0"))
+    code = main(["calibrate", "bean", str(exp), "--method", "waves", "--preset", "smoke", "--measurements", str(csv),
+                 "--out", str(tmp_path / "J"), "--runs-per-point", "bed_drop=4", "--runs-per-point", "bed_roll=8", "--jobs", "2",
+                 "--cache", str(tmp_path / "cache"), "--no-progress", "--json"])
+    assert code == 0
+    j = json.loads(capsys.readouterr().out)
+    ranges = j["set"]["ranges"]
+    for key, value in zip(("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction"),
+                          (0.45, 0.50, 0.10)):
+        assert ranges[key][0] <= value <= ranges[key][1], key
+    assert j["set"]["fraction"] <= 0.40
+    saved = json.loads((tmp_path / "J" / "bean-calibration.json").read_text())
+    narrowest = saved["identifiability"]["axes"][0]["direction"]
+    assert abs(narrowest["bean_bean.static_friction"]) < 0.2
+    lo, hi = ranges["bean_bean.static_friction"]
+    assert hi - lo > 0.9 * (0.6 - 0.3)

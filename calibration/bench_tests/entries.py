@@ -85,13 +85,14 @@ BED_DROP = BenchTest(
     # The factorial at 4 drops a point (28 dof); bench_bed_scatter's 11 agrees.
     information={"rebound_mm": Information({"bean_bean.restitution": 9}, "an aimed drop on a bean bed (rig bed_drop)")})
 
-# A sled's onset on a bed scatters 12-46 deg (~5 s a run at 10 deg/s): 4 runs a waves point.
+# The rig's default sled (three beans end to end along the slope, confirmed over 5 mm, 10 deg/s): onset sd 2.9 deg,
+# ~1 s a run: 8 runs a waves point. (The 12-bean grid it replaced scattered 5.4 deg at ~14 s a run.)
 BED_SLIDE = BenchTest(
     rig="bed_slide", lab_noise={"slide_angle_deg": 0.5},
-    condition_spans={"tilt_rate_deg_s": (0.5, 5.0)},
+    condition_spans={"tilt_rate_deg_s": (0.5, 10.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=4)
+    waves_runs_per_point=8)
 
 # The silo's flow rate and retained beans respond most to bean-bean rolling friction across the ascent box (flow
 # rate -0.122 log against -0.068 for static friction and +0.016 for restitution, retained beans +45 against +15
@@ -114,5 +115,16 @@ HOPPER = BenchTest(
                                           "the bulk density poured into the silo (rig hopper)"),
     })
 
+# A bean rolled down a 35 deg bed of glued beans, timed over 150 mm on a video (~0.5 s; a frame at 240 fps is
+# ~1 %): the one bean-bean reading that moves with rolling friction several times more than with static friction
+# (docs/bean-bean-information.md); ~0.6 s a run, scatter ~5 % from the bed and the release: 8 runs a waves point
+# (a heap's point costs 600 times one).
+BED_ROLL = BenchTest(
+    rig="bed_roll", lab_noise={"roll_time_s": 0.01},
+    condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (100.0, 300.0)},
+    not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
+                  "with `beancal calibrate bean --method waves --measurements`",
+    waves_runs_per_point=8)
+
 # The order is the order of every listing (diagnose's rigs, the waves' tests, the information table).
-ENTRIES = (DROP, SLIDE, ROLL, REPOSE, HOPPER, BED_DROP, BED_SLIDE)
+ENTRIES = (DROP, SLIDE, ROLL, REPOSE, HOPPER, BED_DROP, BED_SLIDE, BED_ROLL)
