@@ -8,10 +8,11 @@ each parameter's box, that change in run sds, the runs that tell a tenth of the 
 (2 (10 x 1.96 x sd / effect)^2, the registry's ``Information`` rule; only where the change is resolved, more than 2
 se), the median CPU a run and so the information per CPU-minute, (effect / sd)^2 per minute.
 
-Designs: the bed roll (rig bed_roll) at 35 and 45 deg; the sleds on a bed (rig bed_slide at 10 deg/s): today's
-12-bean grid, three beans side by side in a row (Kaliniewicz et al. 2018's three-kernel units), the row with the
-beans along the slope, and a 6-bean row. The sled targets (issue 44 item 2): an onset sd <= 1.8 deg (a third of
-the 12-bean sled's 5.4) and a response >= 10 deg across static friction's box.
+Designs (DESIGNS): the bed roll (rig bed_roll) at 35 and 45 deg; sleds on a bed (rig bed_slide, 10 deg/s unless
+named): the 12-bean grid the virtual labs used until 2026-12-24, and three to six beans in a line down the slope or
+abreast across it (Kaliniewicz et al. 2018's three-kernel units), their long axes along or across the slope, the
+slide confirmed over 1, 5 or 10 mm, on a hand-glued or aligned bed. The sled targets (issue 44 item 2): an onset sd
+<= 1.8 deg (a third of the 12-bean sled's 5.4) and a response >= 10 deg across static friction's box.
 
 Usage: python -m bench.bench_bean_bean_tests [--runs 10] [--jobs 2] [--designs "A;B"] [--cache DIR] [--out FILE]
        [--record]
@@ -34,41 +35,35 @@ from rigs import log_scale
 
 STEEL = ContactPair(0.445, 0.452, 0.091)  # the virtual labs' bean-steel values (bench/waves_lab.py)
 SLED = {"bed_size_mm": 60.0, "max_angle_deg": 75.0, "tilt_rate_deg_s": 10.0}
-DESIGNS = {  # name -> (rig, setup, reading)
+OLD_SLED = {**SLED, "sled_layout": "grid", "sled_axis": "across", "confirm_mm": 1.0}  # the rig's before 2026-12-24
+
+
+def _sled(**keys) -> tuple:
+    return ("bed_slide", {**SLED, **keys}, "slide_angle_deg")
+
+
+DESIGNS = {  # name -> (rig, setup, reading); every sled key given, whatever the rig's defaults
     "bed_roll 35 deg": ("bed_roll", {}, "roll_time_s"),
     "bed_roll 45 deg": ("bed_roll", {"incline_deg": 45.0}, "roll_time_s"),
-    "sled 12-bean grid": ("bed_slide", {**SLED, "n_beans": 12}, "slide_angle_deg"),
-    "sled 3-bean row": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line"}, "slide_angle_deg"),
-    "sled 3-bean row along": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line", "sled_axis": "along"},
-                              "slide_angle_deg"),
-    "sled 3-bean row along on an aligned bed": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line",
-                                                         "sled_axis": "along", "bed_pattern": "aligned"},
-                                           "slide_angle_deg"),
-    "sled 6-bean row along on an aligned bed": ("bed_slide", {**SLED, "n_beans": 6, "sled_layout": "line",
-                                                         "sled_axis": "along", "bed_pattern": "aligned",
-                                                         "bed_size_mm": 90.0}, "slide_angle_deg"),
-    "sled 3-bean row along tilted 2 deg per s": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line",
-                                                        "sled_axis": "along", "tilt_rate_deg_s": 2.0},
-                                         "slide_angle_deg"),
-    "sled 3-bean row along confirmed over 5 mm": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line",
-                                                                "sled_axis": "along", "confirm_mm": 5.0},
-                                                  "slide_angle_deg"),
-    "sled 3 abreast along, confirmed over 5 mm": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "abreast",
-                                                              "sled_axis": "along", "confirm_mm": 5.0},
-                                                  "slide_angle_deg"),
-    "sled 3 abreast across, confirmed over 5 mm": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "abreast",
-                                                               "confirm_mm": 5.0}, "slide_angle_deg"),
-    "sled 3-bean line along, confirmed over 5 mm": ("bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line",
-                                                                "sled_axis": "along", "confirm_mm": 5.0},
-                                                    "slide_angle_deg"),
-    "sled 3-bean line along, confirmed over 10 mm on 80 mm": (
-        "bed_slide", {**SLED, "n_beans": 3, "sled_layout": "line", "sled_axis": "along", "confirm_mm": 10.0,
-                      "bed_size_mm": 80.0}, "slide_angle_deg"),
-    "sled 4-bean line along, confirmed over 5 mm on 80 mm": (
-        "bed_slide", {**SLED, "n_beans": 4, "sled_layout": "line", "sled_axis": "along", "confirm_mm": 5.0,
-                      "bed_size_mm": 80.0}, "slide_angle_deg"),
-    "sled 6-bean row": ("bed_slide", {**SLED, "n_beans": 6, "sled_layout": "line", "bed_size_mm": 90.0},
-                        "slide_angle_deg"),
+    "sled 12 beans in a grid (the lab's until 2026-12-24)": ("bed_slide", {**OLD_SLED, "n_beans": 12},
+                                                             "slide_angle_deg"),
+    "sled 3 in a line, along, 5 mm (the default)": _sled(n_beans=3, sled_layout="line", sled_axis="along",
+                                                         confirm_mm=5.0),
+    "sled 3 in a line, along, 1 mm": _sled(n_beans=3, sled_layout="line", sled_axis="along", confirm_mm=1.0),
+    "sled 3 in a line, across, 1 mm": _sled(n_beans=3, sled_layout="line", sled_axis="across", confirm_mm=1.0),
+    "sled 3 abreast, along, 5 mm": _sled(n_beans=3, sled_layout="abreast", sled_axis="along", confirm_mm=5.0),
+    "sled 3 abreast, across, 5 mm": _sled(n_beans=3, sled_layout="abreast", sled_axis="across", confirm_mm=5.0),
+    "sled 3 in a line, along, 1 mm, aligned bed": _sled(n_beans=3, sled_layout="line", sled_axis="along",
+                                                        confirm_mm=1.0, bed_pattern="aligned"),
+    "sled 3 in a line, along, 1 mm, 2 deg/s": _sled(n_beans=3, sled_layout="line", sled_axis="along",
+                                                    confirm_mm=1.0, tilt_rate_deg_s=2.0),
+    "sled 3 in a line, along, 10 mm, 80 mm bed": _sled(n_beans=3, sled_layout="line", sled_axis="along",
+                                                       confirm_mm=10.0, bed_size_mm=80.0),
+    "sled 4 in a line, along, 5 mm, 80 mm bed": _sled(n_beans=4, sled_layout="line", sled_axis="along",
+                                                      confirm_mm=5.0, bed_size_mm=80.0),
+    "sled 6 in a line, along, 1 mm, aligned 90 mm bed": _sled(n_beans=6, sled_layout="line", sled_axis="along",
+                                                              confirm_mm=1.0, bed_pattern="aligned",
+                                                              bed_size_mm=90.0),
 }
 SEED0 = 44000
 

@@ -30,6 +30,11 @@ TARGETS = {
     "waves_virtual_lab": ("each bean-bean parameter's set halved against the heap alone; the truth kept",
                           "docs/waves.md"),
     "photos": ("no unflagged answer more than 1 deg off", "docs/photos.md"),
+    "bean_bean_tests": ("a rolling test that moves with rolling friction apart from static friction; a sled with onset "
+                        "sd <= 1.8 deg and >= 10 deg across static friction's box (issue 44)",
+                        "docs/bean-bean-information.md"),
+    "waves_labs": ("each bean-bean parameter <= 50 % of its box on three full-scale labs, the truth kept (issue 44)",
+                   "docs/waves.md"),
 }
 TOPICS = [
     ("docs/bean-steel-uncertainty.md", "the bean-steel calibration, its uncertainty, the drop rig's time step"),
@@ -64,6 +69,13 @@ def headline(bench: str, figures: dict) -> str:
     if bench == "steel_streams":
         p = figures["summary"].get("params:bean_steel.restitution", {})
         return f"{len(figures['streams'])} streams: restitution mean {_short(p.get('mean'))} sd {_short(p.get('sd'))}"
+    if bench == "bean_bean_tests":
+        tenth = ", ".join(f"{k[6:].replace('_', ' ')} {figures[k] if figures[k] else 'unresolved'}"
+                          for k in figures if k.startswith("tenth_"))
+        return f"run sd {_short(figures['sd'])}; runs for a tenth of the box: {tenth}; {_short(figures['cpu_s_a_run'])} s a run"
+    if bench == "waves_labs":
+        shares = ", ".join(f"{k.split('.')[1].replace('_', ' ')} {v:.0%}" for k, v in figures["range_share"].items())
+        return f"{shares}; truth kept: {figures['truth_in_set']}; {figures['heaps']} heaps, {figures['wall_min']:.0f} min"
     scalars = [(k, v) for k, v in figures.items() if not isinstance(v, dict)]
     return "; ".join(f"{k} {_short(v)}" for k, v in scalars)
 

@@ -12,14 +12,17 @@ TRUTH_BB = (0.45, 0.50, 0.10)
 STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
 JOINT_READINGS = ("repose_deg", "bulk_density_kg_m3", "lift_90_out_mm", "heap_height_mm")
 BED_TESTS = {  # rig -> (condition, lab replicates)
-    "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 30),
+    # Bed tests are minutes at a bench and seconds in the model: from 2026-12-24 the labs take 60 drops and 40 rolls
+    # and slides, which the waves' projection (bench/waves_projection.py) says the halving needs (at 30/20/20 rolling
+    # friction kept 59 % of its box, at these 47 %).
+    "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 60),
     # A bean timed over 150 mm down a 35 deg bed (the rig's defaults): log time +0.17 across rolling friction's box,
     # run sd ~0.045 (bench/bench_bean_bean_tests.py).
-    "bed_roll": (Condition("bed_roll", ()), 20),
+    "bed_roll": (Condition("bed_roll", ()), 40),
     # The rig's default sled since 2026-12-24 (three beans end to end along the slope on a 60 mm bed, 10 deg/s,
     # confirmed over 5 mm): onset sd 2.9 deg, +14 deg across static friction's box. Until then this lab's sled was
     # 12 beans in a grid (sd 5.4 deg, +10 deg; bench/bench_bean_bean_tests.py).
-    "bed_slide": (Condition("bed_slide", ()), 20),
+    "bed_slide": (Condition("bed_slide", ()), 40),
 }
 
 

@@ -5,7 +5,8 @@ Where the measured numbers come from:
 - lab noise: what a bench's instrument reads to (a ruler, a protractor, a scale, a stopwatch, a video frame);
 - condition spans: what a lab can plausibly set (mm, deg, deg/s, g);
 - runs for a tenth of a box (``Information``): bench/bench_heap_information.py and bench/bench_bed_scatter.py
-  (2026-12-17/18; docs/bean-bean-information.md): the default 12-sphere bean at full scale (1000-bean heaps,
+  (2026-12-17/18), bench/bench_bean_bean_tests.py for the bed roll and the sled (2026-12-24, one parameter at a
+  time across the box, 10 runs an end; docs/bean-bean-information.md). The heap's and silo's: the default 12-sphere bean at full scale (1000-bean heaps,
   the bench's protocol), the calibrated bean-steel values, a 2^3 factorial over the paper's ascent box (two
   corners, low static and high rolling friction, are not representable in PyBullet with that steel) and two
   centre runs; 2 (10 x 1.96 x run sd / effect)^2 where the effect across the box was resolved (more than 2 se).
@@ -74,25 +75,29 @@ REPOSE = BenchTest(
     })
 
 # An aimed bed drop (~1 s a run) scatters ~15 % from one run to the next (where on a bed bean the impact falls; a
-# hand-released one 63 %: it took 8 a point): 4 runs a waves point make its emulator's mean about as sure as a
-# heap's at little cost.
+# hand-released one 63 %: it took 8 a point): 8 runs a waves point (4 until 2026-12-24: the bed roll, which
+# restitution moves too, needs it pinned tighter; a heap's point costs 40 times these 8).
 BED_DROP = BenchTest(
     rig="bed_drop", lab_noise={"rebound_mm": 0.10},
     condition_spans={"drop_height_mm": (50.0, 1000.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=4, cpu_s_a_run=2,
+    waves_runs_per_point=8, cpu_s_a_run=2,
     # The factorial at 4 drops a point (28 dof); bench_bed_scatter's 11 agrees.
-    information={"rebound_mm": Information({"bean_bean.restitution": 9}, "an aimed drop on a bean bed (rig bed_drop)")})
+    information={"rebound_mm": Information({"bean_bean.restitution": 9}, "an aimed drop on a bean bed (rig bed_drop; docs/bench-protocols.md)")})
 
 # The rig's default sled (three beans end to end along the slope, confirmed over 5 mm, 10 deg/s): onset sd 2.9 deg,
-# ~1 s a run: 8 runs a waves point. (The 12-bean grid it replaced scattered 5.4 deg at ~14 s a run.)
+# ~1 s a run: 10 runs a waves point. (The 12-bean grid it replaced scattered 5.4 deg at ~14 s a run.)
 BED_SLIDE = BenchTest(
     rig="bed_slide", lab_noise={"slide_angle_deg": 0.5},
     condition_spans={"tilt_rate_deg_s": (0.5, 10.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=8)
+    waves_runs_per_point=10, cpu_s_a_run=1.2,
+    # bench/bench_bean_bean_tests.py, 2026-12-24: 10 runs at the ascent box's centre and at each parameter's ends.
+    information={"slide_angle_deg": Information(
+        {"bean_bean.static_friction": 30},
+        "the onset of a sled of three glued beans on a bed of beans (rig bed_slide; docs/bench-protocols.md)")})
 
 # The silo's flow rate and retained beans respond most to bean-bean rolling friction across the ascent box (flow
 # rate -0.122 log against -0.068 for static friction and +0.016 for restitution, retained beans +45 against +15
@@ -117,14 +122,19 @@ HOPPER = BenchTest(
 
 # A bean rolled down a 35 deg bed of glued beans, timed over 150 mm on a video (~0.5 s; a frame at 240 fps is
 # ~1 %): the one bean-bean reading that moves with rolling friction several times more than with static friction
-# (docs/bean-bean-information.md); ~0.6 s a run, scatter ~5 % from the bed and the release: 8 runs a waves point
-# (a heap's point costs 600 times one).
+# (docs/bean-bean-information.md); ~0.6 s a run, scatter ~5 % from the bed and the release: 10 runs a waves point
+# (a heap's point costs 300 times one).
 BED_ROLL = BenchTest(
     rig="bed_roll", lab_noise={"roll_time_s": 0.01},
     condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (100.0, 300.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=8)
+    waves_runs_per_point=10, cpu_s_a_run=1.0,
+    # bench/bench_bean_bean_tests.py, 2026-12-24 (as the sled's). Restitution moves it too: pinned by the bed drop.
+    information={"roll_time_s": Information(
+        {"bean_bean.rolling_friction": 44, "bean_bean.restitution": 158},
+        "the time a bean takes to roll 150 mm down a 35 deg bed of glued beans (rig bed_roll; "
+        "docs/bench-protocols.md)")})
 
 # The order is the order of every listing (diagnose's rigs, the waves' tests, the information table).
 ENTRIES = (DROP, SLIDE, ROLL, REPOSE, HOPPER, BED_DROP, BED_SLIDE, BED_ROLL)

@@ -29,8 +29,10 @@ class BeanBeanCheck:
     def sentence(self) -> str:
         v = self.verification
         caveat = ("This says whether the paper's values reproduce the bench in this model, not that they are the "
-                  "answer: other values in the paper's box reproduce it too (one test cannot pin three parameters; "
-                  "`calibrate bean --method waves`)")
+                  "answer: other values in the paper's box reproduce it too (one test cannot pin three parameters, "
+                  "and every heap reading moves static and rolling friction the same way, so heaps pin only a "
+                  "combination of them: `calibrate bean --method waves` says which). Three bed tests pin the rest: "
+                  "docs/bench-protocols.md, with a CSV template that `--measurements` takes")
         if v.ci95 is None:
             return (f"one heap of {self.n_seeds} beans at the paper's values read {v.mean:.2f} deg (no CI from one "
                     f"heap) against the bench's {v.bench:g} deg. {caveat}")
