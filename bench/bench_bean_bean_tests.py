@@ -122,6 +122,21 @@ def render(name: str, row: dict) -> str:
     return "\n".join(lines)
 
 
+def markdown(rows: dict) -> str:
+    """The designs as the table docs/bean-bean-information.md shows."""
+    short = {f: f.split(".")[1].replace("_", " ") for f in FACTORS}
+    head = ("| design | reading | run sd | " + " | ".join(f"change across {short[f]}'s box" for f in FACTORS)
+            + " | runs for a tenth (" + ", ".join(short[f] for f in FACTORS) + ") | CPU s a run | failed |")
+    lines = [head, "| --- | --- | ---: | " + " | ".join("---:" for _ in FACTORS) + " | --- | ---: | ---: |"]
+    for name, row in rows.items():
+        unit = " (log)" if row["log_scale"] else " deg"
+        tenth = ", ".join(str(p["runs_for_a_tenth"] or "-") for p in row["parameters"].values())
+        lines.append(f"| {name} | {row['reading']} | {row['pooled_sd']:.3g}{unit} | "
+                     + " | ".join(f"{p['effect']:+.3g} ({p['effect_in_sd']:+.1f} sd)" for p in row["parameters"].values())
+                     + f" | {tenth} | {row['cpu_s_a_run']:.2f} | {sum(row['failed'].values())} of {7 * row['runs']} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10, help="seeded runs a point (7 points a design)")
@@ -129,8 +144,17 @@ def main(argv=None) -> int:
     parser.add_argument("--designs", default=";".join(DESIGNS), help="separated by semicolons, of: " + "; ".join(DESIGNS))
     parser.add_argument("--cache", default="/work/runs/bean-bean-tests-cache")
     parser.add_argument("--out", default=None, help="JSON of every design's figures")
+    parser.add_argument("--markdown", nargs="+", default=None, metavar="FILE.json",
+                        help="print the designs of these --out files as a markdown table, run nothing")
     parser.add_argument("--record", action="store_true", help="append the figures to bench/results/bean_bean_tests.jsonl")
     args = parser.parse_args(argv)
+    if args.markdown:
+        import json
+        rows = {}
+        for path in args.markdown:
+            rows.update(json.loads(open(path).read()))
+        print(markdown(rows))
+        return 0
     names = [n.strip() for n in args.designs.split(";")]
     unknown = [n for n in names if n not in DESIGNS]
     if unknown:

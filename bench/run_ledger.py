@@ -7,11 +7,15 @@ its metadata all but the bulky entries (``BULKY``); ``unpack`` writes them back 
 content addresses, so a benchmark run again with the same code finds them and simulates only what is missing. An
 unpacked entry says so in its metadata (``from_ledger``); figures that need a photo or positions must rerun.
 
-The content address covers the code that computes a run (``calibration.run.spec``), so a ledger serves only the
-code it was made with: after an edit of beans/ or rigs/ its runs are simply not found.
+The content address covers the code that computes a run (``calibration.run.spec``: the modules of beans/ and rigs/
+the run's rig imports, without docstrings), so a ledger serves only the code it was made with: after an edit of that
+code its runs are simply not found. ``rekey`` moves a cache made under the address of before 2026-12-24 (every file
+of beans/ and rigs/ as bytes) to today's, for the entries whose old address it can recompute from the current
+files, which proves they were made by exactly this code.
 
 Usage: python -m bench.run_ledger pack CACHE_DIR LEDGER.json.gz [--rig repose]
        python -m bench.run_ledger unpack LEDGER.json.gz CACHE_DIR
+       python -m bench.run_ledger rekey CACHE_DIR
 """
 import argparse
 import gzip
@@ -54,6 +58,48 @@ def unpack(ledger: Path, cache_dir: Path) -> tuple[int, int]:
     return written, kept
 
 
+def _legacy_code_fingerprint() -> str:
+    """The address's code part before 2026-12-24: PyBullet's version and every .py file of beans/ and rigs/."""
+    import hashlib
+
+    import pybullet
+
+    import beans
+    import rigs
+    h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
+    for package in (beans, rigs):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root.parent)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def rekey(cache_dir: Path) -> tuple[int, int]:
+    """(moved, left): each entry whose pre-2026-12-24 address, recomputed from its observation and the current
+    files, is its address is written again under the current one (its provenance is this code); others are left."""
+    import hashlib
+
+    from calibration.run.spec import RunSpec
+    legacy = _legacy_code_fingerprint()
+    cache = RunCache(cache_dir)
+    moved = left = 0
+    for path in sorted(Path(cache_dir).glob("*/*.json")):
+        entry = json.loads(path.read_text())
+        obs = entry["observation"]
+        payload = json.dumps({"rig": obs["rig"], "setup": obs["setup"], "params": obs["params"], "seed": obs["seed"],
+                              "version": obs["version"], "code": legacy, "effect_modules": []},
+                             sort_keys=True, default=str)
+        if hashlib.sha256(payload.encode()).hexdigest() != entry["key"]:
+            left += 1
+            continue
+        key = RunSpec(rig=obs["rig"], setup=obs["setup"], params=obs["params"], seed=obs["seed"]).key(obs["version"])
+        if cache.get(key) is None:
+            cache.put(key, Observation(**obs))
+        moved += 1
+    return moved, left
+
+
 def main():
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command", required=True)
@@ -64,8 +110,13 @@ def main():
     u = sub.add_parser("unpack", help="a ledger's runs into a cache")
     u.add_argument("ledger", type=Path)
     u.add_argument("cache", type=Path)
+    r = sub.add_parser("rekey", help="a cache made under the pre-2026-12-24 address, under today's")
+    r.add_argument("cache", type=Path)
     args = parser.parse_args()
-    if args.command == "pack":
+    if args.command == "rekey":
+        moved, left = rekey(args.cache)
+        print(f"{moved} runs written under today's address in {args.cache}; {left} left (not made by this code)")
+    elif args.command == "pack":
         print(f"{pack(args.cache, args.ledger, args.rig)} runs packed into {args.ledger}")
     else:
         written, kept = unpack(args.ledger, args.cache)

@@ -26,8 +26,22 @@ def test_the_key_follows_effect_module_content_and_the_code(tmp_path, monkeypatc
     assert spec.key() != before
     import calibration.run.spec as spec_module
     plain = _spec().key()
-    monkeypatch.setattr(spec_module, "code_fingerprint", lambda: "other code")
+    monkeypatch.setattr(spec_module, "code_fingerprint", lambda rig: "other code")
     assert _spec().key() != plain  # a cache made by other code of beans/ or rigs/ is not served
+
+
+def test_the_code_fingerprint_is_the_rigs_own_code_without_its_docstrings():
+    """A run's key covers the code of beans/ and rigs/ its rig imports (calibration/run/spec.py), as syntax trees
+    without docstrings: a reworded docstring or comment, or another rig's module, keeps every cached run; a
+    changed line of code does not."""
+    from calibration.run.spec import code_digest, run_modules
+    code = 'def f(x):\n    """Twice x."""\n    return 2 * x  # doubled\n'
+    assert code_digest(code) == code_digest(code.replace("Twice x.", "x doubled.").replace("# doubled", "# x2"))
+    assert code_digest(code) != code_digest(code.replace("2 * x", "3 * x"))
+    repose = dict(run_modules("repose"))
+    assert "rigs.repose" in repose and "beans.coefficients" in repose and "rigs.world" in repose
+    assert "rigs.bed_roll" not in repose and "rigs" not in repose  # another rig's file; the rigs' list
+    assert "rigs.bed" in dict(run_modules("bed_roll")) and "rigs.repose" not in dict(run_modules("bed_roll"))
 
 @pytest.mark.parametrize("tamper", ["value", "shape", "another_run", "truncated"])
 def test_an_untrustworthy_cache_entry_is_recomputed(tmp_path, tamper):

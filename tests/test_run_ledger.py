@@ -31,3 +31,33 @@ def test_a_packed_cache_serves_a_rerun_without_simulating(tmp_path, monkeypatch)
     assert all(o.metadata["from_ledger"] for o in again)
     assert not set(BULKY) & set(again[0].metadata)
     assert entry["observation"]["metadata"]["wall_s"] == again[0].metadata["wall_s"]
+
+
+def test_a_cache_made_under_the_old_address_is_moved_only_where_the_code_is_the_same(tmp_path, monkeypatch):
+    """bench.run_ledger.rekey: runs cached under the pre-2026-12-24 address (every file of beans/ and rigs/) are
+    written under today's (the rig's own modules) when their old address, recomputed from the current files, is
+    theirs: then this code made them. A run made by other code (another fingerprint) is left, and not served."""
+    import calibration.run.spec as spec_module
+    from bench.run_ledger import _legacy_code_fingerprint, rekey
+    import dataclasses
+    # Runs without user effect modules (a test before this one may have loaded one: those are never rekeyed, the
+    # old address held the modules' digests, which an observation does not record).
+    specs = [dataclasses.replace(s, effect_modules=())
+             for s in grid_specs(DropRig(bean=SPHERE, drop_height_mm=50.0), PARAMS, [{}], repeats=2)]
+    legacy = _legacy_code_fingerprint()
+    monkeypatch.setattr(spec_module, "code_fingerprint", lambda rig: legacy)
+    made = Runner(tmp_path / "old", jobs=1, progress=False).run(specs[:1]).observations
+    monkeypatch.setattr(spec_module, "code_fingerprint", lambda rig: "other code")
+    Runner(tmp_path / "old", jobs=1, progress=False).run(specs[1:])
+    monkeypatch.undo()
+    assert rekey(tmp_path / "old") == (1, 1)
+
+    import calibration.run.runner as runner_module
+    cache = RunCache(tmp_path / "old")
+    assert cache.get(specs[0].key(), specs[0]).values == made[0].values   # served under today's address
+    assert cache.get(specs[1].key(), specs[1]) is None                      # other code's run: not served
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("a run was simulated although the rekeyed cache holds it")
+    monkeypatch.setattr(runner_module, "execute", no_simulation)
+    assert Runner(tmp_path / "old", jobs=1, progress=False).run(specs[:1]).observations[0].values == made[0].values

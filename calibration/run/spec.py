@@ -19,22 +19,73 @@ from rigs import Observation, Rig
 from rigs.contract import package_version
 
 
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """SHA-256 of the source of everything that computes a run (the beans and rigs packages) and of PyBullet's
-    version: any change to them, even one that changes no number, makes a new cache (identical results cannot
-    be shown without running them)."""
-    import pybullet
+# The packages whose code computes a run (their modules a rig imports make its fingerprint).
+RUN_PACKAGES = ("beans", "rigs")
 
-    import beans
-    import rigs
+
+@functools.lru_cache(maxsize=None)
+def code_fingerprint(rig: str) -> str:
+    """SHA-256 of what computes a run of ``rig``: PyBullet's version and every module of beans/ and rigs/ the rig's
+    own module imports, directly or through others (``run_modules``), each as its syntax tree without docstrings.
+    A changed line of that code makes a new cache (identical results cannot be shown without running them); an
+    edited comment or docstring, or another rig's module, does not. Until 2026-12-24 the fingerprint was every
+    file of both packages, so a new rig or a reworded docstring orphaned every cached heap (hours of CPU)."""
+    import pybullet
     h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
-    for package in (beans, rigs):
-        root = Path(package.__file__).parent
-        for path in sorted(root.rglob("*.py")):
-            h.update(str(path.relative_to(root.parent)).encode())
-            h.update(path.read_bytes())
+    for name, path in run_modules(rig):
+        h.update(name.encode())
+        h.update(code_digest(Path(path).read_text()).encode())
     return h.hexdigest()
+
+
+def code_digest(source: str) -> str:
+    """SHA-256 of a module's syntax tree with its docstrings removed (comments are not in the tree)."""
+    import ast
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                node.body = node.body[1:] or [ast.Pass()]
+    return hashlib.sha256(ast.dump(tree, annotate_fields=False).encode()).hexdigest()
+
+
+def run_modules(rig: str) -> list[tuple[str, str]]:
+    """(module name, file) of the rig's module and of every module of RUN_PACKAGES it imports, at any depth and
+    wherever in the file (imports inside functions too), sorted by name. A package's __init__ counts when it is
+    imported itself (``from beans import X``), not when only a submodule is (``from rigs.contract import X``:
+    rigs/__init__.py lists the rigs, it computes none)."""
+    import ast
+    import importlib.util
+
+    from rigs import RIGS
+    if rig not in RIGS:
+        raise ValueError(f"unknown rig {rig!r}; rigs: {', '.join(RIGS)}")
+
+    def origin(name: str) -> str | None:
+        try:
+            found = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            return None
+        return found.origin if found and found.origin and found.origin.endswith(".py") else None
+
+    seen: dict[str, str] = {}
+    stack = [RIGS[rig].__module__]
+    while stack:
+        name = stack.pop()
+        if name in seen or name.split(".")[0] not in RUN_PACKAGES:
+            continue
+        path = origin(name)
+        if path is None:
+            continue
+        seen[name] = path
+        for node in ast.walk(ast.parse(Path(path).read_text())):
+            if isinstance(node, ast.Import):
+                stack += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                stack.append(node.module)
+                stack += [f"{node.module}.{a.name}" for a in node.names]  # a submodule imported by name
+    return sorted(seen.items())
 
 
 def file_digest(path: str) -> str:
@@ -82,7 +133,7 @@ class RunSpec:
 
     def key(self, version: str | None = None) -> str:
         payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
-                              "version": version or package_version(), "code": code_fingerprint(),
+                              "version": version or package_version(), "code": code_fingerprint(self.rig),
                               "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
                              sort_keys=True, default=str)
         return hashlib.sha256(payload.encode()).hexdigest()
