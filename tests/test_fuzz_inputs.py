@@ -5,6 +5,7 @@ import json
 import math
 import tempfile
 from pathlib import Path
+from importlib import resources
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -155,3 +156,36 @@ def test_any_design_table_is_fitted_or_refused(rows):
         assert str(path) in str(exc)
         return
     assert fit.runs == len(rows) and all(math.isfinite(c) for c in fit.model.coef_.values())
+
+
+BEAN_BEAN_CSV = resources.files("beancal_assets").joinpath("bean_bean_bench_template.csv").read_text()
+
+
+@FUZZ
+@given(EDITS)
+def test_a_mutated_bean_bean_template_is_read_right_or_refused(edits):
+    """The bed tests' readings (issue 44's bed roll and sled among them) under the same property as the drops."""
+    path = _write(_mutate(BEAN_BEAN_CSV, edits), ".csv")
+    try:
+        measured = load_measurements(path)
+    except InputError as exc:
+        assert str(path.name) in str(exc) or str(path) in str(exc)
+        return
+    for (cond, obs), values in measured.groups.items():
+        bounds = cond.make_rig().measurement_bounds().get(obs)
+        assert all(math.isfinite(v) and (bounds is None or bounds.violation(v) is None) for v in values)
+
+
+@FUZZ
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_a_roll_time_is_accepted_exactly_when_a_bed_roll_could_give_it(t):
+    # 150 mm down 35 deg: no faster than a frictionless slide, sqrt(2 d / (g sin beta)) = 0.2286 s; a roll slower
+    # than the rig's max_time_s (5 s) is a failed run, not a reading.
+    path = _write(f"rig,observable,value,incline_deg,run_mm\nbed_roll,roll_time_s,{t!r},35,150\n", ".csv")
+    fastest = math.sqrt(2 * 0.150 / (9.81 * math.sin(math.radians(35))))
+    if math.isfinite(t) and fastest <= t <= 5.0:
+        (_, values), = load_measurements(path).groups.items()
+        assert list(values) == [t]
+    else:
+        with pytest.raises(InputError, match="row 2"):
+            load_measurements(path)

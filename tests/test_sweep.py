@@ -139,3 +139,33 @@ def test_sweep_cli_grid_and_json(tmp_path, capsys):
     # A sphere rebounds to e^2 H: the grid's corners prove both keys were applied.
     corner = next(p for p in summary["points"] if p["values"] == {"bean_steel.restitution": 0.5, "drop_height_mm": 100.0})
     assert corner["rebound_mm"]["mean"] == pytest.approx(25.0, rel=0.02)
+
+
+@pytest.mark.slow  # a subprocess sweep of 12-sphere drops, stopped and resumed (~20 s)
+def test_a_sweep_terminated_midway_resumes_with_only_what_is_missing(tmp_path):
+    """Issue 47 item 6: SIGTERM (a scheduler's stop) in the middle of a sweep ends it like Ctrl-C (exit 143, said
+    in one line): the runs finished are in the cache, the output CSV is not written half (rows go to OUT.partial
+    until the batch is whole), and the same command then computes only the runs the cache lacks and writes the
+    whole CSV."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    cache, out = tmp_path / "cache", tmp_path / "sweep.csv"
+    cmd = [sys.executable, "-m", "calibration.cli", "sweep", "drop", "--vary", "drop_height_mm=100:600:6",
+           "--repeats", "1", "--out", str(out), "--cache", str(cache), "--jobs", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while len(list(cache.glob("*/*.json"))) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep ended before it could be stopped"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    finished = len(list(cache.glob("*/*.json")))
+    assert proc.returncode == 143 and "terminated (finished runs are in the cache; rerun to resume)" in err
+    assert not out.exists() and 2 <= finished < 6
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"({6 - finished} computed, {finished} from cache, 0 failed)" in again.stdout
+    rows = list(csv.DictReader(open(out)))
+    assert len(rows) == 6 and sorted(float(r["drop_height_mm"]) for r in rows) == [100, 200, 300, 400, 500, 600]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import traceback
 
@@ -37,11 +38,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch scheduler's stop, `kill`): ended like Ctrl-C, so the runs finished so far stay in the cache,
+    no output file is left half-written (results go to OUT.partial until they are whole) and the same command
+    resumes."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 @on_one_blas_thread
 def main(argv=None) -> int:
     """Run one command; the one place errors become exit codes (set BEANCAL_DEBUG=1 for tracebacks)."""
     args = build_parser().parse_args(argv)
     to_stderr()
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
     try:
         return args.handler(args)
     except InputError as exc:  # UsageError included
@@ -50,9 +62,10 @@ def main(argv=None) -> int:
     except CalibrationFailure as exc:
         print(f"beancal: failed: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("beancal: interrupted (finished runs are in the cache; rerun to resume)", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        print(f"beancal: {'terminated' if isinstance(stop, Terminated) else 'interrupted'} (finished runs are in the "
+              "cache; rerun to resume)", file=sys.stderr)
+        return 143 if isinstance(stop, Terminated) else 130
     except BrokenPipeError:  # the reader went away (`beancal ... | head`): nothing more to say, to anyone
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # Python flushes stdout at exit: let that go nowhere
@@ -63,3 +76,12 @@ def main(argv=None) -> int:
         print(f"beancal: failed unexpectedly: {type(exc).__name__}: {exc} (set BEANCAL_DEBUG=1 for the traceback; "
               "please report it)", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main_thread() -> bool:
+    """Signal handlers can only be set from the main thread (a test may call main from another)."""
+    import threading
+    return threading.current_thread() is threading.main_thread()
