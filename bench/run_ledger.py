@@ -24,17 +24,24 @@ from pathlib import Path
 
 from beans.atomic import atomic_path
 from calibration.run.cache import RunCache
-from rigs import Observation
+from rigs import RIGS, Observation
 
 BULKY = ("side_image_png_b64", "heap")  # the photo and the beans' positions: most of a heap's entry
 
 
 def pack(cache_dir: Path, ledger: Path, rig: str | None = None) -> int:
+    """The cache's runs at today's address (the current code's: an entry of other code, or of the address before
+    2026-12-24, or one made with user effect modules, would never be found again and is left out) into ``ledger``;
+    returns how many."""
+    from calibration.run.spec import RunSpec
     entries = {}
     for path in sorted(cache_dir.glob("*/*.json")):
         entry = json.loads(path.read_text())
         obs = entry["observation"]
         if rig and obs["rig"] != rig:
+            continue
+        if obs["rig"] not in RIGS or entry["key"] != RunSpec(rig=obs["rig"], setup=obs["setup"], params=obs["params"],
+                                                             seed=obs["seed"]).key(obs["version"]):
             continue
         obs["metadata"] = {k: v for k, v in obs["metadata"].items() if k not in BULKY}
         entries[entry["key"]] = obs

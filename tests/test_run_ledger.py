@@ -34,7 +34,7 @@ def test_a_packed_cache_serves_a_rerun_without_simulating(tmp_path, monkeypatch)
 
 
 def test_a_cache_made_under_the_old_address_is_moved_only_where_the_code_is_the_same(tmp_path, monkeypatch):
-    """bench.run_ledger.rekey: runs cached under the pre-2026-12-24 address (every file of beans/ and rigs/) are
+    """bench.run_ledger.rekey and pack: runs cached under the pre-2026-12-24 address (every file of beans/ and rigs/) are
     written under today's (the rig's own modules) when their old address, recomputed from the current files, is
     theirs: then this code made them. A run made by other code (another fingerprint) is left, and not served."""
     import calibration.run.spec as spec_module
@@ -56,6 +56,8 @@ def test_a_cache_made_under_the_old_address_is_moved_only_where_the_code_is_the_
     cache = RunCache(tmp_path / "old")
     assert cache.get(specs[0].key(), specs[0]).values == made[0].values   # served under today's address
     assert cache.get(specs[1].key(), specs[1]) is None                      # other code's run: not served
+    # A ledger keeps only what today's code can find: the moved run, not its old-address copy nor other code's.
+    assert pack(tmp_path / "old", tmp_path / "ledger.json.gz") == 1
 
     def no_simulation(*args, **kwargs):
         raise AssertionError("a run was simulated although the rekeyed cache holds it")
