@@ -12,7 +12,10 @@ PARAMS = ContactParams(ContactPair(0.5, 0.0, 0.0), ContactPair(0.5, 0.0, 0.0))
 
 
 def test_a_packed_cache_serves_a_rerun_without_simulating(tmp_path, monkeypatch):
-    specs = grid_specs(DropRig(bean=SPHERE, drop_height_mm=50.0), PARAMS, [{}], repeats=2)
+    import dataclasses
+    # Runs without user effect modules (a test before this one may have loaded one; pack leaves such runs out).
+    specs = [dataclasses.replace(s, effect_modules=())
+             for s in grid_specs(DropRig(bean=SPHERE, drop_height_mm=50.0), PARAMS, [{}], repeats=2)]
     made = Runner(tmp_path / "made", jobs=1, progress=False).run(specs).observations
     # A bulky entry, as a heap's photo: dropped from the ledger, everything else kept.
     path = RunCache(tmp_path / "made")._path(specs[0].key())
