@@ -42,7 +42,6 @@ ORIENTATIONS = ("across", "random")
 RELEASE_MARGIN_MM = 30.0  # bed above the release point (the bean is laid this far below the bed's top end)
 RUNOUT_MM = 40.0          # bed below the timing mark, so the bean passes the mark on beans
 STUCK_S = 0.3             # a bean that has not gone 0.1 mm further in this long has stopped
-GRAVITY_M_S2 = 9.81
 
 
 @dataclass(frozen=True)
@@ -85,7 +84,8 @@ class BedRollRig(Rig):
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         # Faster than free sliding without friction (g sin beta) no roll can be: t >= sqrt(2 d / (g sin beta)).
-        fastest = math.sqrt(2 * self.run_mm * 1e-3 / (GRAVITY_M_S2 * math.sin(math.radians(self.incline_deg))))
+        g = WorldSettings(time_step_s=self.time_step_s).gravity_m_s2
+        fastest = math.sqrt(2 * self.run_mm * 1e-3 / (g * math.sin(math.radians(self.incline_deg))))
         return {"roll_time_s": Bounds(fastest, self.max_time_s, f"no roll down {self.run_mm:g} mm at "
                                       f"{self.incline_deg:g} deg is faster than a frictionless slide; slower than "
                                       "max_time_s is a failed run"),
@@ -117,7 +117,7 @@ class BedRollRig(Rig):
             t, gone = self._time_to_mark(world, start, down)
         k = float(model.inertia_kg_m2[0]) / (float(model.mass_kg) * float(model.rolling_radius_m) ** 2)
         d = self.run_mm * 1e-3
-        mu = math.tan(beta) - (1 + k) * 2 * d / (GRAVITY_M_S2 * t * t * math.cos(beta))
+        mu = math.tan(beta) - (1 + k) * 2 * d / (settings.gravity_m_s2 * t * t * math.cos(beta))
         return ({"roll_time_s": t, "rolling_friction_incline": mu}, {"simulated_s": gone, "inertia_factor_k": k})
 
     def _build_bed(self, world, model, coeffs, rng, tilt, rot, length_m: float) -> float:

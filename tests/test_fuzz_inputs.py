@@ -54,10 +54,9 @@ EDITS = st.lists(st.tuples(st.sampled_from(["insert", "delete", "replace"]), st.
                            st.sampled_from(TRICKY) | st.text(max_size=4)), min_size=1, max_size=4)
 
 
-@FUZZ
-@given(EDITS)
-def test_a_mutated_measurement_csv_is_read_right_or_refused(edits):
-    path = _write(_mutate(VALID_CSV, edits), ".csv")
+def _read_right_or_refused(text: str) -> None:
+    """A measurement file is read with every value inside what its bench could measure, or refused naming it."""
+    path = _write(text, ".csv")
     try:
         measured = load_measurements(path)
     except InputError as exc:
@@ -66,6 +65,12 @@ def test_a_mutated_measurement_csv_is_read_right_or_refused(edits):
     for (cond, obs), values in measured.groups.items():
         bounds = cond.make_rig().measurement_bounds().get(obs)
         assert all(math.isfinite(v) and (bounds is None or bounds.violation(v) is None) for v in values)
+
+
+@FUZZ
+@given(EDITS)
+def test_a_mutated_measurement_csv_is_read_right_or_refused(edits):
+    _read_right_or_refused(_mutate(VALID_CSV, edits))
 
 
 @FUZZ
@@ -165,15 +170,7 @@ BEAN_BEAN_CSV = resources.files("beancal_assets").joinpath("bean_bean_bench_temp
 @given(EDITS)
 def test_a_mutated_bean_bean_template_is_read_right_or_refused(edits):
     """The bed tests' readings (issue 44's bed roll and sled among them) under the same property as the drops."""
-    path = _write(_mutate(BEAN_BEAN_CSV, edits), ".csv")
-    try:
-        measured = load_measurements(path)
-    except InputError as exc:
-        assert str(path.name) in str(exc) or str(path) in str(exc)
-        return
-    for (cond, obs), values in measured.groups.items():
-        bounds = cond.make_rig().measurement_bounds().get(obs)
-        assert all(math.isfinite(v) and (bounds is None or bounds.violation(v) is None) for v in values)
+    _read_right_or_refused(_mutate(BEAN_BEAN_CSV, edits))
 
 
 @FUZZ
