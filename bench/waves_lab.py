@@ -20,9 +20,10 @@ BED_TESTS = {  # rig -> (condition, lab replicates)
     # run sd ~0.045 (bench/bench_bean_bean_tests.py).
     "bed_roll": (Condition("bed_roll", ()), 40),
     # The rig's default sled since 2026-12-24 (three beans end to end along the slope on a 60 mm bed, 10 deg/s,
-    # confirmed over 5 mm): onset sd 2.9 deg, +14 deg across static friction's box. Until then this lab's sled was
-    # 12 beans in a grid (sd 5.4 deg, +10 deg; bench/bench_bean_bean_tests.py).
-    "bed_slide": (Condition("bed_slide", ()), 40),
+    # confirmed over 5 mm): +14 deg across static friction's box, onset sd 5.5 deg across it (lab 1's waves; 40
+    # lab slides left static friction 58 % of its box, so 80 from lab 2 on). Until then this lab's sled was 12
+    # beans in a grid (sd 5.4 deg, +10 deg; bench/bench_bean_bean_tests.py).
+    "bed_slide": (Condition("bed_slide", ()), 80),
 }
 
 

@@ -22,6 +22,7 @@ roll and the chosen sled are added (issue 44 item 3).
 
 Usage: python -m bench.waves_projection [--effects bench/data/observable_effects_2026-12-18.json]
        [--tests bench/data/bean_bean_tests_2026-12-24.json] [--truth 0.45,0.50,0.10] [--points 23 50 100]
+       [--run-sd bed_slide=5.5]
 """
 import argparse
 import json
@@ -30,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linprog
 
+from bench.waves_lab import BED_TESTS
 from calibration.bean_bean.problem import FACTORS
 from calibration.bench_tests import waves_rigs
 from calibration.diagnosis.fakelab import DEFAULT_NOISE
@@ -37,8 +39,9 @@ from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.waves.calibrate import ascent_box
 
 QUADRATIC_TERMS = 10  # 1 + 3 linear + 3 squares + 3 interactions
-# Lab replicates a rig, as bench_waves_virtual_lab measures them (the model's runs a point: the waves' defaults, bench_tests.waves_rigs).
-LAB_REPLICATES = {"repose": 10, "bed_drop": 30, "bed_slide": 20, "hopper": 10, "bed_roll": 20}
+# Lab replicates a rig: the labs' (bench/waves_lab.py; heaps and silos 10). The model's runs a point: the waves'
+# defaults, bench_tests.waves_rigs.
+LAB_REPLICATES = {"repose": 10, "hopper": 10, **{rig: reps for rig, (_, reps) in BED_TESTS.items()}}
 HEAP = ["repose repose_deg", "repose bulk_density_kg_m3", "repose lift_90_out_mm", "repose heap_height_mm"]
 SETS = {
     "the angle alone": ["repose repose_deg"],
@@ -75,11 +78,21 @@ def design_sets(readings: dict) -> dict:
     return out
 
 
+def shrunk(name: str) -> tuple[str, float]:
+    """("RIG READING [design]", the factor its scatter is divided by): a name ending "/3" is the reading with a third
+    of its scatter (a design's own "/", as in "2 deg/s", is part of its name)."""
+    base, _, shrink = name.rpartition("/")
+    try:
+        return base, float(shrink)
+    except ValueError:
+        return name, 1.0
+
+
 def slab(reading: dict, name: str, points: int, lab_exact: bool = False) -> tuple[np.ndarray, float]:
     """(slope in coded units, half-width) of one reading's slab."""
+    name, shrink = shrunk(name)
     rig, obs = name.split()[:2]
-    obs, _, shrink = obs.partition("/")
-    sd = reading["run_sd"] / (float(shrink) if shrink else 1.0)
+    sd = reading["run_sd"] / shrink
     n_lab, per_point = LAB_REPLICATES[rig], waves_rigs()[rig]
     v_obs = 0.0 if lab_exact else (sd ** 2 + DEFAULT_NOISE.get(obs, 0.0) ** 2) / n_lab
     v_em = sd ** 2 / per_point * QUADRATIC_TERMS / points
@@ -90,7 +103,7 @@ def ranges(readings: dict, names: list, truth: np.ndarray, points: int, lab_exac
     """Each parameter's range in the projected set, as a share of its box."""
     A, b = [], []
     for name in names:
-        slope, half = slab(readings[name.partition("/")[0]], name, points, lab_exact)
+        slope, half = slab(readings[shrunk(name)[0]], name, points, lab_exact)
         A += [slope, -slope]
         b += [half + slope @ truth, half - slope @ truth]
     out = []
@@ -109,6 +122,9 @@ def main():
     parser.add_argument("--tests", default=None, help="bench_bean_bean_tests' JSON: its designs as readings")
     parser.add_argument("--truth", default="0.45,0.50,0.10", help="the lab's bean-bean e, mu_s, mu_r")
     parser.add_argument("--points", type=int, nargs="+", default=[23, 50, 100], help="heaps the waves emulate from")
+    parser.add_argument("--run-sd", action="append", default=[], metavar="RIG=SD",
+                        help="one run's sd of every reading of RIG, in its unit (log for a log-scale reading), in place "
+                             "of the files' (e.g. bed_slide=5.5, the sled's as lab 1's waves pooled it)")
     args = parser.parse_args()
     table = json.loads(Path(args.effects).read_text())
     sets = dict(SETS)
@@ -116,6 +132,14 @@ def main():
         extra = design_readings(Path(args.tests))
         table["readings"].update(extra)
         sets.update(design_sets(extra))
+    for item in args.run_sd:
+        rig, _, sd = item.partition("=")
+        hits = [k for k in table["readings"] if k.split()[0] == rig]
+        if not hits or not sd:
+            parser.error(f"--run-sd {item!r}: give RIG=SD with RIG one of "
+                         f"{', '.join(sorted({k.split()[0] for k in table['readings']}))}")
+        for k in hits:
+            table["readings"][k]["run_sd"] = float(sd)
     box = ascent_box()
     truth = np.array([float(v) for v in args.truth.split(",")])
     coded = 2 * (truth - box[:, 0]) / (box[:, 1] - box[:, 0]) - 1

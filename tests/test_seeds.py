@@ -26,7 +26,10 @@ EXTREMES = {
     "ccd": [seeds.ccd_seed(0), seeds.ccd_seed(99, seeds.CCD_RETRIES)],
     "bean verification": [seeds.bean_verification_seed(0), seeds.bean_verification_seed(MAX_VERIFICATION_RUNS - 1)],
     "bean-bean check": [seeds.check_seed(0), seeds.check_seed(MAX_CHECK_HEAPS - 1)],
-    "waves": [seeds.wave_seed(0, 0, 0), seeds.wave_seed(MAX_WAVES - 1, MAX_RUNS_PER_POINT - 1, MAX_POINTS_PER_WAVE - 1)],
+    "waves": [seeds.wave_seed(0, 0, 0),
+              seeds.wave_seed(MAX_WAVES - 1, seeds.WAVE_BLOCK_REPLICATES - 1, MAX_POINTS_PER_WAVE - 1)],
+    "waves, replicates 10 on": [seeds.wave_seed(0, seeds.WAVE_BLOCK_REPLICATES, 0),
+                                seeds.wave_seed(MAX_WAVES - 1, MAX_RUNS_PER_POINT - 1, MAX_POINTS_PER_WAVE - 1)],
     "waves verification": [seeds.waves_verification_seed(0),
                            seeds.waves_verification_seed(MAX_VERIFICATION_RUNS * MAX_RUNS_PER_POINT - 1)],
     "steel": [seeds.steel_seed(0, 0, 0, 0, 0), seeds.steel_seed(MAX_SEED_STREAM, 9, 9, 99, 999)],
@@ -53,8 +56,14 @@ def test_streams_that_meet_never_overlap_but_where_the_module_says_why():
 
 def test_the_old_check_block_would_have_met_the_third_wave():
     """Until 2026-12-24 the check's heaps took 7000 + heap: the waves' third wave (wave index 2) drew those pours."""
-    assert 7000 in range(seeds.wave_seed(2, 0, 0), seeds.wave_seed(2, MAX_RUNS_PER_POINT - 1, MAX_POINTS_PER_WAVE - 1) + 1)
+    assert 7000 in range(seeds.wave_seed(2, 0, 0), seeds.wave_seed(2, seeds.WAVE_BLOCK_REPLICATES - 1, MAX_POINTS_PER_WAVE - 1) + 1)
     assert all(seeds.check_seed(h) not in STREAM["waves"] for h in range(MAX_CHECK_HEAPS))
+
+
+def test_the_first_ten_replicates_keep_the_seeds_runs_were_made_with():
+    """Runs cached and packed in the ledger before the extension (2026-12-24) are found again."""
+    assert [seeds.wave_seed(1, r, 7) for r in (0, 9)] == [6007, 6907]
+    assert seeds.wave_seed(1, 10, 7) == 43_007
 
 
 def test_within_a_stream_no_two_uses_share_a_seed():

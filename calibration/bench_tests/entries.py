@@ -86,17 +86,21 @@ BED_DROP = BenchTest(
     # The factorial at 4 drops a point (28 dof); bench_bed_scatter's 11 agrees.
     information={"rebound_mm": Information({"bean_bean.restitution": 9}, "an aimed drop on a bean bed (rig bed_drop; docs/bench-protocols.md)")})
 
-# The rig's default sled (three beans end to end along the slope, confirmed over 5 mm, 10 deg/s): onset sd 2.9 deg,
-# ~1 s a run: 10 runs a waves point. (The 12-bean grid it replaced scattered 5.4 deg at ~14 s a run.)
+# The rig's default sled (three beans end to end along the slope, confirmed over 5 mm, 10 deg/s), ~1 s a run. Its
+# onset scatters 5.5 deg pooled over lab 1's 23 waves points (sd 2.3-7.4 a point, a long right tail: a sled that
+# catches on the bed stands to 50-68 deg where the median is 44), not the 2.7 deg that 10 runs at each of 7 points
+# had measured; with 10 runs a point static friction kept 58 % of its box (the projection at 5.5 deg: 65 %). 30 runs
+# a point and 80 at the lab project 41 % (bench/waves_projection.py), for ~0.3 of a heap's CPU a point.
 BED_SLIDE = BenchTest(
     rig="bed_slide", lab_noise={"slide_angle_deg": 0.5},
     condition_spans={"tilt_rate_deg_s": (0.5, 10.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=10, cpu_s_a_run=1.2,
-    # bench/bench_bean_bean_tests.py, 2026-12-24: 10 runs at the ascent box's centre and at each parameter's ends.
+    waves_runs_per_point=30, cpu_s_a_run=1.2,
+    # Response +13.8 deg across static friction's box (bench/bench_bean_bean_tests.py, 2026-12-24, 10 runs at the
+    # ascent box's centre and at each parameter's ends) against the 5.5 deg run sd the waves measured on lab 1.
     information={"slide_angle_deg": Information(
-        {"bean_bean.static_friction": 30},
+        {"bean_bean.static_friction": 122},
         "the onset of a sled of three glued beans on a bed of beans (rig bed_slide; docs/bench-protocols.md)")})
 
 # The silo's flow rate and retained beans respond most to bean-bean rolling friction across the ascent box (flow

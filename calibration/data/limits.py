@@ -20,6 +20,7 @@ MAX_VERIFICATION_RUNS = 400   # runs of one verification (a bean-steel step's, a
 MAX_CHECK_HEAPS = 50          # heaps of reproduce's bean-bean check
 MAX_WAVES = 4                 # waves of a history match (1000 seeds a wave)
 MAX_POINTS_PER_WAVE = 100     # design points of one wave (point < 100)
-MAX_RUNS_PER_POINT = 10       # runs of a waves target at one design point (seeds 100 apart per replicate)
+MAX_RUNS_PER_POINT = 40       # runs of a waves target at one design point (seeds 100 apart per replicate; the first
+                              # 10 in the waves' block, the rest in its extension: seeds.wave_seed)
 MAX_LAB_SEED = 9999           # a virtual lab's seed
 MAX_LAB_RUNS = 1000           # runs of one virtual lab (conditions x replicates)

@@ -83,12 +83,22 @@ def check_seed(heap: int) -> int:
 
 
 # -- history matching in waves (calibration/waves) -----------------------------------------------------------
+WAVE_BLOCK_REPLICATES = 10   # replicates of a waves point in the waves' first block (5000-8999)
+
+
 def wave_seed(wave: int, replicate: int, point: int) -> int:
     """Wave ``wave`` (0-based), design point ``point``, replicate ``replicate`` of a target: 5000 + 1000 wave +
-    100 replicate + point (every run of a target its own seed)."""
+    100 replicate + point for the first 10 replicates; replicates 10 and on (a sled scatters enough to need 30 a
+    point, 2026-12-24) in the extension block, 40 000 + 3000 wave + 100 (replicate - 10) + point. The first 10
+    keep the seeds they always had, so runs made before the extension are still the runs the waves ask for."""
     _within("wave_seed", wave=(wave, MAX_WAVES), replicate=(replicate, MAX_RUNS_PER_POINT),
             point=(point, MAX_POINTS_PER_WAVE))
-    return 5000 + 1000 * wave + 100 * replicate + point
+    if replicate < WAVE_BLOCK_REPLICATES:
+        return 5000 + 1000 * wave + 100 * replicate + point
+    return 40_000 + _WAVE_EXTENSION_STRIDE * wave + 100 * (replicate - WAVE_BLOCK_REPLICATES) + point
+
+
+_WAVE_EXTENSION_STRIDE = 100 * (MAX_RUNS_PER_POINT - WAVE_BLOCK_REPLICATES)   # 3000: one wave's extra replicates
 
 
 def waves_verification_seed(run: int) -> int:
@@ -134,6 +144,8 @@ STREAMS = (
     SeedStream("bean verification", "bean_bean", 1000, 1000 + MAX_VERIFICATION_RUNS, "1000 + repeat"),
     SeedStream("bean-bean check", "bean_bean", 4000, 4000 + MAX_CHECK_HEAPS, "4000 + heap"),
     SeedStream("waves", "bean_bean", 5000, 5000 + 1000 * MAX_WAVES, "5000 + 1000 wave + 100 replicate + point"),
+    SeedStream("waves, replicates 10 on", "bean_bean", 40_000, 40_000 + _WAVE_EXTENSION_STRIDE * MAX_WAVES,
+               "40 000 + 3000 wave + 100 (replicate - 10) + point"),
     SeedStream("waves verification", "bean_bean", 9000, 9000 + MAX_VERIFICATION_RUNS * MAX_RUNS_PER_POINT,
                "9000 + run"),
     SeedStream("steel", "steel", 0, (MAX_SEED_STREAM + 1) * _STEEL_STRIDES[0],

@@ -12,7 +12,7 @@ if it reproduces every one of them. A bed test pins what the heap leaves free (r
 
 Each wave is one batch through the Runner, heaps and bed tests together (parallel, cached, resumable; on a dask
 cluster with --scheduler). Seeds (calibration/data/seeds.py): wave w (0-based), point i, replicate r of a target
-uses ``wave_seed(w, r, i)`` = 5000 + 1000 w + 100 r + i; verification run r ``waves_verification_seed(r)`` = 9000 + r.
+uses ``wave_seed(w, r, i)`` = 5000 + 1000 w + 100 r + i (r < 10; beyond, an extension block); verification run r ``waves_verification_seed(r)`` = 9000 + r.
 Every run of a target has its own seed (no common random numbers: at a design step apart two heaps with the same
 fill seed correlate only +0.49, docs/heap-model.md, and the emulator takes the runs as independent).
 """
