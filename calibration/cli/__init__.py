@@ -11,7 +11,7 @@ import signal
 import sys
 import traceback
 
-from calibration.cli import calibrate, lab, rsm, run
+from calibration.cli import calibrate, export, lab, rsm, run
 from calibration.cli.common import UsageError, keys_epilog
 from calibration.errors import CalibrationFailure, InputError
 from calibration.log import to_stderr
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_reproduce_parser(sub)
     rsm.add_parsers(sub)
     lab.add_parsers(sub)
+    export.add_parsers(sub)
     return parser
 
 

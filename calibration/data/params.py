@@ -27,7 +27,7 @@ _BEAN_BEAN_START = ContactPair(0.5, 0.5, 0.05)
 def read_params_json(path: str | Path, what: str = "params file") -> dict[str, float]:
     """The dotted-key numbers of a params JSON file (a result's ``params`` object, or the top level); InputError
     names ``what``, the file and the problem."""
-    data = _read_json(path, what)
+    data = read_json(path, what)
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]
     if not isinstance(data, dict):
@@ -40,7 +40,7 @@ def read_params_json(path: str | Path, what: str = "params file") -> dict[str, f
     return values
 
 
-def _read_json(path: str | Path, what: str):
+def read_json(path: str | Path, what: str):
     """A JSON file read whole and checked before it is used: UTF-8, at most MAX_JSON_BYTES, nested at most
     MAX_JSON_DEPTH deep, no key twice in an object, numbers of at most MAX_NUMBER_DIGITS digits and finite (JSON
     has no NaN or Infinity; Python's reader would take them)."""
