@@ -35,6 +35,12 @@ TARGETS = {
                         "docs/bean-bean-information.md"),
     "waves_labs": ("each bean-bean parameter <= 50 % of its box on three full-scale labs, the truth kept (issue 44)",
                    "docs/waves.md"),
+    "heldout_widening": ("the truth kept in >= 95 % of seeded lab-like trials, widened at least as often as not",
+                         "docs/waves.md"),
+    "seed_meter": ("the example meter at full size: cell fill against speed, the paper's against calibrated values "
+                   "(issue 46)", "docs/use-the-bean.md"),
+    "export_yade": ("the exported clump dropped in Yade beside PyBullet's drops at the same releases (issue 46)",
+                    "docs/use-the-bean.md"),
 }
 TOPICS = [
     ("docs/bean-steel-uncertainty.md", "the bean-steel calibration, its uncertainty, the drop rig's time step"),
@@ -44,6 +50,7 @@ TOPICS = [
     ("docs/waves.md", "history matching in waves: on known answers, small and full-scale heaps, virtual labs"),
     ("docs/photos.md", "the heap-photo reader on scenes it was not written against"),
     ("docs/runs-and-speed.md", "the paper's full-scale bean-bean calibration, fits and the suite's speed"),
+    ("docs/use-the-bean.md", "the calibrated bean in a user's world, its export, the example seed meter"),
 ]
 
 

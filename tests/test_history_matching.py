@@ -98,3 +98,35 @@ def test_targets_are_checked():
         Target("rebound", 0.0, log=True)
     with pytest.raises(ValueError, match="own name"):
         history_match(lambda p, w: [], NAMES, BOUNDS, [Target("a", 1.0), Target("a", 2.0)])
+
+
+def test_the_heldout_widening_makes_an_emulator_as_unsure_as_its_left_out_errors():
+    """heldout_variance_scale: errors within what their variances say leave the emulator alone; errors larger
+    than that widen it exactly as far as makes the mean standardised squared error 1."""
+    from calibration.stats.mean_emulator import heldout_variance_scale
+    calm = [(0.5, 1.0, 0.2), (-0.8, 1.0, 0.2), (0.3, 1.0, 0.2)]
+    assert heldout_variance_scale(calm) == 1.0 and heldout_variance_scale([]) == 1.0
+    wild = [(3.0, 1.0, 0.2), (-2.5, 0.5, 0.2), (0.2, 1.0, 0.2)]
+    s = heldout_variance_scale(wild)
+    assert s > 1.0
+    assert np.mean([e * e / (s * v + own) for e, v, own in wild]) == pytest.approx(1.0, rel=1e-6)
+
+
+def test_a_curved_reading_is_widened_in_the_first_wave_and_every_wave_records_its_widening():
+    """A reading with curvature a GP of 11 points cannot know (the first wave): its held-out errors exceed its
+    variances and the emulator is widened (scale > 1.5; the run scatter is 0.3 against a 20-unit swing); switched
+    off, no wave widens. Rates over 60 seeded trials of a lab-like simulator, widened against not:
+    bench/bench_heldout_widening.py (BENCHMARKS)."""
+    from calibration.stats.history_matching import Target
+    rng = np.random.default_rng(3)
+
+    def simulate(points, wave):
+        x = (np.asarray(points) - BOUNDS[:, 0]) / (BOUNDS[:, 1] - BOUNDS[:, 0])
+        curved = 30 + 20 * np.sin(5 * x[:, 0]) * x[:, 1] + 8 * x[:, 2] ** 2
+        return [{"curved": [c + rng.normal(0, 0.3)]} for c in curved]
+    res = history_match(simulate, NAMES, BOUNDS, [Target("curved", 40.0, 0.3)], wave_sizes=(8, 6), seed=0)
+    scales = [w.var_scale["curved"] for w in res.waves]
+    assert scales[0] > 1.5 and all(s >= 1.0 for s in scales)
+    off = history_match(simulate, NAMES, BOUNDS, [Target("curved", 40.0, 0.3)], wave_sizes=(8,), seed=0,
+                        heldout_widening=False)
+    assert off.waves[0].var_scale["curved"] == 1.0

@@ -7,7 +7,7 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 
 def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
-    assert len(blocks) == 1, "the README has one Python example"
+    assert len(blocks) == 2, "the README has two Python examples: the library, the calibrated bean in use"
     monkeypatch.chdir(tmp_path)  # its Runner caches in .beancal-cache here
     namespace = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)
@@ -18,6 +18,20 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert "measured" in out and "simulated" in out and len(check.base.sentences) == 3
     assert (tmp_path / ".beancal-cache").is_dir()
+
+
+def test_readme_calibrated_bean_example_runs_and_the_bean_comes_to_rest_on_the_plate(capsys):
+    """The second block: a bean released 30 mm over a 10 mm plate (top at 5 mm) lies on it after 1 s, its
+    centre of mass half a thickness above the top: 5 + 2.7 mm, within 0.5 mm (a bean tipped onto its edge would
+    sit 3 mm higher)."""
+    import numpy as np
+    block = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[1]
+    namespace = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    bean, rest = namespace["bean"], namespace["rest_m"]
+    assert rest[2] == __import__("pytest").approx(0.005 - bean.model.lowest_point_offset(np.eye(3)), abs=5e-4)
+    assert "declared" not in namespace["bean"].provenance["values"]["bean_steel.restitution"]
+    assert "0.35" in capsys.readouterr().out
 
 
 def test_readme_is_a_users_document_with_two_quick_start_commands():

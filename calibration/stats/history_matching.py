@@ -28,7 +28,8 @@ import numpy as np
 
 from calibration.stats.blas import on_one_blas_thread
 from calibration.stats.designs import maximin_subset, space_filling  # noqa: F401  (re-exported)
-from calibration.stats.mean_emulator import ConditionEmulator, QuadraticEmulator, heldout_check
+from calibration.stats.mean_emulator import (ConditionEmulator, QuadraticEmulator, heldout_check, heldout_errors,
+                                              heldout_variance_scale)
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
@@ -82,6 +83,7 @@ class Wave:
     v_obs: dict                      # target name -> variance of the measured mean (emulator scale)
     run_sd: dict                     # target name -> one run's scatter as its emulator estimates it
     emulator_sd_max: dict            # target name -> largest emulator sd over the not-ruled-out region
+    var_scale: dict = field(default_factory=dict)  # target name -> held-out widening of its emulator's variance
 
     def to_dict(self) -> dict:
         first = next(iter(self.emulators))
@@ -89,7 +91,8 @@ class Wave:
                "emulator_sd_max": self.emulator_sd_max[first], "run_sd": self.run_sd[first]}
         if len(self.emulators) > 1:
             out["targets"] = {k: {"runs": sum(len(v[k]) for v in self.values), "run_sd": self.run_sd[k],
-                                  "emulator_sd_max": self.emulator_sd_max[k]} for k in self.emulators}
+                                  "emulator_sd_max": self.emulator_sd_max[k], "var_scale": self.var_scale.get(k, 1.0)}
+                              for k in self.emulators}
         return out
 
 
@@ -144,7 +147,7 @@ class MatchResult:
 
 
 def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: float, v_obs: float,
-                   v_disc: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                   v_disc: float = 0.0, var_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """(I, emulator sd) at each point: the emulator's mean and the variance of that mean against the target
     (on the emulator's scale).
 
@@ -152,7 +155,7 @@ def implausibility(emulator: ConditionEmulator, points: np.ndarray, target: floa
     all its runs would (a GP fitted to noise alone turns flat, and takes its prior mean, the runs' average, as
     exact: 0.12 deg where 9 runs of sd 8.5 deg say 2.8)."""
     mean, var = emulator.predict_many(points)
-    var = np.maximum(var, emulator.run_sd_ ** 2 / max(1, emulator.n_runs_))
+    var = np.maximum(var * var_scale, emulator.run_sd_ ** 2 / max(1, emulator.n_runs_))
     return np.abs(target - mean) / np.sqrt(v_obs + var + v_disc), np.sqrt(var)
 
 
@@ -162,7 +165,7 @@ def joint_implausibility(wave: Wave, targets: list, points: np.ndarray) -> tuple
     by, sds = {}, {}
     for t in targets:
         by[t.name], sds[t.name] = implausibility(wave.emulators[t.name], points, t.z, wave.v_obs[t.name],
-                                                 t.discrepancy_sd ** 2)
+                                                 t.discrepancy_sd ** 2, wave.var_scale.get(t.name, 1.0))
     return np.max(np.stack(list(by.values())), axis=0), by, sds
 
 
@@ -185,7 +188,7 @@ def _as_runs(value, targets: list) -> dict:
 def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
-                  seed: int = 0, check_emulators: bool = False) -> MatchResult:
+                  seed: int = 0, check_emulators: bool = False, heldout_widening: bool = True) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
     target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
@@ -196,6 +199,8 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         ``replicate_runs`` more times, so one run's scatter is measured, not guessed.
     check_emulators : after the last wave, compare the GP emulator with a quadratic by leave-one-point-out
         errors on every run (``MatchResult.emulator_check``; one GP fit a design point, seconds).
+    heldout_widening : widen each wave's emulators by their held-out errors (``_fit_target``); False only to
+        measure what the widening does (bench/bench_heldout_widening.py).
     """
     bounds = np.asarray(bounds, float)
     targets = list(target) if isinstance(target, (list, tuple)) else [
@@ -221,12 +226,13 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         values = [_as_runs(v, targets) for v in simulate(points, w)]
         all_pts = np.concatenate([wv.points for wv in waves] + [points])
         all_vals = [v for wv in waves for v in wv.values] + values
-        emulators, run_sds, v_obs = {}, {}, {}
+        emulators, run_sds, v_obs, scale = {}, {}, {}, {}
         for t in targets:
-            emulators[t.name] = _fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals], rng_seed)
+            emulators[t.name], scale[t.name] = _fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals],
+                                                           rng_seed, heldout_widening)
             run_sds[t.name] = emulators[t.name].run_sd_
             v_obs[t.name] = t.v_obs(run_sds[t.name])
-        wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {})
+        wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {}, scale)
         I, by, sds = joint_implausibility(wave, targets, cloud)
         # Nested waves: a point ruled out stays out (each wave's emulators were fitted for the region left by the
         # last one; outside it, they have few runs to stand on).
@@ -268,8 +274,11 @@ def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list
     return out
 
 
-def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> ConditionEmulator:
-    """The emulator of one target's mean over every run so far (the runs at one point are its replicates)."""
+def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int,
+                widen: bool = True) -> tuple[ConditionEmulator, float]:
+    """(The emulator of one target's mean over every run so far (the runs at one point are its replicates), the
+    widening its held-out errors ask of its variance: ``heldout_variance_scale``). Unwidened, a first wave's
+    11-point emulator of a heap's lift 8 % off at the truth, 3.3 of its sds, ruled the truth out (lab 2, 2026-12-24)."""
     ok = [i for i, r in enumerate(runs) if r]
     if len(ok) < len(names) + 2:
         raise ValueError(f"history matching: {t.name}: runs succeeded at only {len(ok)} of {len(runs)} points, "
@@ -283,8 +292,14 @@ def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: 
         y = np.array([np.log(max(g[0], 1e-9)) if t.log else g[0] for g in groups])
         resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
         fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
-    return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(thetas, groups, run_sd=fallback,
-                                                                                sd_upper=SD_UPPER)
+    def fit(th, gr):
+        return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(th, gr, run_sd=fallback,
+                                                                                   sd_upper=SD_UPPER)
+    emulator = fit(thetas, groups)
+    if not widen:
+        return emulator, 1.0
+    errors, _ = heldout_errors(fit, thetas, groups, t.log, emulator.run_sd_)
+    return emulator, heldout_variance_scale(errors)
 
 
 def _grouped(points: np.ndarray, runs: list) -> tuple[np.ndarray, list]:

@@ -284,29 +284,55 @@ class QuadraticEmulator:
         return math.exp(value) if self.log else value
 
 
-def heldout_check(make, thetas, groups) -> dict:
-    """Leave-one-point-out errors of an emulator (``make()`` returns an unfitted one): each design point's mean
-    predicted from the others. Returns {rmse (of prediction minus the point's mean, emulator scale), coverage
-    (share of points within 2 sd, the sd holding the emulator's variance and the point mean's own), points,
-    failed (points where the fit failed)}."""
+def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None) -> tuple[list, int]:
+    """Leave-one-point-out: each design point's mean predicted by ``fit(thetas, groups)`` (an emulator fitted with
+    that point's runs left out). Returns ([(error, emulator variance, the point mean's own variance)], failed
+    fits); ``run_sd`` (else each fit's) gives the point mean's own variance, run_sd^2 / its runs."""
     thetas = np.asarray(thetas, float)
-    errors, z, failed = [], [], 0
-    sd_all, _ = pooled_run_scatter(groups, make().log)
+    out, failed = [], 0
     for j in range(len(groups)):
         if not len(groups[j]):
             continue
         rest = [g if i != j else np.array([]) for i, g in enumerate(groups)]
         try:
-            em = make().fit(thetas, rest, run_sd=sd_all)
+            em = fit(thetas, rest)
         except (ValueError, np.linalg.LinAlgError):
             failed += 1
             continue
         m, v = em.predict_many(thetas[j][None, :])
-        y = mean_and_se(groups[j], em.log)[0]
-        own = (sd_all or em.run_sd_) ** 2 / len(groups[j])
-        errors.append(float(m[0]) - y)
-        z.append(abs(errors[-1]) / math.sqrt(float(v[0]) + own))
+        out.append((float(m[0]) - mean_and_se(groups[j], log)[0], float(v[0]),
+                    (run_sd or em.run_sd_) ** 2 / len(groups[j])))
+    return out, failed
+
+
+def heldout_variance_scale(errors: list) -> float:
+    """The factor s >= 1 on the emulator's variance that makes the held-out errors' mean e^2 / (s v + own) equal 1
+    (1 when they are already no larger than their variances say): an emulator that is surer than its own held-out
+    errors show is made as unsure as they are (Bastos & O'Hagan 2009's leave-one-out diagnostic, used to widen)."""
+    if not errors:
+        return 1.0
+    e, v, own = (np.array(x, float) for x in zip(*errors))
+    e2 = e ** 2
+    excess = lambda s: float(np.mean(e2 / np.maximum(s * v + own, 1e-300))) - 1.0  # noqa: E731
+    if excess(1.0) <= 0 or not np.any(v > 0):
+        return 1.0
+    from scipy.optimize import brentq
+    hi = 2.0
+    while excess(hi) > 0 and hi < 1e8:
+        hi *= 4
+    return float(brentq(excess, 1.0, hi)) if excess(hi) <= 0 else hi
+
+
+def heldout_check(make, thetas, groups) -> dict:
+    """Leave-one-point-out errors of an emulator (``make()`` returns an unfitted one): each design point's mean
+    predicted from the others. Returns {rmse (of prediction minus the point's mean, emulator scale), coverage
+    (share of points within 2 sd, the sd holding the emulator's variance and the point mean's own), points,
+    failed (points where the fit failed)}."""
+    sd_all, _ = pooled_run_scatter(groups, make().log)
+    errors, failed = heldout_errors(lambda t, g: make().fit(t, g, run_sd=sd_all), thetas, groups, make().log, sd_all)
     if not errors:
         return {"rmse": None, "coverage": None, "points": 0, "failed": failed}
-    return {"rmse": float(np.sqrt(np.mean(np.square(errors)))), "coverage": float(np.mean(np.array(z) <= 2.0)),
+    e = np.array([x[0] for x in errors])
+    z = np.abs(e) / np.sqrt([v + own for _, v, own in errors])
+    return {"rmse": float(np.sqrt(np.mean(e ** 2))), "coverage": float(np.mean(z <= 2.0)),
             "points": len(errors), "failed": failed}

@@ -112,21 +112,31 @@ def yade_script(bean: CalibratedBean) -> str:
 # {TRANSFERS}
 # Provenance: {json.dumps(bean.provenance.get("source"))}, beancal {bean.provenance.get("package_version")}.
 from math import atan
-from yade import Vector3, Quaternion, O, sphere
-from yade.wrapper import ViscElMat
+from yade import *  # noqa: F401,F403  (O, Vector3, Quaternion, the material classes, as yade's own scripts have them)
+from yade.utils import sphere
 
 SPHERES_M = [
     {spheres},
 ]
 MASS_KG = {m.mass_kg:.17g}
 INERTIA_KG_M2 = Vector3({ixx:.17g}, {iyy:.17g}, {izz:.17g})   # principal, body frame = the spheres' frame
-# ViscElMat: restitution en, Coulomb friction angle, rolling resistance mR (dimensionless, times the radius).
-# The bean-bean values on the bean; a wall of steel gets the bean-steel ones (Yade averages per-material en
-# and takes the smaller friction angle: give walls STEEL and beans BEAN).
+# ViscElMat per material; the per-pair values go through ip2() below (Yade would otherwise combine the two
+# materials' en and friction angles by its own rule). Rolling resistance (ViscElMat mR, mRtype=1: a constant
+# torque mR R F_n, as PyBullet's and EDEM's) is left out: on this clump in Yade 2023.02a it blew the bean up on
+# its first impact. Add it back once tested in your version.
+MU_R = {{"bean-bean": {bb.rolling_friction:.6g}, "bean-steel": {bs.rolling_friction:.6g}}}
 BEAN = O.materials.append(ViscElMat(en={bb.restitution:.6g}, et={bb.restitution:.6g}, frictionAngle=atan({bb.static_friction:.6g}),
-                                    mR={bb.rolling_friction:.6g}, mRtype=1, density={density:.6g}, tc=1e-4, label="bean"))
+                                    density={density:.6g}, tc=1e-4, label="bean"))
 STEEL = O.materials.append(ViscElMat(en={bs.restitution:.6g}, et={bs.restitution:.6g}, frictionAngle=atan({bs.static_friction:.6g}),
-                                     mR={bs.rolling_friction:.6g}, mRtype=1, density=7800, tc=1e-4, label="steel"))
+                                     density=7800, tc=1e-4, label="steel"))
+
+
+def ip2():
+    """The contact functor with the calibration's per-pair restitution and friction."""
+    pairs = ((BEAN, BEAN, {bb.restitution:.6g}, atan({bb.static_friction:.6g})), (BEAN, STEEL, {bs.restitution:.6g}, atan({bs.static_friction:.6g})))
+    return Ip2_ViscElMat_ViscElMat_ViscElPhys(en=MatchMaker(matches=[(a, b, e) for a, b, e, _ in pairs]),
+                                              et=MatchMaker(matches=[(a, b, e) for a, b, e, _ in pairs]),
+                                              frictAngle=MatchMaker(matches=[(a, b, f) for a, b, _, f in pairs]))
 
 
 def add_bean(position, orientation=Quaternion.Identity):
@@ -134,8 +144,15 @@ def add_bean(position, orientation=Quaternion.Identity):
     position = Vector3(*position)
     parts = [sphere(position + orientation * Vector3(*c), r, material=BEAN) for c, r in SPHERES_M]
     clump, _ = O.bodies.appendClumped(parts)
+    # Yade sums its members' masses and inertias (overlaps twice) and keeps the clump in its own principal frame,
+    # whose axes are the spheres' frame's in some order: give each axis the bean's moment of the same rank.
     state = O.bodies[clump].state
-    state.mass, state.inertia, state.ori = MASS_KG, INERTIA_KG_M2, orientation
+    rank = sorted(range(3), key=lambda i: state.inertia[i])
+    moments = sorted(INERTIA_KG_M2)
+    inertia = Vector3(0, 0, 0)
+    for k, i in enumerate(rank):
+        inertia[i] = moments[k]
+    state.inertia, state.mass = inertia, MASS_KG
     return clump
 '''
 

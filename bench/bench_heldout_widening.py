@@ -1,0 +1,99 @@
+"""Benchmark: how often joint history matching keeps the truth with and without the held-out widening of its
+emulators (calibration/stats/mean_emulator.heldout_variance_scale), on a lab-like simulator whose answer is known.
+
+The simulator mimics the virtual labs' readings over the three bean-bean parameters (coded x in [0, 1]^3): a heap
+angle (one run a point, sd 1.4 deg), a heap's lift on the log scale (one run, sd 5 %), a bed drop (8 runs, 17 %),
+a bed roll (10 runs, 6 %) and a sled (30 runs, 5.5 deg), each a curved function of the parameters (quadratic
+terms and an interaction, as a GP from 11 points cannot know), each lab mean measured with the labs' standard
+errors. The truth is drawn anywhere in the inner 80 % of the box, a new one each trial; both arms of a trial use the
+same seeds. Reported: truth kept, the box left, each parameter's range.
+
+Usage: python -m bench.bench_heldout_widening [--trials 40] [--waves 8,6,6] [--record]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from calibration.stats.history_matching import Target, history_match
+
+NAMES = ["e", "mu_s", "mu_r"]
+BOUNDS = np.array([[0.34, 0.52], [0.30, 0.60], [0.065, 0.125]])
+# name: (log, runs a point, run sd (log sd for a log reading), lab se, mean(coded x) )
+READINGS = {
+    "angle": (False, 1, 1.4, 0.38, lambda x: 24 + 4 * x[:, 1] + 5 * x[:, 2] + 3 * x[:, 1] * x[:, 2] - 2 * x[:, 1] ** 2),
+    "lift": (True, 1, 0.05, 0.009, lambda x: np.exp(3.7 + 0.08 * x[:, 1] + 0.12 * x[:, 2] - 0.06 * x[:, 2] ** 2
+                                                     + 0.03 * x[:, 0])),
+    "rebound": (True, 8, 0.17, 0.022, lambda x: np.exp(3.4 + 0.9 * x[:, 0] - 0.3 * x[:, 0] ** 2 + 0.05 * x[:, 1])),
+    "roll": (True, 10, 0.06, 0.012, lambda x: np.exp(-0.8 + 0.24 * x[:, 2] - 0.13 * x[:, 0] + 0.08 * x[:, 2] ** 2)),
+    "sled": (False, 30, 5.5, 0.6, lambda x: 33 + 14 * x[:, 1] - 4 * x[:, 1] ** 2 + 1.5 * x[:, 2]),
+}
+
+
+def coded(points):
+    return (np.asarray(points, float) - BOUNDS[:, 0]) / (BOUNDS[:, 1] - BOUNDS[:, 0])
+
+
+def simulator(seed: int):
+    rng = np.random.default_rng(seed)
+
+    def simulate(points, wave):
+        x = coded(points)
+        out = [dict() for _ in range(len(x))]
+        for name, (log, runs, sd, _, mean) in READINGS.items():
+            m = mean(x)
+            for i in range(len(x)):
+                noise = rng.normal(0, sd, runs)
+                out[i][name] = list(m[i] * np.exp(noise - sd ** 2 / 2) if log else m[i] + noise)
+        return out
+    return simulate
+
+
+def trial(seed: int, sizes, widen: bool) -> dict:
+    rng = np.random.default_rng(10_000 + seed)
+    truth_x = rng.uniform(0.1, 0.9, 3)
+    truth = BOUNDS[:, 0] + truth_x * (BOUNDS[:, 1] - BOUNDS[:, 0])
+    targets = []
+    for name, (log, _, _, se, mean) in READINGS.items():
+        value = float(mean(truth_x[None, :])[0])
+        measured = value * np.exp(rng.normal(0, se)) if log else value + rng.normal(0, se)
+        targets.append(Target(name, float(measured), se * measured if log else se, log=log))
+    res = history_match(simulator(seed), NAMES, BOUNDS, targets, wave_sizes=sizes, seed=seed, heldout_widening=widen)
+    ranges = res.ranges()
+    share = [(ranges[n][1] - ranges[n][0]) / (BOUNDS[i, 1] - BOUNDS[i, 0]) if ranges else 0.0
+             for i, n in enumerate(NAMES)]
+    return {"kept": bool(res.contains(truth)[0]), "fraction": res.fraction, "share": share}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=40)
+    ap.add_argument("--waves", default="8,6,6")
+    ap.add_argument("--record", action="store_true", help="append to bench/results/heldout_widening.jsonl")
+    args = ap.parse_args(argv)
+    sizes = tuple(int(s) for s in args.waves.split(","))
+    out = {}
+    for widen in (False, True):
+        t0 = time.perf_counter()
+        rows = [trial(seed, sizes, widen) for seed in range(args.trials)]
+        share = np.array([r["share"] for r in rows])
+        out[widen] = {"kept": sum(r["kept"] for r in rows), "trials": args.trials,
+                      "fraction_median": float(np.median([r["fraction"] for r in rows])),
+                      **{f"share_{n}_median": float(np.median(share[:, i])) for i, n in enumerate(NAMES)},
+                      "wall_s": time.perf_counter() - t0}
+        o = out[widen]
+        print(f"{'widened' if widen else 'not widened'}: truth kept {o['kept']}/{args.trials}; box left median "
+              f"{o['fraction_median']:.4f}; range shares median " + ", ".join(
+                  f"{n} {o[f'share_{n}_median']:.0%}" for n in NAMES) + f"; {o['wall_s']:.0f} s", flush=True)
+    if args.record:
+        from bench.results_log import append_result
+        for widen, o in out.items():
+            append_result("heldout_widening", "widened" if widen else "not widened",
+                          {"trials": args.trials, "waves": list(sizes)}, o)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
