@@ -71,9 +71,12 @@ def main(argv=None) -> int:
     if shutil.which("yade") is None:
         print("yade is not on PATH (apt-get install yade); nothing compared", file=sys.stderr)
         return 2
+    from calibration.data.paper import paper_data
     from calibration.use import calibrated_bean
     from calibration.use.export import export
     from rigs import RIGS
+    bench = paper_data()["bench"]["drop"]          # the paper's drop: 360 mm, rebound 71 mm
+    height_mm, bench_mm = float(bench["drop_height_mm"]), float(bench["rebound_mm"])
     bean = calibrated_bean(args.params)
     quats = release_orientations(args.drops)
     with tempfile.TemporaryDirectory() as tmp:
@@ -84,7 +87,7 @@ def main(argv=None) -> int:
         rebounds = []
         for q in quats:
             done = subprocess.run(["yade", "-j1", "-n", "-x", str(script), str(Path(tmp) / "yade" / "bean_clump.py"),
-                                   json.dumps(list(q)), "0.36"], capture_output=True, text=True,
+                                   json.dumps(list(q)), str(height_mm * 1e-3)], capture_output=True, text=True,
                                   stdin=subprocess.DEVNULL, timeout=600)
             line = next((x for x in done.stdout.splitlines() if x.startswith("REBOUND_MM")), None)
             if line is None:
@@ -94,23 +97,24 @@ def main(argv=None) -> int:
         yade_s = time.perf_counter() - t0
     yade = np.array(rebounds)
     from calibration.data.params import load_params
+    from calibration.stats.rules import standard_error
     from calibration.data.paper import paper_params
     params = load_params(args.params) if args.params else paper_params()
     t0 = time.perf_counter()
-    bullet = np.array([RIGS["drop"]().run(params, seed=s).values["rebound_mm"] for s in range(args.drops)])
+    rig = RIGS["drop"](drop_height_mm=height_mm)
+    bullet = np.array([rig.run(params, seed=s).values["rebound_mm"] for s in range(args.drops)])
     bullet_s = time.perf_counter() - t0
-    se = lambda v: float(v.std(ddof=1) / np.sqrt(len(v)))  # noqa: E731
-    figures = {"yade_mean_mm": float(yade.mean()), "yade_se_mm": se(yade), "pybullet_mean_mm": float(bullet.mean()),
-               "pybullet_se_mm": se(bullet), "ratio": float(yade.mean() / bullet.mean()),
+    figures = {"yade_mean_mm": float(yade.mean()), "yade_se_mm": standard_error(yade), "pybullet_mean_mm": float(bullet.mean()),
+               "pybullet_se_mm": standard_error(bullet), "ratio": float(yade.mean() / bullet.mean()),
                "paired_corr": float(np.corrcoef(yade, bullet)[0, 1]), "yade_s": yade_s, "pybullet_s": bullet_s,
-               "bench_mm": 71.0}
-    print(f"{args.drops} drops from 360 mm, the same release orientations: Yade {figures['yade_mean_mm']:.1f} "
+               "bench_mm": bench_mm}
+    print(f"{args.drops} drops from {height_mm:g} mm, the same release orientations: Yade {figures['yade_mean_mm']:.1f} "
           f"+- {figures['yade_se_mm']:.1f} mm, PyBullet {figures['pybullet_mean_mm']:.1f} +- "
-          f"{figures['pybullet_se_mm']:.1f} mm (bench 71 mm); ratio {figures['ratio']:.2f}, paired correlation "
+          f"{figures['pybullet_se_mm']:.1f} mm (bench {bench_mm:g} mm); ratio {figures['ratio']:.2f}, paired correlation "
           f"{figures['paired_corr']:+.2f}; {yade_s:.0f} s in Yade, {bullet_s:.0f} s in PyBullet")
     if args.record:
         from bench.results_log import append_result
-        append_result("export_yade", "drop 360 mm", {"drops": args.drops, "params": args.params or "paper"}, figures)
+        append_result("export_yade", f"drop {height_mm:g} mm", {"drops": args.drops, "params": args.params or "paper"}, figures)
     return 0
 
 

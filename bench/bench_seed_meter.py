@@ -2,7 +2,7 @@
 the main job's calibrated bean-steel values (bench/data/main_job_params_2026-12-24.json).
 
 examples/seed_meter.py's meter, 80 beans, 24 cells counted after a first turn, at each speed and seed; the shares
-(empty, one bean, two or more) averaged over the seeds, with their spread; the figure docs/seed-meter.png.
+(empty, one bean, two or more) averaged over the seeds; the figure docs/seed-meter.png.
 
 Usage: python -m bench.bench_seed_meter [--speeds 1,2,4,6] [--seeds 0,1] [--beans 80] [--cells 24] [--record]
 """

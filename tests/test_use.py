@@ -137,8 +137,10 @@ def test_the_templates_carry_the_clumps_volume_mass_and_inertia(tmp_path):
     rows = list(csv.DictReader(io.StringIO(paths["bean-spheres.csv"].read_text())))
     spheres = np.array([[float(r[k]) for k in ("x_m", "y_m", "z_m", "radius_m")] for r in rows])
     assert len(spheres) == 12 == len(tpl["bean"]["spheres_m"])
-    # The clump report's mass (density x union volume, overlaps once) from the template's volume.
-    assert tpl["volume_m3"] * bean.model.spec.density_kg_m3 == pytest.approx(bean.model.mass_from_density_kg, rel=1e-9)
+    # The union volume (overlaps once) as the clump report computes it from the spheres.
+    from beans.clump import union_mass_properties
+    union_mm3 = union_mass_properties(bean.model.centres_m * 1e3, bean.model.radii_m * 1e3)[0]
+    assert tpl["volume_m3"] == pytest.approx(union_mm3 * 1e-9, rel=1e-9)
     # Monte Carlo over the exported spheres alone: 400 000 points put the volume within ~0.3 % and the moments
     # within ~1 % (one sd); 2 % and 4 % allow for that and for the box-sampling's clumping.
     vol, moments = _union_mc(spheres, 400_000)

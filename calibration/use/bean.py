@@ -163,10 +163,9 @@ class CalibratedBean:
 
 
 def bean_volume_m3(model: BeanModel) -> float:
-    """The clump's volume (overlaps counted once), m^3: what an exported template must reproduce."""
-    from beans.clump import union_mass_properties
-    volume_mm3, _, _ = union_mass_properties(model.centres_m * 1e3, model.radii_m * 1e3)
-    return float(volume_mm3) * 1e-9
+    """The clump's volume (overlaps counted once), m^3: what an exported template must reproduce. The model's
+    density mass is density x that union volume (beans/model.py), so it is read back from there."""
+    return model.mass_from_density_kg / model.spec.density_kg_m3
 
 
 __all__ = ["BodyValues", "CalibratedBean", "bulk_world_settings", "bean_volume_m3", "solve_materials"]
