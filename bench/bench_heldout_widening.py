@@ -1,12 +1,14 @@
 """Benchmark: how often joint history matching keeps the truth with and without the held-out widening of its
-emulators (calibration/stats/mean_emulator.heldout_variance_scale), on a lab-like simulator whose answer is known.
+emulators (calibration/stats/mean_emulator.heldout_variance_scale) and with nested or re-judged waves
+(history_match's ``nested``), on a lab-like simulator whose answer is known.
 
 The simulator mimics the virtual labs' readings over the three bean-bean parameters (coded x in [0, 1]^3): a heap
 angle (one run a point, sd 1.4 deg), a heap's lift on the log scale (one run, sd 5 %), a bed drop (8 runs, 17 %),
 a bed roll (10 runs, 6 %) and a sled (30 runs, 5.5 deg), each a curved function of the parameters (quadratic
 terms and an interaction, as a GP from 11 points cannot know), each lab mean measured with the labs' standard
-errors. The truth is drawn anywhere in the inner 80 % of the box, a new one each trial; both arms of a trial use the
-same seeds. Reported: truth kept, the box left, each parameter's range.
+errors. The truth is drawn anywhere in the inner 80 % of the box, a new one each trial; every arm of a trial uses
+the same seeds. Arms: nested and not widened (the waves before 2026-12-24), nested and widened, re-judged and
+widened (the default since 2026-12-25). Reported: truth kept, the box left, each parameter's range.
 
 Usage: python -m bench.bench_heldout_widening [--trials 40] [--waves 8,6,6] [--record]
 """
@@ -51,7 +53,10 @@ def simulator(seed: int):
     return simulate
 
 
-def trial(seed: int, sizes, widen: bool) -> dict:
+ARMS = {"nested, not widened": (True, False), "nested, widened": (True, True), "re-judged, widened": (False, True)}
+
+
+def trial(seed: int, sizes, nested: bool, widen: bool) -> dict:
     rng = np.random.default_rng(10_000 + seed)
     truth_x = rng.uniform(0.1, 0.9, 3)
     truth = BOUNDS[:, 0] + truth_x * (BOUNDS[:, 1] - BOUNDS[:, 0])
@@ -60,7 +65,8 @@ def trial(seed: int, sizes, widen: bool) -> dict:
         value = float(mean(truth_x[None, :])[0])
         measured = value * np.exp(rng.normal(0, se)) if log else value + rng.normal(0, se)
         targets.append(Target(name, float(measured), se * measured if log else se, log=log))
-    res = history_match(simulator(seed), NAMES, BOUNDS, targets, wave_sizes=sizes, seed=seed, heldout_widening=widen)
+    res = history_match(simulator(seed), NAMES, BOUNDS, targets, wave_sizes=sizes, seed=seed, heldout_widening=widen,
+                        nested=nested)
     ranges = res.ranges()
     share = [(ranges[n][1] - ranges[n][0]) / (BOUNDS[i, 1] - BOUNDS[i, 0]) if ranges else 0.0
              for i, n in enumerate(NAMES)]
@@ -75,23 +81,22 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.waves.split(","))
     out = {}
-    for widen in (False, True):
+    for arm, (nested, widen) in ARMS.items():
         t0 = time.perf_counter()
-        rows = [trial(seed, sizes, widen) for seed in range(args.trials)]
+        rows = [trial(seed, sizes, nested, widen) for seed in range(args.trials)]
         share = np.array([r["share"] for r in rows])
-        out[widen] = {"kept": sum(r["kept"] for r in rows), "trials": args.trials,
-                      "fraction_median": float(np.median([r["fraction"] for r in rows])),
-                      **{f"share_{n}_median": float(np.median(share[:, i])) for i, n in enumerate(NAMES)},
-                      "wall_s": time.perf_counter() - t0}
-        o = out[widen]
-        print(f"{'widened' if widen else 'not widened'}: truth kept {o['kept']}/{args.trials}; box left median "
+        out[arm] = {"kept": sum(r["kept"] for r in rows), "trials": args.trials,
+                    "fraction_median": float(np.median([r["fraction"] for r in rows])),
+                    **{f"share_{n}_median": float(np.median(share[:, i])) for i, n in enumerate(NAMES)},
+                    "wall_s": time.perf_counter() - t0}
+        o = out[arm]
+        print(f"{arm}: truth kept {o['kept']}/{args.trials}; box left median "
               f"{o['fraction_median']:.4f}; range shares median " + ", ".join(
                   f"{n} {o[f'share_{n}_median']:.0%}" for n in NAMES) + f"; {o['wall_s']:.0f} s", flush=True)
     if args.record:
         from bench.results_log import append_result
-        for widen, o in out.items():
-            append_result("heldout_widening", "widened" if widen else "not widened",
-                          {"trials": args.trials, "waves": list(sizes)}, o)
+        for arm, o in out.items():
+            append_result("heldout_widening", arm, {"trials": args.trials, "waves": list(sizes)}, o)
     return 0
 
 

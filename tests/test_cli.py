@@ -106,3 +106,24 @@ def test_run_repose_saves_the_settled_heap(tmp_path, capsys):
     assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-5)
     assert main(["run", "drop", "--repeats", "1", "--heap", str(tmp_path / "x.csv")]) == 2
     assert "--heap applies to the repose rig only" in capsys.readouterr().err
+
+
+def test_a_stop_inside_the_c_print_silencing_is_still_said():
+    """SIGTERM raises wherever the code is, also between rigs.world's pointing fd 2 at /dev/null and back (CI,
+    2026-12-24: exit 143 and an empty stderr). The CLI's boundary puts the user's stderr back before its one line.
+    A subprocess, so that fd 2 is a real pipe (pytest's capture writes sys.stderr past fd 2)."""
+    script = """if True:
+        import argparse, os, sys
+        import calibration.cli as cli
+        def stopped_inside_silencing(args):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), 2)   # the silencing, stopped before its finally
+            raise cli.Terminated
+        class Parser:
+            def parse_args(self, argv):
+                return argparse.Namespace(handler=stopped_inside_silencing)
+        cli.build_parser = Parser
+        sys.exit(cli.main([]))
+    """
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 143
+    assert "terminated (finished runs are in the cache; rerun to resume)" in done.stderr

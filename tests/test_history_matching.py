@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from tests.helpers import BOUNDS, NAMES, SLOPE, noisy_angle
-from calibration.stats.history_matching import history_match, maximin_subset, point_answer, principal_axes, space_filling
+from calibration.stats.history_matching import history_match, maximin_subset, space_filling
+from calibration.stats.match_set import point_answer, principal_axes
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_truth_stays_in_the_set_and_the_set_pins_the_gradient(seed):
@@ -130,3 +131,25 @@ def test_a_curved_reading_is_widened_in_the_first_wave_and_every_wave_records_it
     off = history_match(simulate, NAMES, BOUNDS, [Target("curved", 40.0, 0.3)], wave_sizes=(8,), seed=0,
                         heldout_widening=False)
     assert off.waves[0].var_scale["curved"] == 1.0
+
+
+def test_the_waves_rejudge_the_whole_box_unless_nested():
+    """Re-judged waves (the default): the set is exactly what the last wave's emulators leave of the cloud, and a
+    point an earlier wave ruled out can be in it; nested: a member survives every wave. Rates (truth kept, box
+    left) of both over 60 seeded lab-like trials: bench/bench_heldout_widening.py."""
+    from calibration.stats.history_matching import CLOUD, joint_implausibility
+    from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
+    seed = 1                                    # (seeds 0-3: 0, 241, 203 and 4 points back in the last wave)
+    cloud = space_filling(CLOUD, BOUNDS, seed + 1)                      # history_match's cloud
+    for nested in (False, True):
+        mean, simulate = noisy_angle(1.8, seed)
+        target = float(mean(np.array([[0.45, 0.47, 0.09]]))[0])
+        res = history_match(simulate, NAMES, BOUNDS, target, obs_sd=0.5, wave_sizes=(10, 8, 8), seed=seed,
+                            nested=nested)
+        by_wave = [joint_implausibility(w, res.targets, cloud)[0] <= IMPLAUSIBILITY_CUTOFF for w in res.waves]
+        members = res.contains(cloud)
+        assert res.nested == nested and members.sum() == len(res.plausible)
+        assert np.array_equal(members, np.logical_and.reduce(by_wave) if nested else by_wave[-1])
+        assert res.fraction == pytest.approx(members.mean())
+        back = members & ~np.logical_and.reduce(by_wave[:-1])          # ruled out before, in the set now
+        assert (back.sum() > 100) if not nested else not back.any()

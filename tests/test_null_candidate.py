@@ -69,14 +69,15 @@ def test_every_candidate_nests_its_null_on_its_own_emulators(tmp_path):
 def test_on_twelve_sphere_rolls_with_nothing_hidden_a_null_candidate_is_the_base_model(tmp_path):
     """The issue's pattern on the default 12-sphere bean (rolls at 30 deg from 25-100 mm and at 15 and 45 deg, ten
     lab replicates, nothing hidden; lab seed 1 of bench/bench_null_candidates.py's roll_none, where load-dependent
-    friction and cohesion fit best at strength 0): before issue 49 their likelihood ratios against the base model's
-    emulators were 0.89 and 0.46 (p 0.17 and 0.25) though each was the base model; now each is 0 against its own
-    null, p 1, delta BIC ln n, no held-out reduction where the held-out error rose, and the verdict is none."""
+    friction fits best at strength 0): before issue 49 its likelihood ratio (4-point grid) against the base model's emulators was
+    0.89 (p 0.17) though it was the base model; now it is 0 against its own null, p 1, delta BIC ln n, no held-out
+    reduction where the held-out error rose, and the verdict is none. One candidate on a 3-point grid (108 s on a
+    quiet machine; with cohesion too on the 4-point grid it took 3-5 min of the suite): the one-sphere test above
+    checks two candidates' nulls, bench_null_candidates the rates."""
     runner = Runner(tmp_path / "cache", jobs=2, progress=False)
     conditions = TWELVE_ROLLS
     meas = fake_lab(TWELVE_BASE, conditions, runner, repeats=10, seed=1)
-    report = diagnose(meas, TWELVE_BASE, runner, candidates=["load_dependent_friction", "cohesion"], repeats=2,
-                      per_axis=4)
+    report = diagnose(meas, TWELVE_BASE, runner, candidates=["load_dependent_friction"], repeats=2, per_axis=3)
     n = len(conditions)
     rows = [r for r in report.ranking if r.acts]
     assert rows and any(r.at_null for r in rows)

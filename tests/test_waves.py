@@ -10,6 +10,7 @@ import pytest
 from calibration.bean_bean.problem import FACTORS
 from calibration.cli import main
 from calibration.data.experiment import Experiment
+from calibration.data.limits import MAX_RUNS_PER_POINT
 from calibration.reproduce.reproduce import reproduce
 from calibration.run.runner import Runner
 from tests.helpers import STEEL, STEEL_KEYS_ALL, TINY, TINY_REPOSE  # noqa: F401
@@ -153,7 +154,7 @@ def test_waves_with_a_bed_drop_narrow_the_restitution_the_tiny_heap_leaves_free(
                  str(tmp_path / "B"), "--cache", str(tmp_path / "cache"), "--no-progress"]) == 2
     assert "rig 'drop' has no bean-bean contacts" in capsys.readouterr().err
     # Runs per point: a rig the waves do not match, a count out of range, not a number: exit 2, naming them.
-    for flag, words in (("drop=3", "rig 'drop' is not a bean-bean test"), ("bed_drop=11", "must be an integer in 1-10"),
+    for flag, words in (("drop=3", "rig 'drop' is not a bean-bean test"), (f"bed_drop={MAX_RUNS_PER_POINT + 1}", f"must be an integer in 1-{MAX_RUNS_PER_POINT}"),
                         ("bed_drop=many", "expected RIG=N")):
         assert main(["calibrate", "bean", str(exp), "--method", "waves", "--measurements", str(csv), "--out",
                      str(tmp_path / "B"), "--runs-per-point", flag, "--cache", str(tmp_path / "cache"),
@@ -255,10 +256,12 @@ def test_waves_with_a_bed_roll_narrow_the_rolling_friction_the_heap_leaves_free(
     """The bean-bean rolling test in the joint match (issue 44): a virtual lab's bed drops and bed rolls (a bean timed
     over 150 mm down a 35 deg bed of glued 12-sphere beans), 20 replicates each, made at (0.45, 0.50, 0.10), with
     30-bean heaps that pin nothing. The roll moves with rolling friction and restitution, barely with static
-    friction (bench/bench_bean_bean_tests.py), so the set must keep the truth, shrink to at most 40 % of the box
-    (27 % measured; the bed drop alone leaves ~60 %), pin a direction with almost no static friction in it and
-    leave static friction free. In the smoke preset's two waves rolling friction itself is not narrowed: the
-    pinned direction mixes it with restitution (0.85 e - 0.52 mu_r measured), which the 30 mm bed drop pins loosely."""
+    friction (bench/bench_bean_bean_tests.py), so the set must keep the truth, bring rolling friction into the
+    direction it pins (weight >= 0.2 of a unit direction; the bed drop alone pins restitution alone: 1.00 e - 0.007 mu_r)
+    with almost no static friction in it, leave static friction free and leave less of the box than the bed drop
+    alone. Measured with the held-out widening and re-judged waves (2026-12-25): 49 % of the box, pinned 0.95 e -
+    0.30 mu_r; the bed drop alone 54 % (before the widening: 27 % and ~60 %, pinned 0.85 e - 0.52 mu_r). In the
+    smoke preset's two waves rolling friction itself is not narrowed; the full-scale labs narrow it (docs/waves.md)."""
     from beans import ContactPair, ContactParams
     from calibration import Condition, Runner, fake_lab
     from calibration.data.measurements import write_measurements
@@ -282,9 +285,9 @@ def test_waves_with_a_bed_roll_narrow_the_rolling_friction_the_heap_leaves_free(
     for key, value in zip(("bean_bean.restitution", "bean_bean.static_friction", "bean_bean.rolling_friction"),
                           (0.45, 0.50, 0.10)):
         assert ranges[key][0] <= value <= ranges[key][1], key
-    assert j["set"]["fraction"] <= 0.40
+    assert j["set"]["fraction"] <= 0.52          # the bed drop alone: 0.537 (the test above, same lab seed)
     saved = json.loads((tmp_path / "J" / "bean-calibration.json").read_text())
     narrowest = saved["identifiability"]["axes"][0]["direction"]
-    assert abs(narrowest["bean_bean.static_friction"]) < 0.2
+    assert abs(narrowest["bean_bean.static_friction"]) < 0.2 and abs(narrowest["bean_bean.rolling_friction"]) >= 0.2
     lo, hi = ranges["bean_bean.static_friction"]
     assert hi - lo > 0.9 * (0.6 - 0.3)

@@ -11,6 +11,12 @@ Each wave runs new points only inside the region not yet ruled out, so the emula
 matters; the waves stop when that region stops shrinking or the emulator there is already more certain than the
 measurement. The answer is the not-ruled-out set, not a point.
 
+The waves are not nested: every wave's emulators are fitted to every run made so far (the first wave's cover the
+whole box), so each wave judges the whole box again and the region is what the latest emulators leave. Nested
+waves (a point ruled out stays out, hmer's default) let one overconfident first-wave emulator end a truth for good:
+on the virtual labs 2 and 3 an 11-point emulator of the heap's lift or bulk density ruled the truth out in wave 1
+(I 3.1, 3.7) that the next waves' emulators, with twice the runs, put back inside (I 1.4-1.8).
+
 Several measurements (the heap's angle, a bed drop's rebound, a sled's onset angle) are matched jointly: each has
 its own emulator, and a point is ruled out when any of them rules it out (the largest I, Vernon et al.'s I_M),
 so a test that pins what the heap leaves free shrinks the set along that direction.
@@ -123,11 +129,13 @@ class MatchResult:
     def emulator(self) -> ConditionEmulator:
         return self.waves[-1].emulators[self.targets[0].name]
 
+    nested: bool = False             # a point ruled out by any wave stays out (history_match's ``nested``)
+
     def contains(self, points, cutoff: float = IMPLAUSIBILITY_CUTOFF) -> np.ndarray:
-        """Whether each point survives every wave (not ruled out by any wave's emulators)."""
+        """Whether each point is in the set: not ruled out by the last wave's emulators (nested: by any wave's)."""
         points = np.atleast_2d(np.asarray(points, float))
         ok = np.ones(len(points), bool)
-        for w in self.waves:
+        for w in (self.waves if self.nested else self.waves[-1:]):
             ok &= joint_implausibility(w, self.targets, points)[0] <= cutoff
         return ok
 
@@ -188,7 +196,8 @@ def _as_runs(value, targets: list) -> dict:
 def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, target, *,
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
-                  seed: int = 0, check_emulators: bool = False, heldout_widening: bool = True) -> MatchResult:
+                  seed: int = 0, check_emulators: bool = False, heldout_widening: bool = True,
+                  nested: bool = False) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
     target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
@@ -201,6 +210,8 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         errors on every run (``MatchResult.emulator_check``; one GP fit a design point, seconds).
     heldout_widening : widen each wave's emulators by their held-out errors (``_fit_target``); False only to
         measure what the widening does (bench/bench_heldout_widening.py).
+    nested : a point ruled out by one wave stays out (classical waves); False: each wave's emulators judge the
+        whole box again (module docstring). True only to measure the difference (bench_heldout_widening).
     """
     bounds = np.asarray(bounds, float)
     targets = list(target) if isinstance(target, (list, tuple)) else [
@@ -234,9 +245,10 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
             v_obs[t.name] = t.v_obs(run_sds[t.name])
         wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {}, scale)
         I, by, sds = joint_implausibility(wave, targets, cloud)
-        # Nested waves: a point ruled out stays out (each wave's emulators were fitted for the region left by the
-        # last one; outside it, they have few runs to stand on).
-        keep = (I <= cutoff) & in_region
+        # Not nested by default: these emulators stand on every run so far, the first wave's across the whole box
+        # too, so outside the last region they are less sure (wider), not blind; a point an earlier wave's fewer
+        # runs ruled out comes back when they say so.
+        keep = (I <= cutoff) & in_region if nested else I <= cutoff
         in_region = keep
         previous = waves[-1].fraction if waves else 1.0
         wave.fraction = float(keep.mean())
@@ -246,7 +258,8 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         if not keep.any():
             stop = "every point is ruled out: the model cannot reach the measurements inside the box"
             break
-        if w > 0 and previous - wave.fraction < SHRINK_STOP * previous:
+        # A region that grew back (not nested) is not converged: the next wave runs where it reopened.
+        if w > 0 and 0 <= previous - wave.fraction < SHRINK_STOP * previous:
             stop = f"wave {w + 1} shrank the region by less than {SHRINK_STOP:.0%} of it"
             break
         if all(wave.emulator_sd_max[t.name] < math.sqrt(v_obs[t.name]) for t in targets):
@@ -259,7 +272,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
     check = {t.name: emulator_comparison(t, names, bounds, all_pts, [v[t.name] for v in all_vals], rng_seed)
              for t in targets} if check_emulators else {}
     return MatchResult(list(names), bounds, targets, waves, cloud[keep], I[keep], stop,
-                       {k: v[keep] for k, v in by.items()}, check)
+                       {k: v[keep] for k, v in by.items()}, check, nested)
 
 
 def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int) -> dict:
@@ -311,38 +324,3 @@ def _grouped(points: np.ndarray, runs: list) -> tuple[np.ndarray, list]:
     for r, k in zip(runs, which):
         groups[k].extend(r)
     return unique, [np.array(g, float) for g in groups]
-
-
-def point_answer(result: MatchResult) -> tuple[np.ndarray, str]:
-    """The point reported with the set: of the members with I <= 1 (else <= 2, else all members), the one nearest
-    their centroid (box-scaled), so it sits inside the set rather than on its edge. Not the least implausible
-    point: with the measurement at the edge of the model's reach that lies in a corner of the box, where the
-    emulator extrapolates (a 250-bean calibration's did: verified 3 deg below the bench)."""
-    if not len(result.plausible):
-        raise ValueError("no plausible point: the set is empty")
-    width = result.bounds[:, 1] - result.bounds[:, 0]
-    for level in (1.0, 2.0, math.inf):
-        core = result.plausible[result.implausibility <= level]
-        if len(core):
-            break
-    centre = core.mean(axis=0)
-    i = int(np.argmin(np.linalg.norm((core - centre) / width, axis=1)))
-    which = "members" if level == math.inf else f"members with I <= {level:g}"
-    return core[i], f"the member nearest the centroid of the {which}"
-
-
-def principal_axes(result: MatchResult) -> list[dict]:
-    """The set's principal axes in box-scaled units, narrowest first: a narrow axis is a combination of the
-    parameters the measurement pins, a wide one a combination it leaves free. Each: {direction {name: weight}
-    (unit length, natural units per box width), spread (sd of the set along it, as a fraction of the box)}."""
-    width = result.bounds[:, 1] - result.bounds[:, 0]
-    u = (result.plausible - result.bounds[:, 0]) / width
-    if len(u) < len(result.names) + 1:
-        return []
-    evals, evecs = np.linalg.eigh(np.cov(u.T))
-    out = []
-    for k in np.argsort(evals):
-        v = evecs[:, k]
-        v = v * np.sign(v[np.argmax(np.abs(v))])
-        out.append({"direction": dict(zip(result.names, map(float, v))), "spread": float(math.sqrt(max(evals[k], 0)))})
-    return out

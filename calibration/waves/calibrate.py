@@ -36,7 +36,8 @@ from calibration.data.seeds import wave_seed, waves_verification_seed
 from calibration.data.tables import rows_to_csv
 from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
-from calibration.stats.history_matching import history_match, point_answer, principal_axes
+from calibration.stats.history_matching import history_match
+from calibration.stats.match_set import point_answer, principal_axes
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.stats.verification import Verification
 from calibration.waves.identifiability import identifiability_text
