@@ -69,7 +69,13 @@ class HopperRig(Rig):
         return cls.observables
 
     def measurement_bounds(self) -> dict[str, Bounds]:
-        return {"flow_rate_g_s": Bounds(0.0, math.inf, "a flow rate", low_open=True, high_open=True),
+        # No silo runs faster than a column of solid bean through the whole orifice at Beverloo's scale:
+        # rho sqrt(g) D^2.5 (packing 1 where a pour packs ~0.6, C = 1 where grains give 0.55-0.65, k = 0 where
+        # they give 1.5-3): at the default 36 mm orifice ~900 g/s, 7x the ~130 g/s Beverloo gives this bean.
+        most = self.bean.density_kg_m3 * math.sqrt(WorldSettings().gravity_m_s2) * (self.orifice_diameter_mm * 1e-3) ** 2.5 * 1e3
+        return {"flow_rate_g_s": Bounds(0.0, most, f"a flow rate below a solid column's through a "
+                                        f"{self.orifice_diameter_mm:g} mm orifice, rho sqrt(g) D^2.5 = {most:.0f} g/s",
+                                        low_open=True, high_open=True),
                 "discharge_time_s": Bounds(0.0, self.max_discharge_s, "a discharge within the run's limit",
                                            low_open=True),
                 "beans_retained": Bounds(0.0, float(self.n_seeds), f"of the {self.n_seeds} beans poured", count=True),
@@ -105,6 +111,14 @@ class HopperRig(Rig):
             raise ValueError(f"hopper.n_seeds = {self.n_seeds!r}: must be an integer in [50, 5000]")
         in_range("hopper", "silo_diameter_mm", self.silo_diameter_mm, 30.0, 500.0)
         in_range("hopper", "orifice_diameter_mm", self.orifice_diameter_mm, 5.0, 0.8 * self.silo_diameter_mm)
+        # The geometry as a whole (issue 47): a bean must pass the orifice end-on and lie across the silo.
+        if self.orifice_diameter_mm <= self.bean.width_mm:
+            raise ValueError(f"hopper.orifice_diameter_mm = {self.orifice_diameter_mm:g}: must exceed the bean's width "
+                             f"({self.bean.width_mm:g} mm), or no bean can pass it (Beverloo's law needs ~5 bean "
+                             "diameters)")
+        if self.silo_diameter_mm < 2 * self.bean.length_mm:
+            raise ValueError(f"hopper.silo_diameter_mm = {self.silo_diameter_mm:g}: must be at least two bean lengths "
+                             f"({2 * self.bean.length_mm:g} mm) for the beans to be poured in and lie on its bottom")
         if not isinstance(self.fill_candidates, int) or not 1 <= self.fill_candidates <= 256:
             raise ValueError(f"hopper.fill_candidates = {self.fill_candidates!r}: must be an integer in [1, 256]")
         in_range("hopper", "fill_s", self.fill_s, 0.0, 10.0)

@@ -40,6 +40,9 @@ def _compare(tmp_path, csv_text, *extra):
     (f"hopper,bulk_density_kg_m3,{BeanSpec().density_kg_m3},1,\n", "is not a measurement a bench could make: it must "
                                                                     "be > 0 and < "),
     ("drop,rebound_mm,1e300,1,360\n", "rebound_mm = 1e+300 is not a measurement"),
+    # A silo's flow above a solid column's through its orifice (rho sqrt(g) D^2.5, 1050 g/s at 36 mm): had been data.
+    ("hopper,flow_rate_g_s,1e300,1,\n", "flow_rate_g_s = 1e+300 is not a measurement a bench could make: it must be > "
+                                       "0 and < 1050.21 (a flow rate below a solid column's through a 36 mm orifice"),
     ("drop,rebound_mm,70,abc,360\n", "row 2, column 'replicate': 'abc' must be a whole number >= 0"),
     ("drop,rebound_mm,70,\u00b2,360\n", "row 2, column 'replicate': '\u00b2' must be a whole number >= 0"),
     ("drop,rebound_mm,70,-1,360\n", "row 2, column 'replicate': '-1' must be a whole number >= 0"),
@@ -342,9 +345,14 @@ def test_an_experiment_file_is_checked_by_type_before_any_run(tmp_path, capsys, 
      "a sled of 25 beans needs a bed of at least 330 mm"),
     (["bed_drop", "--set", "bed_size_mm=30", "--set", "bean.length_mm=40", "--set", "bean.width_mm=20",
       "--set", "bean.thickness_mm=15"], "must be at least three bean lengths (120 mm for a 40 mm bean)"),
+    (["hopper", "--set", "orifice_diameter_mm=6"], "orifice_diameter_mm = 6: must exceed the bean's width (6.07 mm)"),
+    (["hopper", "--set", "silo_diameter_mm=60", "--set", "orifice_diameter_mm=40", "--set", "bean.length_mm=40",
+      "--set", "bean.width_mm=20", "--set", "bean.thickness_mm=15"],
+     "silo_diameter_mm = 60: must be at least two bean lengths (80 mm)"),
 ])
-def test_a_bed_rig_no_bench_could_build_is_refused_before_any_run(capsys, args, needle):
-    """Each bed rig checks its geometry as a whole (rigs/bed_slide.py sled_span_mm: the sled's glued grid and its
-    seeded offset; rigs/drop.py: three bean lengths of bed), issue 47 item 2: both had given a number."""
+def test_a_rig_no_bench_could_build_is_refused_before_any_run(capsys, args, needle):
+    """Each bed rig and the silo check their geometry as a whole (rigs/bed_slide.py sled_span_mm: the sled's glued
+    grid and its seeded offset; rigs/drop.py: three bean lengths of bed; rigs/hopper.py: a bean through the orifice
+    end-on, across the silo), issue 47 item 2: each had given a number or a failed run."""
     assert main(["run", *args]) == 2
     assert needle in capsys.readouterr().err
