@@ -13,9 +13,16 @@ code its runs are simply not found. ``rekey`` moves a cache made under the addre
 of beans/ and rigs/ as bytes) to today's, for the entries whose old address it can recompute from the current
 files, which proves they were made by exactly this code.
 
+``carry`` serves an edit that changes no result (a new bound, a clearer error, a check before the run) without
+rerunning hours of heaps: the entries whose address under another commit's code is theirs are rerun in part
+(``--verify`` of each rig's, seeded) with the current code, and only when every rerun gives the same status and the
+same values to the last bit are all that rig's entries written under the current address (their metadata says
+``carried_from``). A rig whose reruns differ is left whole: its edit changed results.
+
 Usage: python -m bench.run_ledger pack CACHE_DIR LEDGER.json.gz [--rig repose]
        python -m bench.run_ledger unpack LEDGER.json.gz CACHE_DIR
        python -m bench.run_ledger rekey CACHE_DIR
+       python -m bench.run_ledger carry CACHE_DIR --from COMMIT [--verify 2]
 """
 import argparse
 import gzip
@@ -107,6 +114,60 @@ def rekey(cache_dir: Path) -> tuple[int, int]:
     return moved, left
 
 
+def commit_source(commit: str):
+    """``source(module name, path)`` giving a module's text at ``commit`` of this repository (git show)."""
+    import subprocess
+    root = Path(__file__).resolve().parents[1]
+
+    def source(name: str, path: str) -> str:
+        rel = Path(path).resolve().relative_to(root).as_posix()
+        done = subprocess.run(["git", "-C", str(root), "show", f"{commit}:{rel}"], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise ValueError(f"--from {commit}: {rel} is not in that commit ({done.stderr.strip()})")
+        return done.stdout
+    return source
+
+
+def carry(cache_dir: Path, source, verify: int = 2, seed: int = 0, log=print) -> dict:
+    """{rig: (carried, verified, why not or "")}: each rig's entries whose address under ``source``'s code
+    (``calibration.run.spec.fingerprint_of``) is theirs, written under the current code's address when ``verify``
+    of them (seeded choice), rerun now, give the same status and values exactly. Rigs whose code did not change
+    have nothing to carry and are not listed."""
+    import random
+
+    from calibration.run.spec import RunSpec, code_fingerprint, execute, fingerprint_of
+    cache = RunCache(cache_dir)
+    by_rig: dict = {}
+    old = {r: fingerprint_of(r, source) for r in RIGS}
+    for path in sorted(Path(cache_dir).glob("*/*.json")):
+        entry = json.loads(path.read_text())
+        obs = entry["observation"]
+        rig = obs.get("rig")
+        if rig not in RIGS or old[rig] == code_fingerprint(rig):
+            continue
+        spec = RunSpec(rig=rig, setup=obs["setup"], params=obs["params"], seed=obs["seed"])
+        if spec.key(obs["version"], code=old[rig]) == entry["key"]:
+            by_rig.setdefault(rig, []).append((spec, obs))
+    out = {}
+    for rig, found in sorted(by_rig.items()):
+        sample = random.Random(seed).sample(found, min(verify, len(found)))
+        why = ""
+        for spec, obs in sample:
+            log(f"carry: {rig}: rerunning seed {spec.seed} to compare")
+            now = execute(spec)
+            if now.status != obs["status"] or now.values != obs["values"]:
+                why = (f"seed {spec.seed} reran {now.status} {now.values} where the cache holds {obs['status']} "
+                       f"{obs['values']}: the edit changed results")
+                break
+        if not why:
+            for spec, obs in found:
+                key = spec.key(obs["version"])
+                if cache.get(key) is None:
+                    cache.put(key, Observation(**{**obs, "metadata": {**obs["metadata"], "carried_from": old[rig]}}))
+        out[rig] = (0 if why else len(found), len(sample), why)
+    return out
+
+
 def main():
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command", required=True)
@@ -119,8 +180,21 @@ def main():
     u.add_argument("cache", type=Path)
     r = sub.add_parser("rekey", help="a cache made under the pre-2026-12-24 address, under today's")
     r.add_argument("cache", type=Path)
+    c = sub.add_parser("carry", help="runs made by another commit's code, under the current code's address, "
+                                     "where reruns show the edit changed no result")
+    c.add_argument("cache", type=Path)
+    c.add_argument("--from", dest="commit", required=True, help="the commit whose code made the runs")
+    c.add_argument("--verify", type=int, default=2, help="runs of each rig rerun and compared exactly (>= 1)")
     args = parser.parse_args()
-    if args.command == "rekey":
+    if args.command == "carry":
+        if args.verify < 1:
+            parser.error(f"--verify = {args.verify}: must be >= 1 (a carry unchecked proves nothing)")
+        report = carry(args.cache, commit_source(args.commit), args.verify)
+        if not report:
+            print(f"nothing to carry: no run in {args.cache} was made by {args.commit}'s code where it differs")
+        for rig, (n, checked, why) in report.items():
+            print(f"{rig}: {n} runs carried ({checked} rerun, identical)" if not why else f"{rig}: left: {why}")
+    elif args.command == "rekey":
         moved, left = rekey(args.cache)
         print(f"{moved} runs written under today's address in {args.cache}; {left} left (not made by this code)")
     elif args.command == "pack":

@@ -66,3 +66,49 @@ def test_a_cache_made_under_the_old_address_is_moved_only_where_the_code_is_the_
         raise AssertionError("a run was simulated although the rekeyed cache holds it")
     monkeypatch.setattr(runner_module, "execute", no_simulation)
     assert Runner(tmp_path / "old", jobs=1, progress=False).run(specs[:1]).observations[0].values == made[0].values
+
+
+def test_runs_of_a_results_neutral_edit_are_carried_only_when_reruns_match_exactly(tmp_path, monkeypatch):
+    """bench.run_ledger.carry: runs cached by another commit's code (here: the drop rig's module with one more
+    function, as a new bound or check would add) are found at that code's address, a seeded sample rerun with the
+    current code, and when the reruns match to the last bit every run of the rig is served at the current address
+    without simulating; a cache whose value the current code does not reproduce (an edit that changed results) is
+    left whole, saying which run differed."""
+    import dataclasses
+    from pathlib import Path
+
+    import calibration.run.runner as runner_module
+    import calibration.run.spec as spec_module
+    from bench.run_ledger import carry
+    specs = [dataclasses.replace(s, effect_modules=())
+             for s in grid_specs(DropRig(bean=SPHERE, drop_height_mm=50.0), PARAMS, [{}], repeats=3)]
+
+    def other_commit(name, path):
+        text = Path(path).read_text()
+        return text + "\n\ndef _a_check_only_an_old_commit_had():\n    pass\n" if name == "rigs.drop" else text
+    old_code = spec_module.fingerprint_of("drop", other_commit)
+    assert old_code != spec_module.code_fingerprint("drop")
+    for where in ("same", "changed"):
+        monkeypatch.setattr(spec_module, "code_fingerprint", lambda rig: old_code)
+        made = Runner(tmp_path / where, jobs=1, progress=False).run(specs).observations
+        monkeypatch.undo()
+        if where == "changed":   # as if the old code had given another rebound for one seed
+            path = RunCache(tmp_path / where)._path(specs[1].key(code=old_code))
+            entry = json.loads(path.read_text())
+            entry["observation"]["values"]["rebound_mm"] += 1e-9
+            path.write_text(json.dumps(entry))
+        report = carry(tmp_path / where, other_commit, verify=3, log=lambda line: None)
+        if where == "changed":
+            n, checked, why = report["drop"]
+            assert n == 0 and f"seed {specs[1].seed} reran" in why
+            assert all(RunCache(tmp_path / where).get(s.key(), s) is None for s in specs)
+            continue
+        assert report == {"drop": (3, 3, "")}
+
+        def no_simulation(*args, **kwargs):
+            raise AssertionError("a carried run was simulated again")
+        monkeypatch.setattr(runner_module, "execute", no_simulation)
+        again = Runner(tmp_path / where, jobs=1, progress=False).run(specs).observations
+        monkeypatch.undo()
+        assert [o.values for o in again] == [o.values for o in made]
+        assert all(o.metadata["carried_from"] == old_code for o in again)

@@ -30,11 +30,18 @@ def code_fingerprint(rig: str) -> str:
     A changed line of that code makes a new cache (identical results cannot be shown without running them); an
     edited comment or docstring, or another rig's module, does not. Until 2026-12-24 the fingerprint was every
     file of both packages, so a new rig or a reworded docstring orphaned every cached heap (hours of CPU)."""
+    return fingerprint_of(rig, lambda name, path: Path(path).read_text())
+
+
+def fingerprint_of(rig: str, source) -> str:
+    """``code_fingerprint`` of the rig's modules as ``source(module name, file path)`` gives their text: the
+    current files, or another commit's (bench/run_ledger.py ``carry``). The modules are the ones the current files
+    import: an address made with another import graph is not matched, never falsely matched."""
     import pybullet
     h = hashlib.sha256(f"pybullet {getattr(pybullet, '__version__', '')} {pybullet.getAPIVersion()}".encode())
     for name, path in run_modules(rig):
         h.update(name.encode())
-        h.update(code_digest(Path(path).read_text()).encode())
+        h.update(code_digest(source(name, path)).encode())
     return h.hexdigest()
 
 
@@ -131,9 +138,11 @@ class RunSpec:
         kept = {k: v for k, v in self.params.items() if not (_measurement_key(k) or _effect_name(k) in off)}
         return self if len(kept) == len(self.params) else dataclasses.replace(self, params=kept)
 
-    def key(self, version: str | None = None) -> str:
+    def key(self, version: str | None = None, code: str | None = None) -> str:
+        """The content address; ``code``: another fingerprint than the current code's (to find a run another
+        commit made)."""
         payload = json.dumps({"rig": self.rig, "setup": self.setup, "params": self.params, "seed": self.seed,
-                              "version": version or package_version(), "code": code_fingerprint(self.rig),
+                              "version": version or package_version(), "code": code or code_fingerprint(self.rig),
                               "effect_modules": [[m, file_digest(m)] for m in self.effect_modules]},
                              sort_keys=True, default=str)
         return hashlib.sha256(payload.encode()).hexdigest()
