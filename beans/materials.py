@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
-from beans._validate import in_range, non_negative, positive
+from beans._validate import in_range, positive
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,13 @@ class Material:
         return 2.0 * self.shear_modulus_mpa * (1.0 + self.poisson_ratio)
 
 
+# Beyond any contact a bench could measure (issue 47: 1e300 had built a rig): seeds give static friction 0.2-1.0
+# and rolling friction 0.01-0.2 (EDEM calibrations); 10 and 1 (a rolling torque arm of the whole radius) leave
+# every sweep room and refuse only typing errors.
+MAX_STATIC_FRICTION = 10.0
+MAX_ROLLING_FRICTION = 1.0
+
+
 @dataclass(frozen=True)
 class ContactPair:
     """Contact coefficients of one pair of materials.
@@ -41,8 +48,8 @@ class ContactPair:
 
     def __post_init__(self):
         in_range("ContactPair", "restitution", self.restitution, 0.0, 1.0, lo_open=True)
-        non_negative("ContactPair", "static_friction", self.static_friction)
-        non_negative("ContactPair", "rolling_friction", self.rolling_friction)
+        in_range("ContactPair", "static_friction", self.static_friction, 0.0, MAX_STATIC_FRICTION)
+        in_range("ContactPair", "rolling_friction", self.rolling_friction, 0.0, MAX_ROLLING_FRICTION)
 
 
 PAIR_NAMES = ("bean_bean", "bean_steel")

@@ -2,15 +2,18 @@
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from beans._validate import positive
+from beans._validate import in_range
 from beans.clump import ClumpFit, SphereClump, fit_clump, union_mass_properties
 from beans.geometry import BeanDimensions, ellipsoid_mesh
 
 MASS_SOURCES = ("density", "thousand_seed_weight")
+DENSEST_SOLID_KG_M3 = 22590.0   # osmium: no bean, grain or seed is denser
+HEAVIEST_SEEDS_G = 3e7          # a thousand of the heaviest seed there is (the coco de mer's, up to ~25 kg)
 MAX_SPHERES = 16  # PyBullet's createCollisionShapeArray silently drops children beyond 16
 
 
@@ -36,8 +39,17 @@ class BeanSpec:
         if not isinstance(self.n_spheres, int) or not 1 <= self.n_spheres <= MAX_SPHERES:
             raise ValueError(f"bean.n_spheres = {self.n_spheres!r}: must be an integer in [1, {MAX_SPHERES}] "
                              "(PyBullet's compound shapes keep at most 16 children)")
-        positive("bean", "density_kg_m3", self.density_kg_m3)
-        positive("bean", "thousand_seed_weight_g", self.thousand_seed_weight_g)
+        in_range("bean", "density_kg_m3", self.density_kg_m3, 0.0, DENSEST_SOLID_KG_M3, lo_open=True)
+        in_range("bean", "thousand_seed_weight_g", self.thousand_seed_weight_g, 0.0, HEAVIEST_SEEDS_G, lo_open=True)
+        # The seed weight the model uses is a density too: one seed's mass over its ellipsoid's volume (issue 47:
+        # 1e300 g had built). Unused (mass from density), only its absolute bound applies.
+        ellipsoid_mm3 = math.pi / 6 * self.length_mm * self.width_mm * self.thickness_mm
+        if (self.mass_source == "thousand_seed_weight"
+                and self.thousand_seed_weight_g / 1000 / ellipsoid_mm3 * 1e6 > DENSEST_SOLID_KG_M3):
+            raise ValueError(f"bean.thousand_seed_weight_g = {self.thousand_seed_weight_g!r}: one seed of "
+                             f"{self.length_mm:g} x {self.width_mm:g} x {self.thickness_mm:g} mm would be denser than "
+                             f"any solid ({DENSEST_SOLID_KG_M3:g} kg/m^3, osmium); at most "
+                             f"{DENSEST_SOLID_KG_M3 * ellipsoid_mm3 * 1e-3:.4g} g")
         if self.mass_source not in MASS_SOURCES:
             raise ValueError(f"bean.mass_source = {self.mass_source!r}: must be one of {', '.join(MASS_SOURCES)}")
 

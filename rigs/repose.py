@@ -50,7 +50,7 @@ from typing import ClassVar
 import numpy as np
 
 from beans import BeanSpec, create_bean_body
-from beans._validate import in_range, non_negative
+from beans._validate import in_range
 from beans.materials import ContactParams
 from rigs.contract import Bounds, Rig, SimulationFailure
 from rigs.camera import camera_side_view, side_silhouette, view_coordinates
@@ -181,7 +181,9 @@ class ReposeRig(Rig):
         in_range("repose", "max_settle_s", self.max_settle_s, 0.1, 60.0)
         in_range("repose", "contact_erp", self.contact_erp, 0.0, 1.0)
         in_range("repose", "contact_breaking_mm", self.contact_breaking_mm, 0.01, 10.0)
-        non_negative("repose", "solver_residual_threshold", self.solver_residual_threshold)
+        # (m/s)^2 summed over an iteration's corrections: 1 is a metre a second in one correction, no early stop
+        # a heap could want (issue 47: 1e300 had built).
+        in_range("repose", "solver_residual_threshold", self.solver_residual_threshold, 0.0, 1.0)
         if not isinstance(self.solver_iterations, int) or not 1 <= self.solver_iterations <= 1000:
             raise ValueError(f"repose.solver_iterations = {self.solver_iterations!r}: must be an integer in [1, 1000]")
         in_range("repose", "image_px_per_mm", self.image_px_per_mm, 0.5, 20.0)

@@ -4,7 +4,9 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import signal
 import sys
+import threading
 from dataclasses import dataclass
 
 from beans._validate import in_range, non_negative, positive
@@ -22,6 +24,17 @@ def quiet_c_stdout():
     except (AttributeError, ValueError, OSError):  # pytest capture or a StringIO: nothing to redirect
         yield
         return
+    # Ctrl-C and SIGTERM are deferred while fds 1 and 2 point at /dev/null and delivered once they are back: an
+    # interrupt raised inside the finally below had left them there, and the CLI's last line went nowhere (CI,
+    # 2026-12-24: exit 143, stderr empty). Deferred at Python's level (a handler that notes them): Python runs
+    # handlers in the main thread whichever thread the OS gave the signal to, where a blocked mask in the main
+    # thread lets the signal through to another thread (BLAS's, loky's).
+    deferred: list[int] = []
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(signum) is not None:    # None: set outside Python, left as it is
+                handlers[signum] = signal.signal(signum, lambda signum, frame: deferred.append(signum))
     saved = [os.dup(fd) for fd in fds]
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
@@ -34,6 +47,10 @@ def quiet_c_stdout():
             os.dup2(keep, fd)
             os.close(keep)
         os.close(devnull)
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(deferred):
+            signal.raise_signal(signum)   # to the handler it would have met: now the streams are back
 
 
 def _flush_c_stdio() -> None:

@@ -108,22 +108,25 @@ def test_run_repose_saves_the_settled_heap(tmp_path, capsys):
     assert "--heap applies to the repose rig only" in capsys.readouterr().err
 
 
-def test_a_stop_inside_the_c_print_silencing_is_still_said():
-    """SIGTERM raises wherever the code is, also between rigs.world's pointing fd 2 at /dev/null and back (CI,
-    2026-12-24: exit 143 and an empty stderr). The CLI's boundary puts the user's stderr back before its one line.
-    A subprocess, so that fd 2 is a real pipe (pytest's capture writes sys.stderr past fd 2)."""
+def test_an_interrupt_inside_the_c_print_silencing_waits_until_the_streams_are_back():
+    """rigs.world.quiet_c_stdout defers SIGINT and SIGTERM while fds 1 and 2 point at /dev/null: the signal is
+    delivered after they are restored (the body goes on to its end first), so no interrupt can leave them there.
+    A subprocess: the signal handler and the file descriptors are the process's."""
     script = """if True:
-        import argparse, os, sys
-        import calibration.cli as cli
-        def stopped_inside_silencing(args):
-            os.dup2(os.open(os.devnull, os.O_WRONLY), 2)   # the silencing, stopped before its finally
-            raise cli.Terminated
-        class Parser:
-            def parse_args(self, argv):
-                return argparse.Namespace(handler=stopped_inside_silencing)
-        cli.build_parser = Parser
-        sys.exit(cli.main([]))
+        import os, signal, sys
+        from rigs.world import quiet_c_stdout
+        def stop(signum, frame):
+            raise KeyboardInterrupt
+        signal.signal(signal.SIGTERM, stop)
+        went_on = False
+        try:
+            with quiet_c_stdout():
+                os.kill(os.getpid(), signal.SIGTERM)
+                went_on = True
+        except KeyboardInterrupt:
+            print(f"interrupted after the body: {went_on}", file=sys.stderr)
     """
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 143
-    assert "terminated (finished runs are in the cache; rerun to resume)" in done.stderr
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]           # this checkout's rigs/, whatever the working directory
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=root)
+    assert "interrupted after the body: True" in done.stderr, done.stderr

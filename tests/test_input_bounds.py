@@ -358,22 +358,13 @@ def test_a_rig_no_bench_could_build_is_refused_before_any_run(capsys, args, need
     assert needle in capsys.readouterr().err
 
 
-# Keys with no upper bound yet: 1e300 builds a rig (found by the sweep below, 2026-12-25). Their checks live in
-# beans/ and rigs/repose.py, where any edit gives every rig (or every heap) a new cache address: they are to be
-# bounded with the next change there (issue 47). The test fails when one gains a bound (shrink the set) or another
-# loses its bound.
-UNBOUNDED_ABOVE = {"bean_bean.static_friction", "bean_bean.rolling_friction", "bean_steel.static_friction",
-                   "bean_steel.rolling_friction", "bean.density_kg_m3", "bean.thousand_seed_weight_g",
-                   "solver_residual_threshold"}
-
-
 def test_every_key_of_every_rig_refuses_a_hostile_value_naming_the_key():
     """Issue 47 item 6, the sweep kept as a test: each setup, bean and contact key of each rig, given nan, +-inf,
     -1e300, 1e300, text or nothing, is refused by the builder every command uses with a ValueError that names the
-    key (never another exception, never a rig), except the keys above for 1e300."""
+    key (never another exception, never a rig). Its first run found seven keys that took 1e300 (the frictions,
+    the bean's density and seed weight, the heap's solver residual): each has its bound now."""
     from calibration.data.setups import build, key_help
     from rigs import RIGS
-    accepted = set()
     for rig in sorted(RIGS):
         for key in key_help(rig):
             for value in ("nan", "inf", "-inf", "-1e300", "1e300", "abc", ""):
@@ -382,6 +373,12 @@ def test_every_key_of_every_rig_refuses_a_hostile_value_naming_the_key():
                 except ValueError as exc:
                     assert key.split(".")[-1] in str(exc), (rig, key, value, str(exc))
                     continue
-                assert value == "1e300", (rig, key, value)
-                accepted.add(key)
-    assert accepted == UNBOUNDED_ABOVE
+                raise AssertionError(f"{rig}: {key} = {value} built a rig")
+
+
+def test_a_seed_weight_denser_than_any_solid_is_refused_and_the_papers_is_not():
+    from beans import BeanSpec
+    BeanSpec(mass_source="thousand_seed_weight")            # 249.2 g: 1490 kg/m^3 over the ellipsoid
+    with pytest.raises(ValueError, match="denser than any solid .* at most 3777 g"):
+        BeanSpec(thousand_seed_weight_g=5000.0, mass_source="thousand_seed_weight")
+    BeanSpec(thousand_seed_weight_g=5000.0)                 # unused (the mass from density): its own bound only

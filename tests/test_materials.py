@@ -5,7 +5,8 @@ from beans import ContactPair, ContactParams, Material
 
 @pytest.mark.parametrize("field,value,allowed", [
     ("restitution", 0.0, r"\(0.0, 1.0\]"), ("restitution", 1.2, r"\(0.0, 1.0\]"),
-    ("static_friction", -0.1, ">= 0"), ("rolling_friction", float("nan"), ">= 0"),
+    ("static_friction", -0.1, r"\[0.0, 10.0\]"), ("rolling_friction", float("nan"), r"\[0.0, 1.0\]"),
+    ("static_friction", 1e300, r"\[0.0, 10.0\]"), ("rolling_friction", 2.0, r"\[0.0, 1.0\]"),
 ])
 def test_contact_pair_errors_name_field_value_and_range(field, value, allowed):
     kwargs = dict(restitution=0.5, static_friction=0.5, rolling_friction=0.05)

@@ -55,7 +55,6 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     to_stderr()
     previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
-    user_stderr = _keep_stderr()
     try:
         return args.handler(args)
     except InputError as exc:  # UsageError included
@@ -65,7 +64,6 @@ def main(argv=None) -> int:
         print(f"beancal: failed: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as stop:
-        _restore_stderr(user_stderr)
         print(f"beancal: {'terminated' if isinstance(stop, Terminated) else 'interrupted'} (finished runs are in the "
               "cache; rerun to resume)", file=sys.stderr)
         return 143 if isinstance(stop, Terminated) else 130
@@ -82,30 +80,6 @@ def main(argv=None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-        if user_stderr is not None:
-            os.close(user_stderr)
-
-
-def _keep_stderr() -> int | None:
-    """A copy of the file descriptor 2 the user gave. An interrupt is an exception raised wherever the code is,
-    also inside rigs.world's silencing of PyBullet's C prints, between pointing fd 2 at /dev/null and pointing it
-    back: the one-line 'terminated' then went nowhere (seen in CI: exit 143, stderr empty). The boundary puts the
-    copy back before saying it. (The silencing itself is to be made signal-safe with the next change to rigs/:
-    any edit there gives every rig a new cache address.)"""
-    try:
-        return os.dup(2)
-    except OSError:
-        return None
-
-
-def _restore_stderr(saved: int | None) -> None:
-    if saved is None:
-        return
-    try:
-        sys.stderr.flush()
-        os.dup2(saved, 2)
-    except (OSError, ValueError):
-        pass
 
 
 def _main_thread() -> bool:
