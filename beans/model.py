@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -43,7 +42,7 @@ class BeanSpec:
         in_range("bean", "thousand_seed_weight_g", self.thousand_seed_weight_g, 0.0, HEAVIEST_SEEDS_G, lo_open=True)
         # The seed weight the model uses is a density too: one seed's mass over its ellipsoid's volume (issue 47:
         # 1e300 g had built). Unused (mass from density), only its absolute bound applies.
-        ellipsoid_mm3 = math.pi / 6 * self.length_mm * self.width_mm * self.thickness_mm
+        ellipsoid_mm3 = self.dimensions.ellipsoid_volume_mm3
         if (self.mass_source == "thousand_seed_weight"
                 and self.thousand_seed_weight_g / 1000 / ellipsoid_mm3 * 1e6 > DENSEST_SOLID_KG_M3):
             raise ValueError(f"bean.thousand_seed_weight_g = {self.thousand_seed_weight_g!r}: one seed of "

@@ -70,9 +70,10 @@ class HopperRig(Rig):
 
     def measurement_bounds(self) -> dict[str, Bounds]:
         # No silo runs faster than a column of solid bean through the whole orifice at Beverloo's scale:
-        # rho sqrt(g) D^2.5 (packing 1 where a pour packs ~0.6, C = 1 where grains give 0.55-0.65, k = 0 where
-        # they give 1.5-3): at the default 36 mm orifice ~900 g/s, 7x the ~130 g/s Beverloo gives this bean.
-        most = self.bean.density_kg_m3 * math.sqrt(WorldSettings().gravity_m_s2) * (self.orifice_diameter_mm * 1e-3) ** 2.5 * 1e3
+        # rho sqrt(g) D^2.5 (packing 1 where a pour packs ~0.5, C = 1 where grains give 0.55-0.65, k = 0 where
+        # they give 1.5-3): at the default 36 mm orifice 1050 g/s, ~8x the ~140 g/s Beverloo gives this bean.
+        most = beverloo_flow_g_s(self.bean.density_kg_m3, self.orifice_diameter_mm, 0.0, c=1.0, k=0.0,
+                                 gravity_m_s2=WorldSettings().gravity_m_s2)
         return {"flow_rate_g_s": Bounds(0.0, most, f"a flow rate below a solid column's through a "
                                         f"{self.orifice_diameter_mm:g} mm orifice, rho sqrt(g) D^2.5 = {most:.0f} g/s",
                                         low_open=True, high_open=True),
