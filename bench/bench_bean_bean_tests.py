@@ -8,7 +8,7 @@ each parameter's box, that change in run sds, the runs that tell a tenth of the 
 (2 (10 x 1.96 x sd / effect)^2, the registry's ``Information`` rule; only where the change is resolved, more than 2
 se), the median CPU a run and so the information per CPU-minute, (effect / sd)^2 per minute.
 
-Designs (DESIGNS): the bed roll (rig bed_roll) at 35 and 45 deg; sleds on a bed (rig bed_slide, 10 deg/s unless
+Designs (DESIGNS): the bed roll (rig bed_roll) at 35 deg timed over 30-150 mm, and at 45 deg; sleds on a bed (rig bed_slide, 10 deg/s unless
 named): the 12-bean grid the virtual labs used until 2026-12-24, and three to six beans in a line down the slope or
 abreast across it (Kaliniewicz et al. 2018's three-kernel units), their long axes along or across the slope, the
 slide confirmed over 1, 5 or 10 mm, on a hand-glued or aligned bed. The sled targets (issue 44 item 2): an onset sd
@@ -43,8 +43,14 @@ def _sled(**keys) -> tuple:
 
 
 DESIGNS = {  # name -> (rig, setup, reading); every sled key given, whatever the rig's defaults
-    "bed_roll 35 deg": ("bed_roll", {}, "roll_time_s"),
-    "bed_roll 45 deg": ("bed_roll", {"incline_deg": 45.0}, "roll_time_s"),
+    # The roll timed over its first 30-150 mm (150 mm: the default until 2026-12-25, rows "bed_roll 35 deg" and
+    # "bed_roll 45 deg" in bench/results/bean_bean_tests.jsonl).
+    "bed_roll 35 deg, 40 mm (the default)": ("bed_roll", {"run_mm": 40.0}, "roll_time_s"),
+    "bed_roll 35 deg, 30 mm": ("bed_roll", {"run_mm": 30.0}, "roll_time_s"),
+    "bed_roll 35 deg, 60 mm": ("bed_roll", {"run_mm": 60.0}, "roll_time_s"),
+    "bed_roll 35 deg, 90 mm": ("bed_roll", {"run_mm": 90.0}, "roll_time_s"),
+    "bed_roll 35 deg, 150 mm": ("bed_roll", {"run_mm": 150.0}, "roll_time_s"),
+    "bed_roll 45 deg, 150 mm": ("bed_roll", {"incline_deg": 45.0, "run_mm": 150.0}, "roll_time_s"),
     "sled 12 beans in a grid (the lab's until 2026-12-24)": ("bed_slide", {**OLD_SLED, "n_beans": 12},
                                                              "slide_angle_deg"),
     "sled 3 in a line, along, 5 mm (the default)": _sled(n_beans=3, sled_layout="line", sled_axis="along",

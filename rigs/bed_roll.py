@@ -10,9 +10,15 @@ slope (spun about it by a seeded angle), is let go and filmed. The reading is ``
 release until its centre has gone ``run_mm`` down the slope (two marks on the video). Why a time on a steep bed and
 not the distance rolled before it stops: on this bed a bean released on 20-30 deg is trapped within a few bed beans,
 where it stops set mostly by its bounce over the bed beans' ends (restitution) and scattering several-fold; on 35
-deg it rolls through, and across the ascent box its log time moves +0.17 with rolling friction, -0.04 with static
-friction and -0.10 with restitution (which the bed drop pins), at a run sd of ~0.045 (docs/bean-bean-information.md,
-measured 2026-12-24).
+deg it rolls through. Why a short run (40 mm, four bean lengths): over the first few bed beans the roll is set by
+the rolling resistance and hardly by the bounces that come later. Measured across the ascent box (bench
+bench_bean_bean_tests, 20 runs a point, 2026-12-25; docs/bean-bean-information.md): over 40 mm log time moves
++0.133 with rolling friction at a run sd of 0.020 (6.7 sd; -2.1 sd with restitution, +0.3 with static friction,
+0.43 s CPU a run); over 150 mm (the default until 2026-12-25) +0.21 at 0.055 (3.7 sd; -2.3 with restitution,
+1.1 s a run), with one run in 140 lost and, at high rolling friction, beans that stop short of the mark: a
+censored reading the waves could not use (lab 2 lost two design points so, both at rolling friction ~0.125).
+Over 30 mm (the shortest run
+allowed) it is 7.5 sd at 0.013, but static friction moves it too (-2.4 sd): 40 mm keeps it out.
 
 Derived, ``rolling_friction_incline``: the energy balance of a roll at constant deceleration torque,
 m g d sin(beta) = mu m g d cos(beta) + (1 + k) m v^2 / 2 with v = 2 d / t (uniform acceleration from rest) and
@@ -56,7 +62,7 @@ class BedRollRig(Rig):
                                     "(g t^2 cos beta); derived"}
 
     incline_deg: float = field(default=35.0, metadata={"help": "incline of the bed, deg, 20-60"})
-    run_mm: float = field(default=150.0, metadata={
+    run_mm: float = field(default=40.0, metadata={
         "help": "distance down the slope from the release to the timing mark, mm, 30-400"})
     # 100 mm: on 60 mm, 6 of 70 runs across the box rolled off its side (a bean drifts riding over the bed's bumps).
     bed_width_mm: float = field(default=100.0, metadata={

@@ -5,8 +5,8 @@ Where the measured numbers come from:
 - lab noise: what a bench's instrument reads to (a ruler, a protractor, a scale, a stopwatch, a video frame);
 - condition spans: what a lab can plausibly set (mm, deg, deg/s, g);
 - runs for a tenth of a box (``Information``): bench/bench_heap_information.py and bench/bench_bed_scatter.py
-  (2026-12-17/18), bench/bench_bean_bean_tests.py for the bed roll and the sled (2026-12-24, one parameter at a
-  time across the box, 10 runs an end; docs/bean-bean-information.md). The heap's and silo's: the default 12-sphere bean at full scale (1000-bean heaps,
+  (2026-12-17/18), bench/bench_bean_bean_tests.py for the sled (2026-12-24) and the bed roll (2026-12-25), one parameter at a
+  time across the box, 10-20 runs an end; docs/bean-bean-information.md). The heap's and silo's: the default 12-sphere bean at full scale (1000-bean heaps,
   the bench's protocol), the calibrated bean-steel values, a 2^3 factorial over the paper's ascent box (two
   corners, low static and high rolling friction, are not representable in PyBullet with that steel) and two
   centre runs; 2 (10 x 1.96 x run sd / effect)^2 where the effect across the box was resolved (more than 2 se).
@@ -124,20 +124,20 @@ HOPPER = BenchTest(
                                           "the bulk density poured into the silo (rig hopper)"),
     })
 
-# A bean rolled down a 35 deg bed of glued beans, timed over 150 mm on a video (~0.5 s; a frame at 240 fps is
-# ~1 %): the one bean-bean reading that moves with rolling friction several times more than with static friction
-# (docs/bean-bean-information.md); ~0.6 s a run, scatter ~5 % from the bed and the release: 10 runs a waves point
-# (a heap's point costs 300 times one).
+# A bean rolled down a 35 deg bed of glued beans, timed over its first 40 mm on a video (~0.24 s; a frame at 240 fps
+# is ~2 %): the one bean-bean reading that moves with rolling friction many times more than with static friction
+# (docs/bean-bean-information.md); ~0.4 s a run, scatter ~2 % from the bed and the release: 10 runs a waves point
+# (a heap's point costs 840 times one, 80 times its 10). Over 150 mm (until 2026-12-25) it scattered ~5 % and beans stopped short.
 BED_ROLL = BenchTest(
-    rig="bed_roll", lab_noise={"roll_time_s": 0.01},
-    condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (100.0, 300.0)},
+    rig="bed_roll", lab_noise={"roll_time_s": 0.02},
+    condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (30.0, 90.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=10, cpu_s_a_run=1.0,
-    # bench/bench_bean_bean_tests.py, 2026-12-24 (as the sled's). Restitution moves it too: pinned by the bed drop.
+    waves_runs_per_point=10, cpu_s_a_run=0.43,
+    # bench/bench_bean_bean_tests.py, 2026-12-25, 20 runs a point. Restitution moves it too: pinned by the bed drop.
     information={"roll_time_s": Information(
-        {"bean_bean.rolling_friction": 44, "bean_bean.restitution": 158},
-        "the time a bean takes to roll 150 mm down a 35 deg bed of glued beans (rig bed_roll; "
+        {"bean_bean.rolling_friction": 18, "bean_bean.restitution": 171},
+        "the time a bean takes to roll 40 mm down a 35 deg bed of glued beans (rig bed_roll; "
         "docs/bench-protocols.md)")})
 
 # The order is the order of every listing (diagnose's rigs, the waves' tests, the information table).
