@@ -16,12 +16,13 @@ for a quadratic in three parameters), and each parameter's range is found by lin
 response is a crude stand-in for the waves' emulators; the waves on virtual labs are the test, this says why they
 come out as they do and what would change it.
 
-With ``--tests FILE.json`` (bench/bench_bean_bean_tests.py's output) each design there is a reading too, named
+With ``--tests FILE.json ...`` (bench/bench_bean_bean_tests.py's outputs) each design there is a reading too, named
 "RIG READING [design]" (its change across each parameter's box and its pooled run sd), and the sets with the bed
 roll and the chosen sled are added (issue 44 item 3).
 
 Usage: python -m bench.waves_projection [--effects bench/data/observable_effects_2026-12-18.json]
-       [--tests bench/data/bean_bean_tests_2026-12-24.json] [--truth 0.45,0.50,0.10] [--points 23 50 100]
+       [--tests bench/data/bean_bean_tests_2026-12-24.json bench/data/bean_bean_rolls_2026-12-25.json]
+       [--truth 0.45,0.50,0.10] [--points 23 50 100]
        [--run-sd bed_slide=5.5]
 """
 import argparse
@@ -119,7 +120,9 @@ def ranges(readings: dict, names: list, truth: np.ndarray, points: int, lab_exac
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--effects", default=str(Path(__file__).parent / "data" / "observable_effects_2026-12-18.json"))
-    parser.add_argument("--tests", default=None, help="bench_bean_bean_tests' JSON: its designs as readings")
+    parser.add_argument("--tests", default=None, nargs="+", metavar="FILE.json",
+                        help="bench_bean_bean_tests' JSONs: their designs as readings (a later file's design of the "
+                             "same name replaces an earlier's)")
     parser.add_argument("--truth", default="0.45,0.50,0.10", help="the lab's bean-bean e, mu_s, mu_r")
     parser.add_argument("--points", type=int, nargs="+", default=[23, 50, 100], help="heaps the waves emulate from")
     parser.add_argument("--run-sd", action="append", default=[], metavar="RIG=SD",
@@ -129,7 +132,9 @@ def main():
     table = json.loads(Path(args.effects).read_text())
     sets = dict(SETS)
     if args.tests:
-        extra = design_readings(Path(args.tests))
+        extra = {}
+        for path in args.tests:
+            extra.update(design_readings(Path(path)))
         table["readings"].update(extra)
         sets.update(design_sets(extra))
     for item in args.run_sd:
