@@ -8,8 +8,8 @@ each parameter's box, that change in run sds, the runs that tell a tenth of the 
 (2 (10 x 1.96 x sd / effect)^2, the registry's ``Information`` rule; only where the change is resolved, more than 2
 se), the median CPU a run and so the information per CPU-minute, (effect / sd)^2 per minute.
 
-Designs (DESIGNS): the bed roll (rig bed_roll) at 35 deg timed over 30-150 mm, and at 45 deg; sleds on a bed (rig bed_slide, 10 deg/s unless
-named): the 12-bean grid the virtual labs used until 2026-12-24, and three to six beans in a line down the slope or
+Designs (DESIGNS): the bed roll (rig bed_roll) at 35 deg timed over 30-150 mm, and at 45 deg; sleds on a bed (rig
+bed_slide, 10 deg/s unless named): the 12-bean grid the virtual labs used until 2026-12-24, and three to six beans in a line down the slope or
 abreast across it (Kaliniewicz et al. 2018's three-kernel units), their long axes along or across the slope, the
 slide confirmed over 1, 5 or 10 mm, on a hand-glued or aligned bed. The sled targets (issue 44 item 2): an onset sd
 <= 1.8 deg (a third of the 12-bean sled's 5.4) and a response >= 10 deg across static friction's box.

@@ -17,8 +17,10 @@ bench_bean_bean_tests, 20 runs a point, 2026-12-25; docs/bean-bean-information.m
 0.43 s CPU a run); over 150 mm (the default until 2026-12-25) +0.21 at 0.055 (3.7 sd; -2.3 with restitution,
 1.1 s a run), with one run in 140 lost and, at high rolling friction, beans that stop short of the mark: a
 censored reading the waves could not use (lab 2 lost two design points so, both at rolling friction ~0.125).
-Over 30 mm (the shortest run
-allowed) it is 7.5 sd at 0.013, but static friction moves it too (-2.4 sd): 40 mm keeps it out.
+Over 30 mm (the shortest run allowed) it is 7.5 sd at 0.013, but static friction moves it too (-2.4 sd).
+Found after (lab 3, bench/bench_roll_smoothness.py): between the box's centre and ends the 40 mm time is not
+smooth in restitution (a hop over the third or fourth bed bean lands at the mark), where the 30 mm time is
+(docs/waves.md, "The bed roll over its first 40 mm"): 30 mm is the next default to measure on the labs.
 
 Derived, ``rolling_friction_incline``: the energy balance of a roll at constant deceleration torque,
 m g d sin(beta) = mu m g d cos(beta) + (1 + k) m v^2 / 2 with v = 2 d / t (uniform acceleration from rest) and

@@ -5,8 +5,8 @@ Where the measured numbers come from:
 - lab noise: what a bench's instrument reads to (a ruler, a protractor, a scale, a stopwatch, a video frame);
 - condition spans: what a lab can plausibly set (mm, deg, deg/s, g);
 - runs for a tenth of a box (``Information``): bench/bench_heap_information.py and bench/bench_bed_scatter.py
-  (2026-12-17/18), bench/bench_bean_bean_tests.py for the sled (2026-12-24) and the bed roll (2026-12-25), one parameter at a
-  time across the box, 10-20 runs an end; docs/bean-bean-information.md). The heap's and silo's: the default 12-sphere bean at full scale (1000-bean heaps,
+  (2026-12-17/18), bench/bench_bean_bean_tests.py for the sled (2026-12-24) and the bed roll (2026-12-25), one
+  parameter at a time across the box, 10-20 runs an end; docs/bean-bean-information.md). The heap's and silo's: the default 12-sphere bean at full scale (1000-bean heaps,
   the bench's protocol), the calibrated bean-steel values, a 2^3 factorial over the paper's ascent box (two
   corners, low static and high rolling friction, are not representable in PyBullet with that steel) and two
   centre runs; 2 (10 x 1.96 x run sd / effect)^2 where the effect across the box was resolved (more than 2 se).
@@ -127,7 +127,8 @@ HOPPER = BenchTest(
 # A bean rolled down a 35 deg bed of glued beans, timed over its first 40 mm on a video (~0.24 s; a frame at 240 fps
 # is ~2 %): the one bean-bean reading that moves with rolling friction many times more than with static friction
 # (docs/bean-bean-information.md); ~0.4 s a run, scatter ~2 % from the bed and the release: 10 runs a waves point
-# (a heap's point costs 840 times one, 80 times its 10). Over 150 mm (until 2026-12-25) it scattered ~5 % and beans stopped short.
+# (a heap's point costs 840 times one, 80 times its 10). Over 150 mm (until 2026-12-25) it scattered ~5 % and
+# beans stopped short of the mark.
 BED_ROLL = BenchTest(
     rig="bed_roll", lab_noise={"roll_time_s": 0.02},
     condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (30.0, 90.0)},
