@@ -16,9 +16,10 @@ BED_TESTS = {  # rig -> (condition, lab replicates)
     # and slides, which the waves' projection (bench/waves_projection.py) says the halving needs (at 30/20/20 rolling
     # friction kept 59 % of its box, at these 47 %).
     "bed_drop": (Condition("bed_drop", (("bed_size_mm", 60.0),)), 60),
-    # A bean timed over its first 40 mm down a 35 deg bed (the rig's defaults since 2026-12-25): log time +0.13
-    # across rolling friction's box, run sd ~0.020 (bench/bench_bean_bean_tests.py); until then over 150 mm, +0.21
-    # at 0.055, and beans with high rolling friction stopped short of the mark (lab 2 lost two design points so).
+    # A bean timed over its first 30 mm down a 35 deg bed (the rig's default since 2026-12-25): log time +0.10
+    # across rolling friction's box, run sd ~0.013 (bench/bench_bean_bean_tests.py); for a day over 40 mm (+0.13 at
+    # 0.020, rough in restitution: lab 3's roll emulator widened 6x), until then over 150 mm (+0.21 at 0.055, and
+    # beans with high rolling friction stopped short of the mark: lab 2 lost two design points so).
     "bed_roll": (Condition("bed_roll", ()), 40),
     # The rig's default sled since 2026-12-24 (three beans end to end along the slope on a 60 mm bed, 10 deg/s,
     # confirmed over 5 mm): +14 deg across static friction's box, onset sd 5.5 deg across it (lab 1's waves; 40

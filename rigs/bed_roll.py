@@ -10,17 +10,17 @@ slope (spun about it by a seeded angle), is let go and filmed. The reading is ``
 release until its centre has gone ``run_mm`` down the slope (two marks on the video). Why a time on a steep bed and
 not the distance rolled before it stops: on this bed a bean released on 20-30 deg is trapped within a few bed beans,
 where it stops set mostly by its bounce over the bed beans' ends (restitution) and scattering several-fold; on 35
-deg it rolls through. Why a short run (40 mm, four bean lengths): over the first few bed beans the roll is set by
+deg it rolls through. Why a short run (30 mm, three bean lengths): over the first few bed beans the roll is set by
 the rolling resistance and hardly by the bounces that come later. Measured across the ascent box (bench
-bench_bean_bean_tests, 20 runs a point, 2026-12-25; docs/bean-bean-information.md): over 40 mm log time moves
-+0.133 with rolling friction at a run sd of 0.020 (6.7 sd; -2.1 sd with restitution, +0.3 with static friction,
-0.43 s CPU a run); over 150 mm (the default until 2026-12-25) +0.21 at 0.055 (3.7 sd; -2.3 with restitution,
-1.1 s a run), with one run in 140 lost and, at high rolling friction, beans that stop short of the mark: a
-censored reading the waves could not use (lab 2 lost two design points so, both at rolling friction ~0.125).
-Over 30 mm (the shortest run allowed) it is 7.5 sd at 0.013, but static friction moves it too (-2.4 sd).
-Found after (lab 3, bench/bench_roll_smoothness.py): between the box's centre and ends the 40 mm time is not
-smooth in restitution (a hop over the third or fourth bed bean lands at the mark), where the 30 mm time is
-(docs/waves.md, "The bed roll over its first 40 mm"): 30 mm is the next default to measure on the labs.
+bench_bean_bean_tests, 20 runs a point, 2026-12-25; docs/bean-bean-information.md): over 30 mm log time moves
++0.098 with rolling friction at a run sd of 0.013 (7.5 sd; static friction -2.4 sd, the start's slip; restitution
+0.1 sd; ~0.38 s CPU a run). Over 40 mm (the default for a day) +0.133 at 0.020 (6.7 sd; restitution -2.1 sd), but
+between the box's centre and ends that time is not smooth in restitution: a hop over the third or fourth bed bean
+lands at the mark (lab 3, bench/bench_roll_smoothness.py), and the waves' emulator of it widened 6x, leaving rolling
+friction unpinned; over 30 mm the same points are smooth within 0.02 (docs/waves.md, "The bed roll over its first
+40 mm"). Over 150 mm (the default until 2026-12-25) +0.21 at 0.055 (3.7 sd; -2.3 with restitution, 1.1 s a run),
+with one run in 140 lost and, at high rolling friction, beans that stop short of the mark: a censored reading the
+waves could not use (lab 2 lost two design points so, both at rolling friction ~0.125).
 
 Derived, ``rolling_friction_incline``: the energy balance of a roll at constant deceleration torque,
 m g d sin(beta) = mu m g d cos(beta) + (1 + k) m v^2 / 2 with v = 2 d / t (uniform acceleration from rest) and
@@ -64,7 +64,7 @@ class BedRollRig(Rig):
                                     "(g t^2 cos beta); derived"}
 
     incline_deg: float = field(default=35.0, metadata={"help": "incline of the bed, deg, 20-60"})
-    run_mm: float = field(default=40.0, metadata={
+    run_mm: float = field(default=30.0, metadata={
         "help": "distance down the slope from the release to the timing mark, mm, 30-400"})
     # 100 mm: on 60 mm, 6 of 70 runs across the box rolled off its side (a bean drifts riding over the bed's bumps).
     bed_width_mm: float = field(default=100.0, metadata={

@@ -30,7 +30,8 @@ def test_energy_balance_is_exact_for_a_sphere_on_a_flat_bean_surface(incline):
 def test_the_bed_only_takes_energy():
     # Riding over the bed beans' ends can only lose energy: the time on the bed is longer than on a flat
     # bean-coated plate at the same values and the effective coefficient higher (measured over 150 mm: 0.53 s
-    # against 0.29 s; over the default 40 mm: 0.25 and 0.24 s against 0.15 s, effective coefficient 0.47 against 0.09).
+    # against 0.29 s; over the default 30 mm: 0.196 and 0.192 s against 0.131 s, effective coefficient 0.43 and 0.42
+    # against 0.09).
     params = _params(0.095)
     flat = BedRollRig(bed="flat").run(params, seed=3)
     for seed in (3, 4):
@@ -40,12 +41,13 @@ def test_the_bed_only_takes_energy():
         assert bed.values["rolling_friction_incline"] > flat.values["rolling_friction_incline"]
 
 
-def test_time_rises_with_rolling_friction_far_more_than_with_static_friction():
-    # Across the ascent box (rolling 0.065-0.125, static 0.3-0.6), 20 seeds a point (bench/bench_bean_bean_tests.py,
-    # 2026-12-25): over the default 40 mm rolling friction moves the log time +0.133 (6.7 run sds of 0.020), static
-    # friction +0.006 (0.3 sd). Three seeds a point: the rolling effect is then ~8 se (se of a difference of two
-    # 3-run means 0.016), so a mean over the same seeds must show more than 0.08 (3 se under it); the static one
-    # must stay under half of the rolling one (it is a twentieth).
+def test_time_rises_with_rolling_friction_far_more_than_with_static_friction_or_restitution():
+    # Across the ascent box (rolling 0.065-0.125, static 0.3-0.6, restitution 0.3-0.6), 20 seeds a point
+    # (bench/bench_bean_bean_tests.py, "bed_roll 35 deg, 30 mm", 2026-12-25): over the default 30 mm rolling friction
+    # moves the log time +0.098 (7.5 run sds of 0.013), static friction -0.031 (the start's slip), restitution +0.001.
+    # Three seeds a point (the same three at every point): the se of a difference of two 3-run means is at most
+    # 0.011, so the rolling effect must show more than 0.065 (3 se under it); static friction's must stay under half
+    # of it and restitution's under a quarter (measured on these seeds: +0.111, -0.025, +0.003).
     seeds = (0, 1, 2)
     rig = BedRollRig()
 
@@ -56,8 +58,10 @@ def test_time_rises_with_rolling_friction_far_more_than_with_static_friction():
 
     rolling = mean_log(_params(0.125)) - mean_log(_params(0.065))
     static = mean_log(_params(0.095, mu_s=0.6)) - mean_log(_params(0.095, mu_s=0.3))
-    assert rolling > 0.08
+    restitution = mean_log(_params(0.095, e=0.6)) - mean_log(_params(0.095, e=0.3))
+    assert rolling > 0.065
     assert abs(static) < 0.5 * rolling
+    assert abs(restitution) < 0.25 * rolling
 
 
 def test_contract_and_failed_runs():
@@ -65,7 +69,7 @@ def test_contract_and_failed_runs():
     stuck = BedRollRig(incline_deg=20.0).run(_params(0.125), seed=0)
     assert stuck.status == "failed" and "stopped" in stuck.reason and "steeper incline" in stuck.reason
     slow = BedRollRig(max_time_s=0.1).run(_params(0.095), seed=0)
-    assert slow.status == "failed" and "short of the 40 mm mark" in slow.reason
+    assert slow.status == "failed" and "short of the 30 mm mark" in slow.reason
 
 
 def test_setup_and_bounds_name_the_field():
@@ -76,5 +80,5 @@ def test_setup_and_bounds_name_the_field():
     with pytest.raises(ValueError, match="bed_roll.bed = 'steel'"):
         BedRollRig(bed="steel")
     bounds = BedRollRig().measurement_bounds()["roll_time_s"]
-    # No roll beats a frictionless slide: 40 mm at 35 deg takes at least sqrt(2 d / (g sin beta)) = 0.119 s.
-    assert bounds.violation(0.115) and not bounds.violation(0.125)
+    # No roll beats a frictionless slide: 30 mm at 35 deg takes at least sqrt(2 d / (g sin beta)) = 0.103 s.
+    assert bounds.violation(0.100) and not bounds.violation(0.106)

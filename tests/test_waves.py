@@ -254,15 +254,15 @@ def test_the_waves_match_a_heaps_other_readings_and_a_silo_beside_its_angle():
 @pytest.mark.slow  # a whole pipeline on tiny heaps
 def test_waves_with_a_bed_roll_narrow_the_rolling_friction_the_heap_leaves_free(tmp_path, capsys):
     """The bean-bean rolling test in the joint match (issue 44): a virtual lab's bed drops and bed rolls (a bean timed
-    over its first 40 mm down a 35 deg bed of glued 12-sphere beans), 20 replicates each, made at (0.45, 0.50,
-    0.10), with 30-bean heaps that pin nothing. The roll moves with rolling friction and restitution, barely with
-    static friction (bench/bench_bean_bean_tests.py), so the set must keep the truth, bring rolling friction into
-    the direction it pins (weight >= 0.2 of a unit direction; the bed drop alone pins restitution alone: 1.00 e -
-    0.007 mu_r) with almost no static friction in it, leave static friction free and leave less of the box than the
-    bed drop alone (0.537). Measured with the 40 mm mark (2026-12-25): 52.1 % of the box, pinned 0.97 e - 0.22 mu_r
-    (over 150 mm: 49 %, 0.95 e - 0.30 mu_r; the shorter roll's restitution share is a third, so less of it goes into
-    the restitution's axis). In the smoke preset's 13 points rolling friction itself is not narrowed (10 rolls a
-    point instead of 8: 51.4 %, the same ranges); the full-scale labs narrow it (docs/waves.md)."""
+    over its first 30 mm down a 35 deg bed of glued 12-sphere beans), 20 replicates each, made at (0.45, 0.50,
+    0.10), with 30-bean heaps that pin nothing. The roll moves with rolling friction, a third as much with static
+    friction and not with restitution (bench/bench_bean_bean_tests.py), so the set must keep the truth, make rolling
+    friction the direction it pins best (weight >= 0.8 of a unit direction; the bed drop alone pins restitution
+    alone: 1.00 e - 0.007 mu_r) with static friction a minor part of it (< 0.35), narrow rolling friction's own
+    range (under 90 % of its box), leave static friction free and leave less of the box than the bed drop alone
+    (0.537). Measured with the 30 mm mark (2026-12-25): 30.4 % of the box, rolling friction 0.068-0.113 (75 %),
+    pinned best 0.97 mu_r - 0.23 mu_s - 0.10 e. Over 40 mm (a day) it was 52.1 % with restitution first
+    (0.97 e - 0.22 mu_r) and rolling friction not narrowed, over 150 mm 49 % (0.95 e - 0.30 mu_r)."""
     from beans import ContactPair, ContactParams
     from calibration import Condition, Runner, fake_lab
     from calibration.data.measurements import write_measurements
@@ -289,6 +289,8 @@ def test_waves_with_a_bed_roll_narrow_the_rolling_friction_the_heap_leaves_free(
     assert j["set"]["fraction"] < 0.537         # the bed drop alone (the test above, same lab seed)
     saved = json.loads((tmp_path / "J" / "bean-calibration.json").read_text())
     narrowest = saved["identifiability"]["axes"][0]["direction"]
-    assert abs(narrowest["bean_bean.static_friction"]) < 0.2 and abs(narrowest["bean_bean.rolling_friction"]) >= 0.2
+    assert abs(narrowest["bean_bean.rolling_friction"]) >= 0.8 and abs(narrowest["bean_bean.static_friction"]) < 0.35
+    lo, hi = ranges["bean_bean.rolling_friction"]
+    assert hi - lo < 0.9 * (0.125 - 0.065)
     lo, hi = ranges["bean_bean.static_friction"]
     assert hi - lo > 0.9 * (0.6 - 0.3)

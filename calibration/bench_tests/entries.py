@@ -124,21 +124,22 @@ HOPPER = BenchTest(
                                           "the bulk density poured into the silo (rig hopper)"),
     })
 
-# A bean rolled down a 35 deg bed of glued beans, timed over its first 40 mm on a video (~0.24 s; a frame at 240 fps
-# is ~2 %): the one bean-bean reading that moves with rolling friction many times more than with static friction
-# (docs/bean-bean-information.md); ~0.4 s a run, scatter ~2 % from the bed and the release: 10 runs a waves point
-# (a heap's point costs 840 times one, 80 times its 10). Over 150 mm (until 2026-12-25) it scattered ~5 % and
-# beans stopped short of the mark.
+# A bean rolled down a 35 deg bed of glued beans, timed over its first 30 mm on a video (~0.19 s; a frame at 240 fps
+# is ~2 %): the one bean-bean reading that moves with rolling friction many times more than with restitution or
+# static friction (docs/bean-bean-information.md); ~0.4 s a run, scatter ~1.3 % from the bed and the release: 10 runs
+# a waves point (a heap's point costs 840 times one, 80 times its 10). Over 40 mm (2026-12-25, a day) it was rough in
+# restitution (rigs/bed_roll.py); over 150 mm (until 2026-12-25) it scattered ~5 % and beans stopped short of the mark.
 BED_ROLL = BenchTest(
-    rig="bed_roll", lab_noise={"roll_time_s": 0.02},
+    rig="bed_roll", lab_noise={"roll_time_s": 0.022},
     condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (30.0, 90.0)},
     not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
                   "with `beancal calibrate bean --method waves --measurements`",
-    waves_runs_per_point=10, cpu_s_a_run=0.43,
-    # bench/bench_bean_bean_tests.py, 2026-12-25, 20 runs a point. Restitution moves it too: pinned by the bed drop.
+    waves_runs_per_point=10, cpu_s_a_run=0.38,
+    # bench/bench_bean_bean_tests.py, 2026-12-25, 20 runs a point ("bed_roll 35 deg, 30 mm"). Static friction moves it
+    # too (the start's slip); restitution does not resolve.
     information={"roll_time_s": Information(
-        {"bean_bean.rolling_friction": 18, "bean_bean.restitution": 171},
-        "the time a bean takes to roll 40 mm down a 35 deg bed of glued beans (rig bed_roll; "
+        {"bean_bean.rolling_friction": 14, "bean_bean.static_friction": 135},
+        "the time a bean takes to roll 30 mm down a 35 deg bed of glued beans (rig bed_roll; "
         "docs/bench-protocols.md)")})
 
 # The order is the order of every listing (diagnose's rigs, the waves' tests, the information table).
