@@ -13,7 +13,8 @@ carrier), cohesion (strength 0.5 bean weights, those slides and drops at 50, 120
 bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads and the rolls; viscous rolling
 resistance hidden, acting on the rolls only, or nothing hidden), silo_cohesion and silo_none (small silo
 discharges, SILOS: cohesion to steel at 2 bean weights hidden, or nothing; from SILO_BASE, the paper's bean-bean
-values, since the silo's base parameter is bean-bean rolling friction).
+values, since the silo's base parameter is bean-bean rolling friction), bed_vdr and bed_none (aimed drops onto a
+bed of glued beans, BED_DROPS: velocity-dependent restitution k 0.25 hidden, or nothing; from SILO_BASE).
 
 Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
 [--follow-up N] [--grid N];
@@ -39,7 +40,11 @@ BENCH = [Condition("drop", (("drop_height_mm", float(h)),)) for h in (120, 300, 
 # cohesion's per-step queries), orifices 4.7-5.6 bean diameters; from tests.helpers.SILO_PARAMS.
 SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("silo_diameter_mm", 50.0)))
          for d in (32.0, 35.0, 38.0)]
-CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE}  # cases whose base is not --params / BASE
+# Aimed drops onto a bed of glued beans (issue 45 item 1: they recalibrate bean-bean restitution), four heights on a
+# 30 mm bed (~1 s a run), from SILO_BASE as the silo's.
+BED_DROPS = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h)))) for h in (100, 300, 500, 700)]
+CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
+             "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
     # effect that should be named
     "vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, DROPS, 0.0, "velocity_dependent_restitution"),
@@ -54,6 +59,8 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "bench_none": ({}, BENCH, 0.0, None),
     "silo_cohesion": ({"effects.cohesion.strength": 2.0}, SILOS, 0.0, "cohesion"),
     "silo_none": ({}, SILOS, 0.0, None),
+    "bed_vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, BED_DROPS, 0.0, "velocity_dependent_restitution"),
+    "bed_none": ({}, BED_DROPS, 0.0, None),
 }
 
 

@@ -14,7 +14,7 @@ from calibration.data.measurements import Condition, MeasurementSet
 from calibration.diagnosis.plan import make_plan
 from calibration.diagnosis.recommend import candidate_conditions
 from rigs import RIGS
-from tests.helpers import BASE
+from tests.helpers import BASE, SILO_PARAMS
 
 
 def _with_entry(monkeypatch, rig: str, **changes):
@@ -83,12 +83,37 @@ def test_the_lab_and_the_waves_read_the_entry(monkeypatch):
     assert "bed_slide" not in waves_rigs()
 
 
-def test_diagnose_refuses_a_bed_test_with_the_entrys_reason():
-    groups = {(Condition("bed_drop", (("drop_height_mm", float(h)),)), "rebound_mm"): np.array([5.0, 6.0])
-              for h in (100, 200, 300)}
-    with pytest.raises(InputError, match=r"diagnose supports the rigs drop, slide, roll, hopper; got bed_drop "
-                                         r"\(bed_drop: no base parameter is mapped"):
-        make_plan(MeasurementSet(groups, "bed"), BASE)
+def test_diagnose_maps_each_bed_test_to_the_bean_bean_parameter_it_moves():
+    """Issue 45 item 1: the bed tests recalibrate a bean-bean parameter each (the registry's entry, with why), in
+    windows PyBullet can represent with the base's steel; a heap is still refused with the entry's reason."""
+    def bed_set(rig, obs, key, values):
+        return MeasurementSet({(Condition(rig, ((key, float(v)),)), obs): np.array([5.0, 6.0]) for v in values}, rig)
+
+    cases = {"bed_drop": ("rebound_mm", "drop_height_mm", (100, 200, 300), "bean_bean.restitution"),
+             "bed_slide": ("slide_angle_deg", "tilt_rate_deg_s", (2, 5, 10), "bean_bean.static_friction"),
+             "bed_roll": ("roll_time_s", "incline_deg", (30, 40, 50), "bean_bean.rolling_friction")}
+    for rig, (obs, key, values, parameter) in cases.items():
+        plan = make_plan(bed_set(rig, obs, key, values), SILO_PARAMS)
+        assert plan.base_keys == [parameter] and plan.heldout_rigs == [rig]
+        assert plan.recalibrated()[rig] == {"parameter": parameter, "because": BENCH_TESTS[rig].diagnosed_because}
+        lo, hi = plan.base_bounds[parameter]
+        assert lo < SILO_PARAMS.get(parameter) < hi
+    # Bean-bean rolling friction above 2 mu_s,bb mu_r,bs / mu_s,bs is not representable with a given steel (the
+    # engine combines r_a mu_b + r_b mu_a): the window stops there, not at 2.5x the base's.
+    roll = make_plan(bed_set("bed_roll", "roll_time_s", "incline_deg", (30, 40, 50)), SILO_PARAMS)
+    bb, bs = SILO_PARAMS.bean_bean, SILO_PARAMS.bean_steel
+    edge = 2 * bb.static_friction * bs.rolling_friction / bs.static_friction          # 0.169 < 2.5 x 0.092
+    assert roll.base_bounds["bean_bean.rolling_friction"][1] == pytest.approx(edge, rel=1e-6)
+    heaps = bed_set("repose", "repose_deg", "lift_speed_mm_s", (10, 20, 30))
+    with pytest.raises(InputError, match=r"got repose \(repose: a heap gives one angle"):
+        make_plan(heaps, SILO_PARAMS)
+
+
+def test_a_diagnosed_parameter_comes_with_its_reason():
+    with pytest.raises(ValueError, match="bed_drop: a diagnosed_parameter needs its diagnosed_because"):
+        dataclasses.replace(BENCH_TESTS["bed_drop"], diagnosed_because=None).check()
+    with pytest.raises(ValueError, match="drop: bean_bean.restitution on a rig whose beans touch no beans"):
+        dataclasses.replace(BENCH_TESTS["drop"], diagnosed_parameter="bean_bean.restitution").check()
 
 
 def test_entries_are_frozen():

@@ -20,6 +20,7 @@ from tests.helpers import (
     CANDIDATES,
     DROPS,
     ROLLS,
+    SILO_PARAMS,
     SPHERE,
     TWELVE_BASE,
     base_fit,
@@ -142,6 +143,26 @@ def test_hidden_rolling_resistance_is_found_in_a_whole_bench_with_the_default_tw
     assert result.settings["repeats_used"]["base / drop"] > 2
     assert _named(result).params["bean_steel.restitution"] == pytest.approx(truth.bean_steel.restitution, rel=0.06)
     _assert_untouched_where_it_cannot_act(result, "drop")
+
+
+def test_a_hidden_restitution_law_between_beans_is_found_on_aimed_bed_drops_of_the_default_bean(tmp_path):
+    """Issue 45 item 1: aimed drops of the default 12-sphere bean onto a bed of glued beans recalibrate the
+    bean-bean restitution (the bench registry's mapping) and name a hidden speed-dependent restitution, which
+    acts on every contact of the falling bean. Three heights, 15 lab replicates, k = 0.25 (the rebound ratio falls
+    from 100 to 700 mm where the base model's rises): measured (2026-12-25, four heights, lab seed 1) the base
+    model's held-out error 34.6 % -> 10.5 % with the law, its misfit beyond noise removed, p 1e-10. A regression
+    test, not a rate (lab seed 1); the rates over seeded labs belong to bench/ (issue 45 item 4)."""
+    runner = Runner(tmp_path / "cache", jobs=2, progress=False)
+    base = SILO_PARAMS        # the paper's bean-bean values, a calibrated bean-steel set
+    truth = base.with_values({"effects.velocity_dependent_restitution.k": 0.25})
+    conditions = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h)))) for h in (100, 400, 700)]
+    meas = _twelve_sphere_lab(truth, conditions, 15, 1, runner)
+    result = diagnose(meas, base, runner, candidates=["velocity_dependent_restitution"], repeats=2, per_axis=3,
+                      max_repeats=3)
+    assert result.settings["calibrated"] == ["bean_bean.restitution"]
+    from calibration.diagnosis.render import diagnose_text
+    assert "bed_drop recalibrates bean_bean.restitution: an aimed drop onto glued beans" in diagnose_text(result)
+    _assert_named_beyond_noise(result, "velocity_dependent_restitution")
 
 
 def test_a_named_effect_comes_with_what_looks_like_it():

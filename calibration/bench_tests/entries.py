@@ -24,19 +24,23 @@ from calibration.bench_tests.entry import BenchTest, Information
 DROP = BenchTest(
     rig="drop", lab_noise={"rebound_mm": 0.10},
     condition_spans={"drop_height_mm": (20.0, 1000.0)},
-    diagnosed_parameter="bean_steel.restitution")
+    diagnosed_parameter="bean_steel.restitution",
+    diagnosed_because="a bean dropped on steel rebounds as its bean-steel restitution lets it (the paper's free fall)")
 
 # Weights on a slide's carrier up to 300 g (60 times a 5 g slider's own weight) separate a load-dependent friction
 # from cohesion.
 SLIDE = BenchTest(
     rig="slide", lab_noise={"slide_angle_deg": 0.5},
     condition_spans={"tilt_rate_deg_s": (0.5, 5.0), "added_load_g": (0.0, 300.0)},
-    diagnosed_parameter="bean_steel.static_friction")
+    diagnosed_parameter="bean_steel.static_friction",
+    diagnosed_because="a bean slides on a tilting steel plate at the angle its bean-steel static friction sets")
 
 ROLL = BenchTest(
     rig="roll", lab_noise={"roll_distance_mm": 0.05},
     condition_spans={"release_mm": (20.0, 200.0), "incline_deg": (15.0, 45.0)},
-    diagnosed_parameter="bean_steel.rolling_friction")
+    diagnosed_parameter="bean_steel.rolling_friction",
+    diagnosed_because="a bean rolled off a steel incline onto steel stops where its bean-steel rolling friction "
+                      "has taken its energy")
 
 REPOSE = BenchTest(
     rig="repose",
@@ -80,8 +84,9 @@ REPOSE = BenchTest(
 BED_DROP = BenchTest(
     rig="bed_drop", lab_noise={"rebound_mm": 0.10},
     condition_spans={"drop_height_mm": (50.0, 1000.0)},
-    not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
-                  "with `beancal calibrate bean --method waves --measurements`",
+    diagnosed_parameter="bean_bean.restitution",
+    diagnosed_because="an aimed drop onto glued beans rebounds as the bean-bean restitution lets it, and nothing "
+                      "else of the box moves it (docs/bean-bean-information.md)",
     waves_runs_per_point=8, cpu_s_a_run=2,
     # The factorial at 4 drops a point (28 dof); bench_bed_scatter's 11 agrees.
     information={"rebound_mm": Information({"bean_bean.restitution": 9}, "an aimed drop on a bean bed (rig bed_drop; docs/bench-protocols.md)")})
@@ -94,8 +99,9 @@ BED_DROP = BenchTest(
 BED_SLIDE = BenchTest(
     rig="bed_slide", lab_noise={"slide_angle_deg": 0.5},
     condition_spans={"tilt_rate_deg_s": (0.5, 10.0)},
-    not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
-                  "with `beancal calibrate bean --method waves --measurements`",
+    diagnosed_parameter="bean_bean.static_friction",
+    diagnosed_because="a sled of glued beans that cannot roll starts down a bed of beans at the angle the bean-bean "
+                      "static friction sets, with nothing from rolling friction or restitution",
     waves_runs_per_point=30, cpu_s_a_run=1.2,
     # Response +13.8 deg across static friction's box (bench/bench_bean_bean_tests.py, 2026-12-24, 10 runs at the
     # ascent box's centre and at each parameter's ends) against the 5.5 deg run sd the waves measured on lab 1.
@@ -112,6 +118,8 @@ HOPPER = BenchTest(
     rig="hopper",
     lab_noise={"flow_rate_g_s": 0.02, "discharge_time_s": 0.03, "beans_retained": 0.0, "bulk_density_kg_m3": 0.01},
     diagnosed_parameter="bean_bean.rolling_friction",
+    diagnosed_because="of the three bean-bean parameters rolling friction moves the silo's flow rate and the beans "
+                      "it keeps most across the ascent box (docs/bean-bean-information.md)",
     waves_runs_per_point=1, cpu_s_a_run=290,
     information={  # rigs/hopper.py defaults: 1500 beans, a 36 mm orifice in a 90 mm flat-bottomed silo
         "flow_rate_g_s": Information({"bean_bean.static_friction": 177, "bean_bean.rolling_friction": 55},
@@ -132,8 +140,9 @@ HOPPER = BenchTest(
 BED_ROLL = BenchTest(
     rig="bed_roll", lab_noise={"roll_time_s": 0.022},
     condition_spans={"incline_deg": (30.0, 50.0), "run_mm": (30.0, 90.0)},
-    not_diagnosed="no base parameter is mapped for the bed tests yet (the bean-bean diagnosis issue); match them "
-                  "with `beancal calibrate bean --method waves --measurements`",
+    diagnosed_parameter="bean_bean.rolling_friction",
+    diagnosed_because="a bean's time over its first 30 mm down a bed of beans moves with the bean-bean rolling "
+                      "friction three times as much as with static friction and not with restitution",
     waves_runs_per_point=10, cpu_s_a_run=0.38,
     # bench/bench_bean_bean_tests.py, 2026-12-25, 20 runs a point ("bed_roll 35 deg, 30 mm"). Static friction moves it
     # too (the start's slip); restitution does not resolve.

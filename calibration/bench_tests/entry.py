@@ -27,6 +27,7 @@ class BenchTest:
     lab_noise: dict[str, float]
     condition_spans: dict[str, tuple[float, float]] = field(default_factory=dict)
     diagnosed_parameter: str | None = None
+    diagnosed_because: str | None = None   # why the rig's data recalibrate that parameter (diagnose's report says it)
     not_diagnosed: str | None = None
     waves_runs_per_point: int | None = None
     cpu_s_a_run: float | None = None
@@ -49,6 +50,13 @@ class BenchTest:
                              f"{sorted(measured)}; got {sorted(self.lab_noise)}")
         if (self.diagnosed_parameter is None) == (self.not_diagnosed is None):
             raise ValueError(f"{REGISTRY_FILE}: {self.rig}: give a diagnosed_parameter or a not_diagnosed reason")
+        if (self.diagnosed_parameter is None) != (self.diagnosed_because is None):
+            raise ValueError(f"{REGISTRY_FILE}: {self.rig}: a diagnosed_parameter needs its diagnosed_because (why "
+                             "the rig's data recalibrate it), and only it")
+        if self.diagnosed_parameter is not None and self.diagnosed_parameter.startswith("bean_bean.") \
+                and not self.bean_bean:
+            raise ValueError(f"{REGISTRY_FILE}: {self.rig}: {self.diagnosed_parameter} on a rig whose beans touch "
+                             "no beans")
         if self.waves_runs_per_point is not None and not self.bean_bean:
             raise ValueError(f"{REGISTRY_FILE}: {self.rig}: waves runs per point on a rig without bean-bean contacts")
         if self.information and self.cpu_s_a_run is None:

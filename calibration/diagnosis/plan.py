@@ -3,9 +3,10 @@ which conditions can be held out, the emulator grids and what their runs cost.
 
 For the base model and for each candidate effect, the parameters the data can inform (each rig's
 ``diagnosed_parameter`` in its bench-test entry: bean-steel restitution from drop tests, static friction from slide
-tests, rolling friction from roll tests, bean-bean rolling friction from silo discharges) and the effect's strength are recalibrated on the measurements; each measured condition
-gets an emulator of its mean response over a grid of those parameters (1-D for the base model, 2-D with an
-effect: ``design_grid``).
+tests, rolling friction from roll tests; bean-bean restitution from aimed bed drops, static friction from sleds on a
+bed, rolling friction from bed rolls and silo discharges) and the effect's strength are recalibrated on the
+measurements; each measured condition gets an emulator of its mean response over a grid of those parameters (1-D
+for the base model, 2-D with an effect: ``design_grid``).
 """
 from __future__ import annotations
 
@@ -120,6 +121,12 @@ class Plan:
     per_axis: int
     seed: int
     setup_overrides: dict | None
+
+    def recalibrated(self) -> dict:
+        """{rig: {parameter, because}}: the base parameter each measured rig's data recalibrate and why (its bench
+        test entry's), for the report."""
+        return {r: {"parameter": k, "because": bench_test(r).diagnosed_because}
+                for r, k in zip(self.rigs, self.base_keys)}
 
     def rig_keys(self, rig: str) -> list:
         """The (condition, observable) keys of one rig, in measurement order."""

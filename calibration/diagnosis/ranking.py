@@ -178,4 +178,5 @@ def rank_candidates(plan: Plan, base_score: Score, scores: dict[str, Score | Non
                   "repeats_used": per_model("repeats"), "design_points": per_model("design_points"),
                   "emulator_runs": per_model("runs"),
                   "screen": {name: {rig: r.to_dict() for rig, r in screen.items()} for name, screen in screens.items()},
-                  "heldout_rigs": plan.heldout_rigs, "calibrated": plan.base_keys})
+                  "heldout_rigs": plan.heldout_rigs, "calibrated": plan.base_keys,
+                  "recalibrated": plan.recalibrated()})

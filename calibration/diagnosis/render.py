@@ -80,7 +80,9 @@ def diagnose_text(result) -> str:
     lines += ["where the base model fails:"] + [f"  {s}" for s in result.where_it_fails or ["nowhere beyond the scatter"]]
     b = result.base
     lines += ["", f"base model recalibrated: chi2 {b.chi2:.1f} on {b.dof} dof (p = {b.p_value:.3g}), "
-                  f"held-out error {100 * b.heldout_error:.1f} %, beyond noise {100 * b.heldout_misfit:.1f} %", "",
+                  f"held-out error {100 * b.heldout_error:.1f} %, beyond noise {100 * b.heldout_misfit:.1f} %",
+              *[f"  {rig} recalibrates {r['parameter']}: {r['because']}"
+                for rig, r in result.settings.get("recalibrated", {}).items()], "",
               "held-out error: leave one condition out, predict it; beyond noise: the part the measured means' and",
               "the emulators' uncertainty do not account for (what a model answers for); reduction: of that part.", "",
               f"{'candidate':32} {'held-out error':>15} {'beyond noise':>13} {'reduction':>10} {'delta BIC':>10} "
