@@ -10,7 +10,13 @@ errors. The truth is drawn anywhere in the inner 80 % of the box, a new one each
 the same seeds. Arms: nested and not widened (the waves before 2026-12-24), nested and widened, re-judged and
 widened (the default since 2026-12-25). Reported: truth kept, the box left, each parameter's range.
 
-Usage: python -m bench.bench_heldout_widening [--trials 40] [--waves 8,6,6] [--record]
+With ``--rough`` the simulator has the two pathologies the full-scale labs showed (issue 44, 2026-12-25): a sled
+whose onsets have a long right tail (one run in six catches on the bed and stands an exponential 10 deg higher, as
+lab 1's sled points scattered 2-7 deg with means pulled up) and a roll whose mean ripples with restitution (+-0.03
+in log time over a third of its box, as the 40 mm roll's hop landing at the mark). ``--arms`` picks the arms to run
+(separated by semicolons; default all), among them the median widening rule (mean_emulator.WIDENING_RULES).
+
+Usage: python -m bench.bench_heldout_widening [--trials 40] [--waves 8,6,6] [--rough] [--arms 'A;B'] [--record]
 """
 from __future__ import annotations
 
@@ -38,35 +44,53 @@ def coded(points):
     return (np.asarray(points, float) - BOUNDS[:, 0]) / (BOUNDS[:, 1] - BOUNDS[:, 0])
 
 
-def simulator(seed: int):
+TAIL_SHARE, TAIL_DEG = 1 / 6, 10.0    # --rough: the sled's runs that catch on the bed, and how much higher they stand
+RIPPLE = 0.03                          # --rough: the roll's ripple in log time, over a third of restitution's box
+
+
+def rough_mean(name: str, x: np.ndarray, mean) -> np.ndarray:
+    """A reading's mean with --rough: the sled's includes its tail's share, the roll's its ripple."""
+    m = mean(x)
+    if name == "sled":
+        return m + TAIL_SHARE * TAIL_DEG
+    if name == "roll":
+        return m * np.exp(RIPPLE * np.sin(2 * np.pi * 3 * x[:, 0]))
+    return m
+
+
+def simulator(seed: int, rough: bool = False):
     rng = np.random.default_rng(seed)
 
     def simulate(points, wave):
         x = coded(points)
         out = [dict() for _ in range(len(x))]
         for name, (log, runs, sd, _, mean) in READINGS.items():
-            m = mean(x)
+            m = rough_mean(name, x, mean) if rough and name == "roll" else mean(x)
             for i in range(len(x)):
                 noise = rng.normal(0, sd, runs)
+                if rough and name == "sled":   # a narrower core and a right tail, the same sd about (5.5 deg)
+                    noise = rng.normal(0, 3.5, runs) + (rng.random(runs) < TAIL_SHARE) * rng.exponential(TAIL_DEG, runs)
                 out[i][name] = list(m[i] * np.exp(noise - sd ** 2 / 2) if log else m[i] + noise)
         return out
     return simulate
 
 
-ARMS = {"nested, not widened": (True, False), "nested, widened": (True, True), "re-judged, widened": (False, True)}
+# arm: (nested, widened, widening rule)
+ARMS = {"nested, not widened": (True, False, "mean"), "nested, widened": (True, True, "mean"),
+        "re-judged, widened": (False, True, "mean"), "re-judged, median-widened": (False, True, "median")}
 
 
-def trial(seed: int, sizes, nested: bool, widen: bool) -> dict:
+def trial(seed: int, sizes, nested: bool, widen: bool, rule: str = "mean", rough: bool = False) -> dict:
     rng = np.random.default_rng(10_000 + seed)
     truth_x = rng.uniform(0.1, 0.9, 3)
     truth = BOUNDS[:, 0] + truth_x * (BOUNDS[:, 1] - BOUNDS[:, 0])
     targets = []
     for name, (log, _, _, se, mean) in READINGS.items():
-        value = float(mean(truth_x[None, :])[0])
+        value = float((rough_mean(name, truth_x[None, :], mean) if rough else mean(truth_x[None, :]))[0])
         measured = value * np.exp(rng.normal(0, se)) if log else value + rng.normal(0, se)
         targets.append(Target(name, float(measured), se * measured if log else se, log=log))
-    res = history_match(simulator(seed), NAMES, BOUNDS, targets, wave_sizes=sizes, seed=seed, heldout_widening=widen,
-                        nested=nested)
+    res = history_match(simulator(seed, rough), NAMES, BOUNDS, targets, wave_sizes=sizes, seed=seed,
+                        heldout_widening=widen, nested=nested, widening_rule=rule)
     ranges = res.ranges()
     share = [(ranges[n][1] - ranges[n][0]) / (BOUNDS[i, 1] - BOUNDS[i, 0]) if ranges else 0.0
              for i, n in enumerate(NAMES)]
@@ -77,13 +101,20 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=40)
     ap.add_argument("--waves", default="8,6,6")
+    ap.add_argument("--rough", action="store_true", help="the sled's right tail and the roll's ripple (docstring)")
+    ap.add_argument("--arms", default=";".join(ARMS), help="arms to run, separated by semicolons")
     ap.add_argument("--record", action="store_true", help="append to bench/results/heldout_widening.jsonl")
     args = ap.parse_args(argv)
     sizes = tuple(int(s) for s in args.waves.split(","))
+    arms = [a.strip() for a in args.arms.split(";") if a.strip()]
+    unknown = [a for a in arms if a not in ARMS]
+    if unknown:
+        ap.error(f"--arms: {unknown[0]!r} is not an arm; arms: {'; '.join(ARMS)}")
     out = {}
-    for arm, (nested, widen) in ARMS.items():
+    for arm in arms:
+        nested, widen, rule = ARMS[arm]
         t0 = time.perf_counter()
-        rows = [trial(seed, sizes, nested, widen) for seed in range(args.trials)]
+        rows = [trial(seed, sizes, nested, widen, rule, args.rough) for seed in range(args.trials)]
         share = np.array([r["share"] for r in rows])
         out[arm] = {"kept": sum(r["kept"] for r in rows), "trials": args.trials,
                     "fraction_median": float(np.median([r["fraction"] for r in rows])),
@@ -96,7 +127,8 @@ def main(argv=None) -> int:
     if args.record:
         from bench.results_log import append_result
         for arm, o in out.items():
-            append_result("heldout_widening", arm, {"trials": args.trials, "waves": list(sizes)}, o)
+            append_result("heldout_widening", f"{arm}{', rough' if args.rough else ''}",
+                          {"trials": args.trials, "waves": list(sizes), "rough": args.rough}, o)
     return 0
 
 

@@ -113,6 +113,28 @@ def test_the_heldout_widening_makes_an_emulator_as_unsure_as_its_left_out_errors
     assert np.mean([e * e / (s * v + own) for e, v, own in wild]) == pytest.approx(1.0, rel=1e-6)
 
 
+def test_the_median_rule_widens_for_the_many_not_for_a_few_wild_points():
+    """The robust rule (WIDENING_RULES' "median"): the median standardised squared error is made chi2(1)'s median,
+    0.455, so three wild points of nineteen (z 3) widen by the mean rule and not by the median one, while errors
+    that are all twice their sd widen by both (by the median rule to exactly (4 - 0.455 own) / (0.455 v))."""
+    from scipy.stats import chi2
+
+    from calibration.stats.history_matching import Target
+    from calibration.stats.mean_emulator import heldout_variance_scale
+    calm = [(0.5 * (-1) ** k, 1.0, 0.0) for k in range(16)]           # z 0.5: under what their variances say
+    few_wild = calm + [(3.0, 1.0, 0.0)] * 3
+    assert heldout_variance_scale(few_wild, "mean") > 1.5
+    assert heldout_variance_scale(few_wild, "median") == 1.0
+    all_wide = [(2.0 * (-1) ** k, 1.0, 0.2) for k in range(19)]
+    med = chi2.ppf(0.5, 1)
+    assert heldout_variance_scale(all_wide, "median") == pytest.approx((4.0 - med * 0.2) / med, rel=1e-6)
+    assert heldout_variance_scale(all_wide, "mean") == pytest.approx(4.0 - 0.2, rel=1e-6)
+    with pytest.raises(ValueError, match="widening rule = 'max': must be one of mean, median"):
+        heldout_variance_scale(calm, "max")
+    with pytest.raises(ValueError, match="widening rule = 'max'"):
+        history_match(lambda p, w: [], NAMES, BOUNDS, [Target("a", 1.0)], widening_rule="max")
+
+
 def test_a_curved_reading_is_widened_in_the_first_wave_and_every_wave_records_its_widening():
     """A reading with curvature a GP of 11 points cannot know (the first wave): its held-out errors exceed its
     variances and the emulator is widened (scale > 1.5; the run scatter is 0.3 against a 20-unit swing); switched

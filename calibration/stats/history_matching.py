@@ -197,7 +197,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
                   seed: int = 0, check_emulators: bool = False, heldout_widening: bool = True,
-                  nested: bool = False) -> MatchResult:
+                  nested: bool = False, widening_rule: str = "mean") -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
     target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
@@ -208,18 +208,17 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         ``replicate_runs`` more times, so one run's scatter is measured, not guessed.
     check_emulators : after the last wave, compare the GP emulator with a quadratic by leave-one-point-out
         errors on every run (``MatchResult.emulator_check``; one GP fit a design point, seconds).
-    heldout_widening : widen each wave's emulators by their held-out errors (``_fit_target``); False only to
-        measure what the widening does (bench/bench_heldout_widening.py).
+    heldout_widening, widening_rule : widen each wave's emulators by their held-out errors (``_fit_target``), by
+        that rule (mean_emulator.WIDENING_RULES); False or another rule to measure them (bench_heldout_widening).
     nested : a point ruled out by one wave stays out (classical waves); False: each wave's emulators judge the
         whole box again (module docstring). True only to measure the difference (bench_heldout_widening).
     """
-    bounds = np.asarray(bounds, float)
+    heldout_variance_scale([], widening_rule)   # a rule it does not know is refused before any run
+    bounds, rng_seed, waves = np.asarray(bounds, float), int(seed), []
     targets = list(target) if isinstance(target, (list, tuple)) else [
         Target("value", float(target), obs_sd, obs_repeats, discrepancy_sd=discrepancy_sd)]
     if not targets or len({t.name for t in targets}) != len(targets):
         raise ValueError("history matching needs at least one target, each with its own name")
-    rng_seed = int(seed)
-    waves: list[Wave] = []
     cloud = space_filling(CLOUD, bounds, rng_seed + 1)
     region = cloud
     stop = f"ran the {len(wave_sizes)} waves allowed"
@@ -240,7 +239,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         emulators, run_sds, v_obs, scale = {}, {}, {}, {}
         for t in targets:
             emulators[t.name], scale[t.name] = _fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals],
-                                                           rng_seed, heldout_widening)
+                                                           rng_seed, heldout_widening, widening_rule)
             run_sds[t.name] = emulators[t.name].run_sd_
             v_obs[t.name] = t.v_obs(run_sds[t.name])
         wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {}, scale)
@@ -288,7 +287,7 @@ def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list
 
 
 def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int,
-                widen: bool = True) -> tuple[ConditionEmulator, float]:
+                widen: bool = True, rule: str = "mean") -> tuple[ConditionEmulator, float]:
     """(The emulator of one target's mean over every run so far (the runs at one point are its replicates), the
     widening its held-out errors ask of its variance: ``heldout_variance_scale``). Unwidened, a first wave's
     11-point emulator of a heap's lift 8 % off at the truth, 3.3 of its sds, ruled the truth out (lab 2, 2026-12-24)."""
@@ -312,7 +311,7 @@ def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: 
     if not widen:
         return emulator, 1.0
     errors, _ = heldout_errors(fit, thetas, groups, t.log, emulator.run_sd_)
-    return emulator, heldout_variance_scale(errors)
+    return emulator, heldout_variance_scale(errors, rule)
 
 
 def _grouped(points: np.ndarray, runs: list) -> tuple[np.ndarray, list]:

@@ -305,15 +305,25 @@ def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None) -> tupl
     return out, failed
 
 
-def heldout_variance_scale(errors: list) -> float:
-    """The factor s >= 1 on the emulator's variance that makes the held-out errors' mean e^2 / (s v + own) equal 1
-    (1 when they are already no larger than their variances say): an emulator that is surer than its own held-out
-    errors show is made as unsure as they are (Bastos & O'Hagan 2009's leave-one-out diagnostic, used to widen)."""
+# How held-out errors set the widening: "mean", their mean e^2 / (s v + own) made 1 (the waves' rule); "median", their
+# median made chi2(1)'s, 0.455, robust to a few points no smooth emulator predicts (bench/bench_heldout_widening.py).
+WIDENING_RULES = ("mean", "median")
+
+
+def heldout_variance_scale(errors: list, rule: str = "mean") -> float:
+    """The factor s >= 1 on the emulator's variance that makes the held-out errors' e^2 / (s v + own) as large as
+    their variances say: on average 1 (``rule`` "mean") or at the median chi2(1)'s median ("median"); 1 when they
+    are already no larger. An emulator that is surer than its own held-out errors show is made as unsure as they
+    are (Bastos & O'Hagan 2009's leave-one-out diagnostic, used to widen)."""
+    if rule not in WIDENING_RULES:
+        raise ValueError(f"widening rule = {rule!r}: must be one of {', '.join(WIDENING_RULES)}")
     if not errors:
         return 1.0
     e, v, own = (np.array(x, float) for x in zip(*errors))
     e2 = e ** 2
-    excess = lambda s: float(np.mean(e2 / np.maximum(s * v + own, 1e-300))) - 1.0  # noqa: E731
+    from scipy.stats import chi2
+    statistic, expected = (np.mean, 1.0) if rule == "mean" else (np.median, chi2.ppf(0.5, 1))
+    excess = lambda s: float(statistic(e2 / np.maximum(s * v + own, 1e-300))) - expected  # noqa: E731
     if excess(1.0) <= 0 or not np.any(v > 0):
         return 1.0
     from scipy.optimize import brentq
