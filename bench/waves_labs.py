@@ -14,7 +14,7 @@ stopped (the first wave's heaps are shared by every lab: its design and seeds de
     python -m bench.run_ledger pack CACHE bench/ledgers/waves-virtual-lab.json.gz
 
 Usage: python -m bench.waves_labs [--lab-seed 1] [--truth 0.45,0.50,0.10] [--tests bed_drop,bed_roll,bed_slide]
-       [--jobs 2] [--cache DIR] [--out bench/ledgers/waves-lab-N.json]
+       [--jobs 2] [--cache DIR] [--out bench/ledgers/waves-lab-N.json] [--widening-rule mean]
 """
 from __future__ import annotations
 
@@ -52,6 +52,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--cache", default="/work/runs/lab-cache")
     parser.add_argument("--out", default=None, help="default bench/ledgers/waves-lab-SEED.json")
+    parser.add_argument("--widening-rule", default="mean", help="how held-out errors widen the emulators "
+                        "(calibration.stats.mean_emulator.WIDENING_RULES)")
     args = parser.parse_args(argv)
     truth = tuple(float(v) for v in args.truth.split(","))
     tests = tuple(t for t in args.tests.split(",") if t)
@@ -62,12 +64,13 @@ def main(argv=None) -> int:
     meas, lab = lab_measurements(lab_truth(truth), runner, lab_seed=args.lab_seed, preset="paper", tests=tests,
                                  readings=JOINT_READINGS, log=lambda line: print(line, flush=True))
     lab_s = time.perf_counter() - t0
-    waves = match_bean_waves(Experiment.paper(), STEEL, runner, preset="paper", measurements=meas, seed=0)
+    waves = match_bean_waves(Experiment.paper(), STEEL, runner, preset="paper", measurements=meas, seed=0,
+                             overrides={"widening_rule": args.widening_rule})
     summary = waves.summary()
     inside = bool(waves.match.contains(np.array(truth))[0])
     result = {"lab_seed": args.lab_seed, "truth": dict(zip(("bean_bean.restitution", "bean_bean.static_friction",
                                                              "bean_bean.rolling_friction"), truth)),
-              "steel": STEEL, "tests": sorted({f"{c.rig} {obs}" for c, obs in meas.groups}),
+              "steel": STEEL, "widening_rule": args.widening_rule, "tests": sorted({f"{c.rig} {obs}" for c, obs in meas.groups}),
               "range_share": summary["range_share"], "truth_in_set": inside, "fraction": summary["fraction"],
               "ranges": summary["ranges"], "heaps": {"lab": 10, "waves_runs": summary["runs"],
                                                      "new_heap_runs_this_session": heap_runs(Path(args.cache)) - before},

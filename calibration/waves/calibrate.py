@@ -220,7 +220,8 @@ def match_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner
     batches = _Batches(tests, bean_bean_base(steel_values(steel)), runner, out_dir)
     try:
         match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
-                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True)
+                              wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True,
+                              widening_rule=cfg.get("widening_rule", "mean"))
     except ValueError as exc:
         raise CalibrationFailure(f"waves: {exc}") from None
     return WavesMatch(match, tests, bounds, cfg, batches)
