@@ -208,7 +208,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         ``replicate_runs`` more times, so one run's scatter is measured, not guessed.
     check_emulators : after the last wave, compare the GP emulator with a quadratic by leave-one-point-out
         errors on every run (``MatchResult.emulator_check``; one GP fit a design point, seconds).
-    heldout_widening, widening_rule : widen each wave's emulators by their held-out errors (``_fit_target``), by
+    heldout_widening, widening_rule : widen each wave's emulators by their held-out errors (``fit_target``), by
         that rule (mean_emulator.WIDENING_RULES); False or another rule to measure them (bench_heldout_widening).
     nested : a point ruled out by one wave stays out (classical waves); False: each wave's emulators judge the
         whole box again (module docstring). True only to measure the difference (bench_heldout_widening).
@@ -238,7 +238,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         all_vals = [v for wv in waves for v in wv.values] + values
         emulators, run_sds, v_obs, scale = {}, {}, {}, {}
         for t in targets:
-            emulators[t.name], scale[t.name] = _fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals],
+            emulators[t.name], scale[t.name] = fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals],
                                                            rng_seed, heldout_widening, widening_rule)
             run_sds[t.name] = emulators[t.name].run_sd_
             v_obs[t.name] = t.v_obs(run_sds[t.name])
@@ -286,7 +286,7 @@ def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list
     return out
 
 
-def _fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int,
+def fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int,
                 widen: bool = True, rule: str = "mean") -> tuple[ConditionEmulator, float]:
     """(The emulator of one target's mean over every run so far (the runs at one point are its replicates), the
     widening its held-out errors ask of its variance: ``heldout_variance_scale``). Unwidened, a first wave's
