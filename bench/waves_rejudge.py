@@ -9,7 +9,7 @@ points shows there), and the implausibility at the truth. The designs of waves 2
 its rule; what a rule would have designed is only a rerun's (``waves_labs --widening-rule``).
 
 Usage: python -m bench.waves_rejudge [--lab-seed 1] [--truth 0.45,0.50,0.10] [--cache /work/runs/lab-cache]
-       [--rules mean,median]
+       [--rules mean,median] [--lab-rule mean] [--where]
 """
 import argparse
 
@@ -32,12 +32,17 @@ def main(argv=None) -> int:
     parser.add_argument("--truth", default="0.45,0.50,0.10")
     parser.add_argument("--cache", default="/work/runs/lab-cache")
     parser.add_argument("--rules", default="mean,median")
+    parser.add_argument("--lab-rule", default="mean", help="the widening rule the lab's waves ran under "
+                        "(waves_labs --widening-rule): their designs")
+    parser.add_argument("--where", action="store_true", help="also say where each parameter's outer tenths of "
+                        "the set lie (the other parameters' ranges there)")
     args = parser.parse_args(argv)
     truth = np.array([float(v) for v in args.truth.split(",")])
     runner = Runner(args.cache, jobs=1, progress=False)
     meas, _ = lab_measurements(lab_truth(tuple(truth)), runner, lab_seed=args.lab_seed, preset="paper",
                                tests=("bed_drop", "bed_roll", "bed_slide"), readings=JOINT_READINGS)
-    m = match_bean_waves(Experiment.paper(), STEEL, runner, preset="paper", measurements=meas, seed=SEED).match
+    m = match_bean_waves(Experiment.paper(), STEEL, runner, preset="paper", measurements=meas, seed=SEED,
+                         overrides={"widening_rule": args.lab_rule}).match
     bounds = np.asarray(m.bounds)
     lo, hi = bounds.T
     points, values = m.all_runs()
@@ -58,6 +63,12 @@ def main(argv=None) -> int:
               + "".join(f"; {n.split('.')[1]} {np.ptp(coded[:, i]):.0%} of its box (2-98 %: "
                         f"{np.quantile(coded[:, i], 0.02):.2f}-{np.quantile(coded[:, i], 0.98):.2f})"
                         for i, n in enumerate(m.names)))
+        for i, n in enumerate(m.names if args.where else []):
+            for side, sel in (("low", coded[:, i] < 0.1), ("high", coded[:, i] > 0.9)):
+                if sel.any():
+                    print(f"   {n.split('.')[1]} {side} tenth: {sel.sum()} points, there "
+                          + ", ".join(f"{o.split('.')[1]} {coded[sel, j].min():.2f}-{coded[sel, j].max():.2f}"
+                                      for j, o in enumerate(m.names) if j != i))
     return 0
 
 
