@@ -42,7 +42,8 @@ SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("si
          for d in (32.0, 35.0, 38.0)]
 # Aimed drops onto a bed of glued beans (issue 45 item 1: they recalibrate bean-bean restitution), four heights on a
 # 30 mm bed (~1 s a run), from SILO_BASE as the silo's.
-BED_DROPS = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h)))) for h in (100, 300, 500, 700)]
+BED_DROPS = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h))))
+             for h in (100, 300, 500, 700)]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
              "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the

@@ -65,10 +65,12 @@ def simulator(seed: int, rough: bool = False):
         x = coded(points)
         out = [dict() for _ in range(len(x))]
         for name, (log, runs, sd, _, mean) in READINGS.items():
+            # The roll's ripple is in its mean; the sled's tail is in its noise below (rough_mean's sled shift is
+            # that tail's mean, for the lab's truth value only).
             m = rough_mean(name, x, mean) if rough and name == "roll" else mean(x)
             for i in range(len(x)):
                 noise = rng.normal(0, sd, runs)
-                if rough and name == "sled":   # a narrower core and a right tail, the same sd about (5.5 deg)
+                if rough and name == "sled":   # a narrower core and a right tail: sd ~6.5 deg (the smooth arm's 5.5)
                     noise = rng.normal(0, 3.5, runs) + (rng.random(runs) < TAIL_SHARE) * rng.exponential(TAIL_DEG, runs)
                 out[i][name] = list(m[i] * np.exp(noise - sd ** 2 / 2) if log else m[i] + noise)
         return out

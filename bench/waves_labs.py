@@ -29,6 +29,7 @@ from bench.waves_lab import JOINT_READINGS, STEEL, TRUTH_BB, lab_measurements, l
 from calibration import Runner
 from calibration.data.experiment import Experiment
 from calibration.data.jsonio import dumps
+from calibration.stats.mean_emulator import DEFAULT_WIDENING_RULE, WIDENING_RULES
 from calibration.waves.calibrate import match_bean_waves
 
 
@@ -52,8 +53,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--cache", default="/work/runs/lab-cache")
     parser.add_argument("--out", default=None, help="default bench/ledgers/waves-lab-SEED.json")
-    parser.add_argument("--widening-rule", default="mean", help="how held-out errors widen the emulators "
-                        "(calibration.stats.mean_emulator.WIDENING_RULES)")
+    parser.add_argument("--widening-rule", default=DEFAULT_WIDENING_RULE, choices=WIDENING_RULES,
+                        help="how held-out errors widen the emulators (calibration.stats.mean_emulator)")
     args = parser.parse_args(argv)
     truth = tuple(float(v) for v in args.truth.split(","))
     tests = tuple(t for t in args.tests.split(",") if t)
@@ -70,7 +71,8 @@ def main(argv=None) -> int:
     inside = bool(waves.match.contains(np.array(truth))[0])
     result = {"lab_seed": args.lab_seed, "truth": dict(zip(("bean_bean.restitution", "bean_bean.static_friction",
                                                              "bean_bean.rolling_friction"), truth)),
-              "steel": STEEL, "widening_rule": args.widening_rule, "tests": sorted({f"{c.rig} {obs}" for c, obs in meas.groups}),
+              "steel": STEEL, "widening_rule": args.widening_rule,
+              "tests": sorted({f"{c.rig} {obs}" for c, obs in meas.groups}),
               "range_share": summary["range_share"], "truth_in_set": inside, "fraction": summary["fraction"],
               "ranges": summary["ranges"], "heaps": {"lab": 10, "waves_runs": summary["runs"],
                                                      "new_heap_runs_this_session": heap_runs(Path(args.cache)) - before},

@@ -20,6 +20,7 @@ from calibration import Runner
 from calibration.data.experiment import Experiment
 from calibration.stats.designs import space_filling
 from calibration.stats.history_matching import CLOUD, Wave, fit_target, joint_implausibility
+from calibration.stats.mean_emulator import DEFAULT_WIDENING_RULE, WIDENING_RULES
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.waves.calibrate import match_bean_waves
 
@@ -31,9 +32,9 @@ def main(argv=None) -> int:
     parser.add_argument("--lab-seed", type=int, default=1)
     parser.add_argument("--truth", default="0.45,0.50,0.10")
     parser.add_argument("--cache", default="/work/runs/lab-cache")
-    parser.add_argument("--rules", default="mean,median")
-    parser.add_argument("--lab-rule", default="mean", help="the widening rule the lab's waves ran under "
-                        "(waves_labs --widening-rule): their designs")
+    parser.add_argument("--rules", default=",".join(WIDENING_RULES))
+    parser.add_argument("--lab-rule", default=DEFAULT_WIDENING_RULE, choices=WIDENING_RULES,
+                        help="the widening rule the lab's waves ran under (waves_labs --widening-rule): their designs")
     parser.add_argument("--where", action="store_true", help="also say where each parameter's outer tenths of "
                         "the set lie (the other parameters' ranges there)")
     args = parser.parse_args(argv)
@@ -59,7 +60,8 @@ def main(argv=None) -> int:
         keep = I[:-1] <= IMPLAUSIBILITY_CUTOFF
         coded = (cloud[:-1][keep] - lo) / (hi - lo)
         print(f"rule {rule}: widened " + ", ".join(f"{k} {s:.2f}x" for k, s in scale.items()))
-        print(f"   box left {keep.mean():.2%}, truth I {I[-1]:.2f} ({'kept' if I[-1] <= IMPLAUSIBILITY_CUTOFF else 'out'})"
+        verdict = "kept" if I[-1] <= IMPLAUSIBILITY_CUTOFF else "out"
+        print(f"   box left {keep.mean():.2%}, truth I {I[-1]:.2f} ({verdict})"
               + "".join(f"; {n.split('.')[1]} {np.ptp(coded[:, i]):.0%} of its box (2-98 %: "
                         f"{np.quantile(coded[:, i], 0.02):.2f}-{np.quantile(coded[:, i], 0.98):.2f})"
                         for i, n in enumerate(m.names)))

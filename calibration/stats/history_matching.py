@@ -34,8 +34,8 @@ import numpy as np
 
 from calibration.stats.blas import on_one_blas_thread
 from calibration.stats.designs import maximin_subset, space_filling  # noqa: F401  (re-exported)
-from calibration.stats.mean_emulator import (ConditionEmulator, QuadraticEmulator, heldout_check, heldout_errors,
-                                              heldout_variance_scale)
+from calibration.stats.mean_emulator import (DEFAULT_WIDENING_RULE, ConditionEmulator, QuadraticEmulator,
+                                              heldout_check, heldout_errors, heldout_variance_scale)
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 
 CLOUD = 20000          # candidate points per wave to map the not-ruled-out region
@@ -197,7 +197,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
                   obs_sd: float | None = None, obs_repeats: int = 10, wave_sizes=(8, 6, 6), cutoff: float = IMPLAUSIBILITY_CUTOFF,
                   discrepancy_sd: float = 0.0, replicated_points: int = 3, replicate_runs: int = 1,
                   seed: int = 0, check_emulators: bool = False, heldout_widening: bool = True,
-                  nested: bool = False, widening_rule: str = "mean") -> MatchResult:
+                  nested: bool = False, widening_rule: str = DEFAULT_WIDENING_RULE) -> MatchResult:
     """Waves of runs until the not-ruled-out region stops shrinking.
 
     target : the measured mean (a number: one target, with obs_sd, obs_repeats and discrepancy_sd), or a list of
@@ -239,7 +239,7 @@ def history_match(simulate: Callable[[np.ndarray, int], list], names, bounds, ta
         emulators, run_sds, v_obs, scale = {}, {}, {}, {}
         for t in targets:
             emulators[t.name], scale[t.name] = fit_target(t, names, bounds, all_pts, [v[t.name] for v in all_vals],
-                                                           rng_seed, heldout_widening, widening_rule)
+                                                          rng_seed, heldout_widening, widening_rule)
             run_sds[t.name] = emulators[t.name].run_sd_
             v_obs[t.name] = t.v_obs(run_sds[t.name])
         wave = Wave(points, values, 0.0, emulators, v_obs, run_sds, {}, scale)
@@ -287,7 +287,7 @@ def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list
 
 
 def fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: int,
-                widen: bool = True, rule: str = "mean") -> tuple[ConditionEmulator, float]:
+               widen: bool = True, rule: str = DEFAULT_WIDENING_RULE) -> tuple[ConditionEmulator, float]:
     """(The emulator of one target's mean over every run so far (the runs at one point are its replicates), the
     widening its held-out errors ask of its variance: ``heldout_variance_scale``). Unwidened, a first wave's
     11-point emulator of a heap's lift 8 % off at the truth, 3.3 of its sds, ruled the truth out (lab 2, 2026-12-24)."""

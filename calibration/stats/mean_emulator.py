@@ -308,9 +308,10 @@ def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None) -> tupl
 # How held-out errors set the widening: "mean", their mean e^2 / (s v + own) made 1 (the waves' rule); "median", their
 # median made chi2(1)'s, 0.455, robust to a few points no smooth emulator predicts (bench/bench_heldout_widening.py).
 WIDENING_RULES = ("mean", "median")
+DEFAULT_WIDENING_RULE = WIDENING_RULES[0]
 
 
-def heldout_variance_scale(errors: list, rule: str = "mean") -> float:
+def heldout_variance_scale(errors: list, rule: str = DEFAULT_WIDENING_RULE) -> float:
     """The factor s >= 1 on the emulator's variance that makes the held-out errors' e^2 / (s v + own) as large as
     their variances say: on average 1 (``rule`` "mean") or at the median chi2(1)'s median ("median"); 1 when they
     are already no larger. An emulator that is surer than its own held-out errors show is made as unsure as they

@@ -38,6 +38,7 @@ from calibration.errors import CalibrationFailure, InputError
 from calibration.run.runner import Runner, RunSpec
 from calibration.stats.history_matching import history_match
 from calibration.stats.match_set import point_answer, principal_axes
+from calibration.stats.mean_emulator import DEFAULT_WIDENING_RULE
 from calibration.stats.rules import IMPLAUSIBILITY_CUTOFF
 from calibration.stats.verification import Verification
 from calibration.waves.identifiability import identifiability_text
@@ -221,7 +222,7 @@ def match_bean_waves(experiment: Experiment, steel: dict | ContactParams, runner
     try:
         match = history_match(batches.simulate, FACTORS, bounds, [t.target for t in tests],
                               wave_sizes=tuple(cfg["wave_sizes"]), seed=seed, check_emulators=True,
-                              widening_rule=cfg.get("widening_rule", "mean"))
+                              widening_rule=cfg.get("widening_rule", DEFAULT_WIDENING_RULE))
     except ValueError as exc:
         raise CalibrationFailure(f"waves: {exc}") from None
     return WavesMatch(match, tests, bounds, cfg, batches)
