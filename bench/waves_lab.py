@@ -2,11 +2,12 @@
 it can make (the heap at a waves preset's size, the aimed bed drop, the 12-bean sled) and its measurements.
 bench_waves_virtual_lab (the waves and their verification) and waves_joint_set (the waves' set from a cache,
 without verification) both make their lab here, so the same lab seed gives the same measurements in both."""
-import numpy as np
 
 from beans import ContactPair, ContactParams
 from calibration import Condition, MeasurementSet, Runner, fake_lab
+from calibration.stats.rules import summarize, trimmed_mean_and_se
 from calibration.waves.calibrate import WAVE_PRESETS
+from rigs import trimmed
 
 TRUTH_BB = (0.45, 0.50, 0.10)
 STEEL = {"bean_steel.restitution": 0.445, "bean_steel.static_friction": 0.452, "bean_steel.rolling_friction": 0.091}
@@ -50,8 +51,10 @@ def lab_measurements(truth: ContactParams, runner: Runner, *, lab_seed: int, pre
             if rig == "repose" and obs not in readings:
                 continue      # a heap's other readings: matched only when asked for
             groups[(c, obs)] = values
-            entry = {"mean": float(values.mean()), "se": float(values.std(ddof=1) / np.sqrt(len(values))),
-                     "n": len(values), "failed": measured.failed_runs}
+            # What the waves match: the trimmed mean where the rig's runs catch (rigs.trimmed), as targets.py takes it.
+            trim = trimmed(rig, obs)
+            mean, se = trimmed_mean_and_se(values) if trim else (float(values.mean()), summarize(values).se)
+            entry = {"mean": mean, "se": se, "n": len(values), "failed": measured.failed_runs, "trimmed_mean": trim}
             lab[f"{rig} {obs}"] = entry
             if log:
                 log(f"lab {rig} {obs}: {entry['mean']:.4g} +- {entry['se']:.2g} (se, n {len(values)}, "

@@ -41,7 +41,14 @@ def log_scale(observable: str) -> bool:
     """Whether ``observable`` is treated on a log scale (relative errors) by every statistic built on runs."""
     return observable in LOG_SCALE_OBSERVABLES
 
+
+def trimmed(rig: str, observable: str) -> bool:
+    """Whether the runs of ``observable`` on rig ``rig`` are summarised by their trimmed mean (``Rig.trimmed_observables``)."""
+    cls = RIGS.get(rig)
+    return cls is not None and observable in cls.trimmed_observables
+
+
 __all__ = ["Bounds", "Observation", "Rig", "SimulationFailure", "check_rig", "World", "WorldSettings",
            "create_static_part", "DropRig", "BedDropRig", "SlideRig", "BedSlideRig", "RollRig", "ReposeRig", "HopperRig",
            "RIGS",
-           "LOG_SCALE_OBSERVABLES", "log_scale"]
+           "LOG_SCALE_OBSERVABLES", "log_scale", "trimmed"]

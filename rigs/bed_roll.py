@@ -57,6 +57,8 @@ class BedRollRig(Rig):
     name: ClassVar[str] = "bed_roll"
     observables: ClassVar[tuple[str, ...]] = ("roll_time_s", "rolling_friction_incline")
     log_scale_observables: ClassVar[frozenset[str]] = frozenset({"roll_time_s"})
+    # 1-3 of 10 rolls catch on a bed bean and arrive 4-7 % late (virtual lab 1's waves, docs/waves.md "Catching runs").
+    trimmed_observables: ClassVar[frozenset[str]] = frozenset({"roll_time_s"})
     bean_bean_contacts: ClassVar[bool] = True
     observable_help: ClassVar[dict[str, str]] = {
         "roll_time_s": "time from the release until the bean's centre is run_mm down the bed (a video), s",

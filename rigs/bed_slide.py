@@ -30,6 +30,9 @@ class BedSlideRig(SlideRig):
 
     name: ClassVar[str] = "bed_slide"
     bean_bean_contacts: ClassVar[bool] = True
+    # 1-3 of 30 sleds catch in a deep seat and start 10-20 deg late (virtual lab 1's waves, docs/waves.md "Catching
+    # runs"); the steel slide (SlideRig) has no seats and keeps the plain mean.
+    trimmed_observables: ClassVar[frozenset[str]] = frozenset({"slide_angle_deg"})
     settle_s: ClassVar[float] = 0.5  # placed on the bumps' tops, the sled rocks into its seat first
     # Sliding on, a sled rides over the bed beans' ends (up to ~2.5 mm, seen with a 5 mm confirmation): on a bed
     # it has tipped or jumped only once it has risen most of a bean's thickness (5.4 mm).

@@ -89,6 +89,11 @@ class Rig(ABC):
     # Observables that are positive and scatter in proportion to their size (heights, distances): every mean, its
     # standard error, emulator and lab noise treats them on a log scale (relative errors). Angles are additive.
     log_scale_observables: ClassVar[frozenset[str]] = frozenset()
+    # Observables whose runs catch in this rig (a bean or sled held a moment by a bed bean: a few runs far slow or
+    # late, a heavy tail on one side): every mean the waves match and emulate of them is the trimmed mean
+    # (calibration.stats.rules.trimmed_mean_and_se). The rig's, not the observable's: a sled on a bed catches, a
+    # bean on the paper's steel plate does not, and the steel slide keeps the paper's mean.
+    trimmed_observables: ClassVar[frozenset[str]] = frozenset()
     # Whether beans touch beans in this rig, so its observables depend on the bean-bean parameters (the ones
     # `calibrate bean` fits); the bean-steel rigs leave them unused.
     bean_bean_contacts: ClassVar[bool] = False

@@ -53,6 +53,8 @@ class Target:
         bench's repeatability taken as the model's, when the bench reports no spread).
     log : emulate the log of the model's mean (heights and distances: their scatter grows with their size); the
         measured mean and its sd then enter on that scale (sd / value).
+    trimmed : value and sd are the measured runs' trimmed mean and its se, and the model's runs are summarised
+        the same way (runs that catch: rigs.trimmed; rules.trimmed_mean_and_se).
     discrepancy_sd : model discrepancy on the emulator's scale (deg, or relative for a log target).
     """
 
@@ -62,6 +64,7 @@ class Target:
     repeats: int = 10
     log: bool = False
     discrepancy_sd: float = 0.0
+    trimmed: bool = False
 
     def __post_init__(self):
         if self.log and not self.value > 0:
@@ -280,8 +283,8 @@ def emulator_comparison(t: Target, names, bounds, points: np.ndarray, runs: list
     both covering 89 % of the points within 2 sd; one heap scatters 2.2 deg (docs/waves.md)."""
     thetas, groups = _grouped(points, runs)
     out = {}
-    for kind, make in (("gp", lambda: ConditionEmulator(names, bounds, transform_log=t.log, seed=seed)),
-                       ("quadratic", lambda: QuadraticEmulator(names, bounds, transform_log=t.log))):
+    for kind, make in (("gp", lambda: ConditionEmulator(names, bounds, transform_log=t.log, seed=seed, trimmed=t.trimmed)),
+                       ("quadratic", lambda: QuadraticEmulator(names, bounds, transform_log=t.log, trimmed=t.trimmed))):
         out[kind] = heldout_check(make, thetas, groups)
     return out
 
@@ -305,12 +308,12 @@ def fit_target(t: Target, names, bounds, points: np.ndarray, runs: list, seed: i
         resid = y - X @ np.linalg.lstsq(X, y, rcond=None)[0]
         fallback = float(math.sqrt((resid ** 2).sum() / max(1, len(y) - X.shape[1])))
     def fit(th, gr):
-        return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed).fit(th, gr, run_sd=fallback,
-                                                                                   sd_upper=SD_UPPER)
+        return ConditionEmulator(names, bounds, transform_log=t.log, seed=seed, trimmed=t.trimmed).fit(
+            th, gr, run_sd=fallback, sd_upper=SD_UPPER)
     emulator = fit(thetas, groups)
     if not widen:
         return emulator, 1.0
-    errors, _ = heldout_errors(fit, thetas, groups, t.log, emulator.run_sd_)
+    errors, _ = heldout_errors(fit, thetas, groups, t.log, emulator.run_sd_, t.trimmed)
     return emulator, heldout_variance_scale(errors, rule)
 
 

@@ -22,51 +22,57 @@ import math
 import warnings
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
-from calibration.stats.rules import summarize
+from calibration.stats.gp_posterior import GPPosterior
+from calibration.stats.rules import summarize, trimmed_mean_and_se
 
 TINY = 1e-9          # floor on a mean before its log (mm), and relative floor on a known noise variance
 EXACT_REPLICATES = 1e-6  # replicate scatter below this share of the design means' spread: deterministic runs
 
 
-def mean_and_se(values, log: bool) -> tuple[float, float]:
+def mean_and_se(values, log: bool, trimmed: bool = False) -> tuple[float, float]:
     """A sample's mean and the standard error of that mean, on the emulator's scale (log of the mean, with the
-    delta-method standard error se / mean, for heights and distances). One value has standard error 0."""
-    s = summarize(values)
+    delta-method standard error se / mean, for heights and distances). One value has standard error 0.
+    trimmed: the trimmed mean and its se (rules.trimmed_mean_and_se; runs that catch, rigs.trimmed)."""
+    mean, se = trimmed_mean_and_se(values) if trimmed else (lambda s: (s.mean, s.se))(summarize(values))
     # One value's se is unknown (None by the shared rule); here it counts as 0: it asks no seeds and leaves only
     # the emulator's variance and the floor in a chi-square.
-    mean, se = s.mean, s.se or 0.0
+    se = se or 0.0
     if not log:
         return mean, se
     m = max(mean, TINY)
     return math.log(m), se / m
 
 
-def pooled_run_scatter(groups: list[np.ndarray], log: bool) -> tuple[float | None, int]:
+def pooled_run_scatter(groups: list[np.ndarray], log: bool, trimmed: bool = False) -> tuple[float | None, int]:
     """(sd of one run, degrees of freedom) pooled over groups of replicates; relative sd on the log scale.
-    None when no group has two runs."""
+    None when no group has two runs. trimmed: each group's sd is the one that gives its trimmed mean's se as
+    sd / sqrt(n) (se sqrt(n)), so every ``run_sd^2 / runs`` downstream is the trimmed mean's variance."""
     ss, dof = 0.0, 0
     for v in groups:
         v = np.asarray(v, float)
         if len(v) < 2:
             continue
+        dof += len(v) - 1
+        if trimmed:
+            m, se = trimmed_mean_and_se(v)
+            ss += (len(v) - 1) * len(v) * (se / max(m, TINY) if log else se) ** 2
+            continue
         m = v.mean()
         dev = (v / max(m, TINY) - 1.0) if log else (v - m)
         ss += float((dev ** 2).sum())
-        dof += len(v) - 1
     return (math.sqrt(ss / dof), dof) if dof else (None, 0)
 
 
-def replicates_agree_exactly(groups: list, log: bool) -> bool:
+def replicates_agree_exactly(groups: list, log: bool, trimmed: bool = False) -> bool:
     """Whether the replicates at every design point agree exactly (a glued slider, a one-sphere bean): their
     pooled scatter is below ``EXACT_REPLICATES`` of the spread of the points' means, on the emulator's scale.
     Such runs are deterministic: more seeds teach nothing, and the replicates' zero scatter is not the
     uncertainty of the mean between design points. False when no point has two runs."""
-    sd, dof = pooled_run_scatter(groups, log)
+    sd, dof = pooled_run_scatter(groups, log, trimmed)
     if sd is None or dof == 0:
         return False
-    means = [mean_and_se(g, log)[0] for g in groups if len(g)]
+    means = [mean_and_se(g, log, trimmed)[0] for g in groups if len(g)]
     return sd <= EXACT_REPLICATES * (float(np.std(means)) or 1.0)
 
 
@@ -78,11 +84,13 @@ class ConditionEmulator:
     when estimated from a white-noise term), ``gp_``.
     """
 
-    def __init__(self, names, bounds, transform_log: bool, seed: int, common_seeds: bool = False):
+    def __init__(self, names, bounds, transform_log: bool, seed: int, common_seeds: bool = False,
+                 trimmed: bool = False):
         """common_seeds: every design point was run with the same seeds (diagnose does), so their errors are one
-        common error and the predictive variance is at least run scatter^2 / runs."""
+        common error and the predictive variance is at least run scatter^2 / runs. trimmed: emulate each point's
+        trimmed mean (runs that catch: rigs.trimmed)."""
         self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
-        self.common_seeds = common_seeds
+        self.common_seeds, self.trimmed = common_seeds, trimmed
 
     def _unit(self, theta):
         return (np.asarray(theta, float) - self.bounds[:, 0]) / (self.bounds[:, 1] - self.bounds[:, 0])
@@ -99,13 +107,13 @@ class ConditionEmulator:
         X = self._unit(np.asarray(thetas, float)[keep])
         counts = np.array([len(groups[i]) for i in keep], float)
         self.n_runs_ = int(counts.sum())
-        y = np.array([mean_and_se(groups[i], self.log)[0] for i in keep])
+        y = np.array([mean_and_se(groups[i], self.log, self.trimmed)[0] for i in keep])
         self.mu_, self.scale_ = float(y.mean()), float(y.std()) or 1.0
         yn = (y - self.mu_) / self.scale_
         d = X.shape[1]
         mean_kernel = ConstantKernel(1.0, (1e-3, 1e3)) * RBF([0.5] * d, (0.05, 20.0))
-        sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log)
-        deterministic = replicates_agree_exactly([groups[i] for i in keep], self.log)
+        sd, dof = pooled_run_scatter([groups[i] for i in keep], self.log, self.trimmed)
+        deterministic = replicates_agree_exactly([groups[i] for i in keep], self.log, self.trimmed)
         if deterministic:
             # Replicates that agree exactly (a glued slider, a one-sphere bean) say the runs are deterministic, not
             # that the mean is known exactly between design points: a noise-free GP bends its length scales to
@@ -140,7 +148,7 @@ class ConditionEmulator:
             self.gp_ = GaussianProcessRegressor(mean_kernel, alpha=alpha, n_restarts_optimizer=2,
                                                 random_state=self.seed, optimizer=None if dof == 0 else "fmin_l_bfgs_b")
             self.gp_.fit(X, yn)
-        self._posterior = _Posterior.of(self.gp_)
+        self._posterior = GPPosterior.of(self.gp_)
         return self
 
     def _mean_std(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,36 +212,6 @@ class ReadingEmulator:
         return math.exp(value) if self.log else value
 
 
-class _Posterior:
-    """A fitted scikit-learn GP's posterior (Rasmussen & Williams, Alg. 2.1) for its constant x RBF kernel,
-    evaluated without the estimator's input validation. A diagnosis's fits call ``predict`` ~2 million times on a
-    whole bench's set (15 conditions, 7 models, leave-one-out); there the validation (feature names, dataframe
-    checks) took 379 of the 582 s spent in the estimator's predict (cProfile, 2026-12-21, docs/diagnosis-rates.md). Same formulas, same numbers (to rounding:
-    tests/test_mean_emulator.py compares them with ``GaussianProcessRegressor.predict``)."""
-
-    def __init__(self, constant, length_scale, x_train, alpha, cholesky):
-        self.constant, self.length_scale = constant, length_scale
-        self.x_train, self.alpha, self.cholesky = x_train, alpha, cholesky
-
-    @classmethod
-    def of(cls, gp) -> "_Posterior | None":
-        """The posterior of ``gp``, or None for a kernel of another form (the estimator's own predict then)."""
-        from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Product
-        kernel = gp.kernel_
-        if not (isinstance(kernel, Product) and isinstance(kernel.k1, ConstantKernel) and isinstance(kernel.k2, RBF)
-                and not gp.normalize_y and np.ndim(gp.alpha_) == 1):
-            return None
-        return cls(float(kernel.k1.constant_value), np.atleast_1d(np.asarray(kernel.k2.length_scale, float)),
-                   np.asarray(gp.X_train_, float), np.asarray(gp.alpha_, float), np.asarray(gp.L_, float))
-
-    def mean_std(self, units: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d = (units[:, None, :] - self.x_train[None, :, :]) / self.length_scale
-        k = self.constant * np.exp(-0.5 * np.einsum("pnd,pnd->pn", d, d))
-        v = solve_triangular(self.cholesky, k.T, lower=True, check_finite=False)
-        var = self.constant - np.einsum("np,np->p", v, v)
-        return k @ self.alpha, np.sqrt(np.maximum(var, 0.0))
-
-
 class QuadraticEmulator:
     """A full quadratic in the (unit-cube) parameters fitted by weighted least squares to the design points'
     means (scikit-learn's PolynomialFeatures builds the terms), with the same interface as ConditionEmulator.
@@ -242,8 +220,9 @@ class QuadraticEmulator:
     (which holds the run scatter and any lack of fit: a quadratic that misses the shape says so by a larger s),
     never less than run scatter^2 / runs. With fewer distinct points than terms + 2 it cannot be fitted."""
 
-    def __init__(self, names, bounds, transform_log: bool, seed: int = 0):
+    def __init__(self, names, bounds, transform_log: bool, seed: int = 0, trimmed: bool = False):
         self.names, self.bounds, self.log, self.seed = list(names), np.asarray(bounds, float), transform_log, seed
+        self.trimmed = trimmed
 
     def _features(self, theta):
         from sklearn.preprocessing import PolynomialFeatures
@@ -257,13 +236,13 @@ class QuadraticEmulator:
             raise ValueError(f"a quadratic in {len(self.names)} parameters has {F.shape[1]} terms: it needs at least "
                              f"{F.shape[1] + 2} design points, got {len(keep)}")
         counts = np.array([len(groups[i]) for i in keep], float)
-        y = np.array([mean_and_se(groups[i], self.log)[0] for i in keep])
+        y = np.array([mean_and_se(groups[i], self.log, self.trimmed)[0] for i in keep])
         sw = np.sqrt(counts)
         coef, *_ = np.linalg.lstsq(F * sw[:, None], y * sw, rcond=None)
         resid = y - F @ coef
         dof = len(y) - F.shape[1]
         between = float((counts * resid ** 2).sum() / dof)       # per-run variance seen by the fit
-        sd, within_dof = pooled_run_scatter([groups[i] for i in keep], self.log)
+        sd, within_dof = pooled_run_scatter([groups[i] for i in keep], self.log, self.trimmed)
         if sd is None:
             sd = float(run_sd) if run_sd is not None else math.sqrt(between)
         self.coef_, self.run_sd_, self.run_dof_, self.n_runs_ = coef, float(sd), within_dof, int(counts.sum())
@@ -284,9 +263,9 @@ class QuadraticEmulator:
         return math.exp(value) if self.log else value
 
 
-def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None) -> tuple[list, int]:
+def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None, trimmed: bool = False) -> tuple[list, int]:
     """Leave-one-point-out: each design point's mean predicted by ``fit(thetas, groups)`` (an emulator fitted with
-    that point's runs left out). Returns ([(error, emulator variance, the point mean's own variance)], failed
+    that point's runs left out; ``trimmed``: its trimmed mean). Returns ([(error, emulator variance, the point mean's own variance)], failed
     fits); ``run_sd`` (else each fit's) gives the point mean's own variance, run_sd^2 / its runs."""
     thetas = np.asarray(thetas, float)
     out, failed = [], 0
@@ -300,7 +279,7 @@ def heldout_errors(fit, thetas, groups, log: bool, run_sd: float | None) -> tupl
             failed += 1
             continue
         m, v = em.predict_many(thetas[j][None, :])
-        out.append((float(m[0]) - mean_and_se(groups[j], log)[0], float(v[0]),
+        out.append((float(m[0]) - mean_and_se(groups[j], log, trimmed)[0], float(v[0]),
                     (run_sd or em.run_sd_) ** 2 / len(groups[j])))
     return out, failed
 
@@ -339,8 +318,9 @@ def heldout_check(make, thetas, groups) -> dict:
     predicted from the others. Returns {rmse (of prediction minus the point's mean, emulator scale), coverage
     (share of points within 2 sd, the sd holding the emulator's variance and the point mean's own), points,
     failed (points where the fit failed)}."""
-    sd_all, _ = pooled_run_scatter(groups, make().log)
-    errors, failed = heldout_errors(lambda t, g: make().fit(t, g, run_sd=sd_all), thetas, groups, make().log, sd_all)
+    log, trimmed = make().log, make().trimmed
+    sd_all, _ = pooled_run_scatter(groups, log, trimmed)
+    errors, failed = heldout_errors(lambda t, g: make().fit(t, g, run_sd=sd_all), thetas, groups, log, sd_all, trimmed)
     if not errors:
         return {"rmse": None, "coverage": None, "points": 0, "failed": failed}
     e = np.array([x[0] for x in errors])

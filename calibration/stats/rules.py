@@ -1,7 +1,8 @@
 """Every rule a result is judged by, defined once: cutoffs, thresholds and how a sample's mean is summarised.
 
-Import these; never restate them. Which observables are handled on a log scale is the rigs' to declare
-(``rigs.log_scale``, next to each observable), not a rule of calibration.
+Import these; never restate them. Which observables are handled on a log scale, and which are summarised by a
+trimmed mean, is the rigs' to declare (``rigs.log_scale``, ``rigs.trimmed``, next to each observable), not a rule
+of calibration.
 """
 from __future__ import annotations
 
@@ -91,3 +92,26 @@ def rms_relative(errors) -> float | None:
 def standard_error(values) -> float | None:
     """The standard error of a sample's mean (sd / sqrt(n)); None for fewer than two values."""
     return summarize(values).se
+
+
+# A sample of runs that catch (a bean stopped for a moment by a bed bean: rigs.trimmed) is summarised by its mean with
+# this share of its runs cut from each end (Wilcox's 20 % trimmed mean; Yuen's standard error). Measured on virtual
+# lab 1 (2026-12-25, docs/waves.md "Catching runs"): 1-3 of 10 bed rolls +4-7 % slow, 1-3 of 30 sleds +10-20 deg
+# late; the waves' emulators of the plain means were widened 4.2x and 6.2x by the catches' count noise.
+TRIM_SHARE = 0.2
+
+
+def trimmed_mean_and_se(values) -> tuple[float | None, float | None]:
+    """(The mean of the runs left when floor(TRIM_SHARE n) are cut from each end, its standard error) by Yuen
+    (1974): the winsorized sample's sum of squares (n - 1) s_w^2 over h (h - 1), h the runs kept. A sample too
+    small to cut one run from each end (n < 5) is summarised as ``summarize`` does: its mean, sd / sqrt(n).
+    se None for one value."""
+    v = np.sort(np.asarray(values, float).ravel())
+    n = len(v)
+    g = int(math.floor(TRIM_SHARE * n))
+    if g == 0:
+        s = summarize(v)
+        return s.mean, s.se
+    h = n - 2 * g
+    winsorized = np.clip(v, v[g], v[n - g - 1])
+    return float(v[g:n - g].mean()), float(math.sqrt((n - 1) * winsorized.var(ddof=1) / (h * (h - 1))))

@@ -13,8 +13,8 @@ from calibration.data.limits import MAX_RUNS_PER_POINT
 from calibration.data.setups import build_rig
 from calibration.errors import InputError
 from calibration.stats.history_matching import Target
-from calibration.stats.rules import summarize
-from rigs import RIGS, Rig, log_scale
+from calibration.stats.rules import summarize, trimmed_mean_and_se
+from rigs import RIGS, Rig, log_scale, trimmed
 
 # Runs a design point gets by default: each matched rig's ``waves_runs_per_point`` (calibration/bench_tests).
 
@@ -31,7 +31,8 @@ class MatchedTest:
     def to_dict(self) -> dict:
         t = self.target
         return {"name": t.name, "rig": self.rig.name, "observable": self.observable, "measured": t.value,
-                "se": t.sd, "repeats": t.repeats, "log_scale": t.log, "runs_per_point": self.runs_per_point}
+                "se": t.sd, "repeats": t.repeats, "log_scale": t.log, "trimmed_mean": t.trimmed,
+                "runs_per_point": self.runs_per_point}
 
 
 def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=None,
@@ -74,9 +75,10 @@ def matched_tests(experiment: Experiment, repose_overrides: dict, measurements=N
                             bean=experiment.bean)
         except ValueError as exc:
             raise InputError(f"measurements: {cond.label()}: {exc}") from None
-        se = summarize(values).se
-        tests.append(MatchedTest(Target(f"{cond.label()}: {obs}", float(values.mean()), se, len(values), log),
-                                 rig, obs, per_point.get(cond.rig, 1)))
+        trim = trimmed(cond.rig, obs)   # runs that catch: the trimmed mean on both sides (the model's too)
+        measured, se = trimmed_mean_and_se(values) if trim else (float(values.mean()), summarize(values).se)
+        tests.append(MatchedTest(Target(f"{cond.label()}: {obs}", float(measured), se, len(values), log,
+                                        trimmed=trim), rig, obs, per_point.get(cond.rig, 1)))
     if not any(t.rig.name == "repose" for t in tests):
         try:
             rig = build_rig("repose", base_repose, bean=experiment.bean)
