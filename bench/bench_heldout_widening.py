@@ -14,7 +14,9 @@ With ``--rough`` the simulator has the two pathologies the full-scale labs showe
 whose onsets have a long right tail (one run in six catches on the bed and stands an exponential 10 deg higher, as
 lab 1's sled points scattered 2-7 deg with means pulled up) and a roll whose mean ripples with restitution (+-0.03
 in log time over a third of its box, as the 40 mm roll's hop landing at the mark). ``--arms`` picks the arms to run
-(separated by semicolons; default all), among them the median widening rule (mean_emulator.WIDENING_RULES).
+(separated by semicolons; default all), among them the median widening rule (mean_emulator.WIDENING_RULES) and
+the trimmed mean of the roll's and the sled's runs (rules.trimmed_mean_and_se, as the waves take the bed roll and
+sled since 2026-12-25: the lab's 40 rolls and 75 slides drawn from the simulator at the truth and trimmed too).
 
 Usage: python -m bench.bench_heldout_widening [--trials 40] [--waves 8,6,6] [--rough] [--arms 'A;B'] [--record]
 """
@@ -26,6 +28,7 @@ import time
 import numpy as np
 
 from calibration.stats.history_matching import Target, history_match
+from calibration.stats.rules import trimmed_mean_and_se
 
 NAMES = ["e", "mu_s", "mu_r"]
 BOUNDS = np.array([[0.34, 0.52], [0.30, 0.60], [0.065, 0.125]])
@@ -44,6 +47,7 @@ def coded(points):
     return (np.asarray(points, float) - BOUNDS[:, 0]) / (BOUNDS[:, 1] - BOUNDS[:, 0])
 
 
+TRIMMED, LAB_RUNS = ("roll", "sled"), {"roll": 40, "sled": 75}   # the trimmed arm's readings, the labs' runs of them
 TAIL_SHARE, TAIL_DEG = 1 / 6, 10.0    # --rough: the sled's runs that catch on the bed, and how much higher they stand
 RIPPLE = 0.03                          # --rough: the roll's ripple in log time, over a third of restitution's box
 
@@ -77,17 +81,25 @@ def simulator(seed: int, rough: bool = False):
     return simulate
 
 
-# arm: (nested, widened, widening rule)
-ARMS = {"nested, not widened": (True, False, "mean"), "nested, widened": (True, True, "mean"),
-        "re-judged, widened": (False, True, "mean"), "re-judged, median-widened": (False, True, "median")}
+# arm: (nested, widened, widening rule, trimmed roll and sled)
+ARMS = {"nested, not widened": (True, False, "mean", False), "nested, widened": (True, True, "mean", False),
+        "re-judged, widened": (False, True, "mean", False), "re-judged, median-widened": (False, True, "median", False),
+        "re-judged, widened, trimmed": (False, True, "mean", True)}
 
 
-def trial(seed: int, sizes, nested: bool, widen: bool, rule: str = "mean", rough: bool = False) -> dict:
+def trial(seed: int, sizes, nested: bool, widen: bool, rule: str = "mean", rough: bool = False,
+          trim: bool = False) -> dict:
     rng = np.random.default_rng(10_000 + seed)
     truth_x = rng.uniform(0.1, 0.9, 3)
     truth = BOUNDS[:, 0] + truth_x * (BOUNDS[:, 1] - BOUNDS[:, 0])
     targets = []
+    lab = simulator(20_000 + seed, rough)
     for name, (log, _, _, se, mean) in READINGS.items():
+        if trim and name in TRIMMED:   # the lab's own runs, summarised as the model's are
+            runs = [v for _ in range(-(-LAB_RUNS[name] // READINGS[name][1])) for v in lab(truth[None, :], 0)[0][name]]
+            measured, sd = trimmed_mean_and_se(runs[:LAB_RUNS[name]])
+            targets.append(Target(name, float(measured), float(sd), LAB_RUNS[name], log=log, trimmed=True))
+            continue
         value = float((rough_mean(name, truth_x[None, :], mean) if rough else mean(truth_x[None, :]))[0])
         measured = value * np.exp(rng.normal(0, se)) if log else value + rng.normal(0, se)
         targets.append(Target(name, float(measured), se * measured if log else se, log=log))
@@ -114,9 +126,9 @@ def main(argv=None) -> int:
         ap.error(f"--arms: {unknown[0]!r} is not an arm; arms: {'; '.join(ARMS)}")
     out = {}
     for arm in arms:
-        nested, widen, rule = ARMS[arm]
+        nested, widen, rule, trim = ARMS[arm]
         t0 = time.perf_counter()
-        rows = [trial(seed, sizes, nested, widen, rule, args.rough) for seed in range(args.trials)]
+        rows = [trial(seed, sizes, nested, widen, rule, args.rough, trim) for seed in range(args.trials)]
         share = np.array([r["share"] for r in rows])
         out[arm] = {"kept": sum(r["kept"] for r in rows), "trials": args.trials,
                     "fraction_median": float(np.median([r["fraction"] for r in rows])),

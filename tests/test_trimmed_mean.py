@@ -10,6 +10,7 @@ from scipy import stats
 from calibration.stats.mean_emulator import ConditionEmulator, mean_and_se, pooled_run_scatter
 from calibration.stats.rules import TRIM_SHARE, summarize, trimmed_mean_and_se
 from rigs import trimmed
+from tests.helpers import SILO_PARAMS
 
 
 def _catching(rng, n, catch=0.15, tail=12.0):
@@ -93,3 +94,18 @@ def test_the_waves_match_the_labs_trimmed_mean_for_the_bed_roll_and_sled():
     assert by_rig["bed_slide"].trimmed and by_rig["bed_roll"].trimmed and not by_rig["bed_drop"].trimmed
     assert (by_rig["bed_slide"].value, by_rig["bed_slide"].sd) == pytest.approx(trimmed_mean_and_se(sled))
     assert by_rig["bed_drop"].value == pytest.approx(drop.mean())
+
+
+def test_diagnose_measures_a_bed_sled_by_its_trimmed_mean_and_a_bed_drop_by_its_mean():
+    """The same rule in a diagnosis's plan: each condition's measured mean and se are what the waves would take."""
+    from calibration import Condition, MeasurementSet
+    from calibration.diagnosis.plan import make_plan
+    from calibration.stats.mean_emulator import mean_and_se as emulator_scale
+    rng = np.random.default_rng(9)
+    for rig, obs, key, log in (("bed_slide", "slide_angle_deg", "tilt_rate_deg_s", False),
+                               ("bed_drop", "rebound_mm", "drop_height_mm", True)):
+        groups = {(Condition(rig, ((key, float(v)),)), obs): _catching(rng, 20) for v in (2, 5, 10)}
+        plan = make_plan(MeasurementSet(groups, rig), SILO_PARAMS)
+        for k, values in groups.items():
+            assert plan.measured[k] == pytest.approx(emulator_scale(values, log, trimmed=rig == "bed_slide"))
+            assert (plan.measured[k] != pytest.approx(emulator_scale(values, log))) == (rig == "bed_slide")

@@ -27,7 +27,7 @@ from calibration.stats.mean_emulator import (
     pooled_run_scatter,
     replicates_agree_exactly,
 )
-from rigs import log_scale
+from rigs import log_scale, trimmed
 
 
 @dataclass
@@ -45,7 +45,7 @@ def runs_exact(runs: dict, key, n_points: int) -> bool:
     point that has two (mean_emulator.replicates_agree_exactly, on the emulator's scale)."""
     cond, obs = key
     return replicates_agree_exactly([[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(n_points)],
-                                    log_scale(obs))
+                                    log_scale(obs), trimmed(cond.rig, obs))
 
 
 def seed_correlation(keys, n_points: int, runs: dict) -> np.ndarray:
@@ -203,7 +203,8 @@ def fit_emulators(plan: Plan, keys, names, bounds, design, runs) -> dict:
         groups = [np.array([o.values[obs] for o in runs[(j, cond)] if o.ok]) for j in range(len(design))]
         if sum(len(g) for g in groups) < 3:
             raise CalibrationFailure(f"diagnose: too few successful runs to emulate {cond.label()}")
-        out[key] = ConditionEmulator(names, bounds, log_scale(obs), plan.seed, common_seeds=True).fit(design, groups)
+        out[key] = ConditionEmulator(names, bounds, log_scale(obs), plan.seed, common_seeds=True,
+                                     trimmed=trimmed(cond.rig, obs)).fit(design, groups)
     return out
 
 
@@ -246,7 +247,7 @@ def repeats_needed(plan: Plan, keys, design, runs, repeats) -> int:
     needed = repeats
     for cond, obs in keys:
         groups = [[o.values[obs] for o in runs[(j, cond)] if o.ok] for j in range(len(design))]
-        sd, _ = pooled_run_scatter(groups, log_scale(obs))
+        sd, _ = pooled_run_scatter(groups, log_scale(obs), trimmed(cond.rig, obs))
         _, se = plan.measured[(cond, obs)]
         if sd and se > 0:
             needed = max(needed, math.ceil((3 * sd / se) ** 2))

@@ -21,7 +21,7 @@ from calibration.bench_tests import bench_test, diagnosable_rigs
 from calibration.data.measurements import MeasurementSet
 from calibration.errors import InputError
 from calibration.stats.mean_emulator import mean_and_se
-from rigs import log_scale
+from rigs import log_scale, trimmed
 
 MIN_HELDOUT_CONDITIONS = 3
 MAX_REPEATS = 8  # the run budget: seeds a design point may get while the emulated mean is less sure than the data
@@ -194,7 +194,7 @@ def make_plan(measurements: MeasurementSet, base: ContactParams, *, repeats=2, p
             key = tests[rig].diagnosed_parameter
             bounds[key] = representable_bounds(key, bounds[key], base)
     return Plan(meas=measurements, base=base, groups=groups,
-                measured={key: mean_and_se(values, log_scale(key[1])) for key, values in groups},
+                measured={key: mean_and_se(values, log_scale(key[1]), trimmed(key[0].rig, key[1])) for key, values in groups},
                 rigs=rigs, base_keys=base_keys, base_bounds=bounds,
                 heldout_rigs=heldout_rigs, repeats=repeats,
                 max_repeats=max(repeats, MAX_REPEATS if max_repeats is None else max_repeats),

@@ -33,7 +33,7 @@ from calibration.diagnosis.simulate import simulate_conditions
 from calibration.run.runner import Runner
 from calibration.stats.mean_emulator import TINY, pooled_run_scatter
 from calibration.stats.rules import CLEARLY_BETTER_CHI2, CONFIRMED_MISFIT_SHARE, standard_error
-from rigs import log_scale
+from rigs import log_scale, trimmed
 
 REPEATS = 4          # seeds per candidate condition and model (the same seeds for both: their difference is sharp)
 SHOW = 3             # conditions recommended
@@ -99,7 +99,7 @@ def _measured_se(measurements: MeasurementSet, rig: str, obs: str) -> float | No
     """The standard error of one measured mean on ``rig`` (relative for heights and distances), from the pooled
     replicate scatter of its conditions and their median number of replicates; None without replicates."""
     groups = [v for (c, o), v in measurements.groups.items() if c.rig == rig and o == obs]
-    sd, _ = pooled_run_scatter(groups, log_scale(obs))
+    sd, _ = pooled_run_scatter(groups, log_scale(obs), trimmed(rig, obs))
     if sd is None:
         return None
     return sd / math.sqrt(float(np.median([len(v) for v in groups])))
