@@ -164,6 +164,11 @@ class World:
         self.steel_order: dict[int, int] = {}  # body -> registration index (effects filter contacts by it)
         self.steel_links: dict[int, tuple[int, ...]] = {}  # body -> its base (-1) and links (effects' reach test)
         self.steel_restitution = 1.0
+        # What the effects read of this step's state, read once and shared (the steel parts' contacts and boxes:
+        # beans/effects/base.py); emptied after every engine step.
+        self.step_cache: dict = {}
+        # What an effect keeps from step to step (the restitution it last set on each bean), by effect name.
+        self.effect_state: dict = {}
         self._client = None
 
     @property
@@ -199,6 +204,7 @@ class World:
                 from rigs.contract import SimulationFailure
                 raise SimulationFailure(f"effect {effect.name!r} raised {type(exc).__name__}: {exc}") from exc
         self.client.stepSimulation()
+        self.step_cache.clear()
 
     def bean_states(self, bounds_min_m, bounds_max_m, max_speed_m_s: float = 20.0):
         """(positions, velocities) of the registered beans as (N, 3) arrays, after checking they are sane.

@@ -24,13 +24,14 @@ def test_zero_strength_is_identical_to_the_base_model(name):
 
 
 def test_the_effects_fast_contact_queries_find_what_a_query_per_part_finds(monkeypatch):
-    """Effects ask the engine for a bean's steel contacts once (not once a part) and skip the closest-point query
-    for a part whose bounding box is out of reach: at every step of a 12-sphere roll (two parts, the incline and
-    the plane, the bean on both at the foot) the contacts, in the same order, and every part with a point
-    within the largest cohesion range (2 mm) are those the per-part queries give, and the skip happened; on a
-    slide too, whose plate's collision shape is a hinged link, not the part's base (its base box is empty)."""
+    """Effects ask the engine for the steel parts' contacts once a step (one query a part, shared by every bean) and
+    skip the closest-point query for a part whose bounding box is out of reach: at every step of a 12-sphere roll
+    (two parts, the incline and the plane, the bean on both at the foot) each bean's steel contacts (part, normal
+    force), in the same order, and every part with a point within the largest cohesion range (2 mm) are those the
+    per-part queries give, and the skip happened; on a slide too, whose plate's collision shape is a hinged link,
+    not the part's base (its base box is empty)."""
     import rigs.world as world_module
-    from beans.effects.base import _contacts_with_steel, _steel_within
+    from beans.effects.base import _steel_contact_forces, _steel_within
     reach = REGISTRY.get("cohesion").parameters["range_mm"].high * 1e-3
     seen = {"steps": 0, "skipped": 0, "both": 0}
     step = world_module.World.step
@@ -39,7 +40,7 @@ def test_the_effects_fast_contact_queries_find_what_a_query_per_part_finds(monke
         c = world.client
         for bean in world.beans:
             per_part = [p for s in world.steel_bodies for p in c.getContactPoints(bean.body, s)]
-            assert _contacts_with_steel(world, bean) == per_part
+            assert _steel_contact_forces(world, bean) == [(p[2], p[9]) for p in per_part]
             near = _steel_within(world, bean, reach)
             within = [s for s in world.steel_bodies if c.getClosestPoints(bean.body, s, reach)]
             assert set(within) <= set(near)

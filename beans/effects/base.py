@@ -82,34 +82,47 @@ class Effect:
                                for k, p in cls.parameters.items()}}
 
 
-def _contacts_with_steel(world, bean) -> list:
-    """Contact points of a bean with any steel part (PyBullet tuples), part by part in the order the rig
-    registered them. One query for all of the bean's contacts, then filtered: a query per part cost an effect
-    as much again as the step it acts in (bench/bench_rig_speed.py); the points, and their order, are those
-    the per-part queries give (tests/test_effects.py)."""
-    points = world.client.getContactPoints(bean.body)
-    if not points:
-        return []
-    order = world.steel_order
-    steel = [p for p in points if p[2] in order]  # p[2]: the other body (the bean is always bodyA here)
-    if len(order) > 1:
-        steel.sort(key=lambda p: order[p[2]])  # stable: within a part, the engine's own order
-    return steel
+def _steel_contact_forces(world, bean) -> list[tuple[int, float]]:
+    """(steel part, normal force N) of each contact point of a bean with steel this step, part by part in the order
+    the rig registered them and, within a part, in the engine's own order. One query a steel part a step, shared by
+    every effect and bean (World.step_cache), not one a bean: a bean's own query returns its contacts with other
+    beans too, and on a 1500-bean silo that cost each contact effect several times the step it acts in
+    (bench/bench_effect_cost.py). The points, and their order, are those the per-part queries give
+    (tests/test_effects.py)."""
+    by_bean = world.step_cache.get("steel_contact_forces")
+    if by_bean is None:
+        c, order = world.client, world.steel_order
+        by_bean = {}
+        for steel in sorted(order, key=order.get):
+            for p in c.getContactPoints(steel):
+                other = p[2] if p[1] == steel else p[1]   # the part is A in its own query; the bean is B
+                by_bean.setdefault(other, []).append((steel, p[9]))
+        world.step_cache["steel_contact_forces"] = by_bean
+    return by_bean.get(bean.body, [])
 
 
 def _steel_within(world, bean, reach_m: float) -> list:
     """The steel parts with a link whose bounding box lies within reach_m of the bean's: the only ones a
     closest-point query with that reach can find a point on (PyBullet's getAABB is computed from the current
     pose, not the last step's; a part's collision shape may sit on a link, as the slide's hinged plate does).
-    A rolling bean is far from the incline once it is on the plane; asking there cost a query a step."""
-    c = world.client
-    lo, hi = c.getAABB(bean.body)
-    near = []
-    for steel in world.steel_bodies:
-        for link in world.steel_links[steel]:
-            slo, shi = c.getAABB(steel, link)  # parts move (the slide's tilting plate): read each step
-            if (slo[0] - hi[0] <= reach_m and lo[0] - shi[0] <= reach_m and slo[1] - hi[1] <= reach_m
-                    and lo[1] - shi[1] <= reach_m and slo[2] - hi[2] <= reach_m and lo[2] - shi[2] <= reach_m):
-                near.append(steel)
-                break
-    return near
+    A rolling bean is far from the incline once it is on the plane; asking there cost a query a step. The parts'
+    boxes are read once a step (World.step_cache: nothing moves while the effects act), not once a bean: on a silo
+    of 50 wall and floor parts that was 50 queries a bean a step."""
+    import numpy as np
+    boxes = world.step_cache.get("steel_boxes")
+    if boxes is None:
+        c = world.client
+        owners, lows, highs = [], [], []
+        for i, steel in enumerate(world.steel_bodies):
+            for link in world.steel_links[steel]:
+                slo, shi = c.getAABB(steel, link)  # parts move (the slide's tilting plate): read each step
+                owners.append(i)
+                lows.append(slo)
+                highs.append(shi)
+        boxes = (np.array(owners, int), np.array(lows, float).reshape(-1, 3), np.array(highs, float).reshape(-1, 3))
+        world.step_cache["steel_boxes"] = boxes
+    owners, lows, highs = boxes
+    lo, hi = world.client.getAABB(bean.body)
+    near = np.all(lows - np.asarray(hi) <= reach_m, axis=1) & np.all(np.asarray(lo) - highs <= reach_m, axis=1)
+    hit = set(owners[near].tolist())
+    return [steel for i, steel in enumerate(world.steel_bodies) if i in hit]

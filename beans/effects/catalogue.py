@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from beans.effects.base import Effect, EffectParameter, _contacts_with_steel, _steel_within
+from beans.effects.base import Effect, EffectParameter, _steel_contact_forces, _steel_within
 
 
 class VelocityDependentRestitution(Effect):
@@ -39,12 +39,15 @@ class VelocityDependentRestitution(Effect):
     def before_step(self, world):
         c = world.client
         k, v_ref = self.values["k"], self.values["v_ref_m_s"]
+        applied = world.effect_state.setdefault(self.name, {})   # body -> the restitution last set on it
         for bean in world.beans:
             lin = c.getBaseVelocity(bean.body)[0]
             v = max(math.sqrt(lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2), 1e-3)
             scale = min(1.0, (v / v_ref) ** (-k))
             e = bean.restitution * scale
-            c.changeDynamics(bean.body, -1, restitution=e)
+            if applied.get(bean.body) != e:   # a bean below v_ref keeps its e: no call (most of a heap at rest)
+                c.changeDynamics(bean.body, -1, restitution=e)
+                applied[bean.body] = e
 
 
 class ViscousRollingResistance(Effect):
@@ -68,7 +71,7 @@ class ViscousRollingResistance(Effect):
         c = world.client
         beta = self.values["beta_1_s"]
         for bean in world.beans:
-            if not _contacts_with_steel(world, bean):
+            if not _steel_contact_forces(world, bean):
                 continue
             wx, wy, wz = c.getBaseVelocity(bean.body)[1]
             k = -beta * bean.mass_kg * bean.radius_m ** 2  # floats, not 3-arrays: numpy's per-call cost is the step's
@@ -157,10 +160,10 @@ class LoadDependentFriction(Effect):
         c = world.client
         n, n_ref = self.values["n"], self.values["n_ref_mN"] * 1e-3
         for bean in world.beans:
-            points = [p for p in _contacts_with_steel(world, bean) if p[9] > 0]
-            if not points:
+            loads = [f for _, f in _steel_contact_forces(world, bean) if f > 0]
+            if not loads:
                 continue
-            load = sum(p[9] for p in points) / len(points)
+            load = sum(loads) / len(loads)
             c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
 
 
