@@ -144,9 +144,10 @@ class BedRollRig(Rig):
         world.register_steel(create_static_part(c, plate, orientation_xyzw=tilt, name="Q235 plate",
                                                 friction=coeffs.steel_friction, restitution=coeffs.steel_restitution,
                                                 rolling_friction_m=coeffs.steel_rolling_friction_m), coeffs)
-        # The bed's beans are not registered: effects act on the rolling bean (as on bed_drop's bed).
+        # The bed's beans are bean surfaces, not the world's beans: effects act on the rolling bean (as on bed_drop's).
         layout = bed_layout(model, rng, length_m * 1e3, width_mm=self.bed_width_mm)
-        create_bean_bed(c, model, coeffs, layout, placed=(rot, rot @ np.array([-length_m / 2, 0.0, 0.0])))
+        for body in create_bean_bed(c, model, coeffs, layout, placed=(rot, rot @ np.array([-length_m / 2, 0.0, 0.0]))):
+            world.register_bean_surface(body)
         return bed_top_m(model)
 
     def _time_to_mark(self, world, start: np.ndarray, down: np.ndarray) -> tuple[float, float]:

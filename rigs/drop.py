@@ -231,9 +231,10 @@ class BedDropRig(DropRig):
     def _build_target(self, world, model, coeffs, rng):
         from rigs.bed import bed_layout, bed_top_m, create_bean_bed
         super()._build_target(world, model, coeffs, rng)  # the steel plate under the bed
-        # The bed's beans are not registered: effects act on the moving bean, and bed contacts are bean-bean
-        # contacts, not steel ones (an effect's steel contacts stay the plate's).
-        create_bean_bed(world.client, model, coeffs, bed_layout(model, rng, self.bed_size_mm))
+        # The bed's beans are not the world's beans (effects act on the moving bean) but bean surfaces: an effect
+        # between beans acts at the bean's contacts with them, an effect on steel does not (World.is_bean).
+        for body in create_bean_bed(world.client, model, coeffs, bed_layout(model, rng, self.bed_size_mm)):
+            world.register_bean_surface(body)
         spec = model.spec
         u, v = rng.random(2)  # drawn for either aim, so a seed gives the same bed under both
         if self.aim == "centre":

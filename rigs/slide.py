@@ -214,6 +214,9 @@ class SlideRig(Rig):
             slider, slider_mass = self._create_slider(c, model, coeffs, (tilt_rot @ np.array([0.2, 0.0, lift])).tolist(),
                                                       tilt)
             world.register_steel(plate, coeffs)
+            glued = range(1, c.getNumJoints(plate))   # the links after the plate's own: a bed's glued beans
+            if len(glued):
+                world.register_bean_surface(plate, glued)
             # A per-bean force (cohesion) scales with the glued beans' weight, not the carrier's or the load's.
             beans_mass = slider_mass if self.slider == "block" else self.n_beans * float(model.mass_kg)
             world.register_bean(slider, model, coeffs, mass_kg=slider_mass, beans_mass_kg=beans_mass)

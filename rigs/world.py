@@ -160,10 +160,14 @@ class World:
         self.settings = settings
         self.effects = list(effects)
         self.beans: list[BeanHandle] = []
+        self.bean_bodies: set[int] = set()
         self.steel_bodies: list[int] = []
         self.steel_order: dict[int, int] = {}  # body -> registration index (effects filter contacts by it)
         self.steel_links: dict[int, tuple[int, ...]] = {}  # body -> its base (-1) and links (effects' reach test)
         self.steel_restitution = 1.0
+        # Glued beans that are not the world's beans (a bed's): body -> its links that are beans (None: all of it).
+        # Effects between beans act at their contacts; effects on steel leave them out (a bed glued to a plate).
+        self.bean_surfaces: dict[int, frozenset | None] = {}
         # What the effects read of this step's state, read once and shared (the steel parts' contacts and boxes:
         # beans/effects/base.py); emptied after every engine step.
         self.step_cache: dict = {}
@@ -186,7 +190,19 @@ class World:
                             restitution=coefficients.bean_restitution, friction=coefficients.bean_friction,
                             beans_mass_kg=float(beans_mass_kg if beans_mass_kg is not None else mass))
         self.beans.append(handle)
+        self.bean_bodies.add(body)
         return handle
+
+    def register_bean_surface(self, body: int, links=None) -> None:
+        """Glued beans a bean can touch (a bed's beans: their own static bodies, or ``links`` of a plate's)."""
+        self.bean_surfaces[body] = None if links is None else frozenset(links)
+
+    def is_bean(self, body: int, link: int) -> bool:
+        """Whether (body, link) is a bean: one of the world's beans (any link: a sled's glued beans) or a glued one."""
+        if body in self.bean_surfaces:
+            links = self.bean_surfaces[body]
+            return links is None or link in links
+        return body in self.bean_bodies
 
     def register_steel(self, body: int, coefficients) -> None:
         self.steel_order[body] = len(self.steel_bodies)

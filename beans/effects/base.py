@@ -94,7 +94,10 @@ def _steel_contact_forces(world, bean) -> list[tuple[int, float]]:
         c, order = world.client, world.steel_order
         by_bean = {}
         for steel in sorted(order, key=order.get):
+            glued = world.bean_surfaces.get(steel, frozenset())   # beans glued to the part are not steel
             for p in c.getContactPoints(steel):
+                if glued is None or p[3] in glued:
+                    continue
                 other = p[2] if p[1] == steel else p[1]   # the part is A in its own query; the bean is B
                 by_bean.setdefault(other, []).append((steel, p[9]))
         world.step_cache["steel_contact_forces"] = by_bean
@@ -114,7 +117,10 @@ def _steel_within(world, bean, reach_m: float) -> list:
         c = world.client
         owners, lows, highs = [], [], []
         for i, steel in enumerate(world.steel_bodies):
+            glued = world.bean_surfaces.get(steel, frozenset())
             for link in world.steel_links[steel]:
+                if glued is None or link in glued:
+                    continue   # a bed's bean glued to the part: no steel there
                 slo, shi = c.getAABB(steel, link)  # parts move (the slide's tilting plate): read each step
                 owners.append(i)
                 lows.append(slo)
@@ -126,3 +132,37 @@ def _steel_within(world, bean, reach_m: float) -> list:
     near = np.all(lows - np.asarray(hi) <= reach_m, axis=1) & np.all(np.asarray(lo) - highs <= reach_m, axis=1)
     hit = set(owners[near].tolist())
     return [steel for i, steel in enumerate(world.steel_bodies) if i in hit]
+
+
+def _closest_steel_points(world, bean, steel: int, reach_m: float) -> list:
+    """The bean's closest points within reach_m on a steel part: on its steel links only, where beans are glued to
+    it (a bed on a plate: those are beans, not steel); one query for a part without glued beans."""
+    c = world.client
+    glued = world.bean_surfaces.get(steel, frozenset())
+    if glued is None:
+        return []
+    if not glued:
+        return c.getClosestPoints(bean.body, steel, reach_m)
+    return [p for link in world.steel_links[steel] if link not in glued
+            for p in c.getClosestPoints(bean.body, steel, reach_m, linkIndexB=link)]
+
+
+def _bean_contacts(world) -> dict[int, list[tuple]]:
+    """{bean body: [(point on it, unit normal from it towards the other bean, gap m)]} of every contact point
+    between two beans this step (the world's beans, a sled's glued ones, a bed's: World.is_bean), one query for the
+    whole world a step (World.step_cache). A bean touching a bean has a point in each's list."""
+    found = world.step_cache.get("bean_contacts")
+    if found is None:
+        found = {}
+        is_bean, moving = world.is_bean, world.bean_bodies
+        for p in world.client.getContactPoints():
+            a, b = p[1], p[2]
+            if a == b or not (is_bean(a, p[3]) and is_bean(b, p[4])):
+                continue
+            nx, ny, nz = p[7]   # on B, towards A
+            if a in moving:
+                found.setdefault(a, []).append((p[5], (-nx, -ny, -nz), p[8]))
+            if b in moving:
+                found.setdefault(b, []).append((p[6], (nx, ny, nz), p[8]))
+        world.step_cache["bean_contacts"] = found
+    return found

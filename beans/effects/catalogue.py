@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from beans.effects.base import Effect, EffectParameter, _steel_contact_forces, _steel_within
+from beans.effects.base import (Effect, EffectParameter, _bean_contacts, _closest_steel_points, _steel_contact_forces,
+                                _steel_within)
 
 
 class VelocityDependentRestitution(Effect):
@@ -128,7 +129,7 @@ class Cohesion(Effect):
         reach = self.values["range_mm"] * 1e-3
         for bean in world.beans:
             for steel in _steel_within(world, bean, reach):
-                points = c.getClosestPoints(bean.body, steel, reach)
+                points = _closest_steel_points(world, bean, steel, reach)
                 if not points:
                     continue
                 # Shared by every point within range (a compound's spheres each give one): adhesion acts over
@@ -165,6 +166,71 @@ class LoadDependentFriction(Effect):
                 continue
             load = sum(loads) / len(loads)
             c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
+
+
+class CohesionBetweenBeans(Effect):
+    name = "cohesion_between_beans"
+    # Opt-in until its rates are measured (docs/diagnosis-rates.md; Effect.default_candidate).
+    default_candidate = False
+    summary = "an attractive force F = s m g between beans within a small range of each other (liquid bridges)"
+    explanation = (
+        "Moist seeds stick to each other as well as to steel: a liquid bridge or a waxy film between two seed coats "
+        "pulls them together. Modelled as ``cohesion`` is on steel, a multiple s of the bean's weight along the "
+        "contact normal whenever it is within range_mm of another bean (a poured one, a sled's glued one or a bed's), "
+        "shared by its points within range; each bean of a pair is pulled by its own share. It acts only where beans "
+        "touch beans: drops, slides and rolls on steel are unchanged to the last bit. Signature: the heap stands "
+        "steeper and the silo flows slower (it can arch), the bed drop rebounds less, the sled starts later on the "
+        "bed; the bean-steel tests do not move. Points within range are the engine's contact points, kept up to its "
+        "contact-breaking gap (the silo's 0.3 mm): a range beyond that acts only as far.")
+    reference = ("C. D. Willett, M. J. Adams, S. A. Johnson, J. P. K. Seville (2000) Capillary bridges between two "
+                 "spherical bodies. Langmuir 16, 9396-9405.")
+    look_alikes = ("cohesion (to steel) on a rig where beans touch steel too (a silo's walls); a higher bean-bean "
+                   "static or rolling friction on a heap (it stands steeper either way); tell them apart on the bed "
+                   "tests, where only this acts")
+    parameters = {
+        "strength": EffectParameter("bean weights", 0.0, 5.0, 0.5, "attraction as a multiple of the bean's weight (0: off)"),
+        "range_mm": EffectParameter("mm", 0.01, 2.0, 0.2, "gap within which the attraction acts"),
+    }
+    strength = "strength"
+    adds_energy = True
+
+    def before_step(self, world):
+        c = world.client
+        force = self.values["strength"] * world.gravity_m_s2
+        reach = self.values["range_mm"] * 1e-3
+        contacts = _bean_contacts(world)
+        for bean in world.beans:
+            points = [q for q in contacts.get(bean.body, ()) if q[2] <= reach]
+            if not points:
+                continue
+            share = force * bean.beans_mass_kg / len(points)
+            for position, (nx, ny, nz), _ in points:   # the normal points from the bean to the other
+                c.applyExternalForce(bean.body, -1, [share * nx, share * ny, share * nz], position, c.WORLD_FRAME)
+
+
+class ViscousRollingBetweenBeans(ViscousRollingResistance):
+    name = "viscous_rolling_between_beans"
+    default_candidate = False   # opt-in until its rates are measured
+    summary = ("a resisting torque tau = -beta m R^2 omega while a bean touches another bean (seed-coat hysteresis "
+               "between beans)")
+    explanation = (
+        "viscous_rolling_resistance where the bean rolls on beans instead of steel: the two seed coats deform and "
+        "recover at their contact, and the loss grows with the rolling speed. Applied as an external torque while "
+        "the bean touches a poured, glued or bed bean; drops, slides and rolls on steel are unchanged to the last "
+        "bit. Signature: the bed roll is slower and its energy-balance coefficient grows with the incline; heaps "
+        "stand steeper; the bean-steel roll does not move.")
+    look_alikes = "a higher bean-bean rolling friction (a constant torque), except in how the bed roll's time grows"
+
+    def before_step(self, world):
+        c = world.client
+        beta = self.values["beta_1_s"]
+        contacts = _bean_contacts(world)
+        for bean in world.beans:
+            if bean.body not in contacts:
+                continue
+            wx, wy, wz = c.getBaseVelocity(bean.body)[1]
+            k = -beta * bean.mass_kg * bean.radius_m ** 2
+            c.applyExternalTorque(bean.body, -1, [k * wx, k * wy, k * wz], c.WORLD_FRAME)
 
 
 class _ReboundReading(Effect):
@@ -258,4 +324,5 @@ class ReboundReadingScale(_ReboundReading):
 
 
 BUILTIN_EFFECTS = (VelocityDependentRestitution, ViscousRollingResistance, AirDrag, Cohesion, LoadDependentFriction,
+                   CohesionBetweenBeans, ViscousRollingBetweenBeans,
                    ReboundReadingOffset, ReboundReadingScale)
