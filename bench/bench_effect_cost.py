@@ -5,7 +5,8 @@ last bit (a speed-up of an effect's queries must not change a number).
 
 Rigs, sized as a diagnosis and the waves' small preset run them: the silo of bench_diagnose_bean (100 beans, a
 50 mm silo, a 35 mm orifice, tests.helpers.SILO_PARAMS) and a 250-bean heap (solver 20 iterations, the waves'
-small-heaps preset). Each effect at its strength parameter's default, as bench_rig_speed --effects.
+small-heaps preset). Each effect at its strength parameter's default, as bench_rig_speed --effects, and the two
+that act between beans (issue 45 item 2; measured in this checkout only where the baseline has no such effect).
 
     git worktree add /tmp/baseline <commit>
     python -m bench.bench_effect_cost --baseline /tmp/baseline [--repeats 3] [--record]
@@ -20,16 +21,20 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bench.bench_rig_speed import EFFECTS
+from bench.bench_rig_speed import EFFECTS as STEEL_EFFECTS
+
+EFFECTS = {**STEEL_EFFECTS, "cohesion_between_beans": {"effects.cohesion_between_beans.strength": 0.5},
+           "viscous_rolling_between_beans": {"effects.viscous_rolling_between_beans.beta_1_s": 1.0}}
 
 HERE = Path(__file__).resolve().parents[1]
 
 _CHILD = r"""
 import json, sys, time
+from beans.effects import REGISTRY
 from rigs.hopper import HopperRig
 from rigs.repose import ReposeRig
 from tests.helpers import SILO_PARAMS as params
-effects = json.loads(sys.argv[1])
+effects = {k: v for k, v in json.loads(sys.argv[1]).items() if k in REGISTRY.names()}   # a baseline's own
 rigs = {"silo": HopperRig(n_seeds=100, silo_diameter_mm=50.0, orifice_diameter_mm=35.0),
         "heap": ReposeRig(n_seeds=250, solver_iterations=20)}
 out = {}
@@ -67,15 +72,15 @@ def main(argv=None) -> int:
     print(f"{'run':<40} {'baseline s':>10} {'this s':>8} {'x plain (baseline)':>19} {'x plain (this)':>15}  same readings")
     for run in cpu["this"]:
         rig = run.split()[0]
-        med = {k: statistics.median(cpu[k][run]) for k in cpu}
+        med = {k: statistics.median(cpu[k][run]) if run in cpu[k] else float("nan") for k in cpu}
         plain = {k: statistics.median(cpu[k][rig]) for k in cpu}
-        same = readings[("baseline", run)] == readings[("this", run)]
+        same = readings[("baseline", run)] == readings[("this", run)] if ("baseline", run) in readings else None
         rows[run] = {"baseline_cpu_s": med["baseline"], "this_cpu_s": med["this"],
                      "x_plain_baseline": med["baseline"] / plain["baseline"], "x_plain_this": med["this"] / plain["this"],
                      "readings_identical": same, "ok": readings[("this", run)][0]}
         o = rows[run]
         print(f"{run:<40} {o['baseline_cpu_s']:>10.1f} {o['this_cpu_s']:>8.1f} {o['x_plain_baseline']:>18.2f}x "
-              f"{o['x_plain_this']:>14.2f}x  {'yes' if same else 'NO'}", flush=True)
+              f"{o['x_plain_this']:>14.2f}x  {'-' if same is None else 'yes' if same else 'NO'}", flush=True)
     if args.record:
         from bench.results_log import append_result
         for run, o in rows.items():
