@@ -72,15 +72,18 @@ def main(argv=None) -> int:
     print(f"{'run':<40} {'baseline s':>10} {'this s':>8} {'x plain (baseline)':>19} {'x plain (this)':>15}  same readings")
     for run in cpu["this"]:
         rig = run.split()[0]
-        med = {k: statistics.median(cpu[k][run]) if run in cpu[k] else float("nan") for k in cpu}
+        med = {k: statistics.median(cpu[k][run]) if run in cpu[k] else None for k in cpu}
         plain = {k: statistics.median(cpu[k][rig]) for k in cpu}
         same = readings[("baseline", run)] == readings[("this", run)] if ("baseline", run) in readings else None
         rows[run] = {"baseline_cpu_s": med["baseline"], "this_cpu_s": med["this"],
-                     "x_plain_baseline": med["baseline"] / plain["baseline"], "x_plain_this": med["this"] / plain["this"],
+                     "x_plain_baseline": None if med["baseline"] is None else med["baseline"] / plain["baseline"],
+                     "x_plain_this": med["this"] / plain["this"],
                      "readings_identical": same, "ok": readings[("this", run)][0]}
         o = rows[run]
-        print(f"{run:<40} {o['baseline_cpu_s']:>10.1f} {o['this_cpu_s']:>8.1f} {o['x_plain_baseline']:>18.2f}x "
-              f"{o['x_plain_this']:>14.2f}x  {'-' if same is None else 'yes' if same else 'NO'}", flush=True)
+        before = "-" if o["baseline_cpu_s"] is None else f"{o['baseline_cpu_s']:.1f}"
+        before_x = "-" if o["x_plain_baseline"] is None else f"{o['x_plain_baseline']:.2f}x"
+        print(f"{run:<40} {before:>10} {o['this_cpu_s']:>8.1f} {before_x:>19} {o['x_plain_this']:>14.2f}x  "
+              f"{'-' if same is None else 'yes' if same else 'NO'}", flush=True)
     if args.record:
         from bench.results_log import append_result
         for run, o in rows.items():

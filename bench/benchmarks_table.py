@@ -35,6 +35,8 @@ TARGETS = {
                         "docs/bean-bean-information.md"),
     "waves_labs": ("each bean-bean parameter <= 50 % of its box on three full-scale labs, the truth kept (issue 44)",
                    "docs/waves.md"),
+    "effect_cost": ("an effect's silo or heap run <= 1.5x a plain one's CPU, readings unchanged to the last bit "
+                    "(issue 45 item 3)", "docs/diagnosis-rates.md"),
     "heldout_widening": ("the truth kept in >= 95 % of seeded lab-like trials, widened at least as often as not",
                          "docs/waves.md"),
     "seed_meter": ("the example meter at full size: cell fill against speed, the paper's against calibrated values "
@@ -80,6 +82,10 @@ def headline(bench: str, figures: dict) -> str:
         tenth = ", ".join(f"{k[6:].replace('_', ' ')} {figures[k] if figures[k] else 'unresolved'}"
                           for k in figures if k.startswith("tenth_"))
         return f"run sd {_short(figures['sd'])}; runs for a tenth of the box: {tenth}; {_short(figures['cpu_s_a_run'])} s a run"
+    if bench == "effect_cost":
+        same = {True: "identical", False: "CHANGED", None: "new effect"}[figures["readings_identical"]]
+        before = "" if figures["x_plain_baseline"] is None else f", before {figures['x_plain_baseline']:.2f}x"
+        return f"{figures['x_plain_this']:.2f}x a plain run ({_short(figures['this_cpu_s'])} s){before}; readings {same}"
     if bench == "waves_labs":
         shares = ", ".join(f"{k.split('.')[1].replace('_', ' ')} {v:.0%}" for k, v in figures["range_share"].items())
         return f"{shares}; truth kept: {figures['truth_in_set']}; {figures['heaps']} heaps, {figures['wall_min']:.0f} min"
