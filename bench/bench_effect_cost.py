@@ -4,7 +4,7 @@ same run (alternating subprocesses, medians over ``--repeats``), and whether eve
 last bit (a speed-up of an effect's queries must not change a number).
 
 Rigs, sized as a diagnosis and the waves' small preset run them: the silo of bench_diagnose_bean (100 beans, a
-50 mm silo, a 35 mm orifice, tests.helpers.SILO_PARAMS) and a 250-bean heap (solver 20 iterations, the waves'
+50 mm silo, a 35 mm orifice, tests.helpers.SILO_PARAMS) and a 100-bean heap (solver 20 iterations, as the waves'
 small-heaps preset). Each effect at its strength parameter's default, as bench_rig_speed --effects, and the two
 that act between beans (issue 45 item 2; measured in this checkout only where the baseline has no such effect).
 
@@ -36,7 +36,7 @@ from rigs.repose import ReposeRig
 from tests.helpers import SILO_PARAMS as params
 effects = {k: v for k, v in json.loads(sys.argv[1]).items() if k in REGISTRY.names()}   # a baseline's own
 rigs = {"silo": HopperRig(n_seeds=100, silo_diameter_mm=50.0, orifice_diameter_mm=35.0),
-        "heap": ReposeRig(n_seeds=250, solver_iterations=20)}
+        "heap": ReposeRig(n_seeds=100, solver_iterations=20)}
 out = {}
 for name, rig in rigs.items():
     for effect, values in [("", {})] + list(effects.items()):
