@@ -93,7 +93,8 @@ def test_exact_conditions_carry_no_correlation_from_rounding():
     def run(value, seed):
         return Observation("roll", {"roll_distance_mm": value}, {}, seed, {}, "test")
 
-    keys = [(c, "roll_distance_mm") for c in (EXACT, EXACT_TOO, SCATTERED, "second scattered")]
+    second_scattered = Condition("roll", (("incline_deg", 15.0), ("release_mm", 75.0)))
+    keys = [(c, "roll_distance_mm") for c in (EXACT, EXACT_TOO, SCATTERED, second_scattered)]
     runs = {}
     for j in range(4):
         for seed in range(4):
