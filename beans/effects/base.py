@@ -5,6 +5,8 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 
 
 @dataclass(frozen=True)
@@ -111,7 +113,6 @@ def _steel_within(world, bean, reach_m: float) -> list:
     A rolling bean is far from the incline once it is on the plane; asking there cost a query a step. The parts'
     boxes are read once a step (World.step_cache: nothing moves while the effects act), not once a bean: on a silo
     of 50 wall and floor parts that was 50 queries a bean a step."""
-    import numpy as np
     boxes = world.step_cache.get("steel_boxes")
     if boxes is None:
         c = world.client

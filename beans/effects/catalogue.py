@@ -51,6 +51,13 @@ class VelocityDependentRestitution(Effect):
                 applied[bean.body] = e
 
 
+def _resist_rolling(c, bean, beta: float) -> None:
+    """The viscous rolling torque -beta m R^2 omega on one bean (both viscous rolling effects)."""
+    wx, wy, wz = c.getBaseVelocity(bean.body)[1]
+    k = -beta * bean.mass_kg * bean.radius_m ** 2  # floats, not 3-arrays: numpy's per-call cost is the step's
+    c.applyExternalTorque(bean.body, -1, [k * wx, k * wy, k * wz], c.WORLD_FRAME)
+
+
 class ViscousRollingResistance(Effect):
     name = "viscous_rolling_resistance"
     summary = "a resisting torque growing with angular speed: tau = -beta m R^2 omega (on top of Bullet's constant torque)"
@@ -72,11 +79,8 @@ class ViscousRollingResistance(Effect):
         c = world.client
         beta = self.values["beta_1_s"]
         for bean in world.beans:
-            if not _steel_contact_forces(world, bean):
-                continue
-            wx, wy, wz = c.getBaseVelocity(bean.body)[1]
-            k = -beta * bean.mass_kg * bean.radius_m ** 2  # floats, not 3-arrays: numpy's per-call cost is the step's
-            c.applyExternalTorque(bean.body, -1, [k * wx, k * wy, k * wz], c.WORLD_FRAME)
+            if _steel_contact_forces(world, bean):
+                _resist_rolling(c, bean, beta)
 
 
 class AirDrag(Effect):
@@ -168,7 +172,7 @@ class LoadDependentFriction(Effect):
             c.changeDynamics(bean.body, -1, lateralFriction=bean.friction * (load / n_ref) ** (-n))
 
 
-class CohesionBetweenBeans(Effect):
+class CohesionBetweenBeans(Cohesion):
     name = "cohesion_between_beans"
     # Opt-in until its rates are measured (docs/diagnosis-rates.md; Effect.default_candidate).
     default_candidate = False
@@ -187,12 +191,7 @@ class CohesionBetweenBeans(Effect):
     look_alikes = ("cohesion (to steel) on a rig where beans touch steel too (a silo's walls); a higher bean-bean "
                    "static or rolling friction on a heap (it stands steeper either way); tell them apart on the bed "
                    "tests, where only this acts")
-    parameters = {
-        "strength": EffectParameter("bean weights", 0.0, 5.0, 0.5, "attraction as a multiple of the bean's weight (0: off)"),
-        "range_mm": EffectParameter("mm", 0.01, 2.0, 0.2, "gap within which the attraction acts"),
-    }
-    strength = "strength"
-    adds_energy = True
+    # parameters, strength and adds_energy: cohesion's (the same attraction, between beans)
 
     def before_step(self, world):
         c = world.client
@@ -226,11 +225,8 @@ class ViscousRollingBetweenBeans(ViscousRollingResistance):
         beta = self.values["beta_1_s"]
         contacts = _bean_contacts(world)
         for bean in world.beans:
-            if bean.body not in contacts:
-                continue
-            wx, wy, wz = c.getBaseVelocity(bean.body)[1]
-            k = -beta * bean.mass_kg * bean.radius_m ** 2
-            c.applyExternalTorque(bean.body, -1, [k * wx, k * wy, k * wz], c.WORLD_FRAME)
+            if bean.body in contacts:
+                _resist_rolling(c, bean, beta)
 
 
 class _ReboundReading(Effect):
