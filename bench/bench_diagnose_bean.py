@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from beans.effects import REGISTRY
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
 from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
@@ -44,8 +45,16 @@ SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("si
 # 30 mm bed (~1 s a run), from SILO_BASE as the silo's.
 BED_DROPS = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h))))
              for h in (100, 300, 500, 700)]
+# A bed set (issue 45 item 4): three aimed bed drops, the default sled and bed rolls at three inclines: seven
+# conditions, each bean-bean parameter informed by its own rig, and two rigs (drops, rolls) with a condition to hold out.
+BED_SET = ([Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h)))) for h in (100, 400, 700)]
+           + [Condition("bed_slide", ())]
+           + [Condition("bed_roll", (("incline_deg", float(b)),)) for b in (30, 40, 50)])
+BEAN_BEAN_CANDIDATES = ["cohesion_between_beans", "viscous_rolling_between_beans"]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
              "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}
+CASE_BASE.update({c: SILO_BASE for c in ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_2x", "bed_set_vrb",
+                                         "bed_set_outside", "mixed_none", "mixed_cohesion", "mixed_cohesion_2x")})
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
     # effect that should be named
     "vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, DROPS, 0.0, "velocity_dependent_restitution"),
@@ -62,7 +71,27 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "silo_none": ({}, SILOS, 0.0, None),
     "bed_vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, BED_DROPS, 0.0, "velocity_dependent_restitution"),
     "bed_none": ({}, BED_DROPS, 0.0, None),
+    # Effects between beans on the bed set and on bed + silo sets (issue 45 item 4); strengths near and at twice the
+    # detection limit the bed set's `none` diagnoses report (docs/diagnosis-rates.md).
+    "bed_set_none": ({}, BED_SET, 0.0, None),
+    "bed_set_cohesion": ({"effects.cohesion_between_beans.strength": 0.5}, BED_SET, 0.0, "cohesion_between_beans"),
+    "bed_set_cohesion_2x": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET, 0.0, "cohesion_between_beans"),
+    "bed_set_vrb": ({"effects.viscous_rolling_between_beans.beta_1_s": 1.0}, BED_SET, 0.0,
+                    "viscous_rolling_between_beans"),
+    # Outside the catalogue: cohesion between beans hidden and left out of the candidates (CASE_CANDIDATES).
+    "bed_set_outside": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET, 0.0, None),
+    "mixed_none": ({}, BED_SET + SILOS, 0.0, None),
+    "mixed_cohesion": ({"effects.cohesion_between_beans.strength": 0.5}, BED_SET + SILOS, 0.0,
+                       "cohesion_between_beans"),
+    "mixed_cohesion_2x": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET + SILOS, 0.0,
+                          "cohesion_between_beans"),
 }
+# Cases diagnosed with other candidates than --candidates: the bean-bean cases test the effects between beans
+# beside the default catalogue; the outside case leaves the hidden one out.
+_BEAN_BEAN_CASES = ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_2x", "bed_set_vrb", "mixed_none",
+                    "mixed_cohesion", "mixed_cohesion_2x")
+CASE_CANDIDATES = {c: REGISTRY.default_candidates() + BEAN_BEAN_CANDIDATES for c in _BEAN_BEAN_CASES}
+CASE_CANDIDATES["bed_set_outside"] = REGISTRY.default_candidates() + ["viscous_rolling_between_beans"]
 
 
 FOLLOW_UP_SEED = 500   # a follow-up's lab seed is the trial's + this (disjoint from labs 1-499)
@@ -88,14 +117,20 @@ def outcome(report) -> dict:
             "heldout_error_drop": 1 - top.heldout_error / report.base.heldout_error,
             "heldout_error_drop_by_rig": {rig: 1 - top.heldout_error_by_rig[rig] / e
                                           for rig, e in report.base.heldout_error_by_rig.items()},
-            "ranking": [{k: getattr(r, k) for k in ("effect", "chi2", "p_value", "fit_p_value", "heldout_misfit",
-                                                   "reduction", "heldout_error")} for r in report.ranking],
+            "ranking": [{**{k: getattr(r, k) for k in ("effect", "chi2", "chi2_nested", "p_value", "fit_p_value",
+                                                      "heldout_misfit", "reduction", "heldout_error")},
+                         # each condition left out: its prediction's relative error and that error's noise sd (the
+                         # held-out rules of bench/bench_verdict_heldout.py are judged on these)
+                         "heldout": [[h.condition, h.relative_error, h.noise_relative_sd] for h in r.heldout]}
+                        for r in report.ranking],
             "ambiguous_between": list(report.ambiguous_between),
             "recommended_between": None if report.recommended_between is None else list(report.recommended_between),
             "recommendation": [{k: r.get(k) for k in ("condition", "relative_difference", "separation_se",
                                                       "separation_after_refit_se", "separation_after_refit_by_model")}
                                for r in report.recommendation or []],
-            "repeats_used": report.settings["repeats_used"]}
+            "repeats_used": report.settings["repeats_used"],
+            # Under `none`: each candidate's smallest strength these conditions would detect (80 % of the time).
+            "detectable": {d["effect"]: d.get("detectable") for d in report.power or []}}
 
 
 def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, replicates=10,
@@ -107,6 +142,7 @@ def trial(case: str, seed: int, runner: Runner, candidates=None, heights=None, r
     would after reading the recommendation."""
     _, conditions, _, _ = CASES[case]
     base = CASE_BASE.get(case, base)
+    candidates = CASE_CANDIDATES.get(case, candidates)
     if heights and conditions is DROPS:
         conditions = [Condition("drop", (("drop_height_mm", float(h)),)) for h in heights]
     start = time.perf_counter()

@@ -191,7 +191,14 @@ class CohesionBetweenBeans(Cohesion):
     look_alikes = ("cohesion (to steel) on a rig where beans touch steel too (a silo's walls); a higher bean-bean "
                    "static or rolling friction on a heap (it stands steeper either way); tell them apart on the bed "
                    "tests, where only this acts")
-    # parameters, strength and adds_energy: cohesion's (the same attraction, between beans)
+    # Strength up to 2 bean weights, not cohesion's 5: a water bridge between two bean coats pulls ~2 pi R gamma ~
+    # 1.4 mN (R ~ 3 mm, gamma 0.072 N/m), about 0.6 of the 0.23 g bean's weight, so 2 is ~3 full bridges at once
+    # (wetter beans clump: no longer a free-flowing seed's calibration). On the bed set
+    # (bench/bench_diagnose_bean.py) a 0-5 grid put its emulator points at 2.2 and 5, where the sled never slid and
+    # the roll stopped (137 of 396 runs failed), and its detection limit (1.3) was the grid's, not the data's.
+    parameters = {**Cohesion.parameters, "strength": EffectParameter(
+        "bean weights", 0.0, 2.0, 0.5, "attraction as a multiple of the bean's weight (0: off)")}
+    # strength and adds_energy: cohesion's (the same attraction, between beans)
 
     def before_step(self, world):
         c = world.client

@@ -198,7 +198,8 @@ def format_effects(catalogue: list[dict]) -> str:
     """The effect catalogue: each effect's parameters with bounds and units, its physics and a reference."""
     lines = []
     for e in catalogue:
-        lines.append(f"{e['name']}: {e['summary']}")
+        opt_in = "" if e.get("default_candidate", True) else " [opt-in: diagnose tests it only when named in --effects]"
+        lines.append(f"{e['name']}: {e['summary']}{opt_in}")
         for key, p in e["parameters"].items():
             lines.append(f"    {p['key']:52s} [{p['low']:g}, {p['high']:g}] {p['unit']}, default {p['default']:g}: {p['help']}")
         lines.append(f"  {e['explanation']}")
