@@ -29,6 +29,7 @@ import numpy as np
 
 from beans.effects import REGISTRY
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
+from bench.results_log import append_result
 from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
 from tests.helpers import SILO_PARAMS as SILO_BASE, TWELVE_BASE as BASE, TWELVE_DROPS as DROPS, TWELVE_ROLLS as ROLLS
@@ -53,8 +54,8 @@ BED_SET = ([Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", flo
 BEAN_BEAN_CANDIDATES = ["cohesion_between_beans", "viscous_rolling_between_beans"]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
              "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}
-CASE_BASE.update({c: SILO_BASE for c in ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_2x", "bed_set_vrb",
-                                         "bed_set_outside", "mixed_none", "mixed_cohesion", "mixed_cohesion_2x")})
+CASE_BASE.update({c: SILO_BASE for c in ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_top", "bed_set_vrb",
+                                         "bed_set_outside", "mixed_none", "mixed_cohesion", "mixed_cohesion_top")})
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
     # effect that should be named
     "vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, DROPS, 0.0, "velocity_dependent_restitution"),
@@ -71,25 +72,27 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "silo_none": ({}, SILOS, 0.0, None),
     "bed_vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, BED_DROPS, 0.0, "velocity_dependent_restitution"),
     "bed_none": ({}, BED_DROPS, 0.0, None),
-    # Effects between beans on the bed set and on bed + silo sets (issue 45 item 4); strengths near and at twice the
-    # detection limit the bed set's `none` diagnoses report (docs/diagnosis-rates.md).
+    # Effects between beans on the bed set and on bed + silo sets (issue 45 item 4). Cohesion between beans at its
+    # detection limit on the bed set (1.47-1.50 bean weights in the ten `none` labs' reports; emulator-limited:
+    # 1.46 with 4x the replicates) and at the top of its range (2.0; twice the limit lies outside it,
+    # docs/diagnosis-rates.md).
     "bed_set_none": ({}, BED_SET, 0.0, None),
-    "bed_set_cohesion": ({"effects.cohesion_between_beans.strength": 0.5}, BED_SET, 0.0, "cohesion_between_beans"),
-    "bed_set_cohesion_2x": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET, 0.0, "cohesion_between_beans"),
+    "bed_set_cohesion": ({"effects.cohesion_between_beans.strength": 1.5}, BED_SET, 0.0, "cohesion_between_beans"),
+    "bed_set_cohesion_top": ({"effects.cohesion_between_beans.strength": 2.0}, BED_SET, 0.0, "cohesion_between_beans"),
     "bed_set_vrb": ({"effects.viscous_rolling_between_beans.beta_1_s": 1.0}, BED_SET, 0.0,
                     "viscous_rolling_between_beans"),
     # Outside the catalogue: cohesion between beans hidden and left out of the candidates (CASE_CANDIDATES).
-    "bed_set_outside": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET, 0.0, None),
+    "bed_set_outside": ({"effects.cohesion_between_beans.strength": 2.0}, BED_SET, 0.0, None),
     "mixed_none": ({}, BED_SET + SILOS, 0.0, None),
-    "mixed_cohesion": ({"effects.cohesion_between_beans.strength": 0.5}, BED_SET + SILOS, 0.0,
+    "mixed_cohesion": ({"effects.cohesion_between_beans.strength": 1.5}, BED_SET + SILOS, 0.0,
                        "cohesion_between_beans"),
-    "mixed_cohesion_2x": ({"effects.cohesion_between_beans.strength": 1.0}, BED_SET + SILOS, 0.0,
+    "mixed_cohesion_top": ({"effects.cohesion_between_beans.strength": 2.0}, BED_SET + SILOS, 0.0,
                           "cohesion_between_beans"),
 }
 # Cases diagnosed with other candidates than --candidates: the bean-bean cases test the effects between beans
 # beside the default catalogue; the outside case leaves the hidden one out.
-_BEAN_BEAN_CASES = ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_2x", "bed_set_vrb", "mixed_none",
-                    "mixed_cohesion", "mixed_cohesion_2x")
+_BEAN_BEAN_CASES = ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_top", "bed_set_vrb", "mixed_none",
+                    "mixed_cohesion", "mixed_cohesion_top")
 CASE_CANDIDATES = {c: REGISTRY.default_candidates() + BEAN_BEAN_CANDIDATES for c in _BEAN_BEAN_CASES}
 CASE_CANDIDATES["bed_set_outside"] = REGISTRY.default_candidates() + ["viscous_rolling_between_beans"]
 
@@ -179,7 +182,12 @@ def summary(case: str, rows: list[dict]) -> dict:
     out = {"case": case, "trials": n,
            **{v: sum(r["verdict"] == v for r in rows) / n for v in ("none", "ambiguous", "unexplained")},
            "confident_wrong_effect": sum(r["verdict"] == "effect" and r["best"] != expected for r in rows) / n,
-           "median_wall_s": float(np.median([r["wall_s"] for r in rows]))}
+           "median_wall_s": float(np.median([r["wall_s"] for r in rows])), "first_trial_wall_s": rows[0]["wall_s"]}
+    limits = [r["detectable"] for r in rows if r.get("detectable")]
+    if limits:   # each candidate's detection limit these labs' reports gave (1x replicates), median and range
+        found = {e: [d[e]["1x replicates"] for d in limits if d.get(e) and d[e].get("1x replicates") is not None]
+                 for e in limits[0]}
+        out["detectable_1x"] = {e: [float(np.median(v)), min(v), max(v)] if v else None for e, v in found.items()}
     if expected:
         out.update({"named_with_verdict_effect": len(right) / n,
                     "named_by_earlier_rule": sum(r["earlier_rule"] == expected for r in rows) / n,
@@ -228,6 +236,8 @@ if __name__ == "__main__":
                         help="base parameters, as beancal reads them (default: bean-steel 0.47, 0.45, 0.09; bean-bean "
                              "0.5, 0, 0, which no drop, slide or roll of one bean or a glued slider touches). With the "
                              "params.json of a beancal diagnose, its --cache holds these trials' emulator runs too")
+    parser.add_argument("--log", metavar="PART", help="append each case's summary to bench/results/diagnose_bean.jsonl "
+                                                     "under this description")
     args = parser.parse_args()
     runner = Runner(args.cache, jobs=args.jobs, progress=False)
     if args.params:
@@ -241,3 +251,5 @@ if __name__ == "__main__":
                               args.follow_up, BASE, args.grid))
             print(json.dumps(rows[-1]), flush=True)
         print(json.dumps(summary(case, rows)), flush=True)
+        if args.log:
+            append_result("diagnose_bean", f"{args.log} ({case})", {**vars(args), "cases": [case]}, summary(case, rows))

@@ -98,7 +98,10 @@ BED_DROP = BenchTest(
 # a point and 80 at the lab project 41 % (bench/waves_projection.py), for ~0.3 of a heap's CPU a point.
 BED_SLIDE = BenchTest(
     rig="bed_slide", lab_noise={"slide_angle_deg": 0.5},
-    condition_spans={"tilt_rate_deg_s": (0.5, 10.0)},
+    # Tilt speeds from 2 deg/s: a sled tilted at 0.5 deg/s runs ~87 s simulated (~18 s of a core, against ~2.6 s at
+    # 10 deg/s), and the recommendations' 61 such runs were 42 % of a 7-condition bed set's CPU from an empty cache
+    # (docs/diagnosis-rates.md, 2026-12-25); the onset scatters alike at 2 and 10 deg/s (rigs/bed_slide.py).
+    condition_spans={"tilt_rate_deg_s": (2.0, 10.0)},
     diagnosed_parameter="bean_bean.static_friction",
     diagnosed_because="a sled of glued beans that cannot roll starts down a bed of beans at the angle the bean-bean "
                       "static friction sets, with nothing from rolling friction or restitution",
