@@ -24,11 +24,13 @@ then a summary line per case.
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 from beans.effects import REGISTRY
 from calibration import Condition, MeasurementSet, Runner, diagnose, fake_lab
+from calibration.data.measurements import load_conditions
 from bench.results_log import append_result
 from calibration.stats.rules import CONFIRMED_MISFIT_SHARE
 
@@ -44,13 +46,12 @@ SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("si
          for d in (32.0, 35.0, 38.0)]
 # Aimed drops onto a bed of glued beans (issue 45 item 1: they recalibrate bean-bean restitution), four heights on a
 # 30 mm bed (~1 s a run), from SILO_BASE as the silo's.
-BED_DROPS = [Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h))))
-             for h in (100, 300, 500, 700)]
+BED_DROPS = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-drops.csv")  # the README's example
 # A bed set (issue 45 item 4): three aimed bed drops, the default sled and bed rolls at three inclines: seven
-# conditions, each bean-bean parameter informed by its own rig, and two rigs (drops, rolls) with a condition to hold out.
-BED_SET = ([Condition("bed_drop", (("bed_size_mm", 30.0), ("drop_height_mm", float(h)))) for h in (100, 400, 700)]
-           + [Condition("bed_slide", ())]
-           + [Condition("bed_roll", (("incline_deg", float(b)),)) for b in (30, 40, 50)])
+# conditions, each bean-bean parameter informed by its own rig, and two rigs (drops, rolls) with a condition to hold
+# out. Its one home is docs/bed-set.csv: `beancal fake-lab --conditions docs/bed-set.csv --seed N` is this bench's
+# lab N.
+BED_SET = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-set.csv")
 BEAN_BEAN_CANDIDATES = ["cohesion_between_beans", "viscous_rolling_between_beans"]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
              "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}

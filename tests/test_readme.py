@@ -39,3 +39,17 @@ def test_readme_is_a_users_document_with_two_quick_start_commands():
     assert len(text.splitlines()) < 200
     quick = text.split("## Quick start", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
     assert quick.splitlines() == ['pip install . && beancal reproduce', 'pip install ".[test]" && python -m pytest -q']
+
+
+def test_readme_worked_example_files_are_the_bench_labs():
+    """The worked example's parameters and conditions are bench/bench_diagnose_bean.py's (its bed cases' base and
+    sets), so `fake-lab --seed N` in the README is that bench's lab N and the rates quoted beside it are its own."""
+    from calibration.data import load_params
+    from calibration.data.measurements import load_conditions
+    from tests.helpers import SILO_PARAMS
+    docs = README.parent / "docs"
+    assert load_params(docs / "bean-bean-params.json").as_dict() == SILO_PARAMS.as_dict()
+    drops = load_conditions(docs / "bed-drops.csv")
+    assert [c.rig for c in drops] == ["bed_drop"] * 4
+    assert [dict(c.values)["drop_height_mm"] for c in drops] == [100.0, 300.0, 500.0, 700.0]
+    assert "docs/bed-drops.csv --seed 2" in README.read_text()

@@ -202,24 +202,27 @@ def _predict(emu, theta_values) -> float:
     return emu.natural(m)
 
 
-def detectable_strength(plan: Plan, model: ModelSpec, emus_base: dict, emus: dict, base_theta: dict,
+def detectable_strength(plan: Plan, model: ModelSpec, emus: dict, base_theta: dict,
                         replicate_factors=(1, 2, 4), alpha: float = 0.01) -> dict:
     """The smallest strength of ``model``'s effect that these conditions would detect 80 % of the time at
     p < ``alpha``, now and with ``f`` times the replicates: {f: strength or None (not even at the top of its
     range)}.
 
     Noise-free data are made with the effect's own emulators at the base parameters found and strength s; the
-    likelihood-ratio statistic of the base model against the effect on those data is the noncentrality
-    lambda(s) of the test (its expected value under that truth, less 1). The test (the chi-square mixture:
+    likelihood-ratio statistic of the effect against its own null (strength held at 0 on the same emulators, the
+    nested fit ``score`` takes its LR against) on those data is the noncentrality lambda(s) of the test (its
+    expected value under that truth, less 1). Until 2026-12-25 the null was fitted on the base model's emulators,
+    which interpolate the same model differently (issue 49): the difference counted as signal, and on the bed set
+    cohesion between beans was reported detectable from 1.48 bean weights where labs at 1.5 came out `none`
+    (docs/diagnosis-rates.md). The test (the chi-square mixture:
     sqrt(LR) > z_(1-alpha)) detects with 80 % power once lambda >= ``detectable_lambda(alpha)``. f times the
     replicates divides the measured means' variance by f; the emulators' variance stays, so when it dominates
     more replicates help little (raise --max-repeats instead).
     """
-    base = ModelSpec(None, {})
     names, bounds = plan.names_bounds(model)
     keys = {k for k, _ in plan.groups}
     strengths = bounds[-1, 1] * np.geomspace(1 / 256, 1.0, 17)
-    base_start = np.array([base_theta[n] for n in names[:-1]])
+    null_start = np.array([base_theta[n] for n in names[:-1]] + [0.0])
     out = {}
     for f in replicate_factors:
         lam = []
@@ -230,7 +233,7 @@ def detectable_strength(plan: Plan, model: ModelSpec, emus_base: dict, emus: dic
                 emu = emus[key]
                 data[key] = (emu.predict(np.array([truth[n] for n in emu.names]))[0],
                              plan.measured[key][1] / math.sqrt(f))
-            _, chi_base = fit(plan, base, emus_base, keys, data, starts=[base_start])
+            _, chi_base = fit(plan, model, emus, keys, data, starts=[null_start], null=True)
             _, chi_effect = fit(plan, model, emus, keys, data, starts=[np.array([truth[n] for n in names])])
             lam.append(max(chi_base - chi_effect, 0.0))
         out[f] = _first_crossing(strengths, np.array(lam), detectable_lambda(alpha))

@@ -49,8 +49,8 @@ def detection_limits(plan: Plan, ranked: Ranking, built: dict[str | None, ModelE
         if not r.acts:        # screened out: cannot act on these conditions at all
             entry.update({"detectable": None, "note": r.note})
         else:
-            limits = detectable_strength(plan, ModelSpec.candidate(r.effect), built[None].emulators,
-                                         built[r.effect].emulators, base_theta, alpha=ranked.settings["p_threshold"])
+            limits = detectable_strength(plan, ModelSpec.candidate(r.effect), built[r.effect].emulators, base_theta,
+                                         alpha=ranked.settings["p_threshold"])
             entry["detectable"] = {f"{f}x replicates": v for f, v in limits.items()}
             now, most = limits[1], limits[4]
             entry["emulator_limited"] = bool(now is not None and most is not None and most > 0.8 * now)
