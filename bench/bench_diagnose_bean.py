@@ -14,7 +14,10 @@ bench_none (a whole bench in one set: drops at 120-700 mm, the slides with loads
 resistance hidden, acting on the rolls only, or nothing hidden), silo_cohesion and silo_none (small silo
 discharges, SILOS: cohesion to steel at 2 bean weights hidden, or nothing; from SILO_BASE, the paper's bean-bean
 values, since the silo's base parameter is bean-bean rolling friction), bed_vdr and bed_none (aimed drops onto a
-bed of glued beans, BED_DROPS: velocity-dependent restitution k 0.25 hidden, or nothing; from SILO_BASE).
+bed of glued beans, BED_DROPS: velocity-dependent restitution k 0.25 hidden, or nothing, or bed_offset: every
+rebound read 8 mm high; from SILO_BASE), bed_set_* (the 7-condition bed set, docs/bed-set.csv: nothing, cohesion
+between beans at 1.5 or 2.0 bean weights, viscous rolling between beans, or cohesion between beans hidden and not a
+candidate) and mixed_* (the bed set and the silos).
 
 Usage: python -m bench.bench_diagnose_bean TRIALS CASE [CASE ...] [--cache DIR] [--candidates A,B] [--first N]
 [--follow-up N] [--grid N];
@@ -54,7 +57,7 @@ BED_DROPS = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-
 BED_SET = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-set.csv")
 BEAN_BEAN_CANDIDATES = ["cohesion_between_beans", "viscous_rolling_between_beans"]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
-             "bed_vdr": SILO_BASE, "bed_none": SILO_BASE}
+             "bed_vdr": SILO_BASE, "bed_none": SILO_BASE, "bed_offset": SILO_BASE}
 CASE_BASE.update({c: SILO_BASE for c in ("bed_set_none", "bed_set_cohesion", "bed_set_cohesion_top", "bed_set_vrb",
                                          "bed_set_outside", "mixed_none", "mixed_cohesion", "mixed_cohesion_top")})
 CASES = {  # the hidden effect (added to the base), conditions, offset added to measured rebounds (mm), the
@@ -73,6 +76,8 @@ CASES = {  # the hidden effect (added to the base), conditions, offset added to 
     "silo_none": ({}, SILOS, 0.0, None),
     "bed_vdr": ({"effects.velocity_dependent_restitution.k": 0.25}, BED_DROPS, 0.0, "velocity_dependent_restitution"),
     "bed_none": ({}, BED_DROPS, 0.0, None),
+    # The look-alike of bed_vdr (issue 45 item 5): every measured bed-drop rebound +8 mm, a reading offset.
+    "bed_offset": ({}, BED_DROPS, 8.0, "rebound_reading_offset"),
     # Effects between beans on the bed set and on bed + silo sets (issue 45 item 4). Cohesion between beans at its
     # detection limit on the bed set (1.47-1.50 bean weights in the ten `none` labs' reports; emulator-limited:
     # 1.46 with 4x the replicates) and at the top of its range (2.0; twice the limit lies outside it,

@@ -14,18 +14,19 @@ A rule would enter the verdict only if it names the truth more often on the labs
 makes no confident wrong answer where the offset is (the issue's condition). The labs' own rows are the data: no
 run is made here.
 
-Usage: python -m bench.bench_verdict_heldout ROWS.jsonl [ROWS.jsonl ...] [--log]
-(cases vdr and offset; the truth is the case's hidden effect). One JSON summary line a case and rule.
+Usage: python -m bench.bench_verdict_heldout ROWS.jsonl [ROWS.jsonl ...]
+(cases vdr, offset, bed_vdr, bed_offset; the truth is the case's hidden effect). One JSON summary line a case and rule.
 """
 from __future__ import annotations
 
 import argparse
 import json
 
-from calibration.stats.rules import CLEARLY_BETTER_CHI2
+from calibration.stats.rules import CLEARLY_BETTER_CHI2, FAMILY_ALPHA
 
 TRUTH = {"vdr": "velocity_dependent_restitution", "offset": "rebound_reading_offset", "bed_vdr":
-         "velocity_dependent_restitution"}
+         "velocity_dependent_restitution", "bed_offset": "rebound_reading_offset",
+         "bed_set_cohesion_top": "cohesion_between_beans", "bed_set_cohesion": "cohesion_between_beans"}
 
 
 def heldout_chi2(entry: dict, only: str | None = None) -> float:
@@ -33,9 +34,28 @@ def heldout_chi2(entry: dict, only: str | None = None) -> float:
     return sum((e / sd) ** 2 for cond, e, sd in entry["heldout"] if sd > 0 and (only is None or cond == only))
 
 
+def rival(outcome: dict) -> dict | None:
+    """The named effect's rival as ranking.verdict_of picks it: the next candidate in the ranking whose likelihood
+    ratio is significant (FAMILY_ALPHA shared by the candidates ranked)."""
+    rows = outcome["ranking"]
+    names = [r["effect"] for r in rows]
+    after = rows[names.index(outcome["best"]) + 1:]
+    return next((r for r in after if r["p_value"] < FAMILY_ALPHA / max(len(rows), 1)), None)
+
+
 def rejudged(outcome: dict, rule: str, recommended: str | None = None) -> tuple[str, str | None]:
-    """(verdict, named effect) of one diagnosis under ``rule`` (current, heldout, recommended)."""
+    """(verdict, named effect) of one diagnosis under ``rule`` (current, heldout, recommended, raw)."""
     verdict, best = outcome["verdict"], outcome["best"]
+    if rule == "raw":
+        # Named alone only if clearly better on the plain chi-square too, not only on the improvement over its own
+        # null (chi2_nested): a candidate whose emulators fit its own null badly gains there what it did not earn
+        # on the data. It can only turn `effect` into `ambiguous`.
+        if verdict == "effect":
+            other = rival(outcome)
+            mine = next(r for r in outcome["ranking"] if r["effect"] == best)
+            if other is not None and other["chi2"] - mine["chi2"] < CLEARLY_BETTER_CHI2:
+                return "ambiguous", None
+        return verdict, best
     if rule == "current" or verdict != "ambiguous":
         return verdict, best
     if rule == "recommended" and recommended is None:
@@ -78,7 +98,7 @@ def main(argv=None):
                     by_case.setdefault(row["case"], []).append(row)
     out = []
     for case, rows in sorted(by_case.items()):
-        for rule in ("current", "heldout", "recommended"):
+        for rule in ("current", "heldout", "recommended", "raw"):
             out.append(summary(case, rows, rule))
             print(json.dumps(out[-1]), flush=True)
     return out

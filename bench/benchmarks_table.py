@@ -27,6 +27,8 @@ TARGETS = {
     "null_candidates": ("no candidate at its null explains (0 before/after)", "docs/diagnosis-rates.md"),
     "diagnose_bean": ("hidden effect named >= 90 %, nothing hidden -> none >= 90 %, never confidently wrong",
                       "docs/diagnosis-rates.md"),
+    "verdict_rules": ("a verdict rule changes only if it names more and is never confidently wrong on the look-alike's "
+                      "labs (issue 45 item 5)", "docs/diagnosis-rates.md"),
     "waves_virtual_lab": ("each bean-bean parameter's set halved against the heap alone; the truth kept",
                           "docs/waves.md"),
     "photos": ("no unflagged answer more than 1 deg off", "docs/photos.md"),
@@ -66,6 +68,9 @@ def _short(value) -> str:
 
 def headline(bench: str, figures: dict) -> str:
     """The few figures of a row a reader wants (the rest is in the row)."""
+    if bench == "verdict_rules":   # first round: named right / confidently wrong, per case and rule
+        return "; ".join(f"{k} named {f['first_round']['named_right']}, wrong {f['first_round']['confident_wrong']}"
+                         for k, f in figures.items() if k.split(":")[0] in ("bed_vdr", "bed_offset"))
     if bench == "null_candidates":
         s = next(iter(figures["summary"].values()))
         v = ", ".join(f"{k} {n}" for k, n in s["verdicts"].items() if n)

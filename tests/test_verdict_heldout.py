@@ -52,3 +52,22 @@ def test_summary_tallies_first_round_and_after_follow_up():
     rec = summary("vdr", [ambiguous, wrong], "recommended")
     assert rec["first_round"]["ambiguous"] == 1                       # no follow-up condition in the first round
     assert rec["after_follow_up"]["named_right"] == 1 and rec["labs_moved"] == [1]
+
+
+def test_raw_rule_asks_the_plain_chi_square_too():
+    """A law named on its improvement over its own null (chi2_nested 4.6 better) but no better than the offset on
+    the plain chi-square (0.5 against 0.2) is ambiguous under the raw rule; a clear plain gap keeps it named."""
+    def entry(effect, chi2, nested, p=1e-6):
+        return {"effect": effect, "chi2": chi2, "chi2_nested": nested, "p_value": p, "heldout": []}
+    named = {"case": "bed_offset", "seed": 1, "verdict": "effect", "best": "velocity_dependent_restitution",
+             "ambiguous_between": [], "ranking": [entry("velocity_dependent_restitution", 0.5, -4.4),
+                                                  entry("rebound_reading_offset", 0.2, 0.2),
+                                                  entry("air_drag", 20.0, 35.0, p=0.5)]}
+    assert rejudged(named, "current") == ("effect", "velocity_dependent_restitution")
+    assert rejudged(named, "raw") == ("ambiguous", None)
+    clear = {**named, "ranking": [entry("velocity_dependent_restitution", 0.5, -4.4),
+                                  entry("rebound_reading_offset", 6.0, 6.0)]}
+    assert rejudged(clear, "raw") == ("effect", "velocity_dependent_restitution")
+    lone = {**named, "ranking": [entry("velocity_dependent_restitution", 0.5, -4.4),
+                                 entry("rebound_reading_offset", 0.2, 0.2, p=0.5)]}   # no significant rival
+    assert rejudged(lone, "raw") == ("effect", "velocity_dependent_restitution")
