@@ -212,9 +212,10 @@ def detectable_strength(plan: Plan, model: ModelSpec, emus: dict, base_theta: di
     likelihood-ratio statistic of the effect against its own null (strength held at 0 on the same emulators, the
     nested fit ``score`` takes its LR against) on those data is the noncentrality lambda(s) of the test (its
     expected value under that truth, less 1). Until 2026-12-25 the null was fitted on the base model's emulators,
-    which interpolate the same model differently (issue 49): the difference counted as signal, and on the bed set
-    cohesion between beans was reported detectable from 1.48 bean weights where labs at 1.5 came out `none`
-    (docs/diagnosis-rates.md). The test (the chi-square mixture:
+    which interpolate the same model differently (issue 49), and the difference counted as signal. The limits are
+    still lower bounds: the data are made with the emulators the fits use, so their error at the truth is not
+    seen (on the bed set cohesion between beans reads detectable from 1.52 bean weights, 1.48 before this change,
+    and labs hidden at 1.5 were named 1 in 10: docs/diagnosis-rates.md). The test (the chi-square mixture:
     sqrt(LR) > z_(1-alpha)) detects with 80 % power once lambda >= ``detectable_lambda(alpha)``. f times the
     replicates divides the measured means' variance by f; the emulators' variance stays, so when it dominates
     more replicates help little (raise --max-repeats instead).
