@@ -49,12 +49,13 @@ SILOS = [Condition("hopper", (("n_seeds", 100), ("orifice_diameter_mm", d), ("si
          for d in (32.0, 35.0, 38.0)]
 # Aimed drops onto a bed of glued beans (issue 45 item 1: they recalibrate bean-bean restitution), four heights on a
 # 30 mm bed (~1 s a run), from SILO_BASE as the silo's.
-BED_DROPS = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-drops.csv")  # the README's example
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+BED_DROPS = load_conditions(DOCS / "bed-drops.csv")  # the README's worked example
 # A bed set (issue 45 item 4): three aimed bed drops, the default sled and bed rolls at three inclines: seven
 # conditions, each bean-bean parameter informed by its own rig, and two rigs (drops, rolls) with a condition to hold
 # out. Its one home is docs/bed-set.csv: `beancal fake-lab --conditions docs/bed-set.csv --seed N` is this bench's
 # lab N.
-BED_SET = load_conditions(Path(__file__).resolve().parents[1] / "docs" / "bed-set.csv")
+BED_SET = load_conditions(DOCS / "bed-set.csv")
 BEAN_BEAN_CANDIDATES = ["cohesion_between_beans", "viscous_rolling_between_beans"]
 CASE_BASE = {"silo_cohesion": SILO_BASE, "silo_none": SILO_BASE,  # cases whose base is not --params / BASE
              "bed_vdr": SILO_BASE, "bed_none": SILO_BASE, "bed_offset": SILO_BASE}

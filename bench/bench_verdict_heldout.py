@@ -1,28 +1,31 @@
 """Should held-out prediction enter diagnose's verdict? (issue 45 item 5)
 
 Reads the trial rows that bench/bench_diagnose_bean.py prints (one JSON line a trial, with every candidate's
-leave-one-condition-out errors and their noise sd) and re-judges each `ambiguous` verdict by two rules that use
-prediction, beside the rule diagnose has (ranking.verdict_of: a chi-square lower by CLEARLY_BETTER_CHI2 names an
-effect alone):
+leave-one-condition-out errors and their noise sd) and re-judges its verdict by three rules beside the one
+diagnose has (``current``, ranking.verdict_of: a chi-square improvement over the candidate's own null lower by
+CLEARLY_BETTER_CHI2 than the rival's names an effect alone):
 
 - ``heldout``: of the two candidates the verdict is between, the one whose held-out chi-square (the sum over the
   left-out conditions of (relative error / its noise sd)^2) is lower by at least CLEARLY_BETTER_CHI2 is named;
 - ``recommended``: after a follow-up, the same on the recommended condition alone (its own residual when it is
-  left out and predicted from the rest).
+  left out and predicted from the rest);
+- ``raw``: an `effect` verdict stands only if the named effect is clearly better on the plain chi-square as well
+  (it can only turn `effect` into `ambiguous`).
 
 A rule would enter the verdict only if it names the truth more often on the labs where the law is hidden and
 makes no confident wrong answer where the offset is (the issue's condition). The labs' own rows are the data: no
 run is made here.
 
 Usage: python -m bench.bench_verdict_heldout ROWS.jsonl [ROWS.jsonl ...]
-(cases vdr, offset, bed_vdr, bed_offset; the truth is the case's hidden effect). One JSON summary line a case and rule.
+(the cases of TRUTH; the truth is the case's hidden effect). One JSON summary line a case and rule.
 """
 from __future__ import annotations
 
 import argparse
 import json
 
-from calibration.stats.rules import CLEARLY_BETTER_CHI2, FAMILY_ALPHA
+from calibration.diagnosis.ranking import p_threshold
+from calibration.stats.rules import CLEARLY_BETTER_CHI2
 
 TRUTH = {"vdr": "velocity_dependent_restitution", "offset": "rebound_reading_offset", "bed_vdr":
          "velocity_dependent_restitution", "bed_offset": "rebound_reading_offset",
@@ -36,11 +39,11 @@ def heldout_chi2(entry: dict, only: str | None = None) -> float:
 
 def rival(outcome: dict) -> dict | None:
     """The named effect's rival as ranking.verdict_of picks it: the next candidate in the ranking whose likelihood
-    ratio is significant (FAMILY_ALPHA shared by the candidates ranked)."""
+    ratio is significant (ranking.p_threshold over the candidates ranked)."""
     rows = outcome["ranking"]
     names = [r["effect"] for r in rows]
     after = rows[names.index(outcome["best"]) + 1:]
-    return next((r for r in after if r["p_value"] < FAMILY_ALPHA / max(len(rows), 1)), None)
+    return next((r for r in after if r["p_value"] < p_threshold(len(rows))), None)
 
 
 def rejudged(outcome: dict, rule: str, recommended: str | None = None) -> tuple[str, str | None]:

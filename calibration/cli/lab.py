@@ -76,7 +76,9 @@ def add_parsers(sub) -> None:
                                      "delta-BIC and a boundary likelihood-ratio p-value, and give a verdict.")
     dia.add_argument("measurements", metavar="MEAS.csv")
     dia.add_argument("--params", required=True, metavar="PARAMS.json")
-    dia.add_argument("--effects", default=None, metavar="NAME,...", help="candidates, comma-separated (default: the catalogue's default candidates; `beancal effects` marks the opt-in ones, e.g. cohesion_between_beans)")
+    dia.add_argument("--effects", default=None, metavar="NAME,...",
+                     help="candidates, comma-separated (default: the catalogue's default candidates; `beancal "
+                          "effects` marks the opt-in ones, e.g. cohesion_between_beans)")
     dia.add_argument("--repeats", type=int, default=2, help="seeds per emulator design point to start with (default 2)")
     dia.add_argument("--max-repeats", type=int, default=None, metavar="N",
                      help="run budget: seeds a design point may get while the emulated mean is less sure than a "

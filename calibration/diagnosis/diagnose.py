@@ -108,9 +108,9 @@ def diagnose(measurements: MeasurementSet, params: ContactParams, runner: Runner
              max_repeats: int | None = None) -> DiagnosisReport:
     """Recalibrate the base model and each candidate effect on ``measurements``, rank them by held-out error and
     give a verdict (module docstring). ``params`` are the starting values (their effects are dropped);
-    ``candidates`` default to the catalogue's default candidates (REGISTRY.default_candidates); ``repeats`` seeds at first (then up to ``max_repeats``, default
-    plan.MAX_REPEATS, while the emulated means are less sure than a third of the data's) per emulator design point on a grid of
-    ``per_axis`` points per parameter."""
+    ``candidates`` default to the catalogue's default candidates (REGISTRY.default_candidates); ``repeats`` seeds
+    at first (then up to ``max_repeats``, default plan.MAX_REPEATS, while the emulated means are less sure than a
+    third of the data's) per emulator design point on a grid of ``per_axis`` points per parameter."""
     candidates = REGISTRY.default_candidates() if candidates is None else list(candidates)
     for name in candidates:
         try:
